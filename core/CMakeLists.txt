@@ -1,0 +1,42 @@
+# libfdem: the FDEM core. No HTTP, no SQL: scenes in, simulation state and
+# results out. The command-line tool `fdem` is a thin layer over it.
+
+# The scene schema is the contract (api/scene.schema.json); it is compiled
+# into the library so that the validator and the documents never disagree.
+set(SCHEMA_JSON ${CMAKE_SOURCE_DIR}/api/scene.schema.json)
+set(SCHEMA_C    ${CMAKE_CURRENT_BINARY_DIR}/scene_schema_text.c)
+add_custom_command(
+  OUTPUT  ${SCHEMA_C}
+  COMMAND ${CMAKE_COMMAND} -DIN=${SCHEMA_JSON} -DOUT=${SCHEMA_C} -DSYMBOL=fdem_scene_schema_text
+          -P ${CMAKE_SOURCE_DIR}/core/embed_text.cmake
+  DEPENDS ${SCHEMA_JSON} ${CMAKE_SOURCE_DIR}/core/embed_text.cmake
+  COMMENT "Embedding api/scene.schema.json")
+
+add_library(fdem STATIC
+  src/error.c
+  src/diagnostics.c
+  src/json_schema.c
+  src/scene.c
+  src/scene_checks.c
+  src/mesh.c
+  src/mesh_gmsh.c
+  src/gmsh_extract.c
+  src/mesh_msh_reader.c
+  src/topology.c
+  src/mesh_stats.c
+  ${SCHEMA_C})
+target_include_directories(fdem PUBLIC include PRIVATE src)
+target_include_directories(fdem SYSTEM PRIVATE ${GMSH_INCLUDE_DIR})
+target_link_libraries(fdem PUBLIC PkgConfig::CJSON ${GMSH_LIBRARY} Threads::Threads m)
+if(FDEM_OPENMP)
+  target_link_libraries(fdem PUBLIC OpenMP::OpenMP_C)
+endif()
+target_compile_definitions(fdem PUBLIC FDEM_VERSION="${PROJECT_VERSION}")
+
+add_executable(fdem_cli
+  cli/main.c
+  cli/cmd_validate.c
+  cli/cmd_mesh.c
+  cli/cli_util.c)
+set_target_properties(fdem_cli PROPERTIES OUTPUT_NAME fdem)
+target_link_libraries(fdem_cli PRIVATE fdem)

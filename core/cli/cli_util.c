@@ -1,0 +1,24 @@
+#include <stdio.h>
+#include <string.h>
+
+#include "cli.h"
+
+int cli_wants_help(int argc, char **argv)
+{
+  for (int i = 0; i < argc; i++)
+    if (!strcmp(argv[i], "-h") || !strcmp(argv[i], "--help")) return 1;
+  return 0;
+}
+
+int cli_load_scene(const char *path, fdem_scene *scene)
+{
+  fdem_diagnostics diag = {0};
+  fdem_limits lim = fdem_limits_default();
+  fdem_status st = fdem_scene_load_file(scene, path, &lim, &diag);
+  if (st != FDEM_OK) {
+    fprintf(stderr, "%s: %s\n", path, fdem_status_text(st));
+    fdem_diagnostics_print(&diag, stderr);
+  }
+  fdem_diagnostics_free(&diag);
+  return fdem_status_exit_code(st);
+}

@@ -1,0 +1,52 @@
+#include <stdio.h>
+#include <string.h>
+#include <time.h>
+
+#include "cli.h"
+#include "fdem/mesh.h"
+
+void usage_mesh(FILE *out)
+{
+  fprintf(out, "usage: fdem mesh SCENE.json\n\n"
+               "Meshes the scene (Gmsh, or its .msh file), builds the FDEM topology and prints\n"
+               "statistics as one JSON object: nodes, tets, crack_elements, surface_faces per\n"
+               "named surface, breakable_fraction, size_min/max/mean (mean edge length per tet, m),\n"
+               "min/max_dihedral_deg, volume (m^3), mesh_seconds, topology_seconds.\n");
+}
+
+static double now(void)
+{
+  struct timespec ts;
+  clock_gettime(CLOCK_MONOTONIC, &ts);
+  return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+int cmd_mesh(int argc, char **argv)
+{
+  if (argc != 1) {
+    usage_mesh(stderr);
+    return 1;
+  }
+  fdem_scene s;
+  int rc = cli_load_scene(argv[0], &s);
+  if (rc) return rc;
+  fdem_error err = {0};
+  fdem_mesh mesh = {0};
+  fdem_model model = {0};
+  fdem_status st = fdem_mesh_for_scene(&s, &mesh, &err);
+  double t0 = now();
+  if (st == FDEM_OK) st = fdem_model_build(&mesh, &s, &model, &err);
+  if (st == FDEM_OK) {
+    fdem_mesh_stats stats;
+    fdem_model_stats(&model, &mesh, &stats);
+    stats.topology_seconds = now() - t0;
+    fdem_model_stats_write_json(&model, &stats, stdout);
+    fputc('\n', stdout);
+  } else {
+    fprintf(stderr, "%s: %s: %s\n", argv[0], fdem_status_text(st), err.message);
+  }
+  fdem_model_free(&model);
+  fdem_mesh_free(&mesh);
+  fdem_scene_free(&s);
+  return fdem_status_exit_code(st);
+}

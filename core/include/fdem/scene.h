@@ -1,0 +1,140 @@
+/* A scene: everything that defines one simulation, read from JSON.
+ *
+ * fdem_scene_load() validates the document against api/scene.schema.json
+ * (compiled in), then checks what a schema cannot express (cross-field rules,
+ * size limits), then fills this struct with every default resolved. After a
+ * successful load the struct is self-contained: no cJSON, no file needed.
+ * SI units throughout; see docs/scene.md for every field.
+ */
+#ifndef FDEM_SCENE_H
+#define FDEM_SCENE_H
+
+#include <stdint.h>
+
+#include "fdem/diagnostics.h"
+#include "fdem/error.h"
+
+#define FDEM_NAME_MAX 64
+
+/* Piecewise-linear function of time, constant outside its table. */
+typedef struct fdem_time_function {
+  int count;        /* 1 for a constant */
+  double *times;    /* increasing, count entries */
+  double *values;
+} fdem_time_function;
+
+double fdem_time_function_eval(const fdem_time_function *f, double t);
+
+typedef enum { FDEM_GEOM_BOX, FDEM_GEOM_BOX_WITH_CAVITY, FDEM_GEOM_MSH_FILE } fdem_geometry_type;
+typedef enum { FDEM_CAVITY_CYLINDER, FDEM_CAVITY_SPHERE } fdem_cavity_shape;
+
+typedef struct fdem_geometry {
+  fdem_geometry_type type;
+  double size[3], center[3];
+  fdem_cavity_shape cavity_shape;
+  double cavity_radius, cavity_length, cavity_axis[3], cavity_center[3];
+  char msh_path[1024]; /* resolved against the scene file's folder */
+} fdem_geometry;
+
+typedef struct fdem_mesh_params {
+  double size_near, size_far, grading_start, grading_end;
+  int hxt;       /* Gmsh HXT algorithm instead of Delaunay */
+  int optimize;
+} fdem_mesh_params;
+
+typedef struct fdem_material {
+  char volume[FDEM_NAME_MAX]; /* "" for the default material */
+  double density, youngs_modulus, poissons_ratio;
+  double damping_coefficient; /* eta, Pa s; < 0 when damping_ratio is used */
+  double damping_ratio;       /* fraction of 2 h sqrt(E rho) */
+  double tensile_strength, cohesion;
+  double mode_I_fracture_energy, mode_II_fracture_energy;
+  double friction_angle_deg;
+  double normal_contact_penalty, tangential_contact_penalty, fracture_penalty;
+  int has_fracture_parameters; /* all fracture + contact fields present */
+} fdem_material;
+
+typedef enum { FDEM_BC_FIXED, FDEM_BC_VELOCITY, FDEM_BC_PRESSURE, FDEM_BC_TRACTION } fdem_bc_type;
+
+typedef struct fdem_bc {
+  fdem_bc_type type;
+  char surface[FDEM_NAME_MAX];
+  int fixed[3];           /* FIXED: which components */
+  int component;          /* VELOCITY: 0, 1, 2 */
+  fdem_time_function value[3]; /* VELOCITY, PRESSURE: value[0]; TRACTION: x, y, z */
+} fdem_bc;
+
+typedef enum { FDEM_BREAK_NONE, FDEM_BREAK_ALL, FDEM_BREAK_VOLUMES, FDEM_BREAK_DISTANCE } fdem_breakable_type;
+
+typedef struct fdem_breakable {
+  fdem_breakable_type type;
+  int count;                          /* names in `names` */
+  char (*names)[FDEM_NAME_MAX];       /* volumes, or surfaces for DISTANCE */
+  double distance;
+} fdem_breakable;
+
+typedef enum { FDEM_INJECT_RATE, FDEM_INJECT_PRESSURE } fdem_injection_type;
+
+typedef struct fdem_fluid {
+  int present;
+  double bulk_modulus, reference_density, reference_pressure, initial_pressure, pressure_floor;
+  fdem_injection_type injection;
+  fdem_time_function rate_or_pressure;
+  int wetted_count;
+  char (*wetted)[FDEM_NAME_MAX];
+} fdem_fluid;
+
+typedef struct fdem_run_params {
+  double end_time, safety_factor, history_interval, output_interval;
+  int64_t max_steps; /* 0: unlimited */
+} fdem_run_params;
+
+typedef struct fdem_scene {
+  char name[FDEM_NAME_MAX];
+  fdem_geometry geometry;
+  fdem_mesh_params mesh;
+  fdem_material material;      /* default */
+  int volume_material_count;
+  fdem_material *volume_materials;
+  fdem_fluid fluid;
+  int bc_count;
+  fdem_bc *bcs;
+  int has_in_situ_stress;
+  double in_situ_principal[3], in_situ_directions[3][3];
+  double gravity[3];
+  fdem_breakable breakable;
+  double mass_damping_alpha; /* 1/s, from damping.mass_proportional_* */
+  fdem_run_params run;
+  char *source_json;         /* the document as given, for results files */
+} fdem_scene;
+
+/* Guards against absurd requests, checked before any meshing. */
+typedef struct fdem_limits {
+  double max_tets;   /* estimated from geometry and mesh sizes */
+  double max_steps;  /* estimated end_time / dt */
+} fdem_limits;
+
+fdem_limits fdem_limits_default(void);
+
+/* Validates and loads a scene document. `base_dir` resolves relative paths
+ * (NULL: current directory). On FDEM_ERR_INVALID_SCENE or FDEM_ERR_LIMIT the
+ * diagnostics list every problem, each with its JSON pointer. */
+fdem_status fdem_scene_load(fdem_scene *scene, const char *json, size_t len, const char *base_dir,
+                            const fdem_limits *limits, fdem_diagnostics *diag);
+
+/* Reads a file and loads it (paths relative to the file's folder). */
+fdem_status fdem_scene_load_file(fdem_scene *scene, const char *path, const fdem_limits *limits,
+                                 fdem_diagnostics *diag);
+
+void fdem_scene_free(fdem_scene *scene);
+
+/* Material that applies to a named volume ("" or unknown: the default). */
+const fdem_material *fdem_scene_material_for(const fdem_scene *scene, const char *volume);
+
+/* Estimated element count of the generated mesh (0 for msh files). */
+double fdem_scene_estimate_tets(const fdem_scene *scene);
+
+/* The compiled-in schema text. */
+const char *fdem_scene_schema(void);
+
+#endif

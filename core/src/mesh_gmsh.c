@@ -1,0 +1,220 @@
+/* Geometry builders on Gmsh's C API: a box, optionally with a cylindrical or
+ * spherical cavity, meshed with a size graded away from the cavity wall.
+ *
+ * Gmsh holds its model and options in process-wide state, so one mutex
+ * serializes every use of it; this is the core's only process-wide object,
+ * and it exists because Gmsh's state is. Gmsh runs single-threaded here so
+ * that the same scene always gives the same mesh.
+ */
+#include <gmshc.h>
+#include <math.h>
+#include <pthread.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "fdem/mesh.h"
+#include "gmsh_extract.h"
+#include "scene_internal.h"
+
+static pthread_mutex_t gmsh_lock = PTHREAD_MUTEX_INITIALIZER;
+
+void gmsh_session_begin(void)
+{
+  pthread_mutex_lock(&gmsh_lock);
+  int ierr = 0;
+  gmshInitialize(0, NULL, 0, &ierr);
+  gmshOptionSetNumber("General.Terminal", 0, &ierr);
+  gmshOptionSetNumber("General.AbortOnError", 0, &ierr);
+  gmshOptionSetNumber("General.NumThreads", 1, &ierr);
+  gmshLoggerStart(&ierr);
+}
+
+void gmsh_session_end(void)
+{
+  int ierr = 0;
+  gmshLoggerStop(&ierr);
+  gmshFinalize(&ierr);
+  pthread_mutex_unlock(&gmsh_lock);
+}
+
+fdem_status gmsh_failure(fdem_error *err, const char *what)
+{
+  char *msg = NULL;
+  int ierr = 0;
+  gmshLoggerGetLastError(&msg, &ierr);
+  fdem_status st = fdem_fail(err, FDEM_ERR_MESH, "Gmsh failed while %s: %s", what,
+                             msg && msg[0] ? msg : "no message");
+  gmshFree(msg);
+  return st;
+}
+
+
+static fdem_status add_group(int dim, int *tags, size_t n, const char *name, fdem_error *err)
+{
+  if (n == 0) return FDEM_OK;
+  int ierr = 0;
+  int g = gmshModelAddPhysicalGroup(dim, tags, n, -1, &ierr);
+  if (ierr) return gmsh_failure(err, "adding a physical group");
+  gmshModelSetPhysicalName(dim, g, name, &ierr);
+  if (ierr) return gmsh_failure(err, "naming a physical group");
+  return FDEM_OK;
+}
+
+/* Sorts the boundary surfaces of the cut box into the named groups by where
+ * their bounding boxes and centres of mass lie. */
+static fdem_status name_surfaces(const fdem_geometry *g, fdem_error *err)
+{
+  int ierr = 0;
+  int *vols = NULL, *bnd = NULL;
+  size_t nv = 0, nb = 0;
+  gmshModelGetEntities(&vols, &nv, 3, &ierr);
+  if (ierr || nv == 0) return gmsh_failure(err, "listing volumes");
+  int vol_tags[64];
+  size_t nvt = 0;
+  for (size_t i = 0; i + 1 < nv && nvt < 64; i += 2) vol_tags[nvt++] = vols[i + 1];
+  gmshModelGetBoundary(vols, nv, &bnd, &nb, 1, 0, 0, &ierr);
+  gmshFree(vols);
+  if (ierr) return gmsh_failure(err, "finding boundary surfaces");
+
+  int face[6][16], nface[6] = {0}, wall[64], nwall = 0, ends[64], nends = 0, outer[96], nouter = 0, cav[128], ncav = 0;
+  double tol = 1e-6 * fmax(g->size[0], fmax(g->size[1], g->size[2]));
+  for (size_t i = 0; i + 1 < nb; i += 2) {
+    int tag = abs(bnd[i + 1]);
+    double lo[3], hi[3];
+    gmshModelGetBoundingBox(2, tag, &lo[0], &lo[1], &lo[2], &hi[0], &hi[1], &hi[2], &ierr);
+    int placed = 0;
+    for (int k = 0; k < 3 && !placed; k++) {
+      double blo = g->center[k] - g->size[k] / 2, bhi = g->center[k] + g->size[k] / 2;
+      if (hi[k] - lo[k] > tol) continue;
+      int side = fabs(lo[k] - blo) < 10 * tol ? 0 : fabs(lo[k] - bhi) < 10 * tol ? 1 : -1;
+      if (side < 0) continue;
+      if (nface[2 * k + side] < 16) face[2 * k + side][nface[2 * k + side]++] = tag;
+      if (nouter < 96) outer[nouter++] = tag;
+      placed = 1;
+    }
+    if (placed) continue;
+    if (ncav < 128) cav[ncav++] = tag;
+    double c[3];
+    gmshModelOccGetCenterOfMass(2, tag, &c[0], &c[1], &c[2], &ierr);
+    double s = 0;
+    for (int k = 0; k < 3; k++) s += (c[k] - g->cavity_center[k]) * g->cavity_axis[k];
+    int is_end = g->cavity_shape == FDEM_CAVITY_CYLINDER && fabs(fabs(s) - g->cavity_length / 2) < 1e-3 * g->cavity_length;
+    if (is_end && nends < 64) ends[nends++] = tag;
+    else if (!is_end && nwall < 64) wall[nwall++] = tag;
+  }
+  gmshFree(bnd);
+  static const char *const names[6] = {"box_xmin", "box_xmax", "box_ymin", "box_ymax", "box_zmin", "box_zmax"};
+  fdem_status st = FDEM_OK;
+  for (int f = 0; f < 6 && st == FDEM_OK; f++) st = add_group(2, face[f], (size_t)nface[f], names[f], err);
+  if (st == FDEM_OK) st = add_group(2, outer, (size_t)nouter, "outer", err);
+  if (st == FDEM_OK) st = add_group(2, wall, (size_t)nwall, "cavity_wall", err);
+  if (st == FDEM_OK) st = add_group(2, ends, (size_t)nends, "cavity_ends", err);
+  if (st == FDEM_OK) st = add_group(2, cav, (size_t)ncav, "cavity", err);
+  if (st == FDEM_OK) st = add_group(3, vol_tags, nvt, FDEM_GENERATED_VOLUME_NAME, err);
+  if (st == FDEM_OK && g->type == FDEM_GEOM_BOX_WITH_CAVITY && ncav == 0)
+    st = fdem_fail(err, FDEM_ERR_MESH, "the cavity cut left no cavity surface");
+  return st;
+}
+
+static fdem_status set_sizes(const fdem_scene *s, fdem_error *err)
+{
+  int ierr = 0;
+  const fdem_mesh_params *m = &s->mesh;
+  gmshOptionSetNumber("Mesh.MeshSizeExtendFromBoundary", 0, &ierr);
+  gmshOptionSetNumber("Mesh.MeshSizeFromPoints", 0, &ierr);
+  gmshOptionSetNumber("Mesh.MeshSizeFromCurvature", 0, &ierr);
+  gmshOptionSetNumber("Mesh.MeshSizeMin", m->size_near, &ierr);
+  gmshOptionSetNumber("Mesh.MeshSizeMax", m->size_far, &ierr);
+  gmshOptionSetNumber("Mesh.Algorithm3D", m->hxt ? 10 : 1, &ierr);
+  gmshOptionSetNumber("Mesh.Optimize", m->optimize ? 1 : 0, &ierr);
+  if (ierr) return gmsh_failure(err, "setting mesh options");
+  if (s->geometry.type != FDEM_GEOM_BOX_WITH_CAVITY || m->size_near == m->size_far) return FDEM_OK;
+
+  int *cav = NULL;
+  size_t ncav = 0;
+  int *groups = NULL;
+  size_t ng = 0;
+  gmshModelGetPhysicalGroups(&groups, &ng, 2, &ierr);
+  double surf[128];
+  size_t nsurf = 0;
+  for (size_t i = 0; i + 1 < ng; i += 2) {
+    char *name = NULL;
+    gmshModelGetPhysicalName(2, groups[i + 1], &name, &ierr);
+    if (name && !strcmp(name, "cavity")) {
+      gmshModelGetEntitiesForPhysicalGroup(2, groups[i + 1], &cav, &ncav, &ierr);
+      for (size_t j = 0; j < ncav && nsurf < 128; j++) surf[nsurf++] = cav[j];
+      gmshFree(cav);
+    }
+    gmshFree(name);
+  }
+  gmshFree(groups);
+  int dist = gmshModelMeshFieldAdd("Distance", -1, &ierr);
+  gmshModelMeshFieldSetNumbers(dist, "SurfacesList", surf, nsurf, &ierr);
+  /* Enough samples on the cavity faces that the distance is smooth at the
+   * near size. */
+  gmshModelMeshFieldSetNumber(dist, "NumPointsPerCurve", 100, &ierr);
+  int thr = gmshModelMeshFieldAdd("Threshold", -1, &ierr);
+  gmshModelMeshFieldSetNumber(thr, "InField", dist, &ierr);
+  gmshModelMeshFieldSetNumber(thr, "SizeMin", m->size_near, &ierr);
+  gmshModelMeshFieldSetNumber(thr, "SizeMax", m->size_far, &ierr);
+  gmshModelMeshFieldSetNumber(thr, "DistMin", m->grading_start, &ierr);
+  gmshModelMeshFieldSetNumber(thr, "DistMax", m->grading_end, &ierr);
+  gmshModelMeshFieldSetAsBackgroundMesh(thr, &ierr);
+  if (ierr) return gmsh_failure(err, "setting the size field");
+  return FDEM_OK;
+}
+
+static fdem_status build_geometry(const fdem_geometry *g, fdem_error *err)
+{
+  int ierr = 0;
+  gmshModelAdd("fdem", &ierr);
+  int box = gmshModelOccAddBox(g->center[0] - g->size[0] / 2, g->center[1] - g->size[1] / 2,
+                               g->center[2] - g->size[2] / 2, g->size[0], g->size[1], g->size[2], -1, &ierr);
+  if (ierr) return gmsh_failure(err, "adding the box");
+  if (g->type == FDEM_GEOM_BOX_WITH_CAVITY) {
+    int tool;
+    if (g->cavity_shape == FDEM_CAVITY_SPHERE) {
+      tool = gmshModelOccAddSphere(g->cavity_center[0], g->cavity_center[1], g->cavity_center[2], g->cavity_radius,
+                                   -1, -M_PI / 2, M_PI / 2, 2 * M_PI, &ierr);
+    } else {
+      double L = g->cavity_length;
+      const double *a = g->cavity_axis, *c = g->cavity_center;
+      tool = gmshModelOccAddCylinder(c[0] - a[0] * L / 2, c[1] - a[1] * L / 2, c[2] - a[2] * L / 2, a[0] * L,
+                                     a[1] * L, a[2] * L, g->cavity_radius, -1, 2 * M_PI, &ierr);
+    }
+    if (ierr) return gmsh_failure(err, "adding the cavity");
+    int obj[2] = {3, box}, tl[2] = {3, tool};
+    int *out = NULL, **map = NULL;
+    size_t nout = 0, *map_n = NULL, map_nn = 0;
+    gmshModelOccCut(obj, 2, tl, 2, &out, &nout, &map, &map_n, &map_nn, -1, 1, 1, &ierr);
+    for (size_t i = 0; i < map_nn; i++) gmshFree(map[i]);
+    gmshFree(map);
+    gmshFree(map_n);
+    gmshFree(out);
+    if (ierr) return gmsh_failure(err, "cutting the cavity out of the box");
+  }
+  gmshModelOccSynchronize(&ierr);
+  if (ierr) return gmsh_failure(err, "synchronizing the geometry");
+  return FDEM_OK;
+}
+
+fdem_status fdem_mesh_generate(const fdem_scene *s, fdem_mesh *out, fdem_error *err)
+{
+  memset(out, 0, sizeof *out);
+  if (s->geometry.type == FDEM_GEOM_MSH_FILE)
+    return fdem_fail(err, FDEM_ERR_INTERNAL, "fdem_mesh_generate called for a msh_file geometry");
+  gmsh_session_begin();
+  fdem_status st = build_geometry(&s->geometry, err);
+  if (st == FDEM_OK) st = name_surfaces(&s->geometry, err);
+  if (st == FDEM_OK) st = set_sizes(s, err);
+  if (st == FDEM_OK) {
+    int ierr = 0;
+    gmshModelMeshGenerate(3, &ierr);
+    if (ierr) st = gmsh_failure(err, "generating the 3D mesh");
+  }
+  if (st == FDEM_OK) st = gmsh_extract_mesh(out, err);
+  gmsh_session_end();
+  if (st != FDEM_OK) fdem_mesh_free(out);
+  return st;
+}

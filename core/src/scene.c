@@ -1,0 +1,574 @@
+/* Scene loading: JSON text -> validated, defaults-resolved fdem_scene.
+ *
+ * Three passes, each reporting every problem it finds:
+ *   1. syntax (cJSON, with line and column),
+ *   2. the schema (types, ranges, unknown fields; api/scene.schema.json),
+ *   3. rules across fields that the schema cannot say (a cylinder needs a
+ *      length, the cavity must fit in the box, a breakable region needs
+ *      fracture parameters, size limits).
+ * Defaults live in the schema's "default" annotations and are read from it
+ * here, so the documentation and the code cannot drift apart.
+ */
+#include "fdem/scene.h"
+
+#include <errno.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "json_schema.h"
+#include "scene_internal.h"
+
+extern const char fdem_scene_schema_text[];
+extern const size_t fdem_scene_schema_text_len;
+
+const char *fdem_scene_schema(void) { return fdem_scene_schema_text; }
+
+fdem_limits fdem_limits_default(void)
+{
+  return (fdem_limits){.max_tets = 4e6, .max_steps = 1e9};
+}
+
+/* ---- small readers over a validated document ---------------------------- */
+
+typedef struct {
+  const cJSON *schema_root;
+  fdem_diagnostics *diag;
+} loader;
+
+static const cJSON *props_of(const loader *L, const cJSON *schema)
+{
+  return cJSON_GetObjectItemCaseSensitive(json_schema_resolve(L->schema_root, schema), "properties");
+}
+
+static const cJSON *prop_schema(const loader *L, const cJSON *schema, const char *key)
+{
+  return cJSON_GetObjectItemCaseSensitive(props_of(L, schema), key);
+}
+
+/* The instance's number, else the schema's default, else `fallback`. */
+static double num(const loader *L, const cJSON *obj, const cJSON *schema, const char *key, double fallback)
+{
+  const cJSON *v = cJSON_GetObjectItemCaseSensitive(obj, key);
+  if (cJSON_IsNumber(v)) return v->valuedouble;
+  const cJSON *s = json_schema_resolve(L->schema_root, prop_schema(L, schema, key));
+  const cJSON *d = cJSON_GetObjectItemCaseSensitive(s, "default");
+  return cJSON_IsNumber(d) ? d->valuedouble : fallback;
+}
+
+static int flag(const loader *L, const cJSON *obj, const cJSON *schema, const char *key)
+{
+  const cJSON *v = cJSON_GetObjectItemCaseSensitive(obj, key);
+  if (cJSON_IsBool(v)) return cJSON_IsTrue(v);
+  const cJSON *d = cJSON_GetObjectItemCaseSensitive(prop_schema(L, schema, key), "default");
+  return cJSON_IsTrue(d);
+}
+
+static const char *str(const loader *L, const cJSON *obj, const cJSON *schema, const char *key)
+{
+  const cJSON *v = cJSON_GetObjectItemCaseSensitive(obj, key);
+  if (cJSON_IsString(v)) return v->valuestring;
+  const cJSON *d = cJSON_GetObjectItemCaseSensitive(prop_schema(L, schema, key), "default");
+  return cJSON_IsString(d) ? d->valuestring : "";
+}
+
+static int has(const cJSON *obj, const char *key) { return cJSON_GetObjectItemCaseSensitive(obj, key) != NULL; }
+
+static void vec3(const cJSON *obj, const char *key, double out[3], double dx, double dy, double dz)
+{
+  const cJSON *a = cJSON_GetObjectItemCaseSensitive(obj, key);
+  out[0] = dx, out[1] = dy, out[2] = dz;
+  if (cJSON_GetArraySize(a) == 3)
+    for (int i = 0; i < 3; i++) out[i] = cJSON_GetArrayItem(a, i)->valuedouble;
+}
+
+static void copy_name(char dst[FDEM_NAME_MAX], const char *src) { snprintf(dst, FDEM_NAME_MAX, "%s", src); }
+
+static int names_from(const cJSON *arr, char (**out)[FDEM_NAME_MAX])
+{
+  int n = cJSON_GetArraySize(arr);
+  *out = n ? calloc((size_t)n, FDEM_NAME_MAX) : NULL;
+  if (n && !*out) return -1;
+  for (int i = 0; i < n; i++) copy_name((*out)[i], cJSON_GetArrayItem(arr, i)->valuestring);
+  return n;
+}
+
+/* ---- time functions ------------------------------------------------------ */
+
+double fdem_time_function_eval(const fdem_time_function *f, double t)
+{
+  if (f->count <= 0) return 0.0;
+  if (f->count == 1 || t <= f->times[0]) return f->values[0];
+  if (t >= f->times[f->count - 1]) return f->values[f->count - 1];
+  int lo = 0, hi = f->count - 1; /* times[lo] <= t < times[hi] */
+  while (hi - lo > 1) {
+    int mid = (lo + hi) / 2;
+    if (f->times[mid] <= t) lo = mid;
+    else hi = mid;
+  }
+  double w = (t - f->times[lo]) / (f->times[hi] - f->times[lo]);
+  return f->values[lo] + w * (f->values[hi] - f->values[lo]);
+}
+
+static void time_function_free(fdem_time_function *f)
+{
+  free(f->times);
+  free(f->values);
+  memset(f, 0, sizeof *f);
+}
+
+static int time_function_read(loader *L, const cJSON *v, const char *where, fdem_time_function *f)
+{
+  memset(f, 0, sizeof *f);
+  if (cJSON_IsNumber(v)) {
+    f->count = 1;
+    f->times = calloc(1, sizeof(double));
+    f->values = malloc(sizeof(double));
+    if (!f->times || !f->values) return -1;
+    f->values[0] = v->valuedouble;
+    return 0;
+  }
+  const cJSON *t = cJSON_GetObjectItemCaseSensitive(v, "times");
+  const cJSON *y = cJSON_GetObjectItemCaseSensitive(v, "values");
+  int n = cJSON_GetArraySize(t);
+  if (n != cJSON_GetArraySize(y)) {
+    fdem_diagnostics_add(L->diag, where, "times and values must have the same length (%d and %d)", n,
+                         cJSON_GetArraySize(y));
+    return 0;
+  }
+  f->count = n;
+  f->times = malloc((size_t)n * sizeof(double));
+  f->values = malloc((size_t)n * sizeof(double));
+  if (!f->times || !f->values) return -1;
+  for (int i = 0; i < n; i++) {
+    f->times[i] = cJSON_GetArrayItem(t, i)->valuedouble;
+    f->values[i] = cJSON_GetArrayItem(y, i)->valuedouble;
+    if (i > 0 && !(f->times[i] > f->times[i - 1])) {
+      char w[256];
+      snprintf(w, sizeof w, "%s/times/%d", where, i);
+      fdem_diagnostics_add(L->diag, w, "times must increase, got %.6g after %.6g", f->times[i], f->times[i - 1]);
+      break;
+    }
+  }
+  return 0;
+}
+
+/* ---- sections ------------------------------------------------------------ */
+
+static void read_material(loader *L, const cJSON *m, const char *volume, fdem_material *out)
+{
+  const cJSON *defs = cJSON_GetObjectItemCaseSensitive(L->schema_root, "$defs");
+  const cJSON *ms = cJSON_GetObjectItemCaseSensitive(defs, "material");
+  memset(out, 0, sizeof *out);
+  copy_name(out->volume, volume);
+  out->density = num(L, m, ms, "density", NAN);
+  out->youngs_modulus = num(L, m, ms, "youngs_modulus", NAN);
+  out->poissons_ratio = num(L, m, ms, "poissons_ratio", NAN);
+  out->damping_coefficient = num(L, m, ms, "damping_coefficient", 0.0);
+  out->damping_ratio = num(L, m, ms, "damping_ratio", -1.0);
+  out->tensile_strength = num(L, m, ms, "tensile_strength", NAN);
+  out->cohesion = num(L, m, ms, "cohesion", NAN);
+  out->mode_I_fracture_energy = num(L, m, ms, "mode_I_fracture_energy", NAN);
+  out->mode_II_fracture_energy = num(L, m, ms, "mode_II_fracture_energy", NAN);
+  out->friction_angle_deg = num(L, m, ms, "friction_angle_deg", NAN);
+  out->normal_contact_penalty = num(L, m, ms, "normal_contact_penalty", NAN);
+  out->tangential_contact_penalty = num(L, m, ms, "tangential_contact_penalty", NAN);
+  out->fracture_penalty = num(L, m, ms, "fracture_penalty", NAN);
+  out->has_fracture_parameters = 1;
+  static const char *const fracture_fields[] = {
+      "tensile_strength", "cohesion", "mode_I_fracture_energy", "mode_II_fracture_energy",
+      "friction_angle_deg", "normal_contact_penalty", "tangential_contact_penalty", "fracture_penalty"};
+  for (size_t i = 0; i < sizeof fracture_fields / sizeof *fracture_fields; i++)
+    if (!has(m, fracture_fields[i])) out->has_fracture_parameters = 0;
+}
+
+static void check_material(loader *L, const cJSON *m, const fdem_material *mat, const char *where,
+                           int breakable)
+{
+  char w[256];
+  if (has(m, "damping_coefficient") && has(m, "damping_ratio")) {
+    snprintf(w, sizeof w, "%s/damping_ratio", where);
+    fdem_diagnostics_add(L->diag, w, "give damping_coefficient or damping_ratio, not both");
+  }
+  if (!breakable || mat->has_fracture_parameters) return;
+  static const char *const fields[] = {
+      "tensile_strength", "cohesion", "mode_I_fracture_energy", "mode_II_fracture_energy",
+      "friction_angle_deg", "normal_contact_penalty", "tangential_contact_penalty", "fracture_penalty"};
+  for (size_t i = 0; i < sizeof fields / sizeof *fields; i++)
+    if (!has(m, fields[i])) {
+      snprintf(w, sizeof w, "%s/%s", where, fields[i]);
+      fdem_diagnostics_add(L->diag, w, "is required when the scene has a breakable region");
+    }
+}
+
+static void read_geometry(loader *L, const cJSON *g, fdem_scene *s, const char *base_dir)
+{
+  const char *type = cJSON_GetObjectItemCaseSensitive(g, "type")->valuestring;
+  fdem_geometry *geo = &s->geometry;
+  if (!strcmp(type, "msh_file")) {
+    geo->type = FDEM_GEOM_MSH_FILE;
+    const char *p = cJSON_GetObjectItemCaseSensitive(g, "path")->valuestring;
+    if (p[0] == '/' || !base_dir || !base_dir[0])
+      snprintf(geo->msh_path, sizeof geo->msh_path, "%s", p);
+    else
+      snprintf(geo->msh_path, sizeof geo->msh_path, "%s/%s", base_dir, p);
+    return;
+  }
+  geo->type = !strcmp(type, "box") ? FDEM_GEOM_BOX : FDEM_GEOM_BOX_WITH_CAVITY;
+  vec3(g, "size", geo->size, 1, 1, 1);
+  vec3(g, "center", geo->center, 0, 0, 0);
+  if (geo->type == FDEM_GEOM_BOX) return;
+
+  const cJSON *c = cJSON_GetObjectItemCaseSensitive(g, "cavity");
+  geo->cavity_shape = !strcmp(cJSON_GetObjectItemCaseSensitive(c, "shape")->valuestring, "sphere")
+                          ? FDEM_CAVITY_SPHERE : FDEM_CAVITY_CYLINDER;
+  geo->cavity_radius = cJSON_GetObjectItemCaseSensitive(c, "radius")->valuedouble;
+  const cJSON *len = cJSON_GetObjectItemCaseSensitive(c, "length");
+  geo->cavity_length = len ? len->valuedouble : 0.0;
+  vec3(c, "axis", geo->cavity_axis, 0, 0, 1);
+  vec3(c, "center", geo->cavity_center, geo->center[0], geo->center[1], geo->center[2]);
+
+  double n = sqrt(geo->cavity_axis[0] * geo->cavity_axis[0] + geo->cavity_axis[1] * geo->cavity_axis[1] +
+                  geo->cavity_axis[2] * geo->cavity_axis[2]);
+  if (geo->cavity_shape == FDEM_CAVITY_CYLINDER) {
+    if (!len) fdem_diagnostics_add(L->diag, "/geometry/cavity/length", "is required for a cylinder");
+    if (!(n > 1e-12)) fdem_diagnostics_add(L->diag, "/geometry/cavity/axis", "must not be the zero vector");
+  } else if (len) {
+    fdem_diagnostics_add(L->diag, "/geometry/cavity/length", "applies to a cylinder only, not a sphere");
+  }
+  if (n > 1e-12)
+    for (int i = 0; i < 3; i++) geo->cavity_axis[i] /= n;
+  /* The cavity must lie strictly inside the box, or the cut makes no cavity. */
+  for (int k = 0; k < 3; k++) {
+    double a = geo->cavity_axis[k], r = geo->cavity_radius;
+    double half = geo->cavity_shape == FDEM_CAVITY_SPHERE
+                      ? r : fabs(a) * geo->cavity_length / 2 + r * sqrt(fmax(0.0, 1 - a * a));
+    double lo = geo->center[k] - geo->size[k] / 2, hi = geo->center[k] + geo->size[k] / 2;
+    if (geo->cavity_center[k] - half <= lo || geo->cavity_center[k] + half >= hi) {
+      fdem_diagnostics_add(L->diag, "/geometry/cavity",
+                           "cavity does not fit inside the box along %c (extends %.6g m from its centre, box "
+                           "spans [%.6g, %.6g] m)", "xyz"[k], half, lo, hi);
+      break;
+    }
+  }
+}
+
+static void read_mesh_params(loader *L, const cJSON *root, fdem_scene *s)
+{
+  const cJSON *ms = prop_schema(L, L->schema_root, "mesh");
+  const cJSON *m = cJSON_GetObjectItemCaseSensitive(root, "mesh");
+  fdem_mesh_params *p = &s->mesh;
+  if (!m) {
+    if (s->geometry.type != FDEM_GEOM_MSH_FILE)
+      fdem_diagnostics_add(L->diag, "/mesh", "is required for a generated geometry (box, box_with_cavity)");
+    return;
+  }
+  p->size_far = num(L, m, ms, "size_far", NAN);
+  p->size_near = num(L, m, ms, "size_near", p->size_far);
+  p->grading_start = num(L, m, ms, "grading_start", 0);
+  p->grading_end = num(L, m, ms, "grading_end", 0.1);
+  p->hxt = !strcmp(str(L, m, ms, "algorithm"), "hxt");
+  p->optimize = flag(L, m, ms, "optimize");
+  if (p->size_near > p->size_far)
+    fdem_diagnostics_add(L->diag, "/mesh/size_near", "must be <= size_far (%.6g), got %.6g", p->size_far,
+                         p->size_near);
+  if (p->grading_end <= p->grading_start)
+    fdem_diagnostics_add(L->diag, "/mesh/grading_end", "must be > grading_start (%.6g), got %.6g",
+                         p->grading_start, p->grading_end);
+  double smallest = fmin(s->geometry.size[0], fmin(s->geometry.size[1], s->geometry.size[2]));
+  if (s->geometry.type != FDEM_GEOM_MSH_FILE && p->size_far > smallest)
+    fdem_diagnostics_add(L->diag, "/mesh/size_far", "must not exceed the smallest box edge (%.6g m), got %.6g",
+                         smallest, p->size_far);
+  if (s->geometry.type == FDEM_GEOM_BOX_WITH_CAVITY && p->size_near > 2 * s->geometry.cavity_radius)
+    fdem_diagnostics_add(L->diag, "/mesh/size_near",
+                         "must not exceed the cavity diameter (%.6g m), got %.6g: the cavity would not be resolved",
+                         2 * s->geometry.cavity_radius, p->size_near);
+}
+
+static int read_bcs(loader *L, const cJSON *arr, fdem_scene *s)
+{
+  int n = cJSON_GetArraySize(arr);
+  s->bcs = n ? calloc((size_t)n, sizeof *s->bcs) : NULL;
+  if (n && !s->bcs) return -1;
+  s->bc_count = n;
+  for (int i = 0; i < n; i++) {
+    const cJSON *b = cJSON_GetArrayItem(arr, i);
+    fdem_bc *bc = &s->bcs[i];
+    const char *type = cJSON_GetObjectItemCaseSensitive(b, "type")->valuestring;
+    copy_name(bc->surface, cJSON_GetObjectItemCaseSensitive(b, "surface")->valuestring);
+    char where[96];
+    snprintf(where, sizeof where, "/boundary_conditions/%d/value", i);
+    const cJSON *value = cJSON_GetObjectItemCaseSensitive(b, "value");
+    if (!strcmp(type, "fixed")) {
+      bc->type = FDEM_BC_FIXED;
+      const cJSON *comps = cJSON_GetObjectItemCaseSensitive(b, "components");
+      if (!comps) bc->fixed[0] = bc->fixed[1] = bc->fixed[2] = 1;
+      const cJSON *c;
+      cJSON_ArrayForEach(c, comps) bc->fixed[c->valuestring[0] - 'x'] = 1;
+    } else if (!strcmp(type, "velocity")) {
+      bc->type = FDEM_BC_VELOCITY;
+      bc->component = cJSON_GetObjectItemCaseSensitive(b, "component")->valuestring[0] - 'x';
+      if (time_function_read(L, value, where, &bc->value[0])) return -1;
+    } else if (!strcmp(type, "pressure")) {
+      bc->type = FDEM_BC_PRESSURE;
+      if (time_function_read(L, value, where, &bc->value[0])) return -1;
+    } else {
+      bc->type = FDEM_BC_TRACTION;
+      for (int k = 0; k < 3; k++) {
+        char w[128];
+        snprintf(w, sizeof w, "%s/%d", where, k);
+        if (time_function_read(L, cJSON_GetArrayItem(value, k), w, &bc->value[k])) return -1;
+      }
+    }
+  }
+  return 0;
+}
+
+static int read_fluid(loader *L, const cJSON *f, fdem_scene *s)
+{
+  const cJSON *fs = cJSON_GetObjectItemCaseSensitive(cJSON_GetObjectItemCaseSensitive(L->schema_root, "$defs"), "fluid");
+  fdem_fluid *fl = &s->fluid;
+  fl->present = 1;
+  fl->bulk_modulus = num(L, f, fs, "bulk_modulus", NAN);
+  fl->reference_density = num(L, f, fs, "reference_density", NAN);
+  fl->reference_pressure = num(L, f, fs, "reference_pressure", 0);
+  fl->initial_pressure = num(L, f, fs, "initial_pressure", 0);
+  fl->pressure_floor = num(L, f, fs, "pressure_floor", 0);
+  const cJSON *inj = cJSON_GetObjectItemCaseSensitive(f, "injection");
+  int rate = !strcmp(cJSON_GetObjectItemCaseSensitive(inj, "type")->valuestring, "rate");
+  fl->injection = rate ? FDEM_INJECT_RATE : FDEM_INJECT_PRESSURE;
+  if (time_function_read(L, cJSON_GetObjectItemCaseSensitive(inj, rate ? "rate" : "pressure"),
+                         rate ? "/fluid/injection/rate" : "/fluid/injection/pressure", &fl->rate_or_pressure))
+    return -1;
+  const cJSON *w = cJSON_GetObjectItemCaseSensitive(f, "wetted_surfaces");
+  if (w) {
+    fl->wetted_count = names_from(w, &fl->wetted);
+    if (fl->wetted_count < 0) return -1;
+  } else {
+    fl->wetted_count = s->geometry.cavity_shape == FDEM_CAVITY_SPHERE ? 1 : 2;
+    fl->wetted = calloc(2, FDEM_NAME_MAX);
+    if (!fl->wetted) return -1;
+    copy_name(fl->wetted[0], "cavity_wall");
+    copy_name(fl->wetted[1], "cavity_ends");
+  }
+  if (fl->initial_pressure < fl->pressure_floor)
+    fdem_diagnostics_add(L->diag, "/fluid/initial_pressure", "must be >= pressure_floor (%.6g), got %.6g",
+                         fl->pressure_floor, fl->initial_pressure);
+  if (s->geometry.type == FDEM_GEOM_BOX)
+    fdem_diagnostics_add(L->diag, "/fluid", "needs a cavity: use box_with_cavity or a msh_file geometry");
+  return 0;
+}
+
+static int read_breakable(loader *L, const cJSON *b, fdem_scene *s)
+{
+  fdem_breakable *br = &s->breakable;
+  if (!b) return 0;
+  const char *type = cJSON_GetObjectItemCaseSensitive(b, "type")->valuestring;
+  if (!strcmp(type, "none")) br->type = FDEM_BREAK_NONE;
+  else if (!strcmp(type, "all")) br->type = FDEM_BREAK_ALL;
+  else if (!strcmp(type, "volumes")) br->type = FDEM_BREAK_VOLUMES;
+  else br->type = FDEM_BREAK_DISTANCE;
+  const cJSON *names = cJSON_GetObjectItemCaseSensitive(b, br->type == FDEM_BREAK_VOLUMES ? "volumes" : "surfaces");
+  if (names) {
+    br->count = names_from(names, &br->names);
+    if (br->count < 0) return -1;
+  }
+  const cJSON *d = cJSON_GetObjectItemCaseSensitive(b, "distance");
+  br->distance = d ? d->valuedouble : 0;
+  (void)L;
+  return 0;
+}
+
+static void read_in_situ(loader *L, const cJSON *st, fdem_scene *s)
+{
+  if (!st) return;
+  s->has_in_situ_stress = 1;
+  vec3(st, "principal_stresses", s->in_situ_principal, 0, 0, 0);
+  const cJSON *dirs = cJSON_GetObjectItemCaseSensitive(st, "directions");
+  for (int i = 0; i < 3; i++)
+    for (int j = 0; j < 3; j++)
+      s->in_situ_directions[i][j] = dirs ? cJSON_GetArrayItem(cJSON_GetArrayItem(dirs, i), j)->valuedouble
+                                         : (double)(i == j);
+  for (int i = 0; i < 3; i++)
+    for (int j = 0; j < 3; j++) {
+      double dot = 0;
+      for (int k = 0; k < 3; k++) dot += s->in_situ_directions[i][k] * s->in_situ_directions[j][k];
+      if (fabs(dot - (i == j)) > 1e-6) {
+        fdem_diagnostics_add(L->diag, "/in_situ_stress/directions",
+                             "must be orthonormal unit vectors (row %d . row %d = %.6g)", i, j, dot);
+        return;
+      }
+    }
+}
+
+static void read_run(loader *L, const cJSON *r, fdem_scene *s)
+{
+  const cJSON *rs = prop_schema(L, L->schema_root, "run");
+  fdem_run_params *p = &s->run;
+  p->end_time = num(L, r, rs, "end_time", NAN);
+  p->safety_factor = num(L, r, rs, "safety_factor", 0.5);
+  p->history_interval = num(L, r, rs, "history_interval", p->end_time / 1000);
+  p->output_interval = num(L, r, rs, "output_interval", p->end_time / 20);
+  p->max_steps = (int64_t)num(L, r, rs, "max_steps", 0);
+}
+
+/* Rough step count: the smallest element's P-wave transit time, and the crack
+ * penalty limit where crack elements exist (fdem-formulation.md section 4). */
+static double estimate_steps(const fdem_scene *s)
+{
+  if (s->geometry.type == FDEM_GEOM_MSH_FILE) return 0;
+  const fdem_material *m = &s->material;
+  double E = m->youngs_modulus, nu = m->poissons_ratio, rho = m->density;
+  double cp = sqrt(E * (1 - nu) / ((1 + nu) * (1 - 2 * nu)) / rho);
+  double h = s->mesh.size_near;
+  double dt = 0.3 * h / cp;
+  if (s->breakable.type != FDEM_BREAK_NONE && m->has_fracture_parameters)
+    dt = fmin(dt, 0.64 * 0.3 * h * sqrt(rho / m->fracture_penalty));
+  dt *= s->run.safety_factor;
+  double steps = s->run.end_time / dt;
+  if (s->run.max_steps > 0 && (double)s->run.max_steps < steps) steps = (double)s->run.max_steps;
+  return steps;
+}
+
+static void check_limits(loader *L, const fdem_scene *s, const fdem_limits *lim, fdem_status *st)
+{
+  double tets = fdem_scene_estimate_tets(s);
+  if (tets > lim->max_tets) {
+    fdem_diagnostics_add(L->diag, "/mesh/size_near",
+                         "the mesh would have about %.3g tetrahedra, over the limit of %.3g; use larger sizes",
+                         tets, lim->max_tets);
+    *st = FDEM_ERR_LIMIT;
+  }
+  double steps = estimate_steps(s);
+  if (steps > lim->max_steps) {
+    fdem_diagnostics_add(L->diag, "/run/end_time",
+                         "needs about %.3g time steps, over the limit of %.3g; shorten end_time or set max_steps",
+                         steps, lim->max_steps);
+    *st = FDEM_ERR_LIMIT;
+  }
+}
+
+/* ---- entry points -------------------------------------------------------- */
+
+fdem_status fdem_scene_load(fdem_scene *s, const char *json, size_t len, const char *base_dir,
+                            const fdem_limits *limits, fdem_diagnostics *diag)
+{
+  memset(s, 0, sizeof *s);
+  fdem_limits lim = limits ? *limits : fdem_limits_default();
+  cJSON *schema = cJSON_ParseWithLength(fdem_scene_schema_text, fdem_scene_schema_text_len);
+  if (!schema) {
+    fdem_diagnostics_add(diag, "", "internal error: the compiled-in scene schema does not parse");
+    return FDEM_ERR_INTERNAL;
+  }
+  fdem_status st = FDEM_OK;
+  cJSON *doc = json_parse_located(json, len, diag);
+  if (!doc) {
+    st = FDEM_ERR_INVALID_SCENE;
+    goto out;
+  }
+  if (json_schema_validate(schema, doc, diag) > 0) {
+    st = FDEM_ERR_INVALID_SCENE;
+    goto out;
+  }
+  loader L = {.schema_root = schema, .diag = diag};
+  size_t before = diag->count;
+  const cJSON *name = cJSON_GetObjectItemCaseSensitive(doc, "name");
+  copy_name(s->name, cJSON_IsString(name) ? name->valuestring : "unnamed");
+  read_geometry(&L, cJSON_GetObjectItemCaseSensitive(doc, "geometry"), s, base_dir);
+  read_mesh_params(&L, doc, s);
+  int oom = read_breakable(&L, cJSON_GetObjectItemCaseSensitive(doc, "breakable"), s);
+  int breakable = s->breakable.type != FDEM_BREAK_NONE;
+  const cJSON *mat = cJSON_GetObjectItemCaseSensitive(doc, "material");
+  read_material(&L, mat, "", &s->material);
+  check_material(&L, mat, &s->material, "/material", breakable);
+
+  const cJSON *byvol = cJSON_GetObjectItemCaseSensitive(doc, "materials_by_volume");
+  s->volume_material_count = cJSON_GetArraySize(byvol);
+  if (s->volume_material_count) {
+    s->volume_materials = calloc((size_t)s->volume_material_count, sizeof *s->volume_materials);
+    oom |= !s->volume_materials;
+    int i = 0;
+    const cJSON *vm;
+    cJSON_ArrayForEach(vm, byvol) {
+      if (!s->volume_materials) break;
+      char where[128];
+      snprintf(where, sizeof where, "/materials_by_volume/%s", vm->string);
+      read_material(&L, vm, vm->string, &s->volume_materials[i++]);
+      check_material(&L, vm, &s->volume_materials[i - 1], where, breakable);
+    }
+  }
+  const cJSON *fl = cJSON_GetObjectItemCaseSensitive(doc, "fluid");
+  if (fl) oom |= read_fluid(&L, fl, s);
+  const cJSON *bcs = cJSON_GetObjectItemCaseSensitive(doc, "boundary_conditions");
+  if (bcs) oom |= read_bcs(&L, bcs, s);
+  read_in_situ(&L, cJSON_GetObjectItemCaseSensitive(doc, "in_situ_stress"), s);
+  vec3(doc, "gravity", s->gravity, 0, 0, 0);
+  const cJSON *damp = cJSON_GetObjectItemCaseSensitive(doc, "damping");
+  const cJSON *dsch = prop_schema(&L, schema, "damping");
+  s->mass_damping_alpha = 4 * M_PI * num(&L, damp, dsch, "mass_proportional_frequency", 1000) *
+                          num(&L, damp, dsch, "mass_proportional_ratio", 0);
+  read_run(&L, cJSON_GetObjectItemCaseSensitive(doc, "run"), s);
+  scene_check_surface_names(s, diag);
+  if (oom) {
+    st = FDEM_ERR_NOMEM;
+    goto out;
+  }
+  if (diag->count > before) {
+    st = FDEM_ERR_INVALID_SCENE;
+    goto out;
+  }
+  check_limits(&L, s, &lim, &st);
+  if (st == FDEM_OK) {
+    s->source_json = malloc(len + 1);
+    if (!s->source_json) {
+      st = FDEM_ERR_NOMEM;
+      goto out;
+    }
+    memcpy(s->source_json, json, len);
+    s->source_json[len] = '\0';
+  }
+out:
+  cJSON_Delete(doc);
+  cJSON_Delete(schema);
+  if (st != FDEM_OK) fdem_scene_free(s);
+  return st;
+}
+
+fdem_status fdem_scene_load_file(fdem_scene *s, const char *path, const fdem_limits *limits,
+                                 fdem_diagnostics *diag)
+{
+  memset(s, 0, sizeof *s);
+  char *text = NULL;
+  size_t len = 0;
+  if (scene_read_file(path, 16u << 20, &text, &len, diag) != 0) return FDEM_ERR_IO;
+  char dir[1024];
+  snprintf(dir, sizeof dir, "%s", path);
+  char *slash = strrchr(dir, '/');
+  if (slash) *slash = '\0';
+  else snprintf(dir, sizeof dir, ".");
+  fdem_status st = fdem_scene_load(s, text, len, dir, limits, diag);
+  free(text);
+  return st;
+}
+
+void fdem_scene_free(fdem_scene *s)
+{
+  if (!s) return;
+  for (int i = 0; i < s->bc_count; i++)
+    for (int k = 0; k < 3; k++) time_function_free(&s->bcs[i].value[k]);
+  free(s->bcs);
+  time_function_free(&s->fluid.rate_or_pressure);
+  free(s->fluid.wetted);
+  free(s->breakable.names);
+  free(s->volume_materials);
+  free(s->source_json);
+  memset(s, 0, sizeof *s);
+}
+
+const fdem_material *fdem_scene_material_for(const fdem_scene *s, const char *volume)
+{
+  for (int i = 0; volume && i < s->volume_material_count; i++)
+    if (!strcmp(s->volume_materials[i].volume, volume)) return &s->volume_materials[i];
+  return &s->material;
+}

@@ -1,0 +1,164 @@
+/* Scene checks that need geometry: names, sizes, element-count estimates. */
+#include <errno.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "scene_internal.h"
+
+const char *const fdem_generated_surface_names[] = {
+    "box_xmin", "box_xmax", "box_ymin", "box_ymax", "box_zmin", "box_zmax",
+    "outer", "cavity_wall", "cavity_ends", "cavity"};
+const int fdem_generated_surface_count = 10;
+
+double scene_cavity_distance(const fdem_geometry *g, const double p[3])
+{
+  double d[3] = {p[0] - g->cavity_center[0], p[1] - g->cavity_center[1], p[2] - g->cavity_center[2]};
+  if (g->cavity_shape == FDEM_CAVITY_SPHERE)
+    return sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]) - g->cavity_radius;
+  const double *a = g->cavity_axis;
+  double s = d[0] * a[0] + d[1] * a[1] + d[2] * a[2];
+  double r2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2] - s * s;
+  double dr = sqrt(fmax(r2, 0.0)) - g->cavity_radius;
+  double dz = fabs(s) - g->cavity_length / 2;
+  double out = hypot(fmax(dr, 0.0), fmax(dz, 0.0));
+  return out + fmin(fmax(dr, dz), 0.0);
+}
+
+double scene_mesh_size_at(const fdem_mesh_params *m, double d)
+{
+  if (d <= m->grading_start) return m->size_near;
+  if (d >= m->grading_end) return m->size_far;
+  double w = (d - m->grading_start) / (m->grading_end - m->grading_start);
+  return m->size_near + w * (m->size_far - m->size_near);
+}
+
+/* Tetrahedra per volume at size h: Gmsh's Delaunay meshes hold about this many
+ * times the count of regular tetrahedra of edge h (measured on the shipped
+ * examples; the estimate only guards limits, it need not be sharp). */
+#define GMSH_TETS_PER_REGULAR 1.35
+
+double fdem_scene_estimate_tets(const fdem_scene *s)
+{
+  const fdem_geometry *g = &s->geometry;
+  if (g->type == FDEM_GEOM_MSH_FILE || !(s->mesh.size_far > 0)) return 0;
+  const int n = 40;
+  double cell = g->size[0] * g->size[1] * g->size[2] / ((double)n * n * n);
+  double count = 0;
+  for (int i = 0; i < n; i++)
+    for (int j = 0; j < n; j++)
+      for (int k = 0; k < n; k++) {
+        double p[3] = {g->center[0] + g->size[0] * ((i + 0.5) / n - 0.5),
+                       g->center[1] + g->size[1] * ((j + 0.5) / n - 0.5),
+                       g->center[2] + g->size[2] * ((k + 0.5) / n - 0.5)};
+        double h = s->mesh.size_far;
+        if (g->type == FDEM_GEOM_BOX_WITH_CAVITY) {
+          double d = scene_cavity_distance(g, p);
+          if (d < 0) continue;
+          h = scene_mesh_size_at(&s->mesh, d);
+        }
+        count += cell / (h * h * h / (6 * sqrt(2.0)));
+      }
+  return count * GMSH_TETS_PER_REGULAR;
+}
+
+static int known_surface(const fdem_scene *s, const char *name)
+{
+  for (int i = 0; i < fdem_generated_surface_count; i++) {
+    const char *n = fdem_generated_surface_names[i];
+    if (s->geometry.type != FDEM_GEOM_BOX_WITH_CAVITY && !strncmp(n, "cavity", 6)) continue;
+    if (s->geometry.cavity_shape == FDEM_CAVITY_SPHERE && !strcmp(n, "cavity_ends")) continue;
+    if (!strcmp(n, name)) return 1;
+  }
+  return 0;
+}
+
+static void unknown_surface(const fdem_scene *s, fdem_diagnostics *diag, const char *where, const char *name)
+{
+  char list[512] = "";
+  for (int i = 0; i < fdem_generated_surface_count; i++)
+    if (known_surface(s, fdem_generated_surface_names[i])) {
+      if (list[0]) strncat(list, ", ", sizeof list - strlen(list) - 1);
+      strncat(list, fdem_generated_surface_names[i], sizeof list - strlen(list) - 1);
+    }
+  fdem_diagnostics_add(diag, where, "unknown surface \"%s\"; this geometry defines: %s", name, list);
+}
+
+void scene_check_surface_names(const fdem_scene *s, fdem_diagnostics *diag)
+{
+  if (s->geometry.type == FDEM_GEOM_MSH_FILE) return;
+  char where[128];
+  for (int i = 0; i < s->bc_count; i++)
+    if (!known_surface(s, s->bcs[i].surface)) {
+      snprintf(where, sizeof where, "/boundary_conditions/%d/surface", i);
+      unknown_surface(s, diag, where, s->bcs[i].surface);
+    }
+  for (int i = 0; s->fluid.present && i < s->fluid.wetted_count; i++)
+    if (!known_surface(s, s->fluid.wetted[i])) {
+      snprintf(where, sizeof where, "/fluid/wetted_surfaces/%d", i);
+      unknown_surface(s, diag, where, s->fluid.wetted[i]);
+    }
+  const fdem_breakable *b = &s->breakable;
+  for (int i = 0; i < b->count; i++) {
+    if (b->type == FDEM_BREAK_DISTANCE && !known_surface(s, b->names[i])) {
+      snprintf(where, sizeof where, "/breakable/surfaces/%d", i);
+      unknown_surface(s, diag, where, b->names[i]);
+    } else if (b->type == FDEM_BREAK_VOLUMES && strcmp(b->names[i], FDEM_GENERATED_VOLUME_NAME)) {
+      snprintf(where, sizeof where, "/breakable/volumes/%d", i);
+      fdem_diagnostics_add(diag, where, "unknown volume \"%s\"; this geometry defines: %s", b->names[i],
+                           FDEM_GENERATED_VOLUME_NAME);
+    }
+  }
+  for (int i = 0; i < s->volume_material_count; i++)
+    if (strcmp(s->volume_materials[i].volume, FDEM_GENERATED_VOLUME_NAME)) {
+      snprintf(where, sizeof where, "/materials_by_volume/%s", s->volume_materials[i].volume);
+      fdem_diagnostics_add(diag, where, "unknown volume; this geometry defines: %s", FDEM_GENERATED_VOLUME_NAME);
+    }
+}
+
+int scene_read_file(const char *path, size_t max_bytes, char **text, size_t *len, fdem_diagnostics *diag)
+{
+  *text = NULL;
+  *len = 0;
+  FILE *f = fopen(path, "rb");
+  if (!f) {
+    fdem_diagnostics_add(diag, path, "cannot open: %s", strerror(errno));
+    return -1;
+  }
+  size_t cap = 1 << 16, n = 0;
+  char *buf = malloc(cap + 1);
+  while (buf) {
+    size_t got = fread(buf + n, 1, cap - n, f);
+    n += got;
+    if (n > max_bytes) {
+      fdem_diagnostics_add(diag, path, "file is larger than the %zu-byte limit", max_bytes);
+      free(buf);
+      buf = NULL;
+      break;
+    }
+    if (got == 0) break;
+    if (n == cap) {
+      char *p = realloc(buf, 2 * cap + 1);
+      if (!p) {
+        free(buf);
+        buf = NULL;
+        break;
+      }
+      buf = p;
+      cap *= 2;
+    }
+  }
+  int bad = ferror(f);
+  fclose(f);
+  if (!buf) return -1;
+  if (bad) {
+    fdem_diagnostics_add(diag, path, "read error");
+    free(buf);
+    return -1;
+  }
+  buf[n] = '\0';
+  *text = buf;
+  *len = n;
+  return 0;
+}

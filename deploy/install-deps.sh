@@ -1,0 +1,42 @@
+#!/usr/bin/env bash
+# Installs every Debian 12 package fdem needs to build, run and test.
+# Idempotent: when everything is present it only runs dpkg-query and exits.
+set -euo pipefail
+
+PACKAGES=(
+  build-essential cmake pkg-config git
+  libgmsh-dev            # geometry + meshing (C API, gmshc.h)
+  libhdf5-dev hdf5-tools # results files; h5dump is used by tests
+  libmicrohttpd-dev      # fdemd HTTP server
+  libcjson-dev           # JSON (scenes, API)
+  libsqlite3-dev         # fdemd job store
+  libomp-14-dev clang    # clang builds (fuzzer, TSan) use LLVM's OpenMP
+  curl python3           # integration tests drive the daemon with curl
+)
+
+missing=()
+for p in "${PACKAGES[@]}"; do
+  if ! dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed"; then
+    missing+=("$p")
+  fi
+done
+
+if [ ${#missing[@]} -eq 0 ]; then
+  echo "install-deps: all ${#PACKAGES[@]} packages present"
+  exit 0
+fi
+
+echo "install-deps: missing: ${missing[*]}"
+SUDO=""
+if [ "$(id -u)" -ne 0 ]; then
+  if command -v sudo >/dev/null 2>&1; then
+    SUDO="sudo"
+  else
+    echo "install-deps: not root and no sudo; run as root: apt-get install ${missing[*]}" >&2
+    exit 1
+  fi
+fi
+export DEBIAN_FRONTEND=noninteractive
+$SUDO apt-get update -qq || { echo "install-deps: apt-get update failed (no network to Debian's mirrors?)" >&2; exit 1; }
+$SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}"
+echo "install-deps: installed ${#missing[@]} package(s)"

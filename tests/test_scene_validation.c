@@ -1,0 +1,176 @@
+/* Scene validation: the shipped examples load; every kind of bad input is
+ * reported at the right JSON pointer with a message that says what is wrong. */
+#include <cjson/cJSON.h>
+
+#include "fdem/scene.h"
+#include "test_util.h"
+
+static char *read_text(const char *path)
+{
+  FILE *f = fopen(path, "rb");
+  if (!f) return NULL;
+  fseek(f, 0, SEEK_END);
+  long n = ftell(f);
+  fseek(f, 0, SEEK_SET);
+  char *s = malloc((size_t)n + 1);
+  if (fread(s, 1, (size_t)n, f) != (size_t)n) n = 0;
+  s[n] = '\0';
+  fclose(f);
+  return s;
+}
+
+/* Sets (value != NULL) or deletes the member at a JSON pointer. */
+static void set_pointer(cJSON *root, const char *ptr, cJSON *value)
+{
+  char buf[256];
+  snprintf(buf, sizeof buf, "%s", ptr);
+  cJSON *node = root;
+  char *tok = strtok(buf + 1, "/"), *next;
+  while (tok && (next = strtok(NULL, "/"))) {
+    node = cJSON_IsArray(node) ? cJSON_GetArrayItem(node, atoi(tok)) : cJSON_GetObjectItemCaseSensitive(node, tok);
+    tok = next;
+  }
+  if (cJSON_IsArray(node)) {
+    if (value) cJSON_ReplaceItemInArray(node, atoi(tok), value);
+    else cJSON_DeleteItemFromArray(node, atoi(tok));
+  } else {
+    cJSON_DeleteItemFromObjectCaseSensitive(node, tok);
+    if (value) cJSON_AddItemToObject(node, tok, value);
+  }
+}
+
+typedef struct {
+  const char *pointer;  /* what to change */
+  const char *value;    /* JSON text, or NULL to delete */
+  const char *where;    /* expected diagnostic location */
+  const char *says;     /* expected substring of its message */
+} bad_case;
+
+static const bad_case cases[] = {
+    {"/material/youngs_modulus", "-1", "/material/youngs_modulus", "must be > 0, got -1"},
+    {"/material/youngs_modulus", "\"10e9\"", "/material/youngs_modulus", "must be a number, got string"},
+    {"/material/youngs_modulu", "1e9", "/material/youngs_modulu", "unknown field (did you mean \"youngs_modulus\"?)"},
+    {"/run/end_time", NULL, "/run/end_time", "is required"},
+    {"/material/poissons_ratio", "0.5", "/material/poissons_ratio", "must be < 0.5, got 0.5"},
+    {"/geometry/cavity/shape", "\"cube\"", "/geometry/cavity/shape", "must be one of \"cylinder\", \"sphere\""},
+    {"/mesh/size_near", "0.015", "/mesh/size_near", "must be <= size_far"},
+    {"/boundary_conditions/0/surface", "\"cavity_end\"", "/boundary_conditions/0/surface", "unknown surface \"cavity_end\""},
+    {"/boundary_conditions/0/type", "\"fixd\"", "/boundary_conditions/0/type", "must be \"fixed\", got \"fixd\""},
+    {"/geometry/cavity/radius", "0.2", "/geometry/cavity", "does not fit inside the box"},
+    {"/material/tensile_strength", NULL, "/material/tensile_strength", "is required when the scene has a breakable region"},
+    {"/run/end_time", "1000", "/run/end_time", "time steps, over the limit"},
+    {"/fluid/injection/rate", "{\"times\": [0, 1], \"values\": [0]}", "/fluid/injection/rate", "same length"},
+    {"/fluid/injection/rate", "{\"times\": [0, 0], \"values\": [0, 1]}", "/fluid/injection/rate/times/1", "must increase"},
+    {"/fluid/injection/rate", "\"fast\"", "/fluid/injection/rate", "must be a number or a {\"times\""},
+    {"/fluid/injection", "{\"type\": \"rate\"}", "/fluid/injection/rate", "is required"},
+    {"/geometry/cavity/length", NULL, "/geometry/cavity/length", "is required for a cylinder"},
+    {"/run/max_steps", "2.5", "/run/max_steps", "must be an integer, got 2.5"},
+    {"/gravity", "[0, 0]", "/gravity", "must have at least 3 items, got 2"},
+    {"/material/damping_ratio", "0.1", "/material/damping_ratio", "not both"},
+    {"/in_situ_stress", "{\"principal_stresses\": [-1e6, -2e6, -3e6], \"directions\": [[1,0,0],[1,0,0],[0,0,1]]}",
+     "/in_situ_stress/directions", "orthonormal"},
+    {"/geometry/type", "\"sphere\"", "/geometry/type", "must be \"box_with_cavity\""},
+    {"/breakable/distance", "-0.01", "/breakable/distance", "must be > 0"},
+    {"/run/safety_factor", "1.5", "/run/safety_factor", "must be <= 1"},
+    {"/mesh/size_near", "1e-5", "/mesh/size_near", "tetrahedra, over the limit"},
+    {"/material/density", "1e400", "/material/density", "must be"},
+    {"/name", "123", "/name", "must be a string, got number"},
+};
+
+static int has_diag(const fdem_diagnostics *d, const char *where, const char *says)
+{
+  for (size_t i = 0; i < d->count; i++)
+    if (!strcmp(d->items[i].where, where) && strstr(d->items[i].message, says)) return 1;
+  return 0;
+}
+
+static fdem_status load_text(const char *text, fdem_diagnostics *d)
+{
+  fdem_scene s;
+  fdem_diagnostics_clear(d);
+  fdem_status st = fdem_scene_load(&s, text, strlen(text), NULL, NULL, d);
+  if (st == FDEM_OK) fdem_scene_free(&s);
+  return st;
+}
+
+int main(void)
+{
+  const char *examples[] = {FDEM_SOURCE_DIR "/api/examples/cavity_injection.json",
+                            FDEM_SOURCE_DIR "/api/examples/cavity_injection_coarse.json"};
+  fdem_diagnostics d = {0};
+  for (int i = 0; i < 2; i++) {
+    fdem_scene s;
+    fdem_diagnostics_clear(&d);
+    fdem_status st = fdem_scene_load_file(&s, examples[i], NULL, &d);
+    CHECK(st == FDEM_OK, "%s does not load (%zu diagnostics: %s)", examples[i], d.count,
+          d.count ? d.items[0].message : "");
+    if (st == FDEM_OK) {
+      /* Table 1 values arrive by name, defaults come from the schema. */
+      CHECK_REL(s.material.youngs_modulus, 10e9, 0, "E");
+      CHECK_REL(s.material.damping_coefficient, 4.3e6, 0, "mu");
+      CHECK_REL(s.material.fracture_penalty, 100e9, 0, "p_f");
+      CHECK(s.breakable.type == FDEM_BREAK_DISTANCE && s.breakable.count == 1, "breakable region");
+      CHECK(s.fluid.present && s.fluid.wetted_count == 2, "default wetted surfaces");
+      CHECK(s.bc_count == 1 && s.bcs[0].fixed[0] && s.bcs[0].fixed[2], "packer ends fixed");
+      fdem_scene_free(&s);
+    }
+  }
+
+  char *base = read_text(examples[0]);
+  CHECK(base != NULL, "cannot read %s", examples[0]);
+  for (size_t i = 0; base && i < sizeof cases / sizeof *cases; i++) {
+    const bad_case *c = &cases[i];
+    cJSON *doc = cJSON_Parse(base);
+    set_pointer(doc, c->pointer, c->value ? cJSON_Parse(c->value) : NULL);
+    char *text = cJSON_Print(doc);
+    fdem_status st = load_text(text, &d);
+    CHECK(st == FDEM_ERR_INVALID_SCENE || st == FDEM_ERR_LIMIT, "case %zu (%s) accepted", i, c->pointer);
+    CHECK(has_diag(&d, c->where, c->says), "case %zu: no diagnostic '%s: ...%s...'; got %zu, first '%s: %s'", i,
+          c->where, c->says, d.count, d.count ? d.items[0].where : "", d.count ? d.items[0].message : "");
+    cJSON_free(text);
+    cJSON_Delete(doc);
+  }
+
+  /* Several problems are all reported in one pass. */
+  cJSON *doc = cJSON_Parse(base);
+  set_pointer(doc, "/material/youngs_modulus", cJSON_CreateNumber(-1));
+  set_pointer(doc, "/material/density", cJSON_CreateNumber(0));
+  set_pointer(doc, "/run/bogus", cJSON_CreateTrue());
+  char *text = cJSON_Print(doc);
+  load_text(text, &d);
+  CHECK(d.count == 3, "three errors reported at once, got %zu", d.count);
+  cJSON_free(text);
+  cJSON_Delete(doc);
+
+  /* Syntax errors name line and column; trailing garbage and duplicates are errors. */
+  CHECK(load_text("{\"name\": \"x\",\n  \"run\": {,}}", &d) == FDEM_ERR_INVALID_SCENE && d.count == 1 &&
+            strstr(d.items[0].message, "line 2"), "syntax error location: %s", d.count ? d.items[0].message : "");
+  CHECK(load_text("{\"name\": \"x\"", &d) == FDEM_ERR_INVALID_SCENE && strstr(d.items[0].message, "ends early"),
+        "truncated document");
+  CHECK(load_text("{} {}", &d) == FDEM_ERR_INVALID_SCENE && strstr(d.items[0].message, "malformed"),
+        "trailing garbage");
+  CHECK(load_text("", &d) == FDEM_ERR_INVALID_SCENE, "empty document");
+  CHECK(load_text("[1, 2]", &d) == FDEM_ERR_INVALID_SCENE && strstr(d.items[0].message, "must be an object"),
+        "wrong root type: %s", d.count ? d.items[0].message : "");
+  char dup[8192];
+  snprintf(dup, sizeof dup, "{\"name\": \"a\", %s", strchr(base, '{') + 1);
+  CHECK(load_text(dup, &d) == FDEM_ERR_INVALID_SCENE && has_diag(&d, "/name", "appears more than once"),
+        "duplicate key");
+  /* Deep nesting is refused by the parser, not by a stack overflow. */
+  char *deep = malloc(200002);
+  for (int i = 0; i < 100000; i++) deep[i] = '[', deep[200000 - 1 - i] = ']';
+  deep[200000] = '\0';
+  CHECK(load_text(deep, &d) == FDEM_ERR_INVALID_SCENE, "deep nesting");
+  free(deep);
+
+  /* A piecewise-linear time function interpolates and holds its ends. */
+  double t[3] = {0, 1, 3}, v[3] = {0, 10, 30};
+  fdem_time_function f = {3, t, v};
+  CHECK_REL(fdem_time_function_eval(&f, 0.5), 5, 1e-15, "interpolation");
+  CHECK_REL(fdem_time_function_eval(&f, 2), 20, 1e-15, "interpolation");
+  CHECK_REL(fdem_time_function_eval(&f, 9), 30, 0, "held after the table");
+
+  free(base);
+  fdem_diagnostics_free(&d);
+  return test_finish("test_scene_validation");
+}

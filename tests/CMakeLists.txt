@@ -16,3 +16,5 @@ function(fdem_test name)
 endfunction()
 
 fdem_test(test_scene_validation LABEL quick)
+fdem_test(test_mesh_import LABEL quick)
+fdem_test(test_topology LABEL quick)

@@ -78,7 +78,9 @@ static fdem_status name_surfaces(const fdem_geometry *g, fdem_error *err)
   if (ierr) return gmsh_failure(err, "finding boundary surfaces");
 
   int face[6][16], nface[6] = {0}, wall[64], nwall = 0, ends[64], nends = 0, outer[96], nouter = 0, cav[128], ncav = 0;
-  double tol = 1e-6 * fmax(g->size[0], fmax(g->size[1], g->size[2]));
+  /* OpenCASCADE pads bounding boxes by about 1e-7 m: a face is flat along k when
+   * its box is thinner than this. */
+  double tol = 1e-5 * fmax(g->size[0], fmax(g->size[1], g->size[2]));
   for (size_t i = 0; i + 1 < nb; i += 2) {
     int tag = abs(bnd[i + 1]);
     double lo[3], hi[3];
@@ -199,12 +201,11 @@ static fdem_status build_geometry(const fdem_geometry *g, fdem_error *err)
   return FDEM_OK;
 }
 
-fdem_status fdem_mesh_generate(const fdem_scene *s, fdem_mesh *out, fdem_error *err)
+/* Builds and meshes the scene's geometry in the current Gmsh session. */
+static fdem_status generate_in_session(const fdem_scene *s, fdem_error *err)
 {
-  memset(out, 0, sizeof *out);
   if (s->geometry.type == FDEM_GEOM_MSH_FILE)
-    return fdem_fail(err, FDEM_ERR_INTERNAL, "fdem_mesh_generate called for a msh_file geometry");
-  gmsh_session_begin();
+    return fdem_fail(err, FDEM_ERR_INTERNAL, "a msh_file geometry is read, not generated");
   fdem_status st = build_geometry(&s->geometry, err);
   if (st == FDEM_OK) st = name_surfaces(&s->geometry, err);
   if (st == FDEM_OK) st = set_sizes(s, err);
@@ -213,8 +214,31 @@ fdem_status fdem_mesh_generate(const fdem_scene *s, fdem_mesh *out, fdem_error *
     gmshModelMeshGenerate(3, &ierr);
     if (ierr) st = gmsh_failure(err, "generating the 3D mesh");
   }
+  return st;
+}
+
+fdem_status fdem_mesh_generate(const fdem_scene *s, fdem_mesh *out, fdem_error *err)
+{
+  memset(out, 0, sizeof *out);
+  gmsh_session_begin();
+  fdem_status st = generate_in_session(s, err);
   if (st == FDEM_OK) st = gmsh_extract_mesh(out, err);
   gmsh_session_end();
   if (st != FDEM_OK) fdem_mesh_free(out);
+  return st;
+}
+
+fdem_status fdem_mesh_export_msh(const fdem_scene *s, const char *path, int binary, fdem_error *err)
+{
+  gmsh_session_begin();
+  fdem_status st = generate_in_session(s, err);
+  if (st == FDEM_OK) {
+    int ierr = 0;
+    gmshOptionSetNumber("Mesh.MshFileVersion", 4.1, &ierr);
+    gmshOptionSetNumber("Mesh.Binary", binary ? 1 : 0, &ierr);
+    gmshWrite(path, &ierr);
+    if (ierr) st = gmsh_failure(err, "writing the mesh file");
+  }
+  gmsh_session_end();
   return st;
 }

@@ -144,6 +144,12 @@ static int section_name(cursor *c, char *name, size_t n)
   c->binary = 0;
   int ok = token(c, name, n);
   c->binary = saved;
+  /* Binary data starts right after the marker's line break. */
+  if (c->pos < c->len && c->buf[c->pos] == '\r') c->pos++;
+  if (c->pos < c->len && c->buf[c->pos] == '\n') {
+    c->pos++;
+    c->line++;
+  }
   return ok;
 }
 

@@ -6,7 +6,9 @@
  * internal face the corners are merged (union-find). The roots of the merged
  * sets are the model's nodes. So "all breakable" gives four nodes per tet,
  * "none" gives the input mesh back, and a mixed region splits exactly where
- * rock may break, with crack elements nowhere else.
+ * rock may break, with crack elements nowhere else. At the edge of the
+ * breakable region a crack element may share one or two of its vertex pairs
+ * with the continuum (see make_cracks).
  *
  * Tetrahedra are first renumbered along a Z-order (Morton) curve of their
  * centroids and nodes are numbered in order of first use, so that elements
@@ -386,7 +388,7 @@ static fdem_status make_cracks(const fdem_mesh *m, build_scratch *b, fdem_model 
     int64_t ta = fa / 4, tb = fb / 4;
     i++;
     if (!(b->brk[ta] && b->brk[tb])) continue;
-    fdem_crack_element *ce = &out->cracks[n++];
+    fdem_crack_element *ce = &out->cracks[n];
     ce->tet[0] = ta;
     ce->tet[1] = tb;
     ce->local[0] = (int8_t)(fa % 4);
@@ -397,6 +399,13 @@ static fdem_status make_cracks(const fdem_mesh *m, build_scratch *b, fdem_model 
       ce->node[0][k] = out->tet[4 * ta + ca];
       ce->node[1][k] = out->tet[4 * tb + corner_at(b->corner, tb, v)];
     }
+    /* Where the breakable region meets the continuum, glued faces around a
+     * vertex can merge both sides' corners there: that vertex of the crack is
+     * pinned (a crack front that cannot move into unbreakable rock). With all
+     * three vertices merged the face can never open; it is glued, not cracked. */
+    int shared = 0;
+    for (int k = 0; k < 3; k++) shared += ce->node[0][k] == ce->node[1][k];
+    if (shared < 3) n++;
   }
   out->n_cracks = n;
   return FDEM_OK;

@@ -45,6 +45,9 @@ int fdem_mesh_find_volume(const fdem_mesh *m, const char *name);
  * process-wide state, so calls are serialized internally. */
 fdem_status fdem_mesh_generate(const fdem_scene *scene, fdem_mesh *out, fdem_error *err);
 
+/* Generates the scene's mesh and writes it as a Gmsh .msh 4.1 file. */
+fdem_status fdem_mesh_export_msh(const fdem_scene *scene, const char *path, int binary, fdem_error *err);
+
 /* Reads a Gmsh .msh 4.1 file, ASCII or binary. Errors name the line (ASCII)
  * or byte offset (binary) at fault. */
 fdem_status fdem_mesh_read_msh(const char *path, fdem_mesh *out, fdem_error *err);

@@ -37,7 +37,7 @@ double scene_mesh_size_at(const fdem_mesh_params *m, double d)
 /* Tetrahedra per volume at size h: Gmsh's Delaunay meshes hold about this many
  * times the count of regular tetrahedra of edge h (measured on the shipped
  * examples; the estimate only guards limits, it need not be sharp). */
-#define GMSH_TETS_PER_REGULAR 1.35
+#define GMSH_TETS_PER_REGULAR 0.55
 
 double fdem_scene_estimate_tets(const fdem_scene *s)
 {

@@ -1,0 +1,12 @@
+#!/usr/bin/env bash
+# Configures and builds one build tree. usage: deploy/build.sh [DIR] [cmake options...]
+# DIR defaults to build/. Quiet when up to date.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+dir=${1:-build}
+shift || true
+jobs=$(nproc 2>/dev/null || echo 2)
+cmake -S . -B "$dir" -DCMAKE_BUILD_TYPE=RelWithDebInfo "$@" >"$dir.configure.log" 2>&1 ||
+  { cat "$dir.configure.log"; echo "build: cmake configure failed" >&2; exit 1; }
+cmake --build "$dir" -j "$jobs" -- --no-print-directory -s 2>&1 | grep -v '^\[' || true
+test "${PIPESTATUS[0]}" -eq 0 || { echo "build: compilation failed in $dir" >&2; exit 1; }

@@ -1,0 +1,25 @@
+#!/usr/bin/env bash
+# The whole test suite, from a fresh Debian 12 machine: installs what is
+# missing, builds the normal tree (warnings as errors) and an ASan+UBSan tree,
+# runs every test in both, and ends with ctest's summary of the normal tree.
+set -uo pipefail
+cd "$(dirname "$0")/.."
+./deploy/install-deps.sh || exit 1
+jobs=$(nproc 2>/dev/null || echo 2)
+status=0
+
+echo "== build (RelWithDebInfo, -Werror)"
+./deploy/build.sh build -DFDEM_WERROR=ON || exit 1
+echo "== build (ASan + UBSan)"
+./deploy/build.sh build-asan -DFDEM_WERROR=ON -DFDEM_SANITIZE=ON -DCMAKE_BUILD_TYPE=Debug || exit 1
+
+echo "== tests under ASan + UBSan"
+export ASAN_OPTIONS=detect_leaks=1:abort_on_error=0:strict_string_checks=1
+export LSAN_OPTIONS=suppressions=$PWD/tests/lsan.supp:print_suppressions=0
+export UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
+ctest --test-dir build-asan --output-on-failure -j "$jobs" -LE slow || status=1
+unset ASAN_OPTIONS LSAN_OPTIONS UBSAN_OPTIONS
+
+echo "== tests"
+ctest --test-dir build --output-on-failure -j "$jobs" || status=1
+exit $status

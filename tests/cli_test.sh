@@ -1,0 +1,68 @@
+#!/usr/bin/env bash
+# Black-box checks of the fdem command line: exit codes, messages, JSON keys.
+# usage: cli_test.sh FDEM_BINARY SOURCE_DIR
+set -u
+fdem=$1 src=$2
+tmp=$(mktemp -d) && trap 'rm -rf "$tmp"' EXIT
+fails=0
+check() { # description, command...
+  local what=$1; shift
+  if "$@"; then echo "ok: $what"; else echo "FAILED: $what"; fails=$((fails + 1)); fi
+}
+exit_is() { local want=$1; shift; "$@" >"$tmp/out" 2>"$tmp/err"; test $? -eq "$want"; }
+
+check "--version names the version" bash -c "'$fdem' --version | grep -Eq '^fdem [0-9]+\.[0-9]+\.[0-9]+$'"
+check "--help exits 0" exit_is 0 "$fdem" --help
+for c in validate mesh; do
+  check "$c --help exits 0 and shows usage" bash -c "'$fdem' $c --help | grep -q 'usage: fdem $c'"
+done
+check "unknown command exits 1" exit_is 1 "$fdem" frobnicate
+check "no arguments exits 1" exit_is 1 "$fdem"
+check "examples validate" exit_is 0 "$fdem" validate "$src"/api/examples/*.json
+
+python3 - "$src/api/examples/cavity_injection_coarse.json" "$tmp/bad.json" <<'PY'
+import json, sys
+s = json.load(open(sys.argv[1]))
+s["material"]["youngs_modulus"] = -1
+s["run"]["end_tme"] = 1
+json.dump(s, open(sys.argv[2], "w"))
+PY
+check "invalid scene exits 2" exit_is 2 "$fdem" validate "$tmp/bad.json"
+check "every error is listed with its pointer" bash -c "grep -q '^/material/youngs_modulus: must be > 0, got -1$' '$tmp/err' && grep -q '^/run/end_tme: unknown field (did you mean \"end_time\"?)$' '$tmp/err'"
+check "missing file exits 4" exit_is 4 "$fdem" validate "$tmp/none.json"
+printf '{"geometry": ' >"$tmp/trunc.json"
+check "truncated JSON exits 2" exit_is 2 "$fdem" validate "$tmp/trunc.json"
+check "truncated JSON is called so" grep -q "malformed JSON" "$tmp/err"
+
+check "mesh prints the statistics" bash -c "'$fdem' mesh '$src/api/examples/cavity_injection_coarse.json' --write '$tmp/c.msh' > '$tmp/stats.json'"
+check "statistics have the documented keys" python3 - "$tmp/stats.json" <<'PY'
+import json, sys
+d = json.load(open(sys.argv[1]))
+need = ["nodes", "tets", "crack_elements", "surface_faces", "breakable_fraction", "size_min", "size_max",
+        "min_dihedral_deg", "mesh_seconds"]
+missing = [k for k in need if k not in d]
+assert not missing, missing
+assert d["surface_faces"]["cavity_wall"] > 0 and d["surface_faces"]["cavity_ends"] > 0
+assert 0 < d["breakable_fraction"] < 1
+assert d["nodes"] > d["mesh_nodes"]
+PY
+check "written mesh is Gmsh 4.1" bash -c "head -2 '$tmp/c.msh' | grep -q '^4.1 0 8'"
+
+# A scene that points at the mesh just written reads it back.
+python3 - "$src/api/examples/cavity_injection_coarse.json" "$tmp/from_file.json" <<'PY'
+import json, sys
+s = json.load(open(sys.argv[1]))
+s["geometry"] = {"type": "msh_file", "path": "c.msh"}
+del s["mesh"]
+json.dump(s, open(sys.argv[2], "w"))
+PY
+check "msh_file scene meshes the same" bash -c "'$fdem' mesh '$tmp/from_file.json' | python3 -c 'import json,sys; a=json.load(sys.stdin); b=json.load(open(\"$tmp/stats.json\")); assert a[\"tets\"]==b[\"tets\"] and a[\"crack_elements\"]==b[\"crack_elements\"], (a, b)'"
+sed 's/"c.msh"/"missing.msh"/' "$tmp/from_file.json" >"$tmp/missing.json"
+check "msh_file that does not exist exits 4" exit_is 4 "$fdem" mesh "$tmp/missing.json"
+python3 -c "
+import json; s=json.load(open('$tmp/from_file.json')); s['boundary_conditions'][0]['surface']='packer'; json.dump(s,open('$tmp/badname.json','w'))"
+check "unknown surface in a msh file exits 2" exit_is 2 "$fdem" mesh "$tmp/badname.json"
+check "unknown surface is named" grep -q '/boundary_conditions/0/surface: the mesh has no surface named "packer"' "$tmp/err"
+
+echo "cli_test: $fails failed"
+test $fails -eq 0

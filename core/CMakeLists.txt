@@ -24,6 +24,11 @@ add_library(fdem STATIC
   src/mesh_msh_reader.c
   src/topology.c
   src/mesh_stats.c
+  src/solid.c
+  src/boundary.c
+  src/stable_step.c
+  src/reduce.c
+  src/sim.c
   ${SCHEMA_C})
 target_include_directories(fdem PUBLIC include PRIVATE src)
 target_include_directories(fdem SYSTEM PRIVATE ${GMSH_INCLUDE_DIR})
@@ -37,6 +42,7 @@ add_executable(fdem_cli
   cli/main.c
   cli/cmd_validate.c
   cli/cmd_mesh.c
+  cli/cmd_run.c
   cli/cli_util.c)
 set_target_properties(fdem_cli PROPERTIES OUTPUT_NAME fdem)
 target_link_libraries(fdem_cli PRIVATE fdem)

@@ -453,10 +453,24 @@ static fdem_status make_surfaces(const fdem_mesh *m, build_scratch *b, fdem_mode
   }
   out->surface_offset[m->n_surfaces] = n;
   int64_t boundary = 0;
-  for (int64_t i = 0; i < nf; i++) {
-    int same_prev = i > 0 && !memcmp(b->faces[i].v, b->faces[i - 1].v, sizeof b->faces[i].v);
-    int same_next = i + 1 < nf && !memcmp(b->faces[i].v, b->faces[i + 1].v, sizeof b->faces[i].v);
-    boundary += !same_prev && !same_next;
+  for (int pass = 0; pass < 2; pass++) {
+    boundary = 0;
+    for (int64_t i = 0; i < nf; i++) {
+      int same_prev = i > 0 && !memcmp(b->faces[i].v, b->faces[i - 1].v, sizeof b->faces[i].v);
+      int same_next = i + 1 < nf && !memcmp(b->faces[i].v, b->faces[i + 1].v, sizeof b->faces[i].v);
+      if (same_prev || same_next) continue;
+      if (pass == 1) {
+        fdem_face *f = &out->boundary[boundary];
+        f->tet = b->faces[i].corner_face / 4;
+        f->local = (int)(b->faces[i].corner_face % 4);
+        for (int k = 0; k < 3; k++) f->node[k] = out->tet[4 * f->tet + fdem_tet_face_corners[f->local][k]];
+      }
+      boundary++;
+    }
+    if (pass == 0) {
+      out->boundary = malloc((size_t)(boundary + 1) * sizeof *out->boundary);
+      if (!out->boundary) return fdem_fail(err, FDEM_ERR_NOMEM, "out of memory");
+    }
   }
   out->n_boundary_faces = boundary;
   return FDEM_OK;
@@ -522,6 +536,7 @@ void fdem_model_free(fdem_model *m)
   free(m->surface_names);
   free(m->surface_offset);
   free(m->faces);
+  free(m->boundary);
   free(m->volume_names);
   memset(m, 0, sizeof *m);
 }

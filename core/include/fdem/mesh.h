@@ -86,6 +86,7 @@ typedef struct fdem_model {
   int n_volumes;
   char (*volume_names)[FDEM_NAME_MAX];
   int64_t n_boundary_faces; /* faces with one tetrahedron (outer and cavity walls) */
+  fdem_face *boundary;      /* those faces, outward */
 } fdem_model;
 
 /* The local corners of face f of a tet, ordered outward. */

@@ -1,0 +1,243 @@
+/* fdem run: one simulation from a scene file, without the daemon. */
+#include <cjson/cJSON.h>
+#include <errno.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+#include <unistd.h>
+#ifdef _OPENMP
+#include <omp.h>
+#endif
+
+#include "cli.h"
+#include "fdem/mesh.h"
+#include "fdem/sim.h"
+
+void usage_run(FILE *out)
+{
+  fprintf(out, "usage: fdem run SCENE.json [--out DIR] [--threads N] [--quiet]\n\n"
+               "Runs the scene to its end time. Writes DIR/history.csv (one row per history\n"
+               "interval: time, dt, energies, reaction forces per constrained surface) and\n"
+               "DIR/summary.json, and prints the summary on stdout. DIR defaults to out/NAME.\n"
+               "Progress goes to stderr: a bar on a terminal, plain lines otherwise.\n"
+               "exit: 0 done, 2 invalid scene or mesh, 3 numerical failure, 4 I/O error.\n");
+}
+
+typedef struct run_ctx {
+  FILE *history;
+  int tty, quiet;
+  int header_done;
+  double max_balance_error;
+} run_ctx;
+
+static void write_history_header(run_ctx *c, const fdem_status_report *r)
+{
+  fprintf(c->history, "step,time,dt,kinetic,strain,external_work,damping,balance_error");
+  for (int i = 0; i < r->n_reactions; i++)
+    fprintf(c->history, ",reaction_%s_x,reaction_%s_y,reaction_%s_z", r->reactions[i].surface,
+            r->reactions[i].surface, r->reactions[i].surface);
+  fputc('\n', c->history);
+  c->header_done = 1;
+}
+
+static void on_history(const fdem_sim *sim, const fdem_status_report *r, void *user)
+{
+  (void)sim;
+  run_ctx *c = user;
+  if (!c->header_done) write_history_header(c, r);
+  const fdem_energy *e = &r->energy;
+  fprintf(c->history, "%lld,%.9g,%.6g,%.9g,%.9g,%.9g,%.9g,%.3g", (long long)r->step, r->time, r->dt, e->kinetic,
+          e->strain, e->external_work, e->damping, e->balance_error);
+  for (int i = 0; i < r->n_reactions; i++)
+    fprintf(c->history, ",%.9g,%.9g,%.9g", r->reactions[i].force[0], r->reactions[i].force[1], r->reactions[i].force[2]);
+  fputc('\n', c->history);
+  if (r->step > 0 && e->balance_error > c->max_balance_error) c->max_balance_error = e->balance_error;
+}
+
+static int on_progress(const fdem_sim *sim, const fdem_status_report *r, void *user)
+{
+  (void)sim;
+  run_ctx *c = user;
+  if (c->quiet) return 0;
+  double frac = r->end_time > 0 ? r->time / r->end_time : 0;
+  double eta = frac > 0 ? r->wall_seconds * (1 - frac) / frac : 0;
+  if (c->tty) {
+    char bar[31];
+    int fill = (int)(frac * 30);
+    for (int i = 0; i < 30; i++) bar[i] = i < fill ? '#' : '.';
+    bar[30] = 0;
+    fprintf(stderr, "\r[%s] %5.1f%%  t=%.4g s  step %lld  ETA %.0f s   ", bar, 100 * frac, r->time,
+            (long long)r->step, eta);
+  } else {
+    fprintf(stderr, "progress %.1f%% t=%.6g s step %lld wall %.1f s eta %.0f s energy_error %.2g\n", 100 * frac,
+            r->time, (long long)r->step, r->wall_seconds, eta, r->energy.balance_error);
+  }
+  fflush(stderr);
+  return 0;
+}
+
+static int make_dirs(const char *path)
+{
+  char buf[1024];
+  snprintf(buf, sizeof buf, "%s", path);
+  for (char *p = buf + 1; *p; p++)
+    if (*p == '/') {
+      *p = 0;
+      if (mkdir(buf, 0755) && errno != EEXIST) return -1;
+      *p = '/';
+    }
+  return mkdir(buf, 0755) && errno != EEXIST ? -1 : 0;
+}
+
+static cJSON *mesh_json(const fdem_model *m, const fdem_mesh_stats *st)
+{
+  cJSON *o = cJSON_CreateObject();
+  cJSON_AddNumberToObject(o, "nodes", (double)st->nodes);
+  cJSON_AddNumberToObject(o, "tets", (double)st->tets);
+  cJSON_AddNumberToObject(o, "crack_elements", (double)st->crack_elements);
+  cJSON_AddNumberToObject(o, "boundary_faces", (double)st->boundary_faces);
+  cJSON *sf = cJSON_AddObjectToObject(o, "surface_faces");
+  for (int s = 0; s < m->n_surfaces; s++)
+    cJSON_AddNumberToObject(sf, m->surface_names[s], (double)(m->surface_offset[s + 1] - m->surface_offset[s]));
+  cJSON_AddNumberToObject(o, "breakable_fraction", st->breakable_fraction);
+  cJSON_AddNumberToObject(o, "size_min", st->size_min);
+  cJSON_AddNumberToObject(o, "size_max", st->size_max);
+  cJSON_AddNumberToObject(o, "min_dihedral_deg", st->min_dihedral_deg);
+  cJSON_AddNumberToObject(o, "volume", st->volume);
+  cJSON_AddNumberToObject(o, "mesh_seconds", st->mesh_seconds);
+  return o;
+}
+
+static int write_atomically(const char *dir, const char *name, const char *text)
+{
+  char tmp[1200], path[1200];
+  snprintf(tmp, sizeof tmp, "%s/.%s.tmp", dir, name);
+  snprintf(path, sizeof path, "%s/%s", dir, name);
+  FILE *f = fopen(tmp, "w");
+  if (!f) return -1;
+  int bad = fputs(text, f) < 0 || fputc('\n', f) == EOF;
+  bad |= fclose(f) != 0;
+  if (bad || rename(tmp, path) != 0) {
+    unlink(tmp);
+    return -1;
+  }
+  return 0;
+}
+
+int cmd_run(int argc, char **argv)
+{
+  const char *scene_path = NULL, *out_dir = NULL;
+  int threads = 0, quiet = 0;
+  for (int i = 0; i < argc; i++) {
+    if (!strcmp(argv[i], "--out") && i + 1 < argc) out_dir = argv[++i];
+    else if (!strcmp(argv[i], "--threads") && i + 1 < argc) threads = atoi(argv[++i]);
+    else if (!strcmp(argv[i], "--quiet")) quiet = 1;
+    else if (!scene_path && argv[i][0] != '-') scene_path = argv[i];
+    else {
+      usage_run(stderr);
+      return 1;
+    }
+  }
+  if (!scene_path || threads < 0) {
+    usage_run(stderr);
+    return 1;
+  }
+#ifdef _OPENMP
+  if (threads > 0) omp_set_num_threads(threads);
+  threads = omp_get_max_threads();
+#else
+  threads = 1;
+#endif
+  fdem_scene scene;
+  int rc = cli_load_scene(scene_path, &scene);
+  if (rc) return rc;
+  char dir[1024];
+  if (out_dir) snprintf(dir, sizeof dir, "%s", out_dir);
+  else snprintf(dir, sizeof dir, "out/%s", scene.name);
+  if (make_dirs(dir)) {
+    fprintf(stderr, "%s: cannot create output directory: %s\n", dir, strerror(errno));
+    fdem_scene_free(&scene);
+    return 4;
+  }
+  char hist_path[1200];
+  snprintf(hist_path, sizeof hist_path, "%s/history.csv", dir);
+  run_ctx ctx = {.tty = isatty(2), .quiet = quiet};
+  ctx.history = fopen(hist_path, "w");
+  if (!ctx.history) {
+    fprintf(stderr, "%s: %s\n", hist_path, strerror(errno));
+    fdem_scene_free(&scene);
+    return 4;
+  }
+
+  fdem_error err = {0};
+  fdem_mesh mesh = {0};
+  fdem_model model = {0};
+  fdem_sim *sim = NULL;
+  fdem_mesh_stats stats = {0};
+  fdem_status st = fdem_mesh_for_scene(&scene, &mesh, &err);
+  if (st == FDEM_OK) st = fdem_model_build(&mesh, &scene, &model, &err);
+  if (st == FDEM_OK) {
+    fdem_model_stats(&model, &mesh, &stats);
+    fdem_mesh_free(&mesh); /* the model holds all the run needs */
+    st = fdem_sim_create(&scene, &model, &sim, &err);
+  }
+  if (st == FDEM_OK && !quiet) {
+    fdem_status_report r0;
+    fdem_sim_report(sim, &r0);
+    fprintf(stderr, "fdem run: %lld tets, %lld nodes, %lld crack elements; dt = %.4g s (%s limit, element %lld); %d threads\n",
+            (long long)stats.tets, (long long)stats.nodes, (long long)stats.crack_elements, r0.dt,
+            fdem_dt_limit_name(r0.dt_limit), (long long)r0.dt_limit_element, threads);
+  }
+  fdem_hooks hooks = {.user = &ctx, .history = on_history, .progress = on_progress,
+                      .progress_seconds = ctx.tty ? 0.25 : 5.0};
+  if (st == FDEM_OK) st = fdem_sim_run(sim, &hooks, &err);
+  if (ctx.tty && !quiet) fputc('\n', stderr);
+  int io_bad = ferror(ctx.history) != 0;
+  io_bad |= fclose(ctx.history) != 0;
+
+  cJSON *sum = cJSON_CreateObject();
+  cJSON_AddStringToObject(sum, "status", st == FDEM_OK ? "successful" : "failed");
+  if (st != FDEM_OK) cJSON_AddStringToObject(sum, "message", err.message);
+  cJSON_AddStringToObject(sum, "scene", scene.name);
+  cJSON_AddStringToObject(sum, "version", FDEM_VERSION);
+  if (sim) {
+    fdem_status_report r;
+    fdem_sim_report(sim, &r);
+    cJSON_AddNumberToObject(sum, "steps", (double)r.step);
+    cJSON_AddNumberToObject(sum, "sim_time", r.time);
+    cJSON_AddNumberToObject(sum, "wall_time", r.wall_seconds);
+    cJSON_AddNumberToObject(sum, "dt", r.dt);
+    cJSON_AddStringToObject(sum, "dt_limit", fdem_dt_limit_name(r.dt_limit));
+    cJSON_AddNumberToObject(sum, "dt_limit_element", (double)r.dt_limit_element);
+    cJSON_AddNumberToObject(sum, "energy_balance_error", r.energy.balance_error);
+    cJSON_AddNumberToObject(sum, "energy_balance_error_max", ctx.max_balance_error);
+    cJSON *en = cJSON_AddObjectToObject(sum, "energy");
+    cJSON_AddNumberToObject(en, "kinetic", r.energy.kinetic);
+    cJSON_AddNumberToObject(en, "strain", r.energy.strain);
+    cJSON_AddNumberToObject(en, "external_work", r.energy.external_work);
+    cJSON_AddNumberToObject(en, "damping", r.energy.damping);
+    cJSON_AddNumberToObject(en, "initial", r.energy.initial);
+    cJSON *ph = cJSON_AddObjectToObject(sum, "phase_seconds");
+    for (int p = 0; p < FDEM_PHASE_COUNT; p++) cJSON_AddNumberToObject(ph, fdem_phase_name((fdem_phase)p), r.phase_seconds[p]);
+    cJSON_AddNumberToObject(sum, "threads", threads);
+    double updates = (double)r.step * (double)stats.tets;
+    cJSON_AddNumberToObject(sum, "tet_updates_per_second",
+                            r.phase_seconds[FDEM_PHASE_ELEMENTS] > 0 ? updates / r.phase_seconds[FDEM_PHASE_ELEMENTS] : 0);
+  }
+  if (model.n_tets) cJSON_AddItemToObject(sum, "mesh", mesh_json(&model, &stats));
+  char *text = cJSON_Print(sum);
+  printf("%s\n", text);
+  if (write_atomically(dir, "summary.json", text) != 0 || io_bad) {
+    fprintf(stderr, "%s: cannot write results: %s\n", dir, strerror(errno));
+    if (st == FDEM_OK) st = FDEM_ERR_IO;
+  }
+  if (st != FDEM_OK) fprintf(stderr, "fdem run: %s: %s\n", fdem_status_text(st), err.message);
+  cJSON_free(text);
+  cJSON_Delete(sum);
+  fdem_sim_destroy(sim);
+  fdem_model_free(&model);
+  fdem_mesh_free(&mesh);
+  fdem_scene_free(&scene);
+  return fdem_status_exit_code(st);
+}

@@ -1,0 +1,87 @@
+/* A simulation: the world that owns one run's state.
+ *
+ * fdem_sim_create() takes a loaded scene and its FDEM model and builds every
+ * array the time step needs (allocation happens here, never in the step).
+ * fdem_sim_run() advances to the scene's end time, calling the hooks: the
+ * host (CLI, daemon worker) owns threads and I/O, the core owns the physics.
+ * Two simulations can live in one process; the core has no globals.
+ */
+#ifndef FDEM_SIM_H
+#define FDEM_SIM_H
+
+#include <stdint.h>
+
+#include "fdem/error.h"
+#include "fdem/mesh.h"
+#include "fdem/scene.h"
+
+typedef struct fdem_sim fdem_sim;
+
+/* Which stability limit sets the time step. */
+typedef enum { FDEM_DT_ELEMENT, FDEM_DT_CRACK, FDEM_DT_CONTACT, FDEM_DT_FLUID, FDEM_DT_LIMIT_COUNT } fdem_dt_limit;
+const char *fdem_dt_limit_name(fdem_dt_limit l);
+
+/* Wall-clock seconds spent per phase of the step (for `fdem bench` and the
+ * summary; where time goes is a result too). */
+typedef enum { FDEM_PHASE_ELEMENTS, FDEM_PHASE_NODES, FDEM_PHASE_LOADS, FDEM_PHASE_ENERGY, FDEM_PHASE_OUTPUT,
+               FDEM_PHASE_COUNT } fdem_phase;
+const char *fdem_phase_name(fdem_phase p);
+
+typedef struct fdem_energy {
+  double kinetic;       /* J, at the current step (mean of the half-step velocities) */
+  double strain;        /* J, stored elastic energy of the elements */
+  double external_work; /* J, work of loads (gravity, tractions, pressure) and prescribed velocities */
+  double damping;       /* J, dissipated by viscous and mass-proportional damping */
+  double initial;       /* J, kinetic + strain at t = 0 */
+  double balance_error; /* |kinetic + strain + damping - external_work - initial| / scale */
+} fdem_energy;
+
+typedef struct fdem_reaction {
+  char surface[FDEM_NAME_MAX];
+  double force[3]; /* N, force the constraint exerts on the body */
+} fdem_reaction;
+
+/* What the hooks see. Pointers stay valid until the next step. */
+typedef struct fdem_status_report {
+  int64_t step;
+  double time, end_time, dt;
+  fdem_dt_limit dt_limit;
+  int64_t dt_limit_element; /* the tet (or other element) that sets dt */
+  fdem_energy energy;
+  int n_reactions;
+  const fdem_reaction *reactions;
+  double wall_seconds;
+  double phase_seconds[FDEM_PHASE_COUNT];
+} fdem_status_report;
+
+typedef struct fdem_hooks {
+  void *user;
+  /* Every run.history_interval of simulated time (and at t = 0 and the end). */
+  void (*history)(const fdem_sim *sim, const fdem_status_report *r, void *user);
+  /* About every progress_seconds of wall time; return nonzero to cancel. */
+  int (*progress)(const fdem_sim *sim, const fdem_status_report *r, void *user);
+  double progress_seconds;
+} fdem_hooks;
+
+fdem_status fdem_sim_create(const fdem_scene *scene, const fdem_model *model, fdem_sim **out, fdem_error *err);
+void fdem_sim_destroy(fdem_sim *sim);
+
+/* Advances n steps (n <= 0: to the end time or max_steps). Hooks may be NULL. */
+fdem_status fdem_sim_advance(fdem_sim *sim, int64_t n, const fdem_hooks *hooks, fdem_error *err);
+
+/* Runs to the end time. */
+fdem_status fdem_sim_run(fdem_sim *sim, const fdem_hooks *hooks, fdem_error *err);
+
+void fdem_sim_report(const fdem_sim *sim, fdem_status_report *out);
+int fdem_sim_done(const fdem_sim *sim);
+
+/* Volume enclosed by a closed set of named surfaces whose faces point out of
+ * the rock into the enclosed space (a cavity), at the current positions: m^3. */
+double fdem_sim_cavity_volume(const fdem_sim *sim, const char *const *surfaces, int n);
+
+/* Current positions and velocities (SoA, model node order). */
+const double *fdem_sim_positions(const fdem_sim *sim, int axis);
+const double *fdem_sim_velocities(const fdem_sim *sim, int axis);
+const fdem_model *fdem_sim_model(const fdem_sim *sim);
+
+#endif

@@ -1,0 +1,319 @@
+/* The simulation world and its explicit time step.
+ *
+ * Central differences with half-step velocities:
+ *   f_n      = f_int(x_n, v_{n-1/2}) + f_ext(t_n)
+ *   v_{n+1/2} = e^{-alpha dt} [v_{n-1/2} + dt f_n / (m + dt d)]   then constraints
+ *   x_{n+1}   = x_n + dt v_{n+1/2}
+ * where d bounds the viscous operator's rows, which makes the viscous term
+ * semi-implicit and unconditionally stable (docs/formulation.md), and alpha
+ * is the mass-proportional damping, integrated exactly.
+ *
+ * Energy bookkeeping per step, all with sums that give the same bits on any
+ * thread count: kinetic = 1/2 (m + dt d) v_{n-1/2}.v_{n+1/2} (the product form
+ * that the leapfrog scheme conserves), strain from the elements, work of the
+ * loads and reactions by the trapezoid rule over x_n - x_{n-1}, dissipation
+ * of the viscous stress and of the mass-proportional term.
+ */
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+
+#include "sim_internal.h"
+
+double fdem_now(void)
+{
+  struct timespec ts;
+  clock_gettime(CLOCK_MONOTONIC, &ts);
+  return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+const char *fdem_dt_limit_name(fdem_dt_limit l)
+{
+  static const char *const names[] = {"element", "crack_penalty", "contact_penalty", "fluid"};
+  return (unsigned)l < FDEM_DT_LIMIT_COUNT ? names[l] : "unknown";
+}
+
+const char *fdem_phase_name(fdem_phase p)
+{
+  static const char *const names[] = {"elements", "nodes", "loads", "energy", "output"};
+  return (unsigned)p < FDEM_PHASE_COUNT ? names[p] : "unknown";
+}
+
+#define SUM_BLOCK_NODES 2048
+
+static double *zeros(int64_t n) { return calloc((size_t)(n > 0 ? n : 1), sizeof(double)); }
+
+fdem_status fdem_sim_create(const fdem_scene *scene, const fdem_model *model, fdem_sim **out, fdem_error *err)
+{
+  *out = NULL;
+  fdem_sim *s = calloc(1, sizeof *s);
+  if (!s) return fdem_fail(err, FDEM_ERR_NOMEM, "out of memory");
+  s->scene = scene;
+  s->model = model;
+  s->n_nodes = model->n_nodes;
+  s->n_tets = model->n_tets;
+  int64_t nn = s->n_nodes;
+  double **arrays[] = {&s->x, &s->y, &s->z, &s->vx, &s->vy, &s->vz, &s->wx, &s->wy, &s->wz, &s->mass,
+                       &s->damp_diag, &s->inv_mass_eff, &s->ext_x, &s->ext_y, &s->ext_z, &s->prev_x, &s->prev_y,
+                       &s->prev_z};
+  int oom = 0;
+  for (size_t i = 0; i < sizeof arrays / sizeof *arrays; i++) oom |= !(*arrays[i] = zeros(nn));
+  s->constrained = calloc((size_t)nn + 1, 1);
+  int64_t most = nn > s->n_tets ? nn : s->n_tets;
+  s->node_scratch = zeros(3 * most);
+  s->block_sums = zeros(most / SUM_BLOCK_NODES + 2);
+  if (oom || !s->constrained || !s->node_scratch || !s->block_sums) {
+    fdem_sim_destroy(s);
+    return fdem_fail(err, FDEM_ERR_NOMEM, "out of memory for %lld nodes", (long long)nn);
+  }
+  memcpy(s->x, model->x0, (size_t)nn * sizeof(double));
+  memcpy(s->y, model->y0, (size_t)nn * sizeof(double));
+  memcpy(s->z, model->z0, (size_t)nn * sizeof(double));
+  fdem_status st = solid_init(s, err);
+  if (st == FDEM_OK) st = boundary_init(s, err);
+  if (st != FDEM_OK) {
+    fdem_sim_destroy(s);
+    return st;
+  }
+  s->mass_damping_alpha = scene->mass_damping_alpha;
+  /* Energies below this are round-off (a strain of ~1e-7 over the body), not
+   * a scale for the relative balance error. */
+  double stiff_volume = 0;
+  for (int64_t t = 0; t < s->n_tets; t++) stiff_volume += s->tc.volume0[t] * (s->tc.lambda[t] + 2 * s->tc.mu[t]);
+  s->energy_floor = 1e-14 * stiff_volume;
+  stable_step_compute(s);
+  /* Initial state: forces at x_0 give the initial strain energy. */
+  solid_forces(s);
+  s->energy.strain = det_sum(s->tet_energy, s->n_tets, s->block_sums);
+  s->energy.initial = s->energy.strain;
+  boundary_loads(s, 0.0);
+  memcpy(s->prev_x, s->ext_x, (size_t)nn * sizeof(double));
+  memcpy(s->prev_y, s->ext_y, (size_t)nn * sizeof(double));
+  memcpy(s->prev_z, s->ext_z, (size_t)nn * sizeof(double));
+  s->wall_start = fdem_now();
+  *out = s;
+  return FDEM_OK;
+}
+
+void fdem_sim_destroy(fdem_sim *s)
+{
+  if (!s) return;
+  double *arrays[] = {s->x, s->y, s->z, s->vx, s->vy, s->vz, s->wx, s->wy, s->wz, s->mass, s->damp_diag,
+                      s->inv_mass_eff, s->ext_x, s->ext_y, s->ext_z, s->prev_x, s->prev_y, s->prev_z,
+                      s->node_scratch, s->block_sums, s->corner_force, s->tet_energy, s->tet_power,
+                      s->tc.dm_inv, s->tc.volume0, s->tc.mu, s->tc.lambda, s->tc.eta, s->tc.altitude,
+                      s->tc.wave_speed};
+  for (size_t i = 0; i < sizeof arrays / sizeof *arrays; i++) free(arrays[i]);
+  free(s->constrained);
+  free(s->corner_start);
+  free(s->corner_list);
+  boundary_free(s);
+  free(s);
+}
+
+/* Free update of every node: gather its corner forces in slot order. */
+static void update_velocities(fdem_sim *s)
+{
+  const double dt = s->dt, decay = exp(-s->mass_damping_alpha * dt);
+  const int64_t nn = s->n_nodes;
+  const int64_t *start = s->corner_start, *list = s->corner_list;
+  const double *cf = s->corner_force;
+#pragma omp parallel for schedule(static)
+  for (int64_t n = 0; n < nn; n++) {
+    double f[3] = {s->ext_x[n], s->ext_y[n], s->ext_z[n]};
+    for (int64_t i = start[n]; i < start[n + 1]; i++) {
+      const double *c = &cf[3 * list[i]];
+      f[0] += c[0], f[1] += c[1], f[2] += c[2];
+    }
+    double w = dt * s->inv_mass_eff[n];
+    s->wx[n] = decay * (s->vx[n] + w * f[0]);
+    s->wy[n] = decay * (s->vy[n] + w * f[1]);
+    s->wz[n] = decay * (s->vz[n] + w * f[2]);
+  }
+}
+
+/* Constraints, one thread in BC order: set the prescribed components and
+ * book the force that did it as a reaction (and an external force). */
+static void apply_constraints(fdem_sim *s)
+{
+  double th = s->time + 0.5 * s->dt; /* velocities live at half steps */
+  double *w[3] = {s->wx, s->wy, s->wz}, *ext[3] = {s->ext_x, s->ext_y, s->ext_z};
+  for (int r = 0; r < s->n_reactions; r++) {
+    const bc_runtime *b = &s->bcs[s->reaction_bc[r]];
+    double *R = s->reactions[r].force;
+    R[0] = R[1] = R[2] = 0;
+    for (int c = 0; c < 3; c++) {
+      int on = b->bc->type == FDEM_BC_FIXED ? b->bc->fixed[c] : b->bc->component == c;
+      if (!on) continue;
+      double target = b->bc->type == FDEM_BC_FIXED ? 0.0 : fdem_time_function_eval(&b->bc->value[0], th);
+      for (int64_t k = 0; k < b->nodes.count; k++) {
+        int64_t n = b->nodes.node[k];
+        double meff = 1.0 / s->inv_mass_eff[n];
+        double react = meff * (target - w[c][n]) / s->dt;
+        w[c][n] = target;
+        ext[c][n] += react;
+        R[c] += react;
+      }
+    }
+  }
+}
+
+/* Energies of the step, positions moved, velocities swapped in. */
+static void finish_step(fdem_sim *s)
+{
+  const double dt = s->dt, alpha = s->mass_damping_alpha;
+  const int64_t nn = s->n_nodes;
+  double *ke = s->node_scratch, *work = ke + nn, *loss = work + nn;
+  double dt_prev = s->step > 0 ? dt : 0.0; /* x_n - x_{n-1} = dt v_{n-1/2}; nothing before step 0 */
+#pragma omp parallel for schedule(static)
+  for (int64_t n = 0; n < nn; n++) {
+    double vo[3] = {s->vx[n], s->vy[n], s->vz[n]}, vn[3] = {s->wx[n], s->wy[n], s->wz[n]};
+    double meff = 1.0 / s->inv_mass_eff[n];
+    ke[n] = 0.5 * meff * (vo[0] * vn[0] + vo[1] * vn[1] + vo[2] * vn[2]);
+    work[n] = 0.5 * dt_prev *
+              ((s->prev_x[n] + s->ext_x[n]) * vo[0] + (s->prev_y[n] + s->ext_y[n]) * vo[1] +
+               (s->prev_z[n] + s->ext_z[n]) * vo[2]);
+    double va[3] = {0.5 * (vo[0] + vn[0]), 0.5 * (vo[1] + vn[1]), 0.5 * (vo[2] + vn[2])};
+    loss[n] = dt * alpha * s->mass[n] * (va[0] * va[0] + va[1] * va[1] + va[2] * va[2]);
+    s->x[n] += dt * vn[0];
+    s->y[n] += dt * vn[1];
+    s->z[n] += dt * vn[2];
+    s->prev_x[n] = s->ext_x[n], s->prev_y[n] = s->ext_y[n], s->prev_z[n] = s->ext_z[n];
+  }
+  fdem_energy *e = &s->energy;
+  e->kinetic = det_sum(ke, nn, s->block_sums);
+  e->external_work += det_sum(work, nn, s->block_sums);
+  e->damping += det_sum(loss, nn, s->block_sums) + dt * det_sum(s->tet_power, s->n_tets, s->block_sums);
+  e->strain = det_sum(s->tet_energy, s->n_tets, s->block_sums);
+  double total = e->kinetic + e->strain + e->damping;
+  double scale = fmax(fmax(fabs(e->external_work), fabs(e->initial)), e->kinetic + fabs(e->strain) + e->damping);
+  scale = fmax(scale, s->energy_floor);
+  e->balance_error = scale > 0 ? fabs(total - e->external_work - e->initial) / scale : 0.0;
+  double *t;
+  t = s->vx, s->vx = s->wx, s->wx = t;
+  t = s->vy, s->vy = s->wy, s->wy = t;
+  t = s->vz, s->vz = s->wz, s->wz = t;
+}
+
+static fdem_status step(fdem_sim *s, fdem_error *err)
+{
+  double t0 = fdem_now();
+  int64_t bad = solid_forces(s);
+  double t1 = fdem_now();
+  if (bad >= 0)
+    return fdem_fail(err, FDEM_ERR_NUMERICAL,
+                     "tetrahedron %lld inverted (J <= 0) at step %lld, t = %.6g s: the time step is too large "
+                     "for the loading, or the mesh has slivers",
+                     (long long)bad, (long long)s->step, s->time);
+  boundary_loads(s, s->time);
+  double t2 = fdem_now();
+  update_velocities(s);
+  apply_constraints(s);
+  double t3 = fdem_now();
+  finish_step(s);
+  double t4 = fdem_now();
+  s->phase_seconds[FDEM_PHASE_ELEMENTS] += t1 - t0;
+  s->phase_seconds[FDEM_PHASE_LOADS] += t2 - t1;
+  s->phase_seconds[FDEM_PHASE_NODES] += t3 - t2;
+  s->phase_seconds[FDEM_PHASE_ENERGY] += t4 - t3;
+  s->step++;
+  s->time = (double)s->step * s->dt;
+  const fdem_energy *e = &s->energy;
+  if (!isfinite(e->kinetic) || !isfinite(e->strain) || !isfinite(e->external_work))
+    return fdem_fail(err, FDEM_ERR_NUMERICAL, "energy is not finite at step %lld, t = %.6g s", (long long)s->step,
+                     s->time);
+  /* A blow-up: energy far above everything put in. */
+  double budget = fabs(e->external_work) + fabs(e->initial);
+  if (e->kinetic > 10 * budget + 1e-6 && e->balance_error > 0.5)
+    return fdem_fail(err, FDEM_ERR_NUMERICAL,
+                     "energy grows without work at step %lld, t = %.6g s (kinetic %.3g J, work in %.3g J): unstable "
+                     "time step (dt = %.3g s, limit %s)",
+                     (long long)s->step, s->time, e->kinetic, budget, s->dt, fdem_dt_limit_name(s->dt_limit));
+  return FDEM_OK;
+}
+
+int fdem_sim_done(const fdem_sim *s)
+{
+  const fdem_run_params *r = &s->scene->run;
+  return s->time >= r->end_time * (1 - 1e-12) || (r->max_steps > 0 && s->step >= r->max_steps);
+}
+
+void fdem_sim_report(const fdem_sim *s, fdem_status_report *r)
+{
+  memset(r, 0, sizeof *r);
+  r->step = s->step;
+  r->time = s->time;
+  r->end_time = s->scene->run.end_time;
+  r->dt = s->dt;
+  r->dt_limit = s->dt_limit;
+  r->dt_limit_element = s->dt_limit_element;
+  r->energy = s->energy;
+  r->n_reactions = s->n_reactions;
+  r->reactions = s->reactions;
+  r->wall_seconds = fdem_now() - s->wall_start;
+  memcpy(r->phase_seconds, s->phase_seconds, sizeof r->phase_seconds);
+}
+
+static void emit_history(fdem_sim *s, const fdem_hooks *h)
+{
+  if (!h || !h->history) return;
+  double t0 = fdem_now();
+  fdem_status_report r;
+  fdem_sim_report(s, &r);
+  h->history(s, &r, h->user);
+  s->phase_seconds[FDEM_PHASE_OUTPUT] += fdem_now() - t0;
+}
+
+fdem_status fdem_sim_advance(fdem_sim *s, int64_t n, const fdem_hooks *h, fdem_error *err)
+{
+  double interval = s->scene->run.history_interval;
+  if (s->step == 0 && s->next_history == 0) {
+    emit_history(s, h);
+    s->next_history = interval;
+  }
+  for (int64_t i = 0; (n <= 0 || i < n) && !fdem_sim_done(s); i++) {
+    fdem_status st = step(s, err);
+    if (st != FDEM_OK) return st;
+    if (s->time >= s->next_history * (1 - 1e-12) || fdem_sim_done(s)) {
+      emit_history(s, h);
+      while (s->next_history <= s->time * (1 + 1e-12)) s->next_history += interval;
+    }
+    if (h && h->progress && (s->step & 15) == 0) {
+      double now = fdem_now();
+      if (now >= s->next_progress_wall) {
+        s->next_progress_wall = now + (h->progress_seconds > 0 ? h->progress_seconds : 1.0);
+        fdem_status_report r;
+        fdem_sim_report(s, &r);
+        if (h->progress(s, &r, h->user))
+          return fdem_fail(err, FDEM_ERR_CANCELLED, "cancelled at step %lld, t = %.6g s", (long long)s->step, s->time);
+      }
+    }
+  }
+  s->wall_seconds = fdem_now() - s->wall_start;
+  return FDEM_OK;
+}
+
+fdem_status fdem_sim_run(fdem_sim *s, const fdem_hooks *h, fdem_error *err) { return fdem_sim_advance(s, 0, h, err); }
+
+double fdem_sim_cavity_volume(const fdem_sim *s, const char *const *surfaces, int n)
+{
+  const fdem_model *m = s->model;
+  double v = 0;
+  for (int i = 0; i < n; i++) {
+    int sid = fdem_model_find_surface(m, surfaces[i]);
+    if (sid < 0) continue;
+    for (int64_t f = m->surface_offset[sid]; f < m->surface_offset[sid + 1]; f++) {
+      const int64_t *nd = m->faces[f].node;
+      double a[3] = {s->x[nd[0]], s->y[nd[0]], s->z[nd[0]]}, b[3] = {s->x[nd[1]], s->y[nd[1]], s->z[nd[1]]},
+             c[3] = {s->x[nd[2]], s->y[nd[2]], s->z[nd[2]]};
+      /* a . (b x c) / 6 per face; faces point into the cavity, hence the sign. */
+      v -= (a[0] * (b[1] * c[2] - b[2] * c[1]) - a[1] * (b[0] * c[2] - b[2] * c[0]) + a[2] * (b[0] * c[1] - b[1] * c[0])) / 6;
+    }
+  }
+  return v;
+}
+
+const double *fdem_sim_positions(const fdem_sim *s, int axis) { return axis == 0 ? s->x : axis == 1 ? s->y : s->z; }
+const double *fdem_sim_velocities(const fdem_sim *s, int axis) { return axis == 0 ? s->vx : axis == 1 ? s->vy : s->vz; }
+const fdem_model *fdem_sim_model(const fdem_sim *s) { return s->model; }

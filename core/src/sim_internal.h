@@ -1,0 +1,111 @@
+/* The simulation world's layout (internal; tests may include it).
+ *
+ * Hot data are structure-of-arrays in model order (tets along a Z-order
+ * curve, nodes in order of first use). Elements never write to nodes:
+ * each tet writes its four corner forces into its own slots (corner_force),
+ * and a node pass sums its slots in a fixed order. That keeps the result
+ * bitwise identical for any thread count without atomics.
+ */
+#ifndef FDEM_SIM_INTERNAL_H
+#define FDEM_SIM_INTERNAL_H
+
+#include "fdem/sim.h"
+
+/* Constant per-tet data, precomputed once. */
+typedef struct tet_constants {
+  double *dm_inv;      /* 9 per tet: inverse of [X1-X0, X2-X0, X3-X0], row-major */
+  double *volume0;     /* reference volume */
+  double *mu, *lambda, *eta; /* Lame constants and viscosity (Pa, Pa, Pa s) */
+  double *altitude;    /* smallest altitude (m), for the stable step */
+  double *wave_speed;  /* P-wave speed of its material (m/s) */
+  double prestress[6]; /* in-situ second Piola-Kirchhoff stress (xx yy zz yz xz xy), uniform */
+  int has_prestress;
+} tet_constants;
+
+/* Node sets for boundary conditions. */
+typedef struct node_set {
+  int64_t count;
+  int64_t *node;
+} node_set;
+
+typedef struct bc_runtime {
+  const fdem_bc *bc;
+  int surface;      /* model surface index */
+  node_set nodes;   /* distinct nodes of the surface (constraints) */
+} bc_runtime;
+
+struct fdem_sim {
+  const fdem_scene *scene;
+  const fdem_model *model;
+  int64_t n_nodes, n_tets;
+
+  /* node state */
+  double *x, *y, *z;        /* current positions */
+  double *vx, *vy, *vz;     /* velocities at t - dt/2 (half step) */
+  double *wx, *wy, *wz;     /* velocities at t + dt/2 while a step is being made */
+  double *mass;             /* lumped mass */
+  double *damp_diag;        /* bound on the viscous operator's row (kg/s), for the semi-implicit update */
+  double *inv_mass_eff;     /* 1 / (mass + dt damp_diag) */
+  double *ext_x, *ext_y, *ext_z; /* external force at the current step (reactions added) */
+  double *prev_x, *prev_y, *prev_z; /* the same at the previous step, for the work integral */
+  uint8_t *constrained;     /* bit k: component k prescribed */
+
+  /* gather: node n's corner slots are corner_list[corner_start[n] .. corner_start[n+1]) */
+  int64_t *corner_start, *corner_list;
+
+  /* tets */
+  tet_constants tc;
+  double *corner_force;     /* 12 per tet: forces on its 4 corners */
+  double *tet_energy;       /* strain energy per tet */
+  double *tet_power;        /* viscous dissipation rate per tet */
+
+  /* boundary conditions */
+  int n_bcs;
+  bc_runtime *bcs;
+  int n_reactions;
+  fdem_reaction *reactions;
+  int *reaction_bc;         /* bc index behind each reaction entry */
+  fdem_face *traction_faces; /* outer boundary faces that carry in-situ tractions */
+  int64_t n_traction_faces;
+
+  /* time */
+  int64_t step;
+  double time, dt, dt_stable;
+  fdem_dt_limit dt_limit;
+  int64_t dt_limit_element;
+  double mass_damping_alpha;
+
+  /* energy */
+  fdem_energy energy;
+  double energy_floor;      /* J: below this, energies are round-off */
+  double *node_scratch;     /* per-node values for deterministic sums */
+  double *block_sums;       /* partial sums of fixed blocks */
+
+  /* timing */
+  double wall_start, wall_seconds;
+  double phase_seconds[FDEM_PHASE_COUNT];
+  double next_history, next_progress_wall;
+};
+
+/* solid.c */
+fdem_status solid_init(fdem_sim *s, fdem_error *err);
+/* Corner forces of every tet at the current positions and half-step velocities;
+ * returns the index of the first inverted tet, or -1. */
+int64_t solid_forces(fdem_sim *s);
+/* Cauchy stress of tet t (xx yy zz yz xz xy), elastic + prestress, at the current state. */
+void solid_tet_stress(const fdem_sim *s, int64_t t, double sigma[6]);
+
+/* boundary.c */
+fdem_status boundary_init(fdem_sim *s, fdem_error *err);
+void boundary_loads(fdem_sim *s, double t);
+void boundary_free(fdem_sim *s);
+
+/* stable_step.c */
+void stable_step_compute(fdem_sim *s);
+
+/* reduce.c: sums that give the same bits for any thread count */
+double det_sum(const double *v, int64_t n, double *block_sums);
+
+double fdem_now(void);
+
+#endif

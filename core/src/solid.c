@@ -1,0 +1,285 @@
+/* The deformable solid: linear tetrahedra, total Lagrangian, compressible
+ * neo-Hookean, with viscous damping and an optional in-situ prestress.
+ *
+ * Per tet, with Dm = [X1-X0, X2-X0, X3-X0] (reference) and Ds the same of
+ * current positions: F = Ds Dm^-1, J = det F, and the first Piola-Kirchhoff
+ * stress
+ *   P = mu (F - F^-T) + lambda ln(J) F^-T      (neo-Hookean: rotations free)
+ *     + J eta D F^-T,  D = sym(Fdot F^-1)       (viscous, Munjiza's eta*D)
+ *     + F S0                                     (in-situ stress, rotates with the rock)
+ * Corner forces H = -V0 P Dm^-T give corners 1..3; corner 0 balances them.
+ * See docs/formulation.md for why each term has this form.
+ */
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "sim_internal.h"
+
+static void inverse3(const double a[9], double inv[9], double *det)
+{
+  double c0 = a[4] * a[8] - a[5] * a[7], c1 = a[5] * a[6] - a[3] * a[8], c2 = a[3] * a[7] - a[4] * a[6];
+  double d = a[0] * c0 + a[1] * c1 + a[2] * c2;
+  *det = d;
+  double r = 1.0 / d;
+  inv[0] = c0 * r;
+  inv[1] = (a[2] * a[7] - a[1] * a[8]) * r;
+  inv[2] = (a[1] * a[5] - a[2] * a[4]) * r;
+  inv[3] = c1 * r;
+  inv[4] = (a[0] * a[8] - a[2] * a[6]) * r;
+  inv[5] = (a[2] * a[3] - a[0] * a[5]) * r;
+  inv[6] = c2 * r;
+  inv[7] = (a[1] * a[6] - a[0] * a[7]) * r;
+  inv[8] = (a[0] * a[4] - a[1] * a[3]) * r;
+}
+
+static const fdem_material *tet_material(const fdem_sim *s, int64_t t)
+{
+  int v = s->model->tet_volume[t];
+  return fdem_scene_material_for(s->scene, v >= 0 && v < s->model->n_volumes ? s->model->volume_names[v] : NULL);
+}
+
+/* Gradients of the four shape functions (reference), g[k][0..2]. */
+static void shape_gradients(const double dm_inv[9], double g[4][3])
+{
+  for (int k = 1; k < 4; k++)
+    for (int d = 0; d < 3; d++) g[k][d] = dm_inv[3 * (k - 1) + d];
+  for (int d = 0; d < 3; d++) g[0][d] = -(g[1][d] + g[2][d] + g[3][d]);
+}
+
+static double norm3(const double v[3]) { return sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]); }
+
+static fdem_status tet_setup(fdem_sim *s, int64_t t, fdem_error *err)
+{
+  const fdem_model *m = s->model;
+  const int64_t *n = &m->tet[4 * t];
+  double X[4][3];
+  for (int k = 0; k < 4; k++) X[k][0] = m->x0[n[k]], X[k][1] = m->y0[n[k]], X[k][2] = m->z0[n[k]];
+  double dm[9];
+  for (int r = 0; r < 3; r++)
+    for (int c = 0; c < 3; c++) dm[3 * r + c] = X[c + 1][r] - X[0][r];
+  double det, *inv = &s->tc.dm_inv[9 * t];
+  inverse3(dm, inv, &det);
+  if (!(det > 0))
+    return fdem_fail(err, FDEM_ERR_TOPOLOGY, "tetrahedron %lld has non-positive reference volume", (long long)t);
+  double V = det / 6;
+  s->tc.volume0[t] = V;
+
+  const fdem_material *mat = tet_material(s, t);
+  double E = mat->youngs_modulus, nu = mat->poissons_ratio, rho = mat->density;
+  s->tc.mu[t] = E / (2 * (1 + nu));
+  s->tc.lambda[t] = E * nu / ((1 + nu) * (1 - 2 * nu));
+  s->tc.wave_speed[t] = sqrt((s->tc.lambda[t] + 2 * s->tc.mu[t]) / rho);
+
+  double g[4][3], gsum = 0, gmax = 0, edge = 0;
+  shape_gradients(inv, g);
+  for (int k = 0; k < 4; k++) {
+    double l = norm3(g[k]);
+    gsum += l;
+    if (l > gmax) gmax = l;
+  }
+  /* |grad N_k| = 1 / (altitude from corner k): the largest gradient is the smallest altitude. */
+  s->tc.altitude[t] = 1.0 / gmax;
+  for (int a = 0; a < 4; a++)
+    for (int b = a + 1; b < 4; b++) {
+      double e[3] = {X[a][0] - X[b][0], X[a][1] - X[b][1], X[a][2] - X[b][2]};
+      edge += norm3(e) / 6;
+    }
+  /* eta given directly (Pa s), or as a fraction of Munjiza's element-scale
+   * critical value 2 h sqrt(E rho) with h the mean edge. */
+  s->tc.eta[t] = mat->damping_ratio >= 0 ? mat->damping_ratio * 2 * edge * sqrt(E * rho) : mat->damping_coefficient;
+
+  for (int k = 0; k < 4; k++) {
+    s->mass[n[k]] += rho * V / 4;
+    /* Row bound of the viscous operator: C_kj = V eta [(g_k.g_j) I + g_j g_k^T] / 2,
+     * |C_kj| <= V eta |g_k| |g_j|. Summed over j it bounds the row, which makes the
+     * semi-implicit update unconditionally stable (docs/formulation.md). The 10%
+     * margin covers the change of the gradients with deformation. */
+    s->damp_diag[n[k]] += 1.1 * V * s->tc.eta[t] * norm3(g[k]) * gsum;
+  }
+  return FDEM_OK;
+}
+
+/* Node -> corner slots, in increasing slot order (the fixed summation order). */
+static fdem_status build_gather(fdem_sim *s, fdem_error *err)
+{
+  int64_t nn = s->n_nodes, nc = 4 * s->n_tets;
+  s->corner_start = calloc((size_t)nn + 1, sizeof *s->corner_start);
+  s->corner_list = malloc((size_t)nc * sizeof *s->corner_list);
+  if (!s->corner_start || !s->corner_list) return fdem_fail(err, FDEM_ERR_NOMEM, "out of memory (gather lists)");
+  for (int64_t c = 0; c < nc; c++) s->corner_start[s->model->tet[c] + 1]++;
+  for (int64_t n = 0; n < nn; n++) s->corner_start[n + 1] += s->corner_start[n];
+  int64_t *fill = malloc((size_t)nn * sizeof *fill);
+  if (!fill) return fdem_fail(err, FDEM_ERR_NOMEM, "out of memory (gather lists)");
+  memcpy(fill, s->corner_start, (size_t)nn * sizeof *fill);
+  for (int64_t c = 0; c < nc; c++) s->corner_list[fill[s->model->tet[c]]++] = c;
+  free(fill);
+  return FDEM_OK;
+}
+
+static void set_prestress(fdem_sim *s)
+{
+  const fdem_scene *sc = s->scene;
+  if (!sc->has_in_situ_stress) return;
+  /* sigma = sum_i s_i d_i d_i^T */
+  double S[3][3] = {{0}};
+  for (int i = 0; i < 3; i++)
+    for (int a = 0; a < 3; a++)
+      for (int b = 0; b < 3; b++)
+        S[a][b] += sc->in_situ_principal[i] * sc->in_situ_directions[i][a] * sc->in_situ_directions[i][b];
+  double *p = s->tc.prestress;
+  p[0] = S[0][0], p[1] = S[1][1], p[2] = S[2][2], p[3] = S[1][2], p[4] = S[0][2], p[5] = S[0][1];
+  s->tc.has_prestress = 1;
+}
+
+fdem_status solid_init(fdem_sim *s, fdem_error *err)
+{
+  int64_t nt = s->n_tets;
+  tet_constants *tc = &s->tc;
+  tc->dm_inv = malloc((size_t)nt * 9 * sizeof(double));
+  tc->volume0 = malloc((size_t)nt * sizeof(double));
+  tc->mu = malloc((size_t)nt * sizeof(double));
+  tc->lambda = malloc((size_t)nt * sizeof(double));
+  tc->eta = malloc((size_t)nt * sizeof(double));
+  tc->altitude = malloc((size_t)nt * sizeof(double));
+  tc->wave_speed = malloc((size_t)nt * sizeof(double));
+  s->corner_force = malloc((size_t)nt * 12 * sizeof(double));
+  s->tet_energy = malloc((size_t)nt * sizeof(double));
+  s->tet_power = malloc((size_t)nt * sizeof(double));
+  if (!tc->dm_inv || !tc->volume0 || !tc->mu || !tc->lambda || !tc->eta || !tc->altitude || !tc->wave_speed ||
+      !s->corner_force || !s->tet_energy || !s->tet_power)
+    return fdem_fail(err, FDEM_ERR_NOMEM, "out of memory for %lld tetrahedra", (long long)nt);
+  for (int64_t t = 0; t < nt; t++) {
+    fdem_status st = tet_setup(s, t, err);
+    if (st != FDEM_OK) return st;
+  }
+  set_prestress(s);
+  return build_gather(s, err);
+}
+
+/* The element kernel. Everything a tet needs is read, its 12 corner forces
+ * and its strain energy are written to its own slots. */
+static inline int tet_force(const fdem_sim *s, int64_t t, double *restrict out, double *restrict energy,
+                            double *restrict power)
+{
+  const int64_t *n = &s->model->tet[4 * t];
+  const double *inv = &s->tc.dm_inv[9 * t];
+  double ds[9], dv[9];
+  for (int c = 0; c < 3; c++) {
+    int64_t a = n[c + 1], o = n[0];
+    ds[c] = s->x[a] - s->x[o], ds[3 + c] = s->y[a] - s->y[o], ds[6 + c] = s->z[a] - s->z[o];
+    dv[c] = s->vx[a] - s->vx[o], dv[3 + c] = s->vy[a] - s->vy[o], dv[6 + c] = s->vz[a] - s->vz[o];
+  }
+  double F[9], Fd[9];
+  for (int r = 0; r < 3; r++)
+    for (int c = 0; c < 3; c++) {
+      F[3 * r + c] = ds[3 * r] * inv[c] + ds[3 * r + 1] * inv[3 + c] + ds[3 * r + 2] * inv[6 + c];
+      Fd[3 * r + c] = dv[3 * r] * inv[c] + dv[3 * r + 1] * inv[3 + c] + dv[3 * r + 2] * inv[6 + c];
+    }
+  double Fi[9], J;
+  inverse3(F, Fi, &J);
+  if (!(J > 0)) {
+    memset(out, 0, 12 * sizeof *out);
+    *energy = 0;
+    *power = 0;
+    return 1;
+  }
+  double mu = s->tc.mu[t], lam = s->tc.lambda[t], eta = s->tc.eta[t], V = s->tc.volume0[t];
+  /* Invariants from H = F - I so that the energy of a small strain is not
+   * lost to cancellation: J - 1 = tr H + I2(H) + det H, ln J = log1p(J - 1),
+   * I1 - 3 = 2 tr H + |H|^2. */
+  double Hm[9];
+  for (int i = 0; i < 9; i++) Hm[i] = F[i] - (i % 4 == 0);
+  double trH = Hm[0] + Hm[4] + Hm[8];
+  double HH = 0, HHt = 0;
+  for (int r = 0; r < 3; r++)
+    for (int c = 0; c < 3; c++) HH += Hm[3 * r + c] * Hm[3 * r + c], HHt += Hm[3 * r + c] * Hm[3 * c + r];
+  double I2 = 0.5 * (trH * trH - HHt);
+  double detH = Hm[0] * (Hm[4] * Hm[8] - Hm[5] * Hm[7]) - Hm[1] * (Hm[3] * Hm[8] - Hm[5] * Hm[6]) +
+                Hm[2] * (Hm[3] * Hm[7] - Hm[4] * Hm[6]);
+  double lnJ = log1p(trH + I2 + detH);
+  double P[9];
+  *power = 0;
+  /* F^-T[r][c] = Fi[c][r] */
+  for (int r = 0; r < 3; r++)
+    for (int c = 0; c < 3; c++) P[3 * r + c] = mu * (F[3 * r + c] - Fi[3 * c + r]) + lam * lnJ * Fi[3 * c + r];
+  if (eta > 0) {
+    double L[9], D[9];
+    for (int r = 0; r < 3; r++)
+      for (int c = 0; c < 3; c++) L[3 * r + c] = Fd[3 * r] * Fi[c] + Fd[3 * r + 1] * Fi[3 + c] + Fd[3 * r + 2] * Fi[6 + c];
+    for (int r = 0; r < 3; r++)
+      for (int c = 0; c < 3; c++) D[3 * r + c] = 0.5 * (L[3 * r + c] + L[3 * c + r]);
+    for (int r = 0; r < 3; r++)
+      for (int c = 0; c < 3; c++)
+        P[3 * r + c] += J * eta * (D[3 * r] * Fi[c] + D[3 * r + 1] * Fi[3 + c] + D[3 * r + 2] * Fi[6 + c]);
+    double dd = 0;
+    for (int i = 0; i < 9; i++) dd += D[i] * D[i];
+    *power = V * J * eta * dd; /* viscous dissipation rate, W */
+  }
+  double W = mu * (trH + 0.5 * HH - lnJ) + 0.5 * lam * lnJ * lnJ;
+  if (s->tc.has_prestress) {
+    const double *p = s->tc.prestress;
+    double S0[9] = {p[0], p[5], p[4], p[5], p[1], p[3], p[4], p[3], p[2]};
+    for (int r = 0; r < 3; r++)
+      for (int c = 0; c < 3; c++) P[3 * r + c] += F[3 * r] * S0[c] + F[3 * r + 1] * S0[3 + c] + F[3 * r + 2] * S0[6 + c];
+    /* S0 : E with E = (H + H^T + H^T H) / 2 */
+    for (int a = 0; a < 3; a++)
+      for (int b = 0; b < 3; b++) {
+        double HtH = Hm[a] * Hm[b] + Hm[3 + a] * Hm[3 + b] + Hm[6 + a] * Hm[6 + b];
+        W += 0.5 * S0[3 * a + b] * (Hm[3 * a + b] + Hm[3 * b + a] + HtH);
+      }
+  }
+  *energy = V * W;
+  /* H = -V P Dm^-T: corner k (1..3) gets column k-1: H[r][k] = -V sum_m P[r][m] inv[k][m] */
+  double f0[3] = {0, 0, 0};
+  for (int k = 0; k < 3; k++)
+    for (int r = 0; r < 3; r++) {
+      double h = -V * (P[3 * r] * inv[3 * k] + P[3 * r + 1] * inv[3 * k + 1] + P[3 * r + 2] * inv[3 * k + 2]);
+      out[3 * (k + 1) + r] = h;
+      f0[r] -= h;
+    }
+  out[0] = f0[0], out[1] = f0[1], out[2] = f0[2];
+  return 0;
+}
+
+int64_t solid_forces(fdem_sim *s)
+{
+  int64_t first_bad = INT64_MAX;
+  int64_t nt = s->n_tets;
+#pragma omp parallel for schedule(static) reduction(min : first_bad)
+  for (int64_t t = 0; t < nt; t++)
+    if (tet_force(s, t, &s->corner_force[12 * t], &s->tet_energy[t], &s->tet_power[t]) && t < first_bad) first_bad = t;
+  return first_bad == INT64_MAX ? -1 : first_bad;
+}
+
+void solid_tet_stress(const fdem_sim *s, int64_t t, double sigma[6])
+{
+  /* Cauchy stress = P F^T / J, from the corner forces' definition. */
+  double out[12], e, pw;
+  const int64_t *n = &s->model->tet[4 * t];
+  const double *inv = &s->tc.dm_inv[9 * t];
+  double F[9];
+  for (int r = 0; r < 3; r++)
+    for (int c = 0; c < 3; c++) {
+      const double *pos = r == 0 ? s->x : r == 1 ? s->y : s->z;
+      F[3 * r + c] = 0;
+      for (int m = 0; m < 3; m++) F[3 * r + c] += (pos[n[m + 1]] - pos[n[0]]) * inv[3 * m + c];
+    }
+  double Fi[9], J;
+  inverse3(F, Fi, &J);
+  tet_force(s, t, out, &e, &pw);
+  /* Recover P from H = -V P Dm^-T: P = -H Dm^T / V, with H's columns the corner forces 1..3. */
+  double X[9]; /* Dm */
+  double V = s->tc.volume0[t];
+  inverse3(inv, X, &e);
+  double P[9];
+  for (int r = 0; r < 3; r++)
+    for (int c = 0; c < 3; c++) {
+      P[3 * r + c] = 0;
+      for (int k = 0; k < 3; k++) P[3 * r + c] -= out[3 * (k + 1) + r] * X[3 * c + k] / V;
+    }
+  double sg[9];
+  for (int r = 0; r < 3; r++)
+    for (int c = 0; c < 3; c++) sg[3 * r + c] = (P[3 * r] * F[3 * c] + P[3 * r + 1] * F[3 * c + 1] + P[3 * r + 2] * F[3 * c + 2]) / J;
+  sigma[0] = sg[0], sigma[1] = sg[4], sigma[2] = sg[8], sigma[3] = sg[5], sigma[4] = sg[2], sigma[5] = sg[1];
+}

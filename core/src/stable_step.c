@@ -1,0 +1,30 @@
+/* The stable time step: the smallest of the limits of every stiffness in the
+ * model, times the scene's safety factor; the governing limit is recorded.
+ *
+ * Element: smallest altitude over the P-wave speed (the transit time of a
+ * wave across the tet). The viscous term needs no limit of its own: it is
+ * integrated semi-implicitly (solid.c, docs/formulation.md), and
+ * mass-proportional damping exactly. Crack, contact and fluid limits join
+ * here as those parts arrive.
+ */
+#include <math.h>
+
+#include "sim_internal.h"
+
+void stable_step_compute(fdem_sim *s)
+{
+  double best = INFINITY;
+  int64_t arg = -1;
+  for (int64_t t = 0; t < s->n_tets; t++) {
+    double dt = s->tc.altitude[t] / s->tc.wave_speed[t];
+    if (dt < best) {
+      best = dt;
+      arg = t;
+    }
+  }
+  s->dt_stable = best;
+  s->dt_limit = FDEM_DT_ELEMENT;
+  s->dt_limit_element = arg;
+  s->dt = s->scene->run.safety_factor * best;
+  for (int64_t n = 0; n < s->n_nodes; n++) s->inv_mass_eff[n] = 1.0 / (s->mass[n] + s->dt * s->damp_diag[n]);
+}

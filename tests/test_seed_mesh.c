@@ -36,6 +36,6 @@ int main(int argc, char **argv)
 {
   int full = argc > 1 && !strcmp(argv[1], "--full");
   check_example(FDEM_SOURCE_DIR "/api/examples/cavity_injection_coarse.json", 2000, 20000, 1000);
-  if (full) check_example(FDEM_SOURCE_DIR "/api/examples/cavity_injection.json", 1.8e5, 2.5e5, 1.5e5);
+  if (full) check_example(FDEM_SOURCE_DIR "/api/examples/cavity_injection.json", 1.5e5, 2.5e5, 1.5e5);
   return test_finish(full ? "test_seed_mesh --full" : "test_seed_mesh");
 }

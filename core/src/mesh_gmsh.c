@@ -130,6 +130,11 @@ static fdem_status set_sizes(const fdem_scene *s, fdem_error *err)
   gmshOptionSetNumber("Mesh.MeshSizeMax", m->size_far, &ierr);
   gmshOptionSetNumber("Mesh.Algorithm3D", m->hxt ? 10 : 1, &ierr);
   gmshOptionSetNumber("Mesh.Optimize", m->optimize ? 1 : 0, &ierr);
+  /* Netgen's optimizer removes the slivers that Delaunay leaves; a sliver's
+   * tiny altitude would set the stable time step for the whole mesh. */
+  gmshOptionSetNumber("Mesh.OptimizeNetgen", m->optimize ? 1 : 0, &ierr);
+  /* Optimize every tet of quality below 0.5 (Gmsh default 0.3 leaves slivers). */
+  gmshOptionSetNumber("Mesh.OptimizeThreshold", 0.5, &ierr);
   if (ierr) return gmsh_failure(err, "setting mesh options");
   if (s->geometry.type != FDEM_GEOM_BOX_WITH_CAVITY || m->size_near == m->size_far) return FDEM_OK;
 

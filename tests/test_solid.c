@@ -1,0 +1,215 @@
+/* The deformable solid: patch test, rigid rotation, confined in-situ block,
+ * same bits for 1 and 2 threads. */
+#ifdef _OPENMP
+#include <omp.h>
+#endif
+
+#include "fdem/sim.h"
+#include "sim_internal.h"
+#include "test_util.h"
+
+typedef struct {
+  fdem_scene scene;
+  fdem_mesh mesh;
+  fdem_model model;
+  fdem_sim *sim;
+} world;
+
+static int make_world(world *w, const char *json)
+{
+  fdem_diagnostics d = {0};
+  fdem_error err = {0};
+  memset(w, 0, sizeof *w);
+  int ok = fdem_scene_load(&w->scene, json, strlen(json), NULL, NULL, &d) == FDEM_OK &&
+           fdem_mesh_for_scene(&w->scene, &w->mesh, &err) == FDEM_OK &&
+           fdem_model_build(&w->mesh, &w->scene, &w->model, &err) == FDEM_OK &&
+           fdem_sim_create(&w->scene, &w->model, &w->sim, &err) == FDEM_OK;
+  if (!ok) {
+    fdem_diagnostics_print(&d, stderr);
+    fprintf(stderr, "%s\n", err.message);
+  }
+  fdem_diagnostics_free(&d);
+  return ok;
+}
+
+static void free_world(world *w)
+{
+  fdem_sim_destroy(w->sim);
+  fdem_model_free(&w->model);
+  fdem_mesh_free(&w->mesh);
+  fdem_scene_free(&w->scene);
+}
+
+static const char *box_scene =
+    "{\"geometry\": {\"type\": \"box\", \"size\": [0.1, 0.08, 0.06]}, \"mesh\": {\"size_far\": 0.02},"
+    " \"material\": {\"density\": 2300, \"youngs_modulus\": 10e9, \"poissons_ratio\": 0.27},"
+    " \"run\": {\"end_time\": 1e-4}}";
+
+/* Net force on each node from the tets' corner slots. */
+static void node_force(const fdem_sim *s, int64_t n, double f[3])
+{
+  f[0] = f[1] = f[2] = 0;
+  for (int64_t i = s->corner_start[n]; i < s->corner_start[n + 1]; i++)
+    for (int k = 0; k < 3; k++) f[k] += s->corner_force[3 * s->corner_list[i] + k];
+}
+
+static void deform(fdem_sim *s, const double A[9], const double c[3])
+{
+  const fdem_model *m = s->model;
+  for (int64_t n = 0; n < s->n_nodes; n++) {
+    double X[3] = {m->x0[n], m->y0[n], m->z0[n]};
+    s->x[n] = A[0] * X[0] + A[1] * X[1] + A[2] * X[2] + c[0];
+    s->y[n] = A[3] * X[0] + A[4] * X[1] + A[5] * X[2] + c[1];
+    s->z[n] = A[6] * X[0] + A[7] * X[1] + A[8] * X[2] + c[2];
+  }
+}
+
+static void test_patch(void)
+{
+  world w;
+  CHECK(make_world(&w, box_scene), "box world");
+  fdem_sim *s = w.sim;
+  /* A general homogeneous deformation (stretch, shear, some rotation). */
+  const double F[9] = {1.01, 0.004, -0.002, 0.003, 0.995, 0.006, -0.001, 0.002, 1.007};
+  const double c[3] = {0.01, -0.02, 0.005};
+  deform(s, F, c);
+  CHECK(solid_forces(s) < 0, "no inverted tets");
+  /* Closed form: sigma = mu/J (F F^T - I) + lambda ln(J)/J I */
+  double J = F[0] * (F[4] * F[8] - F[5] * F[7]) - F[1] * (F[3] * F[8] - F[5] * F[6]) + F[2] * (F[3] * F[7] - F[4] * F[6]);
+  double mu = 10e9 / (2 * 1.27), lam = 10e9 * 0.27 / (1.27 * 0.46), B[9];
+  for (int r = 0; r < 3; r++)
+    for (int q = 0; q < 3; q++) B[3 * r + q] = F[3 * r] * F[3 * q] + F[3 * r + 1] * F[3 * q + 1] + F[3 * r + 2] * F[3 * q + 2];
+  double want[6] = {mu / J * (B[0] - 1) + lam * log(J) / J, mu / J * (B[4] - 1) + lam * log(J) / J,
+                    mu / J * (B[8] - 1) + lam * log(J) / J, mu / J * B[5], mu / J * B[2], mu / J * B[1]};
+  double worst = 0;
+  for (int64_t t = 0; t < s->n_tets; t++) {
+    double sg[6];
+    solid_tet_stress(s, t, sg);
+    for (int k = 0; k < 6; k++) worst = fmax(worst, fabs(sg[k] - want[k]));
+  }
+  double scale = fabs(want[0]);
+  CHECK(worst < 1e-9 * scale, "patch test: stress off by %.3g Pa (scale %.3g Pa)", worst, scale);
+  /* Interior nodes carry no net force under uniform stress. */
+  uint8_t *on_boundary = calloc((size_t)s->n_nodes, 1);
+  for (int64_t f = 0; f < w.model.n_boundary_faces; f++)
+    for (int k = 0; k < 3; k++) on_boundary[w.model.boundary[f].node[k]] = 1;
+  double fmax_in = 0, fmax_all = 0;
+  int interior = 0;
+  for (int64_t n = 0; n < s->n_nodes; n++) {
+    double f[3];
+    node_force(s, n, f);
+    double m = sqrt(f[0] * f[0] + f[1] * f[1] + f[2] * f[2]);
+    fmax_all = fmax(fmax_all, m);
+    if (!on_boundary[n]) fmax_in = fmax(fmax_in, m), interior++;
+  }
+  CHECK(interior > 0, "the mesh has interior nodes");
+  CHECK(fmax_in < 1e-9 * fmax_all, "patch test: interior force %.3g N vs boundary %.3g N", fmax_in, fmax_all);
+  free(on_boundary);
+  free_world(&w);
+}
+
+static void test_rotation(void)
+{
+  world w;
+  CHECK(make_world(&w, box_scene), "box world");
+  fdem_sim *s = w.sim;
+  /* 90 degrees about (1, 1, 1)/sqrt(3): a cyclic permutation of the axes... plus a translation. */
+  double ax[3] = {1 / sqrt(3.0), 1 / sqrt(3.0), 1 / sqrt(3.0)}, th = M_PI / 2, R[9];
+  double cth = cos(th), sth = sin(th);
+  for (int r = 0; r < 3; r++)
+    for (int q = 0; q < 3; q++) {
+      double cross = 0;
+      if (r != q) {
+        int k = 3 - r - q;
+        double sign = ((r + 1) % 3 == q) ? -1 : 1;
+        cross = sign * ax[k];
+      }
+      R[3 * r + q] = cth * (r == q) + (1 - cth) * ax[r] * ax[q] + sth * cross;
+    }
+  double c[3] = {0.3, -0.1, 0.2};
+  deform(s, R, c);
+  CHECK(solid_forces(s) < 0, "no inverted tets");
+  double worst = 0, energy = 0;
+  for (int64_t t = 0; t < s->n_tets; t++) {
+    double sg[6];
+    solid_tet_stress(s, t, sg);
+    for (int k = 0; k < 6; k++) worst = fmax(worst, fabs(sg[k]));
+    energy += s->tet_energy[t];
+  }
+  /* Round-off of coordinates ~0.3 m over 0.02 m elements: strains ~1e-14. */
+  CHECK(worst < 1e-3, "rigid rotation creates stress: %.3g Pa (E = 1e10 Pa)", worst);
+  /* Energy round-off is eps x mu V here (~1e-10 J); a real strain of 1e-7
+   * would store E eps^2 V / 2 ~ 2e-8 J. */
+  CHECK(fabs(energy) < 1e-14 * 10e9 * 0.1 * 0.08 * 0.06, "rigid rotation creates strain energy: %.3g J", energy);
+  free_world(&w);
+}
+
+static void test_in_situ(void)
+{
+  /* A free block under an in-situ stress with rotated principal axes stays at rest. */
+  const char *json =
+      "{\"geometry\": {\"type\": \"box\", \"size\": [0.1, 0.08, 0.06]}, \"mesh\": {\"size_far\": 0.02},"
+      " \"material\": {\"density\": 2300, \"youngs_modulus\": 10e9, \"poissons_ratio\": 0.27},"
+      " \"in_situ_stress\": {\"principal_stresses\": [-5e6, -10e6, -15e6],"
+      "   \"directions\": [[0.8, 0.6, 0], [-0.6, 0.8, 0], [0, 0, 1]]},"
+      " \"run\": {\"end_time\": 1e-4}}";
+  world w;
+  CHECK(make_world(&w, json), "in-situ world");
+  fdem_error err = {0};
+  CHECK(fdem_sim_advance(w.sim, 500, NULL, &err) == FDEM_OK, "run: %s", err.message);
+  double vmax = 0, umax = 0;
+  for (int64_t n = 0; n < w.sim->n_nodes; n++) {
+    vmax = fmax(vmax, fabs(w.sim->vx[n]) + fabs(w.sim->vy[n]) + fabs(w.sim->vz[n]));
+    umax = fmax(umax, fabs(w.sim->x[n] - w.model.x0[n]) + fabs(w.sim->y[n] - w.model.y0[n]) + fabs(w.sim->z[n] - w.model.z0[n]));
+  }
+  /* A 15 MPa load unbalanced by one part in 1e6 would move nodes ~1e-9 m here. */
+  CHECK(vmax < 1e-9 && umax < 1e-13, "confined block moves: |v| %.3g m/s, |u| %.3g m", vmax, umax);
+  free_world(&w);
+}
+
+/* The same dynamic run on 1 and 2 threads gives the same bits. */
+static void test_determinism(void)
+{
+#ifdef _OPENMP
+  const char *json =
+      "{\"geometry\": {\"type\": \"box_with_cavity\", \"size\": [0.1, 0.1, 0.1],"
+      "   \"cavity\": {\"shape\": \"sphere\", \"radius\": 0.015}},"
+      " \"mesh\": {\"size_near\": 0.008, \"size_far\": 0.02},"
+      " \"material\": {\"density\": 2300, \"youngs_modulus\": 10e9, \"poissons_ratio\": 0.27, \"damping_ratio\": 0.3},"
+      " \"boundary_conditions\": [{\"type\": \"pressure\", \"surface\": \"cavity\", \"value\": {\"times\": [0, 1e-5], \"values\": [0, 1e6]}},"
+      "   {\"type\": \"fixed\", \"surface\": \"box_zmin\", \"components\": [\"z\"]},"
+      "   {\"type\": \"velocity\", \"surface\": \"box_xmax\", \"component\": \"x\", \"value\": 0.01}],"
+      " \"gravity\": [0, 0, -9.81], \"run\": {\"end_time\": 1e-4}}";
+  double *pos[2] = {NULL, NULL};
+  double energy[2];
+  int64_t n = 0;
+  for (int threads = 1; threads <= 2; threads++) {
+    omp_set_num_threads(threads);
+    world w;
+    CHECK(make_world(&w, json), "world");
+    fdem_error err = {0};
+    CHECK(fdem_sim_advance(w.sim, 300, NULL, &err) == FDEM_OK, "run: %s", err.message);
+    n = w.sim->n_nodes;
+    pos[threads - 1] = malloc((size_t)(3 * n) * sizeof(double));
+    memcpy(pos[threads - 1], w.sim->x, (size_t)n * sizeof(double));
+    memcpy(pos[threads - 1] + n, w.sim->vy, (size_t)n * sizeof(double));
+    memcpy(pos[threads - 1] + 2 * n, w.sim->z, (size_t)n * sizeof(double));
+    energy[threads - 1] = w.sim->energy.strain + w.sim->energy.kinetic + w.sim->energy.damping;
+    free_world(&w);
+  }
+  CHECK(memcmp(pos[0], pos[1], (size_t)(3 * n) * sizeof(double)) == 0, "positions differ between 1 and 2 threads");
+  CHECK(memcmp(&energy[0], &energy[1], sizeof(double)) == 0, "energies differ: %.17g vs %.17g", energy[0], energy[1]);
+  free(pos[0]);
+  free(pos[1]);
+  omp_set_num_threads(2);
+#endif
+}
+
+int main(void)
+{
+  test_patch();
+  test_rotation();
+  test_in_situ();
+  test_determinism();
+  return test_finish("test_solid");
+}

@@ -1,0 +1,119 @@
+/* Dynamics: a P-wave in a laterally confined bar arrives at x / c_p (2%), and
+ * an undamped body keeps its energy after a load pulse (0.1%). */
+#include "fdem/sim.h"
+#include "sim_internal.h"
+#include "test_util.h"
+
+static fdem_sim *make(const char *json, fdem_scene *scene, fdem_mesh *mesh, fdem_model *model)
+{
+  fdem_diagnostics d = {0};
+  fdem_error err = {0};
+  fdem_sim *sim = NULL;
+  int ok = fdem_scene_load(scene, json, strlen(json), NULL, NULL, &d) == FDEM_OK &&
+           fdem_mesh_for_scene(scene, mesh, &err) == FDEM_OK && fdem_model_build(mesh, scene, model, &err) == FDEM_OK &&
+           fdem_sim_create(scene, model, &sim, &err) == FDEM_OK;
+  if (!ok) {
+    fdem_diagnostics_print(&d, stderr);
+    fprintf(stderr, "%s\n", err.message);
+  }
+  fdem_diagnostics_free(&d);
+  return ok ? sim : NULL;
+}
+
+/* Rollers on the four long sides make the bar uniaxial-strain: the front
+ * travels at c_p = sqrt((lambda + 2 mu) / rho) exactly in the continuum. */
+#define BAR                                                                                          \
+  "{\"geometry\": {\"type\": \"box\", \"size\": [0.4, 0.02, 0.02]}, \"mesh\": {\"size_far\": 0.004}," \
+  " \"material\": {\"density\": 2300, \"youngs_modulus\": 10e9, \"poissons_ratio\": 0.27},"          \
+  " \"boundary_conditions\": [%s"                                                                    \
+  "  {\"type\": \"fixed\", \"surface\": \"box_ymin\", \"components\": [\"y\"]},"                     \
+  "  {\"type\": \"fixed\", \"surface\": \"box_ymax\", \"components\": [\"y\"]},"                     \
+  "  {\"type\": \"fixed\", \"surface\": \"box_zmin\", \"components\": [\"z\"]},"                     \
+  "  {\"type\": \"fixed\", \"surface\": \"box_zmax\", \"components\": [\"z\"]}],"                    \
+  " \"run\": {\"end_time\": %g, \"safety_factor\": 0.5}}"
+
+static double section_velocity(const fdem_sim *s, double x, double half)
+{
+  double sum = 0;
+  int n = 0;
+  for (int64_t i = 0; i < s->n_nodes; i++)
+    if (fabs(s->model->x0[i] - x) < half) sum += s->vx[i], n++;
+  return n ? sum / n : 0;
+}
+
+static void test_p_wave(void)
+{
+  const double E = 10e9, nu = 0.27, rho = 2300, v0 = 0.01, ramp = 2e-6;
+  double cp = sqrt(E * (1 - nu) / ((1 + nu) * (1 - 2 * nu)) / rho);
+  char json[4096], bc[256];
+  snprintf(bc, sizeof bc,
+           "{\"type\": \"velocity\", \"surface\": \"box_xmin\", \"component\": \"x\","
+           " \"value\": {\"times\": [0, %g], \"values\": [0, %g]}},", ramp, v0);
+  snprintf(json, sizeof json, BAR, bc, 1.8e-4); /* the reflection reaches x = 0.1 at 2.1e-4 s */
+  fdem_scene sc;
+  fdem_mesh mesh;
+  fdem_model m;
+  fdem_sim *s = make(json, &sc, &mesh, &m);
+  CHECK(s != NULL, "bar");
+  if (!s) return;
+  /* Front = where the section velocity crosses v0/2, measured at two stations
+   * so that the start-up of the ramp cancels. */
+  double xa = -0.1, xb = 0.1, ta = -1, tb = -1;
+  fdem_error err = {0};
+  while (!fdem_sim_done(s) && tb < 0) {
+    CHECK(fdem_sim_advance(s, 1, NULL, &err) == FDEM_OK, "step: %s", err.message);
+    if (ta < 0 && section_velocity(s, xa, 0.004) >= v0 / 2) ta = s->time;
+    if (tb < 0 && section_velocity(s, xb, 0.004) >= v0 / 2) tb = s->time;
+  }
+  double c = (xb - xa) / (tb - ta);
+  printf("P-wave: %.1f m/s measured between x = %.2f and %.2f m, c_p = %.1f m/s (%.2f%%), dt = %.3g s\n", c, xa, xb,
+         cp, 100 * (c / cp - 1), s->dt);
+  CHECK(ta > 0 && tb > 0, "the wave arrived");
+  CHECK_REL(c, cp, 0.02, "P-wave speed");
+  fdem_sim_destroy(s);
+  fdem_model_free(&m);
+  fdem_mesh_free(&mesh);
+  fdem_scene_free(&sc);
+}
+
+static void test_energy_conservation(void)
+{
+  /* A compressive traction pulse on one end, then free vibration, undamped. */
+  char json[4096];
+  snprintf(json, sizeof json, BAR,
+           "{\"type\": \"traction\", \"surface\": \"box_xmin\", \"value\": "
+           "[{\"times\": [0, 5e-6, 1e-5], \"values\": [0, 1e6, 0]}, 0, 0]},", 3e-4);
+  fdem_scene sc;
+  fdem_mesh mesh;
+  fdem_model m;
+  fdem_sim *s = make(json, &sc, &mesh, &m);
+  CHECK(s != NULL, "bar");
+  if (!s) return;
+  fdem_error err = {0};
+  double worst = 0, work_end = 0, work_later = 0;
+  while (!fdem_sim_done(s)) {
+    CHECK(fdem_sim_advance(s, 1, NULL, &err) == FDEM_OK, "step: %s", err.message);
+    if (s->time > 1.2e-5) {
+      if (work_end == 0) work_end = s->energy.external_work;
+      worst = fmax(worst, s->energy.balance_error);
+      work_later = s->energy.external_work;
+    }
+  }
+  printf("undamped bar: work in %.6g J, worst balance error after the pulse %.3g, kinetic %.3g J, strain %.3g J\n",
+         work_end, worst, s->energy.kinetic, s->energy.strain);
+  CHECK(work_end > 0, "the pulse did work");
+  CHECK(fabs(work_later - work_end) <= 1e-12 * work_end, "no work after the pulse");
+  CHECK(worst < 1e-3, "energy not conserved: balance error %.3g > 0.1%%", worst);
+  CHECK(s->energy.damping == 0, "undamped run dissipates %.3g J", s->energy.damping);
+  fdem_sim_destroy(s);
+  fdem_model_free(&m);
+  fdem_mesh_free(&mesh);
+  fdem_scene_free(&sc);
+}
+
+int main(void)
+{
+  test_p_wave();
+  test_energy_conservation();
+  return test_finish("test_wave");
+}

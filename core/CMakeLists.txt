@@ -25,6 +25,7 @@ add_library(fdem STATIC
   src/topology.c
   src/mesh_stats.c
   src/solid.c
+  src/crack.c
   src/boundary.c
   src/stable_step.c
   src/reduce.c
@@ -43,6 +44,7 @@ add_executable(fdem_cli
   cli/cmd_validate.c
   cli/cmd_mesh.c
   cli/cmd_run.c
+  cli/cmd_bench.c
   cli/cli_util.c)
 set_target_properties(fdem_cli PROPERTIES OUTPUT_NAME fdem)
 target_link_libraries(fdem_cli PRIVATE fdem)

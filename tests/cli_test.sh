@@ -13,7 +13,7 @@ exit_is() { local want=$1; shift; "$@" >"$tmp/out" 2>"$tmp/err"; test $? -eq "$w
 
 check "--version names the version" bash -c "'$fdem' --version | grep -Eq '^fdem [0-9]+\.[0-9]+\.[0-9]+$'"
 check "--help exits 0" exit_is 0 "$fdem" --help
-for c in validate mesh; do
+for c in validate mesh run bench; do
   check "$c --help exits 0 and shows usage" bash -c "'$fdem' $c --help | grep -q 'usage: fdem $c'"
 done
 check "unknown command exits 1" exit_is 1 "$fdem" frobnicate

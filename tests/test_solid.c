@@ -205,8 +205,49 @@ static void test_determinism(void)
 #endif
 }
 
+/* Crack elements (bonded): no force when both sides follow one homogeneous
+ * deformation; a uniform separation delta stores k A |delta|^2 / 2 exactly. */
+static void test_bonded_cracks(void)
+{
+  const char *json =
+      "{\"geometry\": {\"type\": \"box\", \"size\": [0.1, 0.08, 0.06]}, \"mesh\": {\"size_far\": 0.03},"
+      " \"material\": {\"density\": 2300, \"youngs_modulus\": 10e9, \"poissons_ratio\": 0.27,"
+      "  \"tensile_strength\": 0.5e6, \"cohesion\": 10e6, \"mode_I_fracture_energy\": 0.1,"
+      "  \"mode_II_fracture_energy\": 10, \"friction_angle_deg\": 23, \"normal_contact_penalty\": 200e9,"
+      "  \"tangential_contact_penalty\": 200e9, \"fracture_penalty\": 100e9},"
+      " \"breakable\": {\"type\": \"all\"}, \"run\": {\"end_time\": 1e-4}}";
+  world w;
+  CHECK(make_world(&w, json), "breakable world");
+  fdem_sim *s = w.sim;
+  CHECK(s->n_cracks > 0 && s->n_nodes == 4 * s->n_tets, "all breakable: %lld cracks", (long long)s->n_cracks);
+  CHECK(s->dt_limit == FDEM_DT_CRACK, "the crack penalty sets the step (p_f = 10 E)");
+  const double F[9] = {1.01, 0.004, -0.002, 0.003, 0.995, 0.006, -0.001, 0.002, 1.007}, c[3] = {0, 0, 0};
+  deform(s, F, c);
+  crack_forces(s);
+  double e = 0, fmax_c = 0;
+  for (int64_t k = 0; k < s->n_cracks; k++) e += s->crack_energy[k];
+  for (int64_t i = 0; i < 18 * s->n_cracks; i++) fmax_c = fmax(fmax_c, fabs(s->corner_force[12 * s->n_tets + i]));
+  CHECK(e < 1e-20 && fmax_c < 1e-6, "homogeneous deformation loads cracks: %.3g J, %.3g N", e, fmax_c);
+  /* Move side 1 of crack 0 by delta. */
+  const fdem_crack_element *ce = &w.model.cracks[0];
+  double delta[3] = {1e-7, -2e-7, 3e-7};
+  for (int k = 0; k < 3; k++) {
+    int64_t n = ce->node[1][k];
+    s->x[n] += delta[0], s->y[n] += delta[1], s->z[n] += delta[2];
+  }
+  crack_forces(s);
+  double d2 = delta[0] * delta[0] + delta[1] * delta[1] + delta[2] * delta[2];
+  CHECK_REL(s->crack_energy[0], 0.5 * s->crack_stiffness[0] * s->crack_area0[0] * d2, 1e-6, "bond energy");
+  double fsum[3] = {0, 0, 0};
+  for (int j = 0; j < 3; j++)
+    for (int dim = 0; dim < 3; dim++) fsum[dim] += s->corner_force[12 * s->n_tets + 3 * j + dim];
+  CHECK_REL(fsum[0], s->crack_stiffness[0] * s->crack_area0[0] * delta[0], 1e-6, "bond force = k A delta");
+  free_world(&w);
+}
+
 int main(void)
 {
+  test_bonded_cracks();
   test_patch();
   test_rotation();
   test_in_situ();

@@ -189,6 +189,8 @@ int cmd_run(int argc, char **argv)
             (long long)stats.tets, (long long)stats.nodes, (long long)stats.crack_elements, r0.dt,
             fdem_dt_limit_name(r0.dt_limit), (long long)r0.dt_limit_element, threads);
   }
+  if (st == FDEM_OK && !quiet && scene.fluid.present)
+    fprintf(stderr, "fdem run: note: the fluid is validated but not coupled yet; the cavity carries no pressure\n");
   fdem_hooks hooks = {.user = &ctx, .history = on_history, .progress = on_progress,
                       .progress_seconds = ctx.tty ? 0.25 : 5.0};
   if (st == FDEM_OK) st = fdem_sim_run(sim, &hooks, &err);

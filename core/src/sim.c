@@ -36,7 +36,7 @@ const char *fdem_dt_limit_name(fdem_dt_limit l)
 
 const char *fdem_phase_name(fdem_phase p)
 {
-  static const char *const names[] = {"elements", "nodes", "loads", "energy", "output"};
+  static const char *const names[] = {"elements", "cracks", "nodes", "loads", "energy", "output"};
   return (unsigned)p < FDEM_PHASE_COUNT ? names[p] : "unknown";
 }
 
@@ -61,6 +61,7 @@ fdem_status fdem_sim_create(const fdem_scene *scene, const fdem_model *model, fd
   for (size_t i = 0; i < sizeof arrays / sizeof *arrays; i++) oom |= !(*arrays[i] = zeros(nn));
   s->constrained = calloc((size_t)nn + 1, 1);
   int64_t most = nn > s->n_tets ? nn : s->n_tets;
+  if (model->n_cracks > most) most = model->n_cracks;
   s->node_scratch = zeros(3 * most);
   s->block_sums = zeros(most / SUM_BLOCK_NODES + 2);
   if (oom || !s->constrained || !s->node_scratch || !s->block_sums) {
@@ -71,6 +72,7 @@ fdem_status fdem_sim_create(const fdem_scene *scene, const fdem_model *model, fd
   memcpy(s->y, model->y0, (size_t)nn * sizeof(double));
   memcpy(s->z, model->z0, (size_t)nn * sizeof(double));
   fdem_status st = solid_init(s, err);
+  if (st == FDEM_OK) st = crack_init(s, err);
   if (st == FDEM_OK) st = boundary_init(s, err);
   if (st != FDEM_OK) {
     fdem_sim_destroy(s);
@@ -85,7 +87,8 @@ fdem_status fdem_sim_create(const fdem_scene *scene, const fdem_model *model, fd
   stable_step_compute(s);
   /* Initial state: forces at x_0 give the initial strain energy. */
   solid_forces(s);
-  s->energy.strain = det_sum(s->tet_energy, s->n_tets, s->block_sums);
+  crack_forces(s);
+  s->energy.strain = det_sum(s->tet_energy, s->n_tets, s->block_sums) + det_sum(s->crack_energy, s->n_cracks, s->block_sums);
   s->energy.initial = s->energy.strain;
   boundary_loads(s, 0.0);
   memcpy(s->prev_x, s->ext_x, (size_t)nn * sizeof(double));
@@ -103,7 +106,7 @@ void fdem_sim_destroy(fdem_sim *s)
                       s->inv_mass_eff, s->ext_x, s->ext_y, s->ext_z, s->prev_x, s->prev_y, s->prev_z,
                       s->node_scratch, s->block_sums, s->corner_force, s->tet_energy, s->tet_power,
                       s->tc.dm_inv, s->tc.volume0, s->tc.mu, s->tc.lambda, s->tc.eta, s->tc.altitude,
-                      s->tc.wave_speed};
+                      s->tc.wave_speed, s->crack_area0, s->crack_stiffness, s->crack_energy};
   for (size_t i = 0; i < sizeof arrays / sizeof *arrays; i++) free(arrays[i]);
   free(s->constrained);
   free(s->corner_start);
@@ -185,7 +188,7 @@ static void finish_step(fdem_sim *s)
   e->kinetic = det_sum(ke, nn, s->block_sums);
   e->external_work += det_sum(work, nn, s->block_sums);
   e->damping += det_sum(loss, nn, s->block_sums) + dt * det_sum(s->tet_power, s->n_tets, s->block_sums);
-  e->strain = det_sum(s->tet_energy, s->n_tets, s->block_sums);
+  e->strain = det_sum(s->tet_energy, s->n_tets, s->block_sums) + det_sum(s->crack_energy, s->n_cracks, s->block_sums);
   double total = e->kinetic + e->strain + e->damping;
   double scale = fmax(fmax(fabs(e->external_work), fabs(e->initial)), e->kinetic + fabs(e->strain) + e->damping);
   scale = fmax(scale, s->energy_floor);
@@ -200,6 +203,8 @@ static fdem_status step(fdem_sim *s, fdem_error *err)
 {
   double t0 = fdem_now();
   int64_t bad = solid_forces(s);
+  double t05 = fdem_now();
+  crack_forces(s);
   double t1 = fdem_now();
   if (bad >= 0)
     return fdem_fail(err, FDEM_ERR_NUMERICAL,
@@ -213,7 +218,8 @@ static fdem_status step(fdem_sim *s, fdem_error *err)
   double t3 = fdem_now();
   finish_step(s);
   double t4 = fdem_now();
-  s->phase_seconds[FDEM_PHASE_ELEMENTS] += t1 - t0;
+  s->phase_seconds[FDEM_PHASE_ELEMENTS] += t05 - t0;
+  s->phase_seconds[FDEM_PHASE_CRACKS] += t1 - t05;
   s->phase_seconds[FDEM_PHASE_LOADS] += t2 - t1;
   s->phase_seconds[FDEM_PHASE_NODES] += t3 - t2;
   s->phase_seconds[FDEM_PHASE_ENERGY] += t4 - t3;

@@ -50,14 +50,22 @@ struct fdem_sim {
   double *prev_x, *prev_y, *prev_z; /* the same at the previous step, for the work integral */
   uint8_t *constrained;     /* bit k: component k prescribed */
 
-  /* gather: node n's corner slots are corner_list[corner_start[n] .. corner_start[n+1]) */
+  /* gather: node n sums force slots corner_list[corner_start[n] .. corner_start[n+1]);
+   * slots 0 .. 4T-1 are tet corners, 4T + 6c + j is node j of crack element c
+   * (j = 3 s + k: side s, vertex k). */
   int64_t *corner_start, *corner_list;
 
   /* tets */
   tet_constants tc;
-  double *corner_force;     /* 12 per tet: forces on its 4 corners */
+  double *corner_force;     /* 3 per slot: tet corners, then crack element nodes */
   double *tet_energy;       /* strain energy per tet */
   double *tet_power;        /* viscous dissipation rate per tet */
+
+  /* crack elements (crack.c) */
+  int64_t n_cracks;
+  double *crack_area0;      /* reference area of each crack element */
+  double *crack_stiffness;  /* p_f / h, Pa/m */
+  double *crack_energy;     /* elastic energy stored in each crack element */
 
   /* boundary conditions */
   int n_bcs;
@@ -94,6 +102,11 @@ fdem_status solid_init(fdem_sim *s, fdem_error *err);
 int64_t solid_forces(fdem_sim *s);
 /* Cauchy stress of tet t (xx yy zz yz xz xy), elastic + prestress, at the current state. */
 void solid_tet_stress(const fdem_sim *s, int64_t t, double sigma[6]);
+
+/* crack.c: crack elements (currently bonded: linear penalty, no softening yet) */
+fdem_status crack_init(fdem_sim *s, fdem_error *err);
+void crack_forces(fdem_sim *s);
+double crack_stable_step(const fdem_sim *s);
 
 /* boundary.c */
 fdem_status boundary_init(fdem_sim *s, fdem_error *err);

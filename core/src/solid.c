@@ -103,16 +103,20 @@ static fdem_status tet_setup(fdem_sim *s, int64_t t, fdem_error *err)
 /* Node -> corner slots, in increasing slot order (the fixed summation order). */
 static fdem_status build_gather(fdem_sim *s, fdem_error *err)
 {
-  int64_t nn = s->n_nodes, nc = 4 * s->n_tets;
+  const fdem_model *m = s->model;
+  int64_t nn = s->n_nodes, nt4 = 4 * s->n_tets, nc = nt4 + 6 * m->n_cracks;
   s->corner_start = calloc((size_t)nn + 1, sizeof *s->corner_start);
   s->corner_list = malloc((size_t)nc * sizeof *s->corner_list);
   if (!s->corner_start || !s->corner_list) return fdem_fail(err, FDEM_ERR_NOMEM, "out of memory (gather lists)");
-  for (int64_t c = 0; c < nc; c++) s->corner_start[s->model->tet[c] + 1]++;
+  /* Node of slot i: a tet corner, or vertex j of crack element (i - 4T) / 6. */
+#define SLOT_NODE(i) ((i) < nt4 ? m->tet[i] : m->cracks[((i) - nt4) / 6].node[((i) - nt4) % 6 / 3][((i) - nt4) % 3])
+  for (int64_t c = 0; c < nc; c++) s->corner_start[SLOT_NODE(c) + 1]++;
   for (int64_t n = 0; n < nn; n++) s->corner_start[n + 1] += s->corner_start[n];
   int64_t *fill = malloc((size_t)nn * sizeof *fill);
   if (!fill) return fdem_fail(err, FDEM_ERR_NOMEM, "out of memory (gather lists)");
   memcpy(fill, s->corner_start, (size_t)nn * sizeof *fill);
-  for (int64_t c = 0; c < nc; c++) s->corner_list[fill[s->model->tet[c]]++] = c;
+  for (int64_t c = 0; c < nc; c++) s->corner_list[fill[SLOT_NODE(c)]++] = c;
+#undef SLOT_NODE
   free(fill);
   return FDEM_OK;
 }
@@ -143,7 +147,7 @@ fdem_status solid_init(fdem_sim *s, fdem_error *err)
   tc->eta = malloc((size_t)nt * sizeof(double));
   tc->altitude = malloc((size_t)nt * sizeof(double));
   tc->wave_speed = malloc((size_t)nt * sizeof(double));
-  s->corner_force = malloc((size_t)nt * 12 * sizeof(double));
+  s->corner_force = calloc((size_t)(nt * 12 + s->model->n_cracks * 18), sizeof(double));
   s->tet_energy = malloc((size_t)nt * sizeof(double));
   s->tet_power = malloc((size_t)nt * sizeof(double));
   if (!tc->dm_inv || !tc->volume0 || !tc->mu || !tc->lambda || !tc->eta || !tc->altitude || !tc->wave_speed ||

@@ -4,8 +4,8 @@
  * Element: smallest altitude over the P-wave speed (the transit time of a
  * wave across the tet). The viscous term needs no limit of its own: it is
  * integrated semi-implicitly (solid.c, docs/formulation.md), and
- * mass-proportional damping exactly. Crack, contact and fluid limits join
- * here as those parts arrive.
+ * mass-proportional damping exactly. Crack elements: crack.c. Contact and
+ * fluid limits join here as those parts arrive.
  */
 #include <math.h>
 
@@ -22,9 +22,16 @@ void stable_step_compute(fdem_sim *s)
       arg = t;
     }
   }
-  s->dt_stable = best;
   s->dt_limit = FDEM_DT_ELEMENT;
   s->dt_limit_element = arg;
+  /* Crack penalties stiffen the same nodes: frequencies add in squares. */
+  double crack = crack_stable_step(s);
+  if (crack < best) {
+    s->dt_limit = FDEM_DT_CRACK;
+    s->dt_limit_element = -1;
+  }
+  if (isfinite(crack)) best = 1.0 / sqrt(1.0 / (best * best) + 1.0 / (crack * crack));
+  s->dt_stable = best;
   s->dt = s->scene->run.safety_factor * best;
   for (int64_t n = 0; n < s->n_nodes; n++) s->inv_mass_eff[n] = 1.0 / (s->mass[n] + s->dt * s->damp_diag[n]);
 }

@@ -23,13 +23,13 @@ const char *fdem_dt_limit_name(fdem_dt_limit l);
 
 /* Wall-clock seconds spent per phase of the step (for `fdem bench` and the
  * summary; where time goes is a result too). */
-typedef enum { FDEM_PHASE_ELEMENTS, FDEM_PHASE_NODES, FDEM_PHASE_LOADS, FDEM_PHASE_ENERGY, FDEM_PHASE_OUTPUT,
+typedef enum { FDEM_PHASE_ELEMENTS, FDEM_PHASE_CRACKS, FDEM_PHASE_NODES, FDEM_PHASE_LOADS, FDEM_PHASE_ENERGY, FDEM_PHASE_OUTPUT,
                FDEM_PHASE_COUNT } fdem_phase;
 const char *fdem_phase_name(fdem_phase p);
 
 typedef struct fdem_energy {
   double kinetic;       /* J, at the current step (mean of the half-step velocities) */
-  double strain;        /* J, stored elastic energy of the elements */
+  double strain;        /* J, stored elastic energy of the tets and the crack elements */
   double external_work; /* J, work of loads (gravity, tractions, pressure) and prescribed velocities */
   double damping;       /* J, dissipated by viscous and mass-proportional damping */
   double initial;       /* J, kinetic + strain at t = 0 */

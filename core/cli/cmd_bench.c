@@ -1,0 +1,122 @@
+/* fdem bench: speed of the time step on a scene's mesh (default: the seed
+ * case), per phase and per thread count. Prints CSV rows and a JSON summary.
+ * Speed targets live here, never in tests. */
+#include <cjson/cJSON.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/resource.h>
+#ifdef _OPENMP
+#include <omp.h>
+#endif
+
+#include "cli.h"
+#include "fdem/mesh.h"
+#include "fdem/sim.h"
+
+void usage_bench(FILE *out)
+{
+  fprintf(out, "usage: fdem bench [SCENE.json] [--steps N] [--threads LIST]\n\n"
+               "Times N steps (default 200) of the scene's model (default:\n"
+               "api/examples/cavity_injection.json) for each thread count in LIST\n"
+               "(default 1,2). Prints one CSV row per thread count:\n"
+               "  threads,tets,nodes,steps,step_ms,tet_updates_per_s_per_core,node_updates_per_s_per_core,speedup\n"
+               "then a JSON object with the rows, the phase split and peak memory per tet.\n");
+}
+
+static double peak_rss_bytes(void)
+{
+  struct rusage ru;
+  getrusage(RUSAGE_SELF, &ru);
+  return (double)ru.ru_maxrss * 1024.0;
+}
+
+int cmd_bench(int argc, char **argv)
+{
+  const char *path = "api/examples/cavity_injection.json", *list = "1,2";
+  int64_t steps = 200;
+  for (int i = 0; i < argc; i++) {
+    if (!strcmp(argv[i], "--steps") && i + 1 < argc) steps = atoll(argv[++i]);
+    else if (!strcmp(argv[i], "--threads") && i + 1 < argc) list = argv[++i];
+    else if (argv[i][0] != '-') path = argv[i];
+    else {
+      usage_bench(stderr);
+      return 1;
+    }
+  }
+  if (steps <= 0) {
+    usage_bench(stderr);
+    return 1;
+  }
+  fdem_scene scene;
+  int rc = cli_load_scene(path, &scene);
+  if (rc) return rc;
+  scene.run.end_time = 1e30; /* run exactly `steps` steps */
+  scene.run.history_interval = 1e30;
+  scene.run.max_steps = 0;
+  fdem_error err = {0};
+  fdem_mesh mesh = {0};
+  fdem_model model = {0};
+  fdem_status st = fdem_mesh_for_scene(&scene, &mesh, &err);
+  if (st == FDEM_OK) st = fdem_model_build(&mesh, &scene, &model, &err);
+  fdem_mesh_free(&mesh);
+  if (st != FDEM_OK) {
+    fprintf(stderr, "%s: %s\n", path, err.message);
+    fdem_scene_free(&scene);
+    return fdem_status_exit_code(st);
+  }
+  cJSON *out = cJSON_CreateObject(), *rows = cJSON_AddArrayToObject(out, "rows");
+  cJSON_AddStringToObject(out, "scene", path);
+  printf("threads,tets,nodes,steps,step_ms,tet_updates_per_s_per_core,node_updates_per_s_per_core,speedup\n");
+  double base_ms = 0;
+  char buf[256];
+  snprintf(buf, sizeof buf, "%s", list);
+  for (char *tok = strtok(buf, ","); tok && st == FDEM_OK; tok = strtok(NULL, ",")) {
+    int threads = atoi(tok);
+    if (threads <= 0) continue;
+#ifdef _OPENMP
+    omp_set_num_threads(threads);
+#endif
+    fdem_sim *sim = NULL;
+    st = fdem_sim_create(&scene, &model, &sim, &err);
+    if (st == FDEM_OK) st = fdem_sim_advance(sim, 5, NULL, &err); /* warm caches and pages */
+    fdem_status_report r0, r1;
+    if (st == FDEM_OK) fdem_sim_report(sim, &r0);
+    if (st == FDEM_OK) st = fdem_sim_advance(sim, steps, NULL, &err);
+    if (st != FDEM_OK) {
+      fprintf(stderr, "bench: %s\n", err.message);
+      fdem_sim_destroy(sim);
+      break;
+    }
+    fdem_sim_report(sim, &r1);
+    double total = 0, phase[FDEM_PHASE_COUNT];
+    for (int p = 0; p < FDEM_PHASE_COUNT; p++) total += phase[p] = r1.phase_seconds[p] - r0.phase_seconds[p];
+    double ms = 1e3 * total / (double)steps;
+    if (base_ms == 0) base_ms = ms;
+    double tet_rate = (double)model.n_tets * (double)steps / phase[FDEM_PHASE_ELEMENTS] / threads;
+    double node_rate = (double)model.n_nodes * (double)steps / phase[FDEM_PHASE_NODES] / threads;
+    printf("%d,%lld,%lld,%lld,%.3f,%.4g,%.4g,%.3f\n", threads, (long long)model.n_tets, (long long)model.n_nodes,
+           (long long)steps, ms, tet_rate, node_rate, base_ms / ms);
+    cJSON *row = cJSON_CreateObject();
+    cJSON_AddNumberToObject(row, "threads", threads);
+    cJSON_AddNumberToObject(row, "step_ms", ms);
+    cJSON_AddNumberToObject(row, "tet_updates_per_s_per_core", tet_rate);
+    cJSON_AddNumberToObject(row, "node_updates_per_s_per_core", node_rate);
+    cJSON_AddNumberToObject(row, "speedup", base_ms / ms);
+    cJSON *ph = cJSON_AddObjectToObject(row, "phase_ms_per_step");
+    for (int p = 0; p < FDEM_PHASE_COUNT; p++)
+      cJSON_AddNumberToObject(ph, fdem_phase_name((fdem_phase)p), 1e3 * phase[p] / (double)steps);
+    cJSON_AddItemToArray(rows, row);
+    fdem_sim_destroy(sim);
+  }
+  cJSON_AddNumberToObject(out, "tets", (double)model.n_tets);
+  cJSON_AddNumberToObject(out, "peak_rss_bytes", peak_rss_bytes());
+  cJSON_AddNumberToObject(out, "peak_rss_bytes_per_tet", peak_rss_bytes() / (double)model.n_tets);
+  char *text = cJSON_Print(out);
+  printf("%s\n", text);
+  cJSON_free(text);
+  cJSON_Delete(out);
+  fdem_model_free(&model);
+  fdem_scene_free(&scene);
+  return fdem_status_exit_code(st);
+}

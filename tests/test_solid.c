@@ -245,8 +245,31 @@ static void test_bonded_cracks(void)
   free_world(&w);
 }
 
+/* A free cube under 1 MPa all round stores p^2 V / (2 K): constant-strain
+ * tets represent a uniform state exactly, up to the finite-strain difference. */
+static void test_hydrostatic(void)
+{
+  const char *json =
+      "{\"geometry\": {\"type\": \"box\", \"size\": [0.1, 0.1, 0.1]}, \"mesh\": {\"size_far\": 0.02},"
+      " \"material\": {\"density\": 2300, \"youngs_modulus\": 10e9, \"poissons_ratio\": 0.27},"
+      " \"boundary_conditions\": [{\"type\": \"pressure\", \"surface\": \"outer\","
+      "   \"value\": {\"times\": [0, 5e-4], \"values\": [0, 1e6]}}],"
+      " \"damping\": {\"mass_proportional_ratio\": 1.0, \"mass_proportional_frequency\": 3000},"
+      " \"run\": {\"end_time\": 2.5e-3}}";
+  world w;
+  CHECK(make_world(&w, json), "cube world");
+  fdem_error err = {0};
+  CHECK(fdem_sim_run(w.sim, NULL, &err) == FDEM_OK, "run: %s", err.message);
+  double K = 10e9 / (3 * (1 - 2 * 0.27)), want = 0.5 * 1e6 * 1e6 / K * 1e-3;
+  printf("hydrostatic cube: strain energy %.6g J, closed form %.6g J (%+.3f%%)\n", w.sim->energy.strain, want,
+         100 * (w.sim->energy.strain / want - 1));
+  CHECK_REL(w.sim->energy.strain, want, 2e-3, "hydrostatic strain energy");
+  free_world(&w);
+}
+
 int main(void)
 {
+  test_hydrostatic();
   test_bonded_cracks();
   test_patch();
   test_rotation();

@@ -411,6 +411,15 @@ static fdem_status make_cracks(const fdem_mesh *m, build_scratch *b, fdem_model 
   return FDEM_OK;
 }
 
+/* Crack elements in the order of their first tet (Z-order), so that the node
+ * gather reads crack slots close to the tet corners it reads anyway. */
+static int cmp_crack(const void *a, const void *b)
+{
+  const fdem_crack_element *x = a, *y = b;
+  if (x->tet[0] != y->tet[0]) return x->tet[0] < y->tet[0] ? -1 : 1;
+  return (x->local[0] > y->local[0]) - (x->local[0] < y->local[0]);
+}
+
 static int64_t find_face(const build_scratch *b, int64_t nf, const int64_t tri[3])
 {
   face_key key = {.v = {tri[0], tri[1], tri[2]}, .corner_face = -1};
@@ -508,6 +517,7 @@ fdem_status fdem_model_build(const fdem_mesh *m, const fdem_scene *s, fdem_model
     if (!out->cracks) st = fdem_fail(err, FDEM_ERR_NOMEM, "out of memory for %lld crack elements", (long long)n_cracks);
   }
   if (st == FDEM_OK) st = make_cracks(m, &b, out);
+  if (st == FDEM_OK) qsort(out->cracks, (size_t)out->n_cracks, sizeof *out->cracks, cmp_crack);
   if (st == FDEM_OK) st = make_surfaces(m, &b, out, err);
   if (st == FDEM_OK) {
     out->n_volumes = m->n_volumes;

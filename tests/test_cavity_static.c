@@ -13,17 +13,9 @@
 #include "fdem/sim.h"
 #include "sim_internal.h"
 #include "test_util.h"
+#include "test_world.h"
 
 static const double E = 10e9, nu = 0.27, p = 1e6, a = 0.01, b = 0.1;
-
-static fdem_status load(fdem_scene *s, const char *text)
-{
-  fdem_diagnostics d = {0};
-  fdem_status st = fdem_scene_load(s, text, strlen(text), NULL, NULL, &d);
-  if (st != FDEM_OK) fdem_diagnostics_print(&d, stderr);
-  fdem_diagnostics_free(&d);
-  return st;
-}
 
 /* Runs the scene and returns the measured quantity: relative volume change of
  * the cavity (sphere) or mean radial displacement at mid-length (cylinder). */
@@ -42,16 +34,12 @@ static double run_case(const char *shape, double near, double *tets)
            " \"run\": {\"end_time\": 2.5e-3}}",
            sphere ? "0.2" : "0.36", shape, a, sphere ? "" : ", \"length\": 0.3", near, sphere ? 0.01 : 0.0, E, nu,
            sphere ? "cavity" : "cavity_wall", p);
-  fdem_scene s;
-  fdem_mesh mesh;
-  fdem_model m;
-  fdem_sim *sim = NULL;
+  world w;
   fdem_error err = {0};
-  CHECK(load(&s, text) == FDEM_OK, "scene");
-  CHECK(fdem_mesh_for_scene(&s, &mesh, &err) == FDEM_OK, "mesh: %s", err.message);
-  CHECK(fdem_model_build(&mesh, &s, &m, &err) == FDEM_OK, "model: %s", err.message);
-  CHECK(fdem_sim_create(&s, &m, &sim, &err) == FDEM_OK, "sim: %s", err.message);
-  *tets = (double)m.n_tets;
+  CHECK(make_world(&w, text), "world");
+  fdem_sim *sim = w.sim;
+  const fdem_model *m = &w.model;
+  *tets = (double)m->n_tets;
   const char *surf[] = {"cavity"};
   double v0 = fdem_sim_cavity_volume(sim, surf, 1);
   CHECK(fdem_sim_run(sim, NULL, &err) == FDEM_OK, "run: %s", err.message);
@@ -59,15 +47,15 @@ static double run_case(const char *shape, double near, double *tets)
   if (sphere) {
     result = fdem_sim_cavity_volume(sim, surf, 1) / v0 - 1;
   } else {
-    int sid = fdem_model_find_surface(&m, "cavity_wall");
+    int sid = fdem_model_find_surface(m, "cavity_wall");
     double sum = 0;
     int count = 0;
-    for (int64_t f = m.surface_offset[sid]; f < m.surface_offset[sid + 1]; f++)
+    for (int64_t f = m->surface_offset[sid]; f < m->surface_offset[sid + 1]; f++)
       for (int k = 0; k < 3; k++) {
-        int64_t n = m.faces[f].node[k];
-        if (fabs(m.z0[n]) > 0.03) continue;
-        double r0 = hypot(m.x0[n], m.y0[n]);
-        sum += (sim->x[n] * m.x0[n] + sim->y[n] * m.y0[n]) / r0 - r0; /* radial displacement */
+        int64_t n = m->faces[f].node[k];
+        if (fabs(m->z0[n]) > 0.03) continue;
+        double r0 = hypot(m->x0[n], m->y0[n]);
+        sum += (sim->x[n] * m->x0[n] + sim->y[n] * m->y0[n]) / r0 - r0; /* radial displacement */
         count++;
       }
     result = sum / count;
@@ -77,10 +65,7 @@ static double run_case(const char *shape, double near, double *tets)
   printf("%s near %.4g m: %.0f tets, %lld steps, %.2f s, energy balance error %.2e\n", shape, near, *tets,
          (long long)r.step, r.wall_seconds, r.energy.balance_error);
   CHECK(r.energy.balance_error < 0.02, "%s: energy balance error %.3g", shape, r.energy.balance_error);
-  fdem_sim_destroy(sim);
-  fdem_model_free(&m);
-  fdem_mesh_free(&mesh);
-  fdem_scene_free(&s);
+  free_world(&w);
   return result;
 }
 

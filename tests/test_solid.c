@@ -7,38 +7,7 @@
 #include "fdem/sim.h"
 #include "sim_internal.h"
 #include "test_util.h"
-
-typedef struct {
-  fdem_scene scene;
-  fdem_mesh mesh;
-  fdem_model model;
-  fdem_sim *sim;
-} world;
-
-static int make_world(world *w, const char *json)
-{
-  fdem_diagnostics d = {0};
-  fdem_error err = {0};
-  memset(w, 0, sizeof *w);
-  int ok = fdem_scene_load(&w->scene, json, strlen(json), NULL, NULL, &d) == FDEM_OK &&
-           fdem_mesh_for_scene(&w->scene, &w->mesh, &err) == FDEM_OK &&
-           fdem_model_build(&w->mesh, &w->scene, &w->model, &err) == FDEM_OK &&
-           fdem_sim_create(&w->scene, &w->model, &w->sim, &err) == FDEM_OK;
-  if (!ok) {
-    fdem_diagnostics_print(&d, stderr);
-    fprintf(stderr, "%s\n", err.message);
-  }
-  fdem_diagnostics_free(&d);
-  return ok;
-}
-
-static void free_world(world *w)
-{
-  fdem_sim_destroy(w->sim);
-  fdem_model_free(&w->model);
-  fdem_mesh_free(&w->mesh);
-  fdem_scene_free(&w->scene);
-}
+#include "test_world.h"
 
 static const char *box_scene =
     "{\"geometry\": {\"type\": \"box\", \"size\": [0.1, 0.08, 0.06]}, \"mesh\": {\"size_far\": 0.02},"

@@ -3,22 +3,7 @@
 #include "fdem/sim.h"
 #include "sim_internal.h"
 #include "test_util.h"
-
-static fdem_sim *make(const char *json, fdem_scene *scene, fdem_mesh *mesh, fdem_model *model)
-{
-  fdem_diagnostics d = {0};
-  fdem_error err = {0};
-  fdem_sim *sim = NULL;
-  int ok = fdem_scene_load(scene, json, strlen(json), NULL, NULL, &d) == FDEM_OK &&
-           fdem_mesh_for_scene(scene, mesh, &err) == FDEM_OK && fdem_model_build(mesh, scene, model, &err) == FDEM_OK &&
-           fdem_sim_create(scene, model, &sim, &err) == FDEM_OK;
-  if (!ok) {
-    fdem_diagnostics_print(&d, stderr);
-    fprintf(stderr, "%s\n", err.message);
-  }
-  fdem_diagnostics_free(&d);
-  return ok ? sim : NULL;
-}
+#include "test_world.h"
 
 /* Rollers on the four long sides make the bar uniaxial-strain: the front
  * travels at c_p = sqrt((lambda + 2 mu) / rho) exactly in the continuum. */
@@ -50,12 +35,10 @@ static void test_p_wave(void)
            "{\"type\": \"velocity\", \"surface\": \"box_xmin\", \"component\": \"x\","
            " \"value\": {\"times\": [0, %g], \"values\": [0, %g]}},", ramp, v0);
   snprintf(json, sizeof json, BAR, bc, 1.8e-4); /* the reflection reaches x = 0.1 at 2.1e-4 s */
-  fdem_scene sc;
-  fdem_mesh mesh;
-  fdem_model m;
-  fdem_sim *s = make(json, &sc, &mesh, &m);
-  CHECK(s != NULL, "bar");
-  if (!s) return;
+  world w;
+  CHECK(make_world(&w, json), "bar");
+  if (!w.sim) return;
+  fdem_sim *s = w.sim;
   /* Front = where the section velocity crosses v0/2, measured at two stations
    * so that the start-up of the ramp cancels. */
   double xa = -0.1, xb = 0.1, ta = -1, tb = -1;
@@ -70,10 +53,7 @@ static void test_p_wave(void)
          cp, 100 * (c / cp - 1), s->dt);
   CHECK(ta > 0 && tb > 0, "the wave arrived");
   CHECK_REL(c, cp, 0.02, "P-wave speed");
-  fdem_sim_destroy(s);
-  fdem_model_free(&m);
-  fdem_mesh_free(&mesh);
-  fdem_scene_free(&sc);
+  free_world(&w);
 }
 
 static void test_energy_conservation(void)
@@ -83,12 +63,10 @@ static void test_energy_conservation(void)
   snprintf(json, sizeof json, BAR,
            "{\"type\": \"traction\", \"surface\": \"box_xmin\", \"value\": "
            "[{\"times\": [0, 5e-6, 1e-5], \"values\": [0, 1e6, 0]}, 0, 0]},", 3e-4);
-  fdem_scene sc;
-  fdem_mesh mesh;
-  fdem_model m;
-  fdem_sim *s = make(json, &sc, &mesh, &m);
-  CHECK(s != NULL, "bar");
-  if (!s) return;
+  world w;
+  CHECK(make_world(&w, json), "bar");
+  if (!w.sim) return;
+  fdem_sim *s = w.sim;
   fdem_error err = {0};
   double worst = 0, work_end = 0, work_later = 0;
   while (!fdem_sim_done(s)) {
@@ -105,10 +83,7 @@ static void test_energy_conservation(void)
   CHECK(fabs(work_later - work_end) <= 1e-12 * work_end, "no work after the pulse");
   CHECK(worst < 1e-3, "energy not conserved: balance error %.3g > 0.1%%", worst);
   CHECK(s->energy.damping == 0, "undamped run dissipates %.3g J", s->energy.damping);
-  fdem_sim_destroy(s);
-  fdem_model_free(&m);
-  fdem_mesh_free(&mesh);
-  fdem_scene_free(&sc);
+  free_world(&w);
 }
 
 int main(void)

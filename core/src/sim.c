@@ -162,32 +162,41 @@ static void apply_constraints(fdem_sim *s)
   }
 }
 
-/* Energies of the step, positions moved, velocities swapped in. */
+/* Energies of the step, positions moved, velocities swapped in. Node sums
+ * are made per fixed block of SUM_BLOCK_NODES nodes inside the same pass and
+ * the block sums added in order: the same bits on any thread count. */
 static void finish_step(fdem_sim *s)
 {
   const double dt = s->dt, alpha = s->mass_damping_alpha;
-  const int64_t nn = s->n_nodes;
-  double *ke = s->node_scratch, *work = ke + nn, *loss = work + nn;
+  const int64_t nn = s->n_nodes, nb = (nn + SUM_BLOCK_NODES - 1) / SUM_BLOCK_NODES;
+  double *bke = s->node_scratch, *bwork = bke + nb, *bloss = bwork + nb;
   double dt_prev = s->step > 0 ? dt : 0.0; /* x_n - x_{n-1} = dt v_{n-1/2}; nothing before step 0 */
 #pragma omp parallel for schedule(static)
-  for (int64_t n = 0; n < nn; n++) {
-    double vo[3] = {s->vx[n], s->vy[n], s->vz[n]}, vn[3] = {s->wx[n], s->wy[n], s->wz[n]};
-    double meff = 1.0 / s->inv_mass_eff[n];
-    ke[n] = 0.5 * meff * (vo[0] * vn[0] + vo[1] * vn[1] + vo[2] * vn[2]);
-    work[n] = 0.5 * dt_prev *
+  for (int64_t blk = 0; blk < nb; blk++) {
+    double ke = 0, work = 0, loss = 0;
+    int64_t end = (blk + 1) * SUM_BLOCK_NODES < nn ? (blk + 1) * SUM_BLOCK_NODES : nn;
+    for (int64_t n = blk * SUM_BLOCK_NODES; n < end; n++) {
+      double vo[3] = {s->vx[n], s->vy[n], s->vz[n]}, vn[3] = {s->wx[n], s->wy[n], s->wz[n]};
+      double meff = 1.0 / s->inv_mass_eff[n];
+      ke += 0.5 * meff * (vo[0] * vn[0] + vo[1] * vn[1] + vo[2] * vn[2]);
+      work += 0.5 * dt_prev *
               ((s->prev_x[n] + s->ext_x[n]) * vo[0] + (s->prev_y[n] + s->ext_y[n]) * vo[1] +
                (s->prev_z[n] + s->ext_z[n]) * vo[2]);
-    double va[3] = {0.5 * (vo[0] + vn[0]), 0.5 * (vo[1] + vn[1]), 0.5 * (vo[2] + vn[2])};
-    loss[n] = dt * alpha * s->mass[n] * (va[0] * va[0] + va[1] * va[1] + va[2] * va[2]);
-    s->x[n] += dt * vn[0];
-    s->y[n] += dt * vn[1];
-    s->z[n] += dt * vn[2];
-    s->prev_x[n] = s->ext_x[n], s->prev_y[n] = s->ext_y[n], s->prev_z[n] = s->ext_z[n];
+      double va[3] = {0.5 * (vo[0] + vn[0]), 0.5 * (vo[1] + vn[1]), 0.5 * (vo[2] + vn[2])};
+      loss += dt * alpha * s->mass[n] * (va[0] * va[0] + va[1] * va[1] + va[2] * va[2]);
+      s->x[n] += dt * vn[0];
+      s->y[n] += dt * vn[1];
+      s->z[n] += dt * vn[2];
+      s->prev_x[n] = s->ext_x[n], s->prev_y[n] = s->ext_y[n], s->prev_z[n] = s->ext_z[n];
+    }
+    bke[blk] = ke, bwork[blk] = work, bloss[blk] = loss;
   }
+  double ke = 0, work = 0, loss = 0;
+  for (int64_t blk = 0; blk < nb; blk++) ke += bke[blk], work += bwork[blk], loss += bloss[blk];
   fdem_energy *e = &s->energy;
-  e->kinetic = det_sum(ke, nn, s->block_sums);
-  e->external_work += det_sum(work, nn, s->block_sums);
-  e->damping += det_sum(loss, nn, s->block_sums) + dt * det_sum(s->tet_power, s->n_tets, s->block_sums);
+  e->kinetic = ke;
+  e->external_work += work;
+  e->damping += loss + dt * det_sum(s->tet_power, s->n_tets, s->block_sums);
   e->strain = det_sum(s->tet_energy, s->n_tets, s->block_sums) + det_sum(s->crack_energy, s->n_cracks, s->block_sums);
   double total = e->kinetic + e->strain + e->damping;
   double scale = fmax(fmax(fabs(e->external_work), fabs(e->initial)), e->kinetic + fabs(e->strain) + e->damping);

@@ -174,8 +174,8 @@ static void test_determinism(void)
 #endif
 }
 
-/* Crack elements (bonded): no force when both sides follow one homogeneous
- * deformation; a uniform separation delta stores k A |delta|^2 / 2 exactly. */
+/* Crack elements carry no force when both sides follow one homogeneous
+ * deformation (the patch test of an all-breakable mesh). */
 static void test_bonded_cracks(void)
 {
   const char *json =
@@ -197,20 +197,6 @@ static void test_bonded_cracks(void)
   for (int64_t k = 0; k < s->n_cracks; k++) e += s->crack_energy[k];
   for (int64_t i = 0; i < 18 * s->n_cracks; i++) fmax_c = fmax(fmax_c, fabs(s->corner_force[12 * s->n_tets + i]));
   CHECK(e < 1e-20 && fmax_c < 1e-6, "homogeneous deformation loads cracks: %.3g J, %.3g N", e, fmax_c);
-  /* Move side 1 of crack 0 by delta. */
-  const fdem_crack_element *ce = &w.model.cracks[0];
-  double delta[3] = {1e-7, -2e-7, 3e-7};
-  for (int k = 0; k < 3; k++) {
-    int64_t n = ce->node[1][k];
-    s->x[n] += delta[0], s->y[n] += delta[1], s->z[n] += delta[2];
-  }
-  crack_forces(s);
-  double d2 = delta[0] * delta[0] + delta[1] * delta[1] + delta[2] * delta[2];
-  CHECK_REL(s->crack_energy[0], 0.5 * s->crack_stiffness[0] * s->crack_area0[0] * d2, 1e-6, "bond energy");
-  double fsum[3] = {0, 0, 0};
-  for (int j = 0; j < 3; j++)
-    for (int dim = 0; dim < 3; dim++) fsum[dim] += s->corner_force[12 * s->n_tets + 3 * j + dim];
-  CHECK_REL(fsum[0], s->crack_stiffness[0] * s->crack_area0[0] * delta[0], 1e-6, "bond force = k A delta");
   free_world(&w);
 }
 

@@ -18,14 +18,16 @@ void usage_run(FILE *out)
 {
   fprintf(out, "usage: fdem run SCENE.json [--out DIR] [--threads N] [--quiet]\n\n"
                "Runs the scene to its end time. Writes DIR/history.csv (one row per history\n"
-               "interval: time, dt, energies, reaction forces per constrained surface) and\n"
-               "DIR/summary.json, and prints the summary on stdout. DIR defaults to out/NAME.\n"
+               "interval: time, dt, energies, broken crack elements by mode, reaction forces\n"
+               "per constrained surface), DIR/events.csv (one row per crack element that\n"
+               "breaks: time, element, centroid, area, mode, energy) and DIR/summary.json, and prints the summary on stdout. DIR defaults to out/NAME.\n"
                "Progress goes to stderr: a bar on a terminal, plain lines otherwise.\n"
                "exit: 0 done, 2 invalid scene or mesh, 3 numerical failure, 4 I/O error.\n");
 }
 
 typedef struct run_ctx {
-  FILE *history;
+  FILE *history, *events;
+  int64_t events_written;
   int tty, quiet;
   int header_done;
   double max_balance_error;
@@ -33,7 +35,7 @@ typedef struct run_ctx {
 
 static void write_history_header(run_ctx *c, const fdem_status_report *r)
 {
-  fprintf(c->history, "step,time,dt,kinetic,strain,external_work,damping,balance_error");
+  fprintf(c->history, "step,time,dt,kinetic,strain,external_work,damping,fracture,balance_error,broken_I,broken_II,broken_mixed");
   for (int i = 0; i < r->n_reactions; i++)
     fprintf(c->history, ",reaction_%s_x,reaction_%s_y,reaction_%s_z", r->reactions[i].surface,
             r->reactions[i].surface, r->reactions[i].surface);
@@ -47,12 +49,19 @@ static void on_history(const fdem_sim *sim, const fdem_status_report *r, void *u
   run_ctx *c = user;
   if (!c->header_done) write_history_header(c, r);
   const fdem_energy *e = &r->energy;
-  fprintf(c->history, "%lld,%.9g,%.6g,%.9g,%.9g,%.9g,%.9g,%.3g", (long long)r->step, r->time, r->dt, e->kinetic,
-          e->strain, e->external_work, e->damping, e->balance_error);
+  fprintf(c->history, "%lld,%.9g,%.6g,%.9g,%.9g,%.9g,%.9g,%.9g,%.3g,%lld,%lld,%lld", (long long)r->step, r->time, r->dt,
+          e->kinetic, e->strain, e->external_work, e->damping, e->fracture, e->balance_error, (long long)r->broken[0],
+          (long long)r->broken[1], (long long)r->broken[2]);
   for (int i = 0; i < r->n_reactions; i++)
     fprintf(c->history, ",%.9g,%.9g,%.9g", r->reactions[i].force[0], r->reactions[i].force[1], r->reactions[i].force[2]);
   fputc('\n', c->history);
   if (r->step > 0 && e->balance_error > c->max_balance_error) c->max_balance_error = e->balance_error;
+  for (; c->events_written < r->n_events; c->events_written++) {
+    const fdem_fracture_event *ev = &r->events[c->events_written];
+    fprintf(c->events, "%.9g,%lld,%lld,%.9g,%.9g,%.9g,%.6g,%s,%.6g\n", ev->time, (long long)ev->step,
+            (long long)ev->element, ev->centroid[0], ev->centroid[1], ev->centroid[2], ev->area,
+            fdem_fracture_mode_name(ev->mode), ev->energy);
+  }
 }
 
 static int on_progress(const fdem_sim *sim, const fdem_status_report *r, void *user)
@@ -164,8 +173,14 @@ int cmd_run(int argc, char **argv)
   snprintf(hist_path, sizeof hist_path, "%s/history.csv", dir);
   run_ctx ctx = {.tty = isatty(2), .quiet = quiet};
   ctx.history = fopen(hist_path, "w");
-  if (!ctx.history) {
-    fprintf(stderr, "%s: %s\n", hist_path, strerror(errno));
+  char ev_path[1200];
+  snprintf(ev_path, sizeof ev_path, "%s/events.csv", dir);
+  ctx.events = fopen(ev_path, "w");
+  if (ctx.events) fprintf(ctx.events, "time,step,element,x,y,z,area,mode,energy\n");
+  if (!ctx.history || !ctx.events) {
+    fprintf(stderr, "%s: %s\n", ctx.history ? ev_path : hist_path, strerror(errno));
+    if (ctx.history) fclose(ctx.history);
+    if (ctx.events) fclose(ctx.events);
     fdem_scene_free(&scene);
     return 4;
   }
@@ -188,6 +203,9 @@ int cmd_run(int argc, char **argv)
     fprintf(stderr, "fdem run: %lld tets, %lld nodes, %lld crack elements; dt = %.4g s (%s limit, element %lld); %d threads\n",
             (long long)stats.tets, (long long)stats.nodes, (long long)stats.crack_elements, r0.dt,
             fdem_dt_limit_name(r0.dt_limit), (long long)r0.dt_limit_element, threads);
+    if (r0.cracks_oversized)
+      fprintf(stderr, "fdem run: note: %lld crack elements are larger than 3 G_Ic p_f / (4 f_t^2) and will break "
+                      "brittly, dissipating more than G_Ic; refine the mesh there\n", (long long)r0.cracks_oversized);
   }
   if (st == FDEM_OK && !quiet && scene.fluid.present)
     fprintf(stderr, "fdem run: note: the fluid is validated but not coupled yet; the cavity carries no pressure\n");
@@ -195,8 +213,9 @@ int cmd_run(int argc, char **argv)
                       .progress_seconds = ctx.tty ? 0.25 : 5.0};
   if (st == FDEM_OK) st = fdem_sim_run(sim, &hooks, &err);
   if (ctx.tty && !quiet) fputc('\n', stderr);
-  int io_bad = ferror(ctx.history) != 0;
+  int io_bad = ferror(ctx.history) != 0 || ferror(ctx.events) != 0;
   io_bad |= fclose(ctx.history) != 0;
+  io_bad |= fclose(ctx.events) != 0;
 
   cJSON *sum = cJSON_CreateObject();
   cJSON_AddStringToObject(sum, "status", st == FDEM_OK ? "successful" : "failed");
@@ -219,7 +238,13 @@ int cmd_run(int argc, char **argv)
     cJSON_AddNumberToObject(en, "strain", r.energy.strain);
     cJSON_AddNumberToObject(en, "external_work", r.energy.external_work);
     cJSON_AddNumberToObject(en, "damping", r.energy.damping);
+    cJSON_AddNumberToObject(en, "fracture", r.energy.fracture);
     cJSON_AddNumberToObject(en, "initial", r.energy.initial);
+    cJSON_AddNumberToObject(sum, "crack_elements_oversized", (double)r.cracks_oversized);
+    cJSON *br = cJSON_AddObjectToObject(sum, "broken");
+    cJSON_AddNumberToObject(br, "mode_I", (double)r.broken[0]);
+    cJSON_AddNumberToObject(br, "mode_II", (double)r.broken[1]);
+    cJSON_AddNumberToObject(br, "mixed", (double)r.broken[2]);
     cJSON *ph = cJSON_AddObjectToObject(sum, "phase_seconds");
     for (int p = 0; p < FDEM_PHASE_COUNT; p++) cJSON_AddNumberToObject(ph, fdem_phase_name((fdem_phase)p), r.phase_seconds[p]);
     cJSON_AddNumberToObject(sum, "threads", threads);

@@ -1,18 +1,35 @@
-/* Crack elements: the bond across every internal face of the breakable
- * region, evaluated at the 7 points of Dunavant's degree-5 rule on the
- * triangle (seed paper, Figure 1).
+/* Crack elements: the cohesive bond across every internal face of the
+ * breakable region, evaluated at the 7 points of Dunavant's degree-5 rule
+ * (seed paper, Figure 1), with the Munjiza / Evans-Marathe softening law.
  *
- * This first version carries the pre-peak branch only, linearized: a bond
- * traction t = (p_f / h) delta, delta the separation of the two faces at the
- * point, with h the element size (mean edge of the triangle). It holds the
- * breakable region together with the artificial compliance of intrinsic
- * cohesive elements (E_eff/E = 1/(1 + E/p_f) in 1D); softening, Mode I/II
- * and breaking come with the fracture issue and slot into crack_point().
+ * At each point the separation delta of the two faces splits into an opening
+ * o (along the current mid-plane normal) and a sliding s. With k = p_f / h:
+ *   peak opening  o_p = 2 f_t / k,   peak sliding s_p = 2 f_s / k,
+ *   shear strength f_s = c + sigma_c tan(phi) (sigma_c the compressive normal stress),
+ *   pre-peak      sigma = (2x - x^2) f_t, x = o / o_p;  tau = (2y - y^2) f_s, y = s / s_p,
+ *   compression   sigma = k o (o < 0), never damaged,
+ *   damage        D = (o - o_p)/o_t, or (s - s_p)/s_t, or sqrt of both squared when
+ *                 both exceed their peaks (mixed mode); the largest D reached is kept,
+ *   softening     sigma = z(D) f_t min(1, o / o_env), o_env = o_p + D o_t (the secant
+ *                 to the origin below the envelope: unloading keeps the damage),
+ *                 and the same for tau with s_env = s_p + D s_t,
+ *   z(D)          = [1 - (a+b-1)/(a+b) exp(D (a+cb)/((a+b)(1-a-b)))] [a(1-D) + b(1-D)^c].
+ * o_t and s_t are set so that the whole work of separating a point in pure
+ * Mode I (II) is G_Ic (G_IIc): 2/3 f o_p + Z f o_t = G with Z = integral of z.
+ * A point fails at D >= 1; an element breaks when 4 of its 7 points have
+ * failed (more than half, as in the Y code). A failed point, and a broken
+ * element, keep only the compression penalty, so the faces do not pass
+ * through each other and the hand-over is continuous; friction and contact
+ * with other faces come with the contact issue.
  *
- * Like tets, a crack element writes its 6 nodal forces to its own slots.
+ * The work done on each element (trapezoid rule on its own nodal forces)
+ * minus the energy it stores is its dissipation; on breaking it is the
+ * event's energy. Like tets, an element writes its 6 nodal forces to its own
+ * slots, so the result is the same bits on any thread count.
  */
 #include <math.h>
 #include <stdlib.h>
+#include <string.h>
 
 #include "sim_internal.h"
 
@@ -27,17 +44,51 @@ static const double gauss7[7][4] = {
     {0.101286507323456, 0.101286507323456, 0.797426985353087, 0.125939180544827},
 };
 
+#define FAIL_POINTS 4 /* of 7 */
+
+const char *fdem_fracture_mode_name(fdem_fracture_mode m)
+{
+  static const char *const names[] = {"I", "II", "mixed"};
+  return (unsigned)m < 3 ? names[m] : "unknown";
+}
+
+/* Evans-Marathe softening curve, z(0) = 1, z(1) = 0. */
+static double softening_z(double D)
+{
+  const double a = 0.63, b = 1.8, c = 6.0;
+  if (D >= 1) return 0;
+  double q = 1 - D, q2 = q * q, q6 = q2 * q2 * q2;
+  return (1 - (a + b - 1) / (a + b) * exp(D * (a + c * b) / ((a + b) * (1 - a - b)))) * (a * q + b * q6);
+}
+
+static double softening_integral(void)
+{
+  const int n = 4000; /* Simpson: exact to ~1e-12 for this smooth curve */
+  double sum = softening_z(0) + softening_z(1);
+  for (int i = 1; i < n; i++) sum += (i % 2 ? 4 : 2) * softening_z((double)i / n);
+  return sum / (3.0 * n);
+}
+
 fdem_status crack_init(fdem_sim *s, fdem_error *err)
 {
   const fdem_model *m = s->model;
-  s->n_cracks = m->n_cracks;
-  if (s->n_cracks == 0) return FDEM_OK;
-  s->crack_area0 = malloc((size_t)s->n_cracks * sizeof(double));
-  s->crack_stiffness = malloc((size_t)s->n_cracks * sizeof(double));
-  s->crack_energy = calloc((size_t)s->n_cracks, sizeof(double));
-  if (!s->crack_area0 || !s->crack_stiffness || !s->crack_energy)
-    return fdem_fail(err, FDEM_ERR_NOMEM, "out of memory for %lld crack elements", (long long)s->n_cracks);
-  for (int64_t c = 0; c < s->n_cracks; c++) {
+  int64_t nc = s->n_cracks = m->n_cracks;
+  if (nc == 0) return FDEM_OK;
+  s->crack_par = malloc((size_t)nc * sizeof *s->crack_par);
+  s->crack_area0 = malloc((size_t)nc * sizeof(double));
+  s->crack_stiffness = malloc((size_t)nc * sizeof(double));
+  s->crack_energy = calloc((size_t)nc, sizeof(double));
+  s->crack_damage = calloc((size_t)nc * 7, sizeof(double));
+  s->crack_point_mode = calloc((size_t)nc * 7, 1);
+  s->crack_state = calloc((size_t)nc, 1);
+  s->crack_prev_force = calloc((size_t)nc * 18, sizeof(double));
+  s->crack_work = calloc((size_t)nc, sizeof(double));
+  s->events = malloc((size_t)nc * sizeof *s->events);
+  if (!s->crack_par || !s->crack_area0 || !s->crack_stiffness || !s->crack_energy || !s->crack_damage ||
+      !s->crack_point_mode || !s->crack_state || !s->crack_prev_force || !s->crack_work || !s->events)
+    return fdem_fail(err, FDEM_ERR_NOMEM, "out of memory for %lld crack elements", (long long)nc);
+  s->softening_integral = softening_integral();
+  for (int64_t c = 0; c < nc; c++) {
     const int64_t *nd = m->cracks[c].node[0];
     double p[3][3];
     for (int k = 0; k < 3; k++) p[k][0] = m->x0[nd[k]], p[k][1] = m->y0[nd[k]], p[k][2] = m->z0[nd[k]];
@@ -49,51 +100,195 @@ fdem_status crack_init(fdem_sim *s, fdem_error *err)
       const double *q = p[a], *r = p[(a + 1) % 3];
       edge += sqrt((q[0] - r[0]) * (q[0] - r[0]) + (q[1] - r[1]) * (q[1] - r[1]) + (q[2] - r[2]) * (q[2] - r[2])) / 3;
     }
-    const fdem_material *mat = &s->scene->material; /* crack properties: the default material */
+    /* Crack properties: the material of the element's first side. */
+    const fdem_material *mat = &s->scene->material;
     int v0 = m->tet_volume[m->cracks[c].tet[0]];
     if (v0 >= 0 && v0 < m->n_volumes) mat = fdem_scene_material_for(s->scene, m->volume_names[v0]);
-    s->crack_stiffness[c] = mat->fracture_penalty / edge;
+    crack_params *cp = &s->crack_par[c];
+    cp->k = mat->fracture_penalty / edge;
+    cp->f_t = mat->tensile_strength;
+    cp->c = mat->cohesion;
+    cp->tan_phi = tan(mat->friction_angle_deg * M_PI / 180);
+    cp->G_I = mat->mode_I_fracture_energy;
+    cp->G_II = mat->mode_II_fracture_energy;
+    cp->o_p = 2 * cp->f_t / cp->k;
+    /* An element larger than h_max = 3 G_Ic p_f / (4 f_t^2) stores more than
+     * G_Ic before its peak: it cannot soften with the right energy. It breaks
+     * brittly (a short softening of 1% of o_p) and is counted, so that the
+     * run can say its mesh is too coarse for the cohesive law there. */
+    double pre = 2.0 / 3.0 * cp->f_t * cp->o_p;
+    if (cp->G_I > pre) {
+      cp->o_t = (cp->G_I - pre) / (s->softening_integral * cp->f_t);
+    } else {
+      cp->o_t = 0.01 * cp->o_p;
+      s->n_cracks_oversized++;
+    }
+    s->crack_stiffness[c] = cp->k;
   }
   return FDEM_OK;
 }
 
+/* Traction at one point from the separation, updating its damage. Returns
+ * the energy the point stores (per area). */
+static double crack_point(const crack_params *cp, double Z, const double n[3], const double delta[3],
+                          int failed_or_broken, double *D_max, uint8_t *mode, double t[3])
+{
+  double o = delta[0] * n[0] + delta[1] * n[1] + delta[2] * n[2];
+  double sv[3] = {delta[0] - o * n[0], delta[1] - o * n[1], delta[2] - o * n[2]};
+  double sl = sqrt(sv[0] * sv[0] + sv[1] * sv[1] + sv[2] * sv[2]);
+  double sigma_c = o < 0 ? -cp->k * o : 0; /* compressive normal stress */
+  double sigma = o < 0 ? cp->k * o : 0, tau = 0, stored = o < 0 ? 0.5 * cp->k * o * o : 0;
+  if (!failed_or_broken) {
+    double f_s = cp->c + sigma_c * cp->tan_phi;
+    double s_p = 2 * f_s / cp->k;
+    double pre_s = 2.0 / 3.0 * f_s * s_p;
+    double s_t = cp->G_II > pre_s ? (cp->G_II - pre_s) / (Z * f_s) : 1e-3 * s_p;
+    double dn = o > cp->o_p ? (o - cp->o_p) / cp->o_t : 0, ds = sl > s_p ? (sl - s_p) / s_t : 0;
+    double D_now = dn > 0 && ds > 0 ? sqrt(dn * dn + ds * ds) : fmax(dn, ds);
+    if (D_now > *D_max) {
+      *D_max = D_now;
+      *mode |= (uint8_t)((dn > 0 ? 1 : 0) | (ds > 0 ? 2 : 0));
+    }
+    double D = *D_max;
+    if (D <= 0) { /* intact: the pre-peak curve, elastic */
+      if (o > 0) {
+        double x = o / cp->o_p;
+        sigma = (2 * x - x * x) * cp->f_t;
+        stored = cp->f_t * cp->o_p * (x * x - x * x * x / 3);
+      }
+      double y = sl / s_p;
+      tau = (2 * y - y * y) * f_s;
+      stored += f_s * s_p * (y * y - y * y * y / 3);
+    } else if (D < 1) { /* softened: envelope, or the secant below it */
+      double z = softening_z(D);
+      if (o > 0) {
+        double o_env = cp->o_p + D * cp->o_t;
+        sigma = z * cp->f_t * fmin(1.0, o / o_env);
+        stored = 0.5 * sigma * o;
+      }
+      double s_env = s_p + D * s_t;
+      tau = z * f_s * fmin(1.0, sl / s_env);
+      stored += 0.5 * tau * sl;
+    }
+  }
+  for (int d = 0; d < 3; d++) t[d] = sigma * n[d] + (sl > 0 ? tau * sv[d] / sl : 0);
+  return stored;
+}
+
+static void element_forces(fdem_sim *s, int64_t c, double *restrict out)
+{
+  const fdem_crack_element *ce = &s->model->cracks[c];
+  const crack_params *cp = &s->crack_par[c];
+  double d[3][3], pa[3][3], pb[3][3];
+  for (int k = 0; k < 3; k++) {
+    int64_t a = ce->node[0][k], b = ce->node[1][k];
+    pa[k][0] = s->x[a], pa[k][1] = s->y[a], pa[k][2] = s->z[a];
+    pb[k][0] = s->x[b], pb[k][1] = s->y[b], pb[k][2] = s->z[b];
+    for (int dim = 0; dim < 3; dim++) d[k][dim] = pb[k][dim] - pa[k][dim];
+  }
+  /* Mid-plane normal (both sides list their vertices in the same order). */
+  double n[3], u[3], v[3];
+  for (int dim = 0; dim < 3; dim++) {
+    u[dim] = 0.5 * (pa[1][dim] + pb[1][dim] - pa[0][dim] - pb[0][dim]);
+    v[dim] = 0.5 * (pa[2][dim] + pb[2][dim] - pa[0][dim] - pb[0][dim]);
+  }
+  n[0] = u[1] * v[2] - u[2] * v[1], n[1] = u[2] * v[0] - u[0] * v[2], n[2] = u[0] * v[1] - u[1] * v[0];
+  double ln = sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
+  for (int dim = 0; dim < 3; dim++) n[dim] /= ln;
+
+  double A = s->crack_area0[c], f[3][3] = {{0}}, energy = 0;
+  double *D = &s->crack_damage[7 * c];
+  uint8_t *mode = &s->crack_point_mode[7 * c];
+  int broken = s->crack_state[c] != CRACK_INTACT, failed = 0;
+  for (int q = 0; q < 7; q++) {
+    const double *g = gauss7[q];
+    double delta[3], t[3];
+    for (int dim = 0; dim < 3; dim++) delta[dim] = g[0] * d[0][dim] + g[1] * d[1][dim] + g[2] * d[2][dim];
+    double w = g[3] * A;
+    energy += w * crack_point(cp, s->softening_integral, n, delta, broken || D[q] >= 1, &D[q], &mode[q], t);
+    failed += D[q] >= 1;
+    for (int k = 0; k < 3; k++)
+      for (int dim = 0; dim < 3; dim++) f[k][dim] += w * g[k] * t[dim];
+  }
+  if (!broken && failed >= FAIL_POINTS) s->crack_state[c] = CRACK_BREAKING;
+  for (int k = 0; k < 3; k++)
+    for (int dim = 0; dim < 3; dim++) {
+      out[3 * k + dim] = f[k][dim];      /* side 0 is pulled toward side 1 */
+      out[9 + 3 * k + dim] = -f[k][dim];
+    }
+  /* Work since the last step: trapezoid of the nodal forces over
+   * x_n - x_{n-1} = dt v_{n-1/2}. */
+  double *prev = &s->crack_prev_force[18 * c], work = 0;
+  for (int side = 0; side < 2; side++)
+    for (int k = 0; k < 3; k++) {
+      int64_t nd = ce->node[side][k];
+      double dx[3] = {s->vx[nd], s->vy[nd], s->vz[nd]};
+      for (int dim = 0; dim < 3; dim++) {
+        int i = 9 * side + 3 * k + dim;
+        /* out is the force on the node; the element's work is that of the
+         * opposite force, the one the node exerts on the element. */
+        work -= 0.5 * (prev[i] + out[i]) * dx[dim];
+        prev[i] = out[i];
+      }
+    }
+  s->crack_work[c] += s->step > 0 ? s->dt * work : 0;
+  s->crack_energy[c] = energy;
+}
+
 void crack_forces(fdem_sim *s)
 {
-  const fdem_model *m = s->model;
   const int64_t nc = s->n_cracks;
   double *slots = s->corner_force + 3 * 4 * s->n_tets;
 #pragma omp parallel for schedule(static)
-  for (int64_t c = 0; c < nc; c++) {
-    const fdem_crack_element *ce = &m->cracks[c];
-    double d[3][3]; /* separation at each vertex: side 1 - side 0 */
-    for (int k = 0; k < 3; k++) {
-      int64_t a = ce->node[0][k], b = ce->node[1][k];
-      d[k][0] = s->x[b] - s->x[a], d[k][1] = s->y[b] - s->y[a], d[k][2] = s->z[b] - s->z[a];
-    }
-    double kA = s->crack_stiffness[c] * s->crack_area0[c], f[3][3] = {{0}}, energy = 0;
+  for (int64_t c = 0; c < nc; c++) element_forces(s, c, &slots[18 * c]);
+}
+
+void crack_collect_events(fdem_sim *s)
+{
+  const fdem_model *m = s->model;
+  for (int64_t c = 0; c < s->n_cracks; c++) {
+    if (s->crack_state[c] != CRACK_BREAKING) continue;
+    s->crack_state[c] = CRACK_BROKEN;
+    /* The element's mode: the failure mode of most of its failed points. */
+    int count[3] = {0, 0, 0};
     for (int q = 0; q < 7; q++) {
-      const double *g = gauss7[q];
-      double delta[3];
-      for (int dim = 0; dim < 3; dim++) delta[dim] = g[0] * d[0][dim] + g[1] * d[1][dim] + g[2] * d[2][dim];
-      double w = g[3] * kA;
-      energy += 0.5 * w * (delta[0] * delta[0] + delta[1] * delta[1] + delta[2] * delta[2]);
-      for (int k = 0; k < 3; k++)
-        for (int dim = 0; dim < 3; dim++) f[k][dim] += w * g[k] * delta[dim];
+      if (s->crack_damage[7 * c + q] < 1) continue;
+      uint8_t b = s->crack_point_mode[7 * c + q];
+      count[b == 1 ? FDEM_MODE_I : b == 2 ? FDEM_MODE_II : FDEM_MODE_MIXED]++;
     }
-    double *out = &slots[18 * c];
-    for (int k = 0; k < 3; k++)
-      for (int dim = 0; dim < 3; dim++) {
-        out[3 * k + dim] = f[k][dim];        /* side 0 is pulled toward side 1 */
-        out[9 + 3 * k + dim] = -f[k][dim];
+    fdem_fracture_mode mode = FDEM_MODE_MIXED;
+    if (count[FDEM_MODE_I] > count[FDEM_MODE_II] + count[FDEM_MODE_MIXED]) mode = FDEM_MODE_I;
+    else if (count[FDEM_MODE_II] > count[FDEM_MODE_I] + count[FDEM_MODE_MIXED]) mode = FDEM_MODE_II;
+    fdem_fracture_event *e = &s->events[s->n_events++];
+    e->time = s->time;
+    e->step = s->step;
+    e->element = c;
+    e->area = s->crack_area0[c];
+    e->mode = mode;
+    e->energy = s->crack_work[c] - s->crack_energy[c];
+    for (int d = 0; d < 3; d++) e->centroid[d] = 0;
+    for (int side = 0; side < 2; side++)
+      for (int k = 0; k < 3; k++) {
+        int64_t nd = m->cracks[c].node[side][k];
+        e->centroid[0] += s->x[nd] / 6, e->centroid[1] += s->y[nd] / 6, e->centroid[2] += s->z[nd] / 6;
       }
-    s->crack_energy[c] = energy;
+    s->n_broken[mode]++;
   }
+}
+
+double crack_dissipated(const fdem_sim *s)
+{
+  double *v = s->node_scratch; /* free outside the step */
+  const int64_t nc = s->n_cracks;
+#pragma omp parallel for schedule(static)
+  for (int64_t c = 0; c < nc; c++) v[c] = s->crack_work[c] - s->crack_energy[c];
+  return det_sum(v, s->n_cracks, s->block_sums);
 }
 
 /* Per node, the crack stiffness it feels is bounded by the sum over its
  * crack elements of 2 k A / 3 (Gershgorin over the pair: the consistent
- * point integral has row sum A/3); with the node's mass that is a frequency
- * bound, and dt = 2 / omega. */
+ * point integral has row sum A/3; the tangent of the law never exceeds k);
+ * with the node's mass that is a frequency bound, and dt = 2 / omega. */
 double crack_stable_step(const fdem_sim *s)
 {
   if (s->n_cracks == 0) return INFINITY;

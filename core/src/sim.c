@@ -106,9 +106,14 @@ void fdem_sim_destroy(fdem_sim *s)
                       s->inv_mass_eff, s->ext_x, s->ext_y, s->ext_z, s->prev_x, s->prev_y, s->prev_z,
                       s->node_scratch, s->block_sums, s->corner_force, s->tet_energy, s->tet_power,
                       s->tc.dm_inv, s->tc.volume0, s->tc.mu, s->tc.lambda, s->tc.eta, s->tc.altitude,
-                      s->tc.wave_speed, s->crack_area0, s->crack_stiffness, s->crack_energy};
+                      s->tc.wave_speed, s->crack_area0, s->crack_stiffness, s->crack_energy,
+                      s->crack_damage, s->crack_prev_force, s->crack_work};
   for (size_t i = 0; i < sizeof arrays / sizeof *arrays; i++) free(arrays[i]);
   free(s->constrained);
+  free(s->crack_par);
+  free(s->crack_point_mode);
+  free(s->crack_state);
+  free(s->events);
   free(s->corner_start);
   free(s->corner_list);
   boundary_free(s);
@@ -198,8 +203,9 @@ static void finish_step(fdem_sim *s)
   e->external_work += work;
   e->damping += loss + dt * det_sum(s->tet_power, s->n_tets, s->block_sums);
   e->strain = det_sum(s->tet_energy, s->n_tets, s->block_sums) + det_sum(s->crack_energy, s->n_cracks, s->block_sums);
-  double total = e->kinetic + e->strain + e->damping;
-  double scale = fmax(fmax(fabs(e->external_work), fabs(e->initial)), e->kinetic + fabs(e->strain) + e->damping);
+  e->fracture = s->n_cracks ? crack_dissipated(s) : 0;
+  double total = e->kinetic + e->strain + e->damping + e->fracture;
+  double scale = fmax(fmax(fabs(e->external_work), fabs(e->initial)), total);
   scale = fmax(scale, s->energy_floor);
   e->balance_error = scale > 0 ? fabs(total - e->external_work - e->initial) / scale : 0.0;
   double *t;
@@ -214,6 +220,7 @@ static fdem_status step(fdem_sim *s, fdem_error *err)
   int64_t bad = solid_forces(s);
   double t05 = fdem_now();
   crack_forces(s);
+  crack_collect_events(s);
   double t1 = fdem_now();
   if (bad >= 0)
     return fdem_fail(err, FDEM_ERR_NUMERICAL,
@@ -266,6 +273,10 @@ void fdem_sim_report(const fdem_sim *s, fdem_status_report *r)
   r->energy = s->energy;
   r->n_reactions = s->n_reactions;
   r->reactions = s->reactions;
+  memcpy(r->broken, s->n_broken, sizeof r->broken);
+  r->cracks_oversized = s->n_cracks_oversized;
+  r->n_events = s->n_events;
+  r->events = s->events;
   r->wall_seconds = fdem_now() - s->wall_start;
   memcpy(r->phase_seconds, s->phase_seconds, sizeof r->phase_seconds);
 }

@@ -22,6 +22,15 @@ typedef struct tet_constants {
   int has_prestress;
 } tet_constants;
 
+/* Per crack element constants of the cohesive law (fdem-formulation.md). */
+typedef struct crack_params {
+  double k;        /* p_f / h: initial stiffness per area, Pa/m */
+  double f_t, c, tan_phi, G_I, G_II;
+  double o_p, o_t; /* peak opening 2 f_t / k; softening length from G_I */
+} crack_params;
+
+enum { CRACK_INTACT = 0, CRACK_BREAKING = 1, CRACK_BROKEN = 2 };
+
 /* Node sets for boundary conditions. */
 typedef struct node_set {
   int64_t count;
@@ -63,9 +72,19 @@ struct fdem_sim {
 
   /* crack elements (crack.c) */
   int64_t n_cracks;
+  crack_params *crack_par;  /* constants per crack element */
   double *crack_area0;      /* reference area of each crack element */
   double *crack_stiffness;  /* p_f / h, Pa/m */
   double *crack_energy;     /* elastic energy stored in each crack element */
+  double *crack_damage;     /* 7 per element: largest damage D reached at each point (never heals) */
+  uint8_t *crack_point_mode;/* 7 per element: 0 intact, else failure progress bits (1 normal, 2 shear) */
+  uint8_t *crack_state;     /* CRACK_INTACT, CRACK_BREAKING (this step), CRACK_BROKEN */
+  double *crack_prev_force; /* 18 per element: nodal forces of the previous step (work integral) */
+  double *crack_work;       /* work done on each element by its nodes so far */
+  double softening_integral;/* integral of z(D) over [0, 1] */
+  int64_t n_cracks_oversized; /* elements too large to soften with G_Ic (brittle) */
+  int64_t n_events, n_broken[3];
+  fdem_fracture_event *events; /* capacity n_cracks: each element breaks once */
 
   /* boundary conditions */
   int n_bcs;
@@ -103,10 +122,14 @@ int64_t solid_forces(fdem_sim *s);
 /* Cauchy stress of tet t (xx yy zz yz xz xy), elastic + prestress, at the current state. */
 void solid_tet_stress(const fdem_sim *s, int64_t t, double sigma[6]);
 
-/* crack.c: crack elements (currently bonded: linear penalty, no softening yet) */
+/* crack.c: crack elements, the cohesive law, fracture events */
 fdem_status crack_init(fdem_sim *s, fdem_error *err);
 void crack_forces(fdem_sim *s);
 double crack_stable_step(const fdem_sim *s);
+/* Records the elements that broke in the last crack_forces() as events. */
+void crack_collect_events(fdem_sim *s);
+/* Energy dissipated by fracture so far (work on the elements - energy they store). */
+double crack_dissipated(const fdem_sim *s);
 
 /* boundary.c */
 fdem_status boundary_init(fdem_sim *s, fdem_error *err);

@@ -32,9 +32,24 @@ typedef struct fdem_energy {
   double strain;        /* J, stored elastic energy of the tets and the crack elements */
   double external_work; /* J, work of loads (gravity, tractions, pressure) and prescribed velocities */
   double damping;       /* J, dissipated by viscous and mass-proportional damping */
+  double fracture;      /* J, dissipated by crack elements (softening and breaking) */
   double initial;       /* J, kinetic + strain at t = 0 */
   double balance_error; /* |kinetic + strain + damping - external_work - initial| / scale */
 } fdem_energy;
+
+typedef enum { FDEM_MODE_I, FDEM_MODE_II, FDEM_MODE_MIXED } fdem_fracture_mode;
+const char *fdem_fracture_mode_name(fdem_fracture_mode m);
+
+/* One crack element breaking. */
+typedef struct fdem_fracture_event {
+  double time;          /* s */
+  int64_t step;
+  int64_t element;      /* crack element index in the model */
+  double centroid[3];   /* m, current position */
+  double area;          /* m^2, reference area */
+  fdem_fracture_mode mode;
+  double energy;        /* J dissipated by the element up to its break */
+} fdem_fracture_event;
 
 typedef struct fdem_reaction {
   char surface[FDEM_NAME_MAX];
@@ -50,6 +65,10 @@ typedef struct fdem_status_report {
   fdem_energy energy;
   int n_reactions;
   const fdem_reaction *reactions;
+  int64_t broken[3];    /* broken crack elements by mode (I, II, mixed) */
+  int64_t cracks_oversized; /* crack elements larger than 3 G_Ic p_f / (4 f_t^2): they break brittly */
+  int64_t n_events;     /* fracture events so far; the first n_events of `events` */
+  const fdem_fracture_event *events;
   double wall_seconds;
   double phase_seconds[FDEM_PHASE_COUNT];
 } fdem_status_report;

@@ -1,0 +1,227 @@
+/* The cohesive law of crack elements on a single element between two tets:
+ * the force-opening curve point by point, energy G x area to break in pure
+ * Mode I and II (1%), the mixed-mode criterion, damage kept on unloading, and
+ * the same broken set and bits on 1 and 2 threads. */
+#ifdef _OPENMP
+#include <omp.h>
+#endif
+
+#include "fdem/sim.h"
+#include "sim_internal.h"
+#include "test_util.h"
+#include "test_world.h"
+
+static const double f_t = 0.5e6, coh = 1e6, G_I = 0.1, G_II = 1.0, p_f = 100e9;
+
+/* Two tets on either side of one triangle (edge ~1 cm). */
+static int two_tets(world *w, double tan_phi_deg)
+{
+  char json[2048];
+  snprintf(json, sizeof json,
+           "{\"geometry\": {\"type\": \"box\", \"size\": [0.1, 0.1, 0.1]}, \"mesh\": {\"size_far\": 0.05},"
+           " \"material\": {\"density\": 2300, \"youngs_modulus\": 10e9, \"poissons_ratio\": 0.27,"
+           "  \"tensile_strength\": %g, \"cohesion\": %g, \"mode_I_fracture_energy\": %g,"
+           "  \"mode_II_fracture_energy\": %g, \"friction_angle_deg\": %g, \"normal_contact_penalty\": 200e9,"
+           "  \"tangential_contact_penalty\": 200e9, \"fracture_penalty\": %g},"
+           " \"breakable\": {\"type\": \"all\"}, \"run\": {\"end_time\": 1}}",
+           f_t, coh, G_I, G_II, tan_phi_deg, p_f);
+  fdem_diagnostics d = {0};
+  fdem_error err = {0};
+  memset(w, 0, sizeof *w);
+  if (fdem_scene_load(&w->scene, json, strlen(json), NULL, NULL, &d) != FDEM_OK) return 0;
+  static double xyz[] = {0, 0, 0, 0.01, 0, 0, 0, 0.01, 0, 0.003, 0.003, 0.01, 0.003, 0.003, -0.01};
+  static int64_t tets[] = {0, 1, 2, 3, 0, 2, 1, 4};
+  static int32_t vol[] = {-1, -1};
+  fdem_mesh mesh = {.n_nodes = 5, .xyz = xyz, .n_tets = 2, .tets = tets, .tet_volume = vol};
+  int ok = fdem_model_build(&mesh, &w->scene, &w->model, &err) == FDEM_OK &&
+           fdem_sim_create(&w->scene, &w->model, &w->sim, &err) == FDEM_OK;
+  if (!ok) fprintf(stderr, "%s\n", err.message);
+  fdem_diagnostics_free(&d);
+  return ok && w->model.n_cracks == 1;
+}
+
+/* Moves side 1 (the tet on the normal's side) rigidly to separation `sep`,
+ * with velocities that tell the element how far it moved. Returns the
+ * element's force on side 1 (sum over its 3 nodes). */
+static void separate(fdem_sim *s, const double sep[3], const double prev[3], double force[3])
+{
+  const fdem_crack_element *ce = &s->model->cracks[0];
+  int64_t t1 = ce->tet[1];
+  for (int k = 0; k < 4; k++) {
+    int64_t n = s->model->tet[4 * t1 + k];
+    s->x[n] = s->model->x0[n] + sep[0];
+    s->y[n] = s->model->y0[n] + sep[1];
+    s->z[n] = s->model->z0[n] + sep[2];
+    s->vx[n] = (sep[0] - prev[0]) / s->dt;
+    s->vy[n] = (sep[1] - prev[1]) / s->dt;
+    s->vz[n] = (sep[2] - prev[2]) / s->dt;
+  }
+  s->step++;
+  crack_forces(s);
+  crack_collect_events(s);
+  const double *slot = s->corner_force + 12 * s->n_tets;
+  force[0] = force[1] = force[2] = 0;
+  for (int k = 0; k < 3; k++)
+    for (int d = 0; d < 3; d++) force[d] += slot[9 + 3 * k + d];
+}
+
+static double z_of(double D)
+{
+  const double a = 0.63, b = 1.8, c = 6.0;
+  return D >= 1 ? 0 : (1 - (a + b - 1) / (a + b) * exp(D * (a + c * b) / ((a + b) * (1 - a - b)))) * (a * (1 - D) + b * pow(1 - D, c));
+}
+
+/* Pure mode along direction dir (the normal for Mode I, in-plane for II). */
+static void pure_mode(int normal, const char *label)
+{
+  world w;
+  CHECK(two_tets(&w, 30), "%s: two-tet world", label);
+  fdem_sim *s = w.sim;
+  const crack_params *cp = &s->crack_par[0];
+  double A = s->crack_area0[0];
+  /* The face lies in z = 0; the normal points from tet[0] into tet[1]. */
+  int64_t apex = -1;
+  for (int k = 0; k < 4; k++)
+    if (w.model.z0[w.model.tet[4 * w.model.cracks[0].tet[1] + k]] != 0) apex = w.model.tet[4 * w.model.cracks[0].tet[1] + k];
+  double n[3] = {0, 0, w.model.z0[apex] > 0 ? 1 : -1}, e[3] = {1, 0, 0};
+  const double *dir = normal ? n : e;
+  double f = normal ? f_t : coh, G = normal ? G_I : G_II;
+  double peak = 2 * f / cp->k;
+  double tail = (G - 2.0 / 3.0 * f * peak) / (s->softening_integral * f);
+  double prev[3] = {0, 0, 0}, force[3], work = 0, last_f = 0, worst = 0;
+  int steps = 20000;
+  double top = peak + tail;
+  for (int i = 1; i <= steps + 10; i++) {
+    double o = top * i / steps, sep[3] = {o * dir[0], o * dir[1], o * dir[2]};
+    separate(s, sep, prev, force);
+    double fmag = -(force[0] * dir[0] + force[1] * dir[1] + force[2] * dir[2]); /* side 1 pulled back */
+    double sigma = o <= peak ? (2 * o / peak - (o / peak) * (o / peak)) * f : z_of((o - peak) / tail) * f;
+    worst = fmax(worst, fabs(fmag - A * sigma));
+    work += 0.5 * (fmag + last_f) * (top / steps);
+    last_f = fmag;
+    memcpy(prev, sep, sizeof prev);
+  }
+  CHECK(worst < 1e-6 * A * f, "%s: force-opening curve off by %.3g N (peak %.3g N)", label, worst, A * f);
+  CHECK(s->n_events == 1 && s->crack_state[0] == CRACK_BROKEN, "%s: the element broke", label);
+  if (s->n_events == 1) {
+    CHECK(s->events[0].mode == (normal ? FDEM_MODE_I : FDEM_MODE_II), "%s: mode %s", label,
+          fdem_fracture_mode_name(s->events[0].mode));
+    CHECK_REL(s->events[0].energy, G * A, 0.01, "event energy = G x area");
+  }
+  CHECK_REL(work, G * A, 0.01, "work of separation = G x area");
+  CHECK_REL(crack_dissipated(s), G * A, 0.01, "dissipated (element bookkeeping) = G x area");
+  printf("%s: work to break %.6g J, G A = %.6g J (%+.3f%%), element bookkeeping %.6g J\n", label, work, G * A,
+         100 * (work / (G * A) - 1), crack_dissipated(s));
+  free_world(&w);
+}
+
+static void unload_reload(void)
+{
+  world w;
+  CHECK(two_tets(&w, 30), "two-tet world");
+  fdem_sim *s = w.sim;
+  const crack_params *cp = &s->crack_par[0];
+  double A = s->crack_area0[0], prev[3] = {0, 0, 0}, force[3];
+  double o_max = cp->o_p + 0.3 * cp->o_t;
+  /* load to D = 0.3, unload to half, reload */
+  double path[] = {0.25, 0.5, 0.75, 1.0, 0.5, 0.0, 0.5, 1.0};
+  double got[8];
+  for (int i = 0; i < 8; i++) {
+    double sep[3] = {0, 0, path[i] * o_max};
+    separate(s, sep, prev, force);
+    got[i] = -force[2];
+    memcpy(prev, sep, sizeof prev);
+  }
+  double z = z_of(0.3);
+  CHECK_REL(got[3], A * z * f_t, 1e-6, "on the envelope at D = 0.3");
+  CHECK_REL(got[4], A * z * f_t * 0.5, 1e-6, "unloading follows the secant (damage kept)");
+  CHECK(fabs(got[5]) < 1e-9 * A * f_t, "back at zero opening: no force (%.3g N)", got[5]);
+  CHECK_REL(got[6], got[4], 1e-12, "reloading retraces the secant, not the intact curve");
+  CHECK_REL(got[7], got[3], 1e-9, "back on the envelope");
+  CHECK_REL(s->crack_damage[0], 0.3, 1e-9, "damage remembered");
+  free_world(&w);
+}
+
+/* Mixed mode: opening and sliding together, in proportion to their softening
+ * lengths; the points fail when sqrt(dn^2 + ds^2) = 1. */
+static void mixed_mode(void)
+{
+  world w;
+  CHECK(two_tets(&w, 30), "two-tet world");
+  fdem_sim *s = w.sim;
+  const crack_params *cp = &s->crack_par[0];
+  double s_p = 2 * coh / cp->k, pre_s = 2.0 / 3.0 * coh * s_p;
+  double s_t = (G_II - pre_s) / (s->softening_integral * coh);
+  double prev[3] = {0, 0, 0}, force[3], broke_at = -1;
+  int steps = 4000;
+  for (int i = 1; i <= steps && broke_at < 0; i++) {
+    double u = 1.2 * i / steps; /* fraction of the way to D = 1.2 along the diagonal */
+    double dn = u / sqrt(2.0), ds = u / sqrt(2.0);
+    double sep[3] = {s_p + ds * s_t, 0, cp->o_p + dn * cp->o_t};
+    separate(s, sep, prev, force);
+    memcpy(prev, sep, sizeof prev);
+    if (s->n_events) broke_at = u;
+  }
+  CHECK(broke_at > 0, "mixed: broke");
+  CHECK(fabs(broke_at - 1) < 2.0 / steps * 1.2 + 1e-12, "mixed: broke at D = %.4f, want 1", broke_at);
+  CHECK(s->n_events == 1 && s->events[0].mode == FDEM_MODE_MIXED, "mixed: mode %s",
+        s->n_events ? fdem_fracture_mode_name(s->events[0].mode) : "none");
+  free_world(&w);
+}
+
+/* Breaking in a real run: same bits and same broken set on 1 and 2 threads. */
+static void threads_agree(void)
+{
+#ifdef _OPENMP
+  const char *json =
+      "{\"geometry\": {\"type\": \"box\", \"size\": [0.06, 0.03, 0.03]}, \"mesh\": {\"size_far\": 0.01},"
+      " \"material\": {\"density\": 2300, \"youngs_modulus\": 10e9, \"poissons_ratio\": 0.27, \"damping_ratio\": 0.5,"
+      "  \"tensile_strength\": 0.5e6, \"cohesion\": 2e6, \"mode_I_fracture_energy\": 0.1,"
+      "  \"mode_II_fracture_energy\": 1, \"friction_angle_deg\": 23, \"normal_contact_penalty\": 200e9,"
+      "  \"tangential_contact_penalty\": 200e9, \"fracture_penalty\": 100e9},"
+      " \"boundary_conditions\": [{\"type\": \"fixed\", \"surface\": \"box_xmin\"},"
+      "   {\"type\": \"velocity\", \"surface\": \"box_xmax\", \"component\": \"x\", \"value\": 0.5}],"
+      " \"breakable\": {\"type\": \"all\"}, \"run\": {\"end_time\": 1e-4}}";
+  int64_t events[2] = {0, 0};
+  double energy[2];
+  int64_t *broken[2] = {NULL, NULL};
+  int64_t nc = 0;
+  for (int th = 1; th <= 2; th++) {
+    omp_set_num_threads(th);
+    world w;
+    CHECK(make_world(&w, json), "bar world");
+    fdem_error err = {0};
+    CHECK(fdem_sim_run(w.sim, NULL, &err) == FDEM_OK, "run: %s", err.message);
+    events[th - 1] = w.sim->n_events;
+    energy[th - 1] = w.sim->energy.fracture + w.sim->energy.strain + w.sim->energy.kinetic;
+    nc = w.sim->n_cracks;
+    broken[th - 1] = malloc((size_t)(nc + 1) * sizeof(int64_t));
+    for (int64_t i = 0; i < w.sim->n_events; i++) broken[th - 1][i] = w.sim->events[i].element;
+    if (th == 2)
+      printf("pulled bar: %lld of %lld crack elements broke (I %lld, II %lld, mixed %lld), fracture energy %.4g J, "
+             "energy balance error %.2e\n", (long long)w.sim->n_events, (long long)nc, (long long)w.sim->n_broken[0],
+             (long long)w.sim->n_broken[1], (long long)w.sim->n_broken[2], w.sim->energy.fracture,
+             w.sim->energy.balance_error);
+    if (th == 2) CHECK(w.sim->energy.balance_error < 0.02, "energy balance error %.3g with fracture", w.sim->energy.balance_error);
+    free_world(&w);
+  }
+  CHECK(events[0] > 0, "the bar broke somewhere");
+  CHECK(events[0] == events[1], "broken counts differ: %lld vs %lld", (long long)events[0], (long long)events[1]);
+  CHECK(events[0] == events[1] && !memcmp(broken[0], broken[1], (size_t)events[0] * sizeof(int64_t)),
+        "broken sets differ");
+  CHECK(!memcmp(&energy[0], &energy[1], sizeof(double)), "energies differ: %.17g vs %.17g", energy[0], energy[1]);
+  free(broken[0]);
+  free(broken[1]);
+  omp_set_num_threads(2);
+#endif
+}
+
+int main(void)
+{
+  pure_mode(1, "Mode I");
+  pure_mode(0, "Mode II");
+  unload_reload();
+  mixed_mode();
+  threads_agree();
+  return test_finish("test_crack");
+}

@@ -26,6 +26,7 @@ add_library(fdem STATIC
   src/mesh_stats.c
   src/solid.c
   src/crack.c
+  src/fluid.c
   src/boundary.c
   src/stable_step.c
   src/reduce.c

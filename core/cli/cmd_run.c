@@ -1,6 +1,7 @@
 /* fdem run: one simulation from a scene file, without the daemon. */
 #include <cjson/cJSON.h>
 #include <errno.h>
+#include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -35,7 +36,7 @@ typedef struct run_ctx {
 
 static void write_history_header(run_ctx *c, const fdem_status_report *r)
 {
-  fprintf(c->history, "step,time,dt,kinetic,strain,external_work,damping,fracture,balance_error,broken_I,broken_II,broken_mixed");
+  fprintf(c->history, "step,time,dt,kinetic,strain,external_work,damping,fracture,balance_error,broken_I,broken_II,broken_mixed,pressure,volume,mass,wet_cracks");
   for (int i = 0; i < r->n_reactions; i++)
     fprintf(c->history, ",reaction_%s_x,reaction_%s_y,reaction_%s_z", r->reactions[i].surface,
             r->reactions[i].surface, r->reactions[i].surface);
@@ -52,6 +53,7 @@ static void on_history(const fdem_sim *sim, const fdem_status_report *r, void *u
   fprintf(c->history, "%lld,%.9g,%.6g,%.9g,%.9g,%.9g,%.9g,%.9g,%.3g,%lld,%lld,%lld", (long long)r->step, r->time, r->dt,
           e->kinetic, e->strain, e->external_work, e->damping, e->fracture, e->balance_error, (long long)r->broken[0],
           (long long)r->broken[1], (long long)r->broken[2]);
+  fprintf(c->history, ",%.9g,%.9g,%.9g,%lld", r->pressure, r->volume, r->mass, (long long)r->wet_cracks);
   for (int i = 0; i < r->n_reactions; i++)
     fprintf(c->history, ",%.9g,%.9g,%.9g", r->reactions[i].force[0], r->reactions[i].force[1], r->reactions[i].force[2]);
   fputc('\n', c->history);
@@ -207,8 +209,6 @@ int cmd_run(int argc, char **argv)
       fprintf(stderr, "fdem run: note: %lld crack elements are larger than 3 G_Ic p_f / (4 f_t^2) and will break "
                       "brittly, dissipating more than G_Ic; refine the mesh there\n", (long long)r0.cracks_oversized);
   }
-  if (st == FDEM_OK && !quiet && scene.fluid.present)
-    fprintf(stderr, "fdem run: note: the fluid is validated but not coupled yet; the cavity carries no pressure\n");
   fdem_hooks hooks = {.user = &ctx, .history = on_history, .progress = on_progress,
                       .progress_seconds = ctx.tty ? 0.25 : 5.0};
   if (st == FDEM_OK) st = fdem_sim_run(sim, &hooks, &err);
@@ -241,6 +241,20 @@ int cmd_run(int argc, char **argv)
     cJSON_AddNumberToObject(en, "fracture", r.energy.fracture);
     cJSON_AddNumberToObject(en, "initial", r.energy.initial);
     cJSON_AddNumberToObject(sum, "crack_elements_oversized", (double)r.cracks_oversized);
+    if (r.fluid_active) {
+      /* NaN is not JSON: a breakdown that has not happened is null. */
+      if (isnan(r.breakdown_pressure)) {
+        cJSON_AddNullToObject(sum, "breakdown_pressure");
+        cJSON_AddNullToObject(sum, "breakdown_time");
+      } else {
+        cJSON_AddNumberToObject(sum, "breakdown_pressure", r.breakdown_pressure);
+        cJSON_AddNumberToObject(sum, "breakdown_time", r.breakdown_time);
+      }
+      cJSON_AddNumberToObject(sum, "max_pressure", r.max_pressure);
+      cJSON_AddNumberToObject(sum, "final_pressure", r.pressure);
+      cJSON_AddNumberToObject(sum, "final_volume", r.volume);
+      cJSON_AddNumberToObject(sum, "wet_crack_elements", (double)r.wet_cracks);
+    }
     cJSON *br = cJSON_AddObjectToObject(sum, "broken");
     cJSON_AddNumberToObject(br, "mode_I", (double)r.broken[0]);
     cJSON_AddNumberToObject(br, "mode_II", (double)r.broken[1]);

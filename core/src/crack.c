@@ -83,9 +83,11 @@ fdem_status crack_init(fdem_sim *s, fdem_error *err)
   s->crack_state = calloc((size_t)nc, 1);
   s->crack_prev_force = calloc((size_t)nc * 18, sizeof(double));
   s->crack_work = calloc((size_t)nc, sizeof(double));
+  s->crack_tracking = calloc((size_t)nc, 1);
   s->events = malloc((size_t)nc * sizeof *s->events);
   if (!s->crack_par || !s->crack_area0 || !s->crack_stiffness || !s->crack_energy || !s->crack_damage ||
-      !s->crack_point_mode || !s->crack_state || !s->crack_prev_force || !s->crack_work || !s->events)
+      !s->crack_point_mode || !s->crack_state || !s->crack_prev_force || !s->crack_work || !s->crack_tracking ||
+      !s->events)
     return fdem_fail(err, FDEM_ERR_NOMEM, "out of memory for %lld crack elements", (long long)nc);
   s->softening_integral = softening_integral();
   for (int64_t c = 0; c < nc; c++) {
@@ -112,6 +114,9 @@ fdem_status crack_init(fdem_sim *s, fdem_error *err)
     cp->G_I = mat->mode_I_fracture_energy;
     cp->G_II = mat->mode_II_fracture_energy;
     cp->o_p = 2 * cp->f_t / cp->k;
+    cp->inv_o_p = 1 / cp->o_p;
+    cp->s_p0 = 2 * cp->c / cp->k;
+    cp->inv_s_p0 = cp->c > 0 ? 1 / cp->s_p0 : INFINITY;
     /* An element larger than h_max = 3 G_Ic p_f / (4 f_t^2) stores more than
      * G_Ic before its peak: it cannot soften with the right energy. It breaks
      * brittly (a short softening of 1% of o_p) and is counted, so that the
@@ -139,24 +144,36 @@ static double crack_point(const crack_params *cp, double Z, const double n[3], c
   double sigma_c = o < 0 ? -cp->k * o : 0; /* compressive normal stress */
   double sigma = o < 0 ? cp->k * o : 0, tau = 0, stored = o < 0 ? 0.5 * cp->k * o * o : 0;
   if (!failed_or_broken) {
-    double f_s = cp->c + sigma_c * cp->tan_phi;
-    double s_p = 2 * f_s / cp->k;
-    double pre_s = 2.0 / 3.0 * f_s * s_p;
-    double s_t = cp->G_II > pre_s ? (cp->G_II - pre_s) / (Z * f_s) : 1e-3 * s_p;
-    double dn = o > cp->o_p ? (o - cp->o_p) / cp->o_t : 0, ds = sl > s_p ? (sl - s_p) / s_t : 0;
-    double D_now = dn > 0 && ds > 0 ? sqrt(dn * dn + ds * ds) : fmax(dn, ds);
-    if (D_now > *D_max) {
-      *D_max = D_now;
-      *mode |= (uint8_t)((dn > 0 ? 1 : 0) | (ds > 0 ? 2 : 0));
+    /* Divisions only where compression raises the shear strength. */
+    double f_s = cp->c, inv_s_p = cp->inv_s_p0, s_p = cp->s_p0;
+    if (sigma_c > 0) {
+      f_s += sigma_c * cp->tan_phi;
+      s_p = 2 * f_s / cp->k;
+      inv_s_p = 1.0 / s_p;
+    }
+    double dn = o > cp->o_p ? (o - cp->o_p) / cp->o_t : 0, ds = 0, s_t = 0;
+    /* Only a point past a peak (or already damaged) needs the softening
+     * lengths and z(D): the common intact point takes the cheap path. */
+    if (sl > s_p || *D_max > 0) {
+      double pre_s = 2.0 / 3.0 * f_s * s_p;
+      s_t = cp->G_II > pre_s ? (cp->G_II - pre_s) / (Z * f_s) : 1e-2 * s_p;
+      ds = sl > s_p ? (sl - s_p) / s_t : 0;
+    }
+    if (dn > 0 || ds > 0) {
+      double D_now = dn > 0 && ds > 0 ? sqrt(dn * dn + ds * ds) : fmax(dn, ds);
+      if (D_now > *D_max) {
+        *D_max = D_now;
+        *mode |= (uint8_t)((dn > 0 ? 1 : 0) | (ds > 0 ? 2 : 0));
+      }
     }
     double D = *D_max;
     if (D <= 0) { /* intact: the pre-peak curve, elastic */
       if (o > 0) {
-        double x = o / cp->o_p;
+        double x = o * cp->inv_o_p;
         sigma = (2 * x - x * x) * cp->f_t;
         stored = cp->f_t * cp->o_p * (x * x - x * x * x / 3);
       }
-      double y = sl / s_p;
+      double y = sl * inv_s_p;
       tau = (2 * y - y * y) * f_s;
       stored += f_s * s_p * (y * y - y * y * y / 3);
     } else if (D < 1) { /* softened: envelope, or the secant below it */
@@ -171,7 +188,8 @@ static double crack_point(const crack_params *cp, double Z, const double n[3], c
       stored += 0.5 * tau * sl;
     }
   }
-  for (int d = 0; d < 3; d++) t[d] = sigma * n[d] + (sl > 0 ? tau * sv[d] / sl : 0);
+  double tau_per_slip = sl > 0 ? tau / sl : 0;
+  for (int d = 0; d < 3; d++) t[d] = sigma * n[d] + tau_per_slip * sv[d];
   return stored;
 }
 
@@ -217,21 +235,34 @@ static void element_forces(fdem_sim *s, int64_t c, double *restrict out)
       out[9 + 3 * k + dim] = -f[k][dim];
     }
   /* Work since the last step: trapezoid of the nodal forces over
-   * x_n - x_{n-1} = dt v_{n-1/2}. */
-  double *prev = &s->crack_prev_force[18 * c], work = 0;
-  for (int side = 0; side < 2; side++)
-    for (int k = 0; k < 3; k++) {
-      int64_t nd = ce->node[side][k];
-      double dx[3] = {s->vx[nd], s->vy[nd], s->vz[nd]};
-      for (int dim = 0; dim < 3; dim++) {
-        int i = 9 * side + 3 * k + dim;
-        /* out is the force on the node; the element's work is that of the
-         * opposite force, the one the node exerts on the element. */
-        work -= 0.5 * (prev[i] + out[i]) * dx[dim];
-        prev[i] = out[i];
+   * x_n - x_{n-1} = dt v_{n-1/2}. An element that has never been damaged is
+   * elastic: its work equals what it stores, so the bookkeeping starts at its
+   * first damage (from the energy it stored the step before). */
+  double *prev = &s->crack_prev_force[18 * c];
+  int damaged = broken;
+  for (int q = 0; q < 7 && !damaged; q++) damaged = D[q] > 0;
+  if (!damaged) {
+    s->crack_work[c] = energy;
+  } else {
+    /* On the first damaged step there is no previous force: the step's
+     * work takes the current force alone (its error is second order). */
+    int first = !s->crack_tracking[c];
+    s->crack_tracking[c] = 1;
+    double work = 0;
+    for (int side = 0; side < 2; side++)
+      for (int k = 0; k < 3; k++) {
+        int64_t nd = ce->node[side][k];
+        double dx[3] = {s->vx[nd], s->vy[nd], s->vz[nd]};
+        for (int dim = 0; dim < 3; dim++) {
+          int i = 9 * side + 3 * k + dim;
+          /* out is the force on the node; the work on the element is that
+           * of the opposite force. */
+          work -= 0.5 * ((first ? out[i] : prev[i]) + out[i]) * dx[dim];
+          prev[i] = out[i];
+        }
       }
-    }
-  s->crack_work[c] += s->step > 0 ? s->dt * work : 0;
+    s->crack_work[c] += s->dt * work; /* from the energy stored the step before */
+  }
   s->crack_energy[c] = energy;
 }
 

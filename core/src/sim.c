@@ -74,6 +74,7 @@ fdem_status fdem_sim_create(const fdem_scene *scene, const fdem_model *model, fd
   fdem_status st = solid_init(s, err);
   if (st == FDEM_OK) st = crack_init(s, err);
   if (st == FDEM_OK) st = boundary_init(s, err);
+  if (st == FDEM_OK) st = fluid_init(s, err);
   if (st != FDEM_OK) {
     fdem_sim_destroy(s);
     return st;
@@ -91,6 +92,7 @@ fdem_status fdem_sim_create(const fdem_scene *scene, const fdem_model *model, fd
   s->energy.strain = det_sum(s->tet_energy, s->n_tets, s->block_sums) + det_sum(s->crack_energy, s->n_cracks, s->block_sums);
   s->energy.initial = s->energy.strain;
   boundary_loads(s, 0.0);
+  fluid_loads(s, 0.0);
   memcpy(s->prev_x, s->ext_x, (size_t)nn * sizeof(double));
   memcpy(s->prev_y, s->ext_y, (size_t)nn * sizeof(double));
   memcpy(s->prev_z, s->ext_z, (size_t)nn * sizeof(double));
@@ -113,10 +115,12 @@ void fdem_sim_destroy(fdem_sim *s)
   free(s->crack_par);
   free(s->crack_point_mode);
   free(s->crack_state);
+  free(s->crack_tracking);
   free(s->events);
   free(s->corner_start);
   free(s->corner_list);
   boundary_free(s);
+  fluid_free(s);
   free(s);
 }
 
@@ -220,7 +224,9 @@ static fdem_status step(fdem_sim *s, fdem_error *err)
   int64_t bad = solid_forces(s);
   double t05 = fdem_now();
   crack_forces(s);
+  int64_t first_new = s->n_events;
   crack_collect_events(s);
+  if (s->n_events > first_new) fluid_update_connectivity(s, first_new);
   double t1 = fdem_now();
   if (bad >= 0)
     return fdem_fail(err, FDEM_ERR_NUMERICAL,
@@ -228,6 +234,7 @@ static fdem_status step(fdem_sim *s, fdem_error *err)
                      "for the loading, or the mesh has slivers",
                      (long long)bad, (long long)s->step, s->time);
   boundary_loads(s, s->time);
+  fluid_loads(s, s->time);
   double t2 = fdem_now();
   update_velocities(s);
   apply_constraints(s);
@@ -276,6 +283,14 @@ void fdem_sim_report(const fdem_sim *s, fdem_status_report *r)
   memcpy(r->broken, s->n_broken, sizeof r->broken);
   r->cracks_oversized = s->n_cracks_oversized;
   r->n_events = s->n_events;
+  r->fluid_active = s->fluid.active;
+  r->pressure = s->fluid.pressure;
+  r->volume = s->fluid.volume;
+  r->mass = s->fluid.mass;
+  r->wet_cracks = s->fluid.n_wet;
+  r->max_pressure = s->fluid.max_pressure;
+  r->breakdown_pressure = s->fluid.breakdown_pressure;
+  r->breakdown_time = s->fluid.breakdown_time;
   r->events = s->events;
   r->wall_seconds = fdem_now() - s->wall_start;
   memcpy(r->phase_seconds, s->phase_seconds, sizeof r->phase_seconds);

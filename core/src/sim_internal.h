@@ -27,9 +27,25 @@ typedef struct crack_params {
   double k;        /* p_f / h: initial stiffness per area, Pa/m */
   double f_t, c, tan_phi, G_I, G_II;
   double o_p, o_t; /* peak opening 2 f_t / k; softening length from G_I */
+  double inv_o_p, s_p0, inv_s_p0; /* 1/o_p; peak sliding without compression 2 c / k, its inverse */
 } crack_params;
 
 enum { CRACK_INTACT = 0, CRACK_BREAKING = 1, CRACK_BROKEN = 2 };
+
+/* The fluid in the cavity and the cracks connected to it (fluid.c). */
+typedef struct fluid_state {
+  int active;
+  int n_surfaces;
+  int *surface;            /* model surfaces bounding the cavity */
+  double mass, volume, volume0, pressure;
+  double max_pressure, max_pressure_time, breakdown_pressure, breakdown_time;
+  uint8_t *touches_cavity; /* per crack element: shares an edge with the cavity */
+  int64_t *adj_start, *adj, *fill; /* crack elements sharing an edge (CSR) */
+  int64_t *stack;
+  uint8_t *wet;
+  int64_t n_wet;
+  int64_t *wet_list;       /* wet crack elements, in the order they got wet */
+} fluid_state;
 
 /* Node sets for boundary conditions. */
 typedef struct node_set {
@@ -81,10 +97,13 @@ struct fdem_sim {
   uint8_t *crack_state;     /* CRACK_INTACT, CRACK_BREAKING (this step), CRACK_BROKEN */
   double *crack_prev_force; /* 18 per element: nodal forces of the previous step (work integral) */
   double *crack_work;       /* work done on each element by its nodes so far */
+  uint8_t *crack_tracking;  /* work is integrated since the element's first damage */
   double softening_integral;/* integral of z(D) over [0, 1] */
   int64_t n_cracks_oversized; /* elements too large to soften with G_Ic (brittle) */
   int64_t n_events, n_broken[3];
   fdem_fracture_event *events; /* capacity n_cracks: each element breaks once */
+
+  fluid_state fluid;
 
   /* boundary conditions */
   int n_bcs;
@@ -130,6 +149,13 @@ double crack_stable_step(const fdem_sim *s);
 void crack_collect_events(fdem_sim *s);
 /* Energy dissipated by fracture so far (work on the elements - energy they store). */
 double crack_dissipated(const fdem_sim *s);
+
+/* fluid.c */
+fdem_status fluid_init(fdem_sim *s, fdem_error *err);
+void fluid_free(fdem_sim *s);
+void fluid_update_connectivity(fdem_sim *s, int64_t first_event);
+double fluid_volume(const fdem_sim *s);
+void fluid_loads(fdem_sim *s, double t);
 
 /* boundary.c */
 fdem_status boundary_init(fdem_sim *s, fdem_error *err);

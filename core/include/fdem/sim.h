@@ -67,6 +67,10 @@ typedef struct fdem_status_report {
   const fdem_reaction *reactions;
   int64_t broken[3];    /* broken crack elements by mode (I, II, mixed) */
   int64_t cracks_oversized; /* crack elements larger than 3 G_Ic p_f / (4 f_t^2): they break brittly */
+  int fluid_active;
+  double pressure, volume, mass; /* Pa, m^3, kg of the injected fluid */
+  int64_t wet_cracks;   /* broken crack elements connected to the cavity */
+  double max_pressure, breakdown_pressure, breakdown_time; /* NaN until the first Mode I break */
   int64_t n_events;     /* fracture events so far; the first n_events of `events` */
   const fdem_fracture_event *events;
   double wall_seconds;

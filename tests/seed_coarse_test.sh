@@ -1,0 +1,43 @@
+#!/usr/bin/env bash
+# The coarse seed case end to end (fdem run on api/examples/cavity_injection_coarse.json):
+# the qualitative behaviour of the seed paper's Figure 2b and 3, asserted.
+# usage: seed_coarse_test.sh FDEM_BINARY SOURCE_DIR
+set -eu
+fdem=$1 src=$2
+out=$(mktemp -d) && trap 'rm -rf "$out"' EXIT
+"$fdem" run "$src/api/examples/cavity_injection_coarse.json" --out "$out" --quiet >/dev/null
+python3 - "$out" <<'PY'
+import csv, json, math, sys
+out = sys.argv[1]
+s = json.load(open(out + "/summary.json"))
+h = list(csv.DictReader(open(out + "/history.csv")))
+ev = list(csv.DictReader(open(out + "/events.csv")))
+P = [float(r["pressure"]) for r in h]; t = [float(r["time"]) for r in h]
+fails = []
+def check(ok, what):
+    print(("ok: " if ok else "FAILED: ") + what)
+    if not ok: fails.append(what)
+check(s["status"] == "successful", "run finished")
+check(s["energy_balance_error_max"] < 0.01, "energy balance error %.2g < 1%%" % s["energy_balance_error_max"])
+Pb, tb = s["breakdown_pressure"], s["breakdown_time"]
+check(Pb is not None and Pb > 0, "a breakdown pressure is reported")
+# Linear rise before breakdown: the pressure at half the breakdown time is half of it (10%).
+i_half = min(range(len(t)), key=lambda i: abs(t[i] - tb / 2))
+check(abs(P[i_half] / (Pb * t[i_half] / tb) - 1) < 0.1, "linear rise: P(t_b/2) = %.3g MPa vs %.3g" % (P[i_half] / 1e6, Pb * t[i_half] / tb / 1e6))
+check(Pb == s["max_pressure"] or Pb > 0.95 * s["max_pressure"], "breakdown is the pressure maximum")
+first = ev[0]
+r = math.hypot(float(first["x"]), float(first["y"]))
+check(first["mode"] == "I", "the first crack is Mode I")
+check(r < 0.01 + 0.02 and abs(float(first["z"])) < 0.025, "the first crack is at the cavity wall (r = %.1f mm)" % (1e3 * r))
+check(s["final_pressure"] < 0.6 * Pb, "pressure drops after breakdown: final %.3g MPa vs %.3g" % (s["final_pressure"] / 1e6, Pb / 1e6))
+b = s["broken"]
+check(b["mode_I"] > 0.8 * (b["mode_I"] + b["mode_II"] + b["mixed"]), "cracks are mostly Mode I: %s" % b)
+check(s["wet_crack_elements"] > 0.8 * len(ev), "broken cracks are wet (connected to the cavity)")
+# Radial cracks grow outward: the last breaks are farther out than the first.
+rs = [math.hypot(float(e["x"]), float(e["y"])) for e in ev]
+k = max(1, len(rs) // 5)
+check(sum(rs[-k:]) / k > 1.1 * sum(rs[:k]) / k and max(rs) > 0.025,
+      "cracks grow outward: mean radius %.1f mm -> %.1f mm, farthest %.1f mm" % (1e3 * sum(rs[:k]) / k, 1e3 * sum(rs[-k:]) / k, 1e3 * max(rs)))
+print("breakdown %.3f MPa at %.3f ms, final %.3f MPa, %d cracks" % (Pb / 1e6, tb * 1e3, s["final_pressure"] / 1e6, len(ev)))
+sys.exit(1 if fails else 0)
+PY

@@ -246,13 +246,140 @@ static inline int tet_force(const fdem_sim *s, int64_t t, double *restrict out, 
   return 0;
 }
 
+/* The same kernel on blocks of TET_LANES tets, written lane by lane so that
+ * the compiler vectorizes it (the per-lane arithmetic is exactly that of
+ * tet_force, so results are bitwise the same). log1p is a library call and
+ * cannot be vectorized here: it runs as a scalar loop between two vector
+ * stages. */
+#define TET_LANES 8
+
+static int tet_block(const fdem_sim *s, int64_t t0, int nl, double *restrict out, double *restrict energy,
+                     double *restrict power)
+{
+  double ds[9][TET_LANES], dv[9][TET_LANES], inv[9][TET_LANES];
+  double mu[TET_LANES], lam[TET_LANES], eta[TET_LANES], V[TET_LANES];
+  double S0[9] = {0};
+  const int pre = s->tc.has_prestress;
+  if (pre) {
+    const double *p = s->tc.prestress;
+    double v[9] = {p[0], p[5], p[4], p[5], p[1], p[3], p[4], p[3], p[2]};
+    memcpy(S0, v, sizeof S0);
+  }
+  for (int l = 0; l < TET_LANES; l++) {
+    int64_t t = t0 + (l < nl ? l : nl - 1); /* pad with the last tet; its lanes are discarded */
+    const int64_t *n = &s->model->tet[4 * t];
+    for (int c = 0; c < 3; c++) {
+      int64_t a = n[c + 1], o = n[0];
+      ds[c][l] = s->x[a] - s->x[o], ds[3 + c][l] = s->y[a] - s->y[o], ds[6 + c][l] = s->z[a] - s->z[o];
+      dv[c][l] = s->vx[a] - s->vx[o], dv[3 + c][l] = s->vy[a] - s->vy[o], dv[6 + c][l] = s->vz[a] - s->vz[o];
+    }
+    for (int i = 0; i < 9; i++) inv[i][l] = s->tc.dm_inv[9 * t + i];
+    mu[l] = s->tc.mu[t], lam[l] = s->tc.lambda[t], eta[l] = s->tc.eta[t], V[l] = s->tc.volume0[t];
+  }
+  double F[9][TET_LANES], Fd[9][TET_LANES], Fi[9][TET_LANES], J[TET_LANES], j1[TET_LANES], trH[TET_LANES],
+      HH[TET_LANES], lnJ[TET_LANES];
+#pragma omp simd
+  for (int l = 0; l < TET_LANES; l++) {
+    for (int r = 0; r < 3; r++)
+      for (int c = 0; c < 3; c++) {
+        F[3 * r + c][l] = ds[3 * r][l] * inv[c][l] + ds[3 * r + 1][l] * inv[3 + c][l] + ds[3 * r + 2][l] * inv[6 + c][l];
+        Fd[3 * r + c][l] = dv[3 * r][l] * inv[c][l] + dv[3 * r + 1][l] * inv[3 + c][l] + dv[3 * r + 2][l] * inv[6 + c][l];
+      }
+    double a0 = F[0][l], a1 = F[1][l], a2 = F[2][l], a3 = F[3][l], a4 = F[4][l], a5 = F[5][l], a6 = F[6][l],
+           a7 = F[7][l], a8 = F[8][l];
+    double c0 = a4 * a8 - a5 * a7, c1 = a5 * a6 - a3 * a8, c2 = a3 * a7 - a4 * a6;
+    double d = a0 * c0 + a1 * c1 + a2 * c2;
+    double rr = 1.0 / d;
+    J[l] = d;
+    Fi[0][l] = c0 * rr;
+    Fi[1][l] = (a2 * a7 - a1 * a8) * rr;
+    Fi[2][l] = (a1 * a5 - a2 * a4) * rr;
+    Fi[3][l] = c1 * rr;
+    Fi[4][l] = (a0 * a8 - a2 * a6) * rr;
+    Fi[5][l] = (a2 * a3 - a0 * a5) * rr;
+    Fi[6][l] = c2 * rr;
+    Fi[7][l] = (a1 * a6 - a0 * a7) * rr;
+    Fi[8][l] = (a0 * a4 - a1 * a3) * rr;
+    double Hm[9];
+    for (int i = 0; i < 9; i++) Hm[i] = F[i][l] - (i % 4 == 0);
+    double tr = Hm[0] + Hm[4] + Hm[8], hh = 0, hht = 0;
+    for (int r = 0; r < 3; r++)
+      for (int c = 0; c < 3; c++) hh += Hm[3 * r + c] * Hm[3 * r + c], hht += Hm[3 * r + c] * Hm[3 * c + r];
+    double I2 = 0.5 * (tr * tr - hht);
+    double detH = Hm[0] * (Hm[4] * Hm[8] - Hm[5] * Hm[7]) - Hm[1] * (Hm[3] * Hm[8] - Hm[5] * Hm[6]) +
+                  Hm[2] * (Hm[3] * Hm[7] - Hm[4] * Hm[6]);
+    trH[l] = tr, HH[l] = hh;
+    j1[l] = tr + I2 + detH;
+  }
+  int bad = 0;
+  for (int l = 0; l < TET_LANES; l++) {
+    bad |= (l < nl && !(J[l] > 0)) << l;
+    lnJ[l] = J[l] > 0 ? log1p(j1[l]) : 0;
+  }
+#pragma omp simd
+  for (int l = 0; l < TET_LANES; l++) {
+    double P[9];
+    for (int r = 0; r < 3; r++)
+      for (int c = 0; c < 3; c++)
+        P[3 * r + c] = mu[l] * (F[3 * r + c][l] - Fi[3 * c + r][l]) + lam[l] * lnJ[l] * Fi[3 * c + r][l];
+    double L[9], D[9], dd = 0;
+    for (int r = 0; r < 3; r++)
+      for (int c = 0; c < 3; c++)
+        L[3 * r + c] = Fd[3 * r][l] * Fi[c][l] + Fd[3 * r + 1][l] * Fi[3 + c][l] + Fd[3 * r + 2][l] * Fi[6 + c][l];
+    for (int r = 0; r < 3; r++)
+      for (int c = 0; c < 3; c++) D[3 * r + c] = 0.5 * (L[3 * r + c] + L[3 * c + r]);
+    double je = J[l] * eta[l];
+    for (int r = 0; r < 3; r++)
+      for (int c = 0; c < 3; c++)
+        P[3 * r + c] += je * (D[3 * r] * Fi[c][l] + D[3 * r + 1] * Fi[3 + c][l] + D[3 * r + 2] * Fi[6 + c][l]);
+    for (int i = 0; i < 9; i++) dd += D[i] * D[i];
+    double W = mu[l] * (trH[l] + 0.5 * HH[l] - lnJ[l]) + 0.5 * lam[l] * lnJ[l] * lnJ[l];
+    if (pre) {
+      for (int r = 0; r < 3; r++)
+        for (int c = 0; c < 3; c++)
+          P[3 * r + c] += F[3 * r][l] * S0[c] + F[3 * r + 1][l] * S0[3 + c] + F[3 * r + 2][l] * S0[6 + c];
+      for (int a = 0; a < 3; a++)
+        for (int b = 0; b < 3; b++) {
+          double Hab = F[3 * a + b][l] - (a == b), Hba = F[3 * b + a][l] - (a == b);
+          double HtH = (F[a][l] - (a == 0)) * (F[b][l] - (b == 0)) + (F[3 + a][l] - (a == 1)) * (F[3 + b][l] - (b == 1)) +
+                       (F[6 + a][l] - (a == 2)) * (F[6 + b][l] - (b == 2));
+          W += 0.5 * S0[3 * a + b] * (Hab + Hba + HtH);
+        }
+    }
+    energy[l] = V[l] * W;
+    power[l] = V[l] * je * dd;
+    double f0[3] = {0, 0, 0};
+    for (int k = 0; k < 3; k++)
+      for (int r = 0; r < 3; r++) {
+        double h = -V[l] * (P[3 * r] * inv[3 * k][l] + P[3 * r + 1] * inv[3 * k + 1][l] + P[3 * r + 2] * inv[3 * k + 2][l]);
+        out[12 * l + 3 * (k + 1) + r] = h;
+        f0[r] -= h;
+      }
+    out[12 * l] = f0[0], out[12 * l + 1] = f0[1], out[12 * l + 2] = f0[2];
+  }
+  return bad;
+}
+
 int64_t solid_forces(fdem_sim *s)
 {
   int64_t first_bad = INT64_MAX;
-  int64_t nt = s->n_tets;
+  int64_t nt = s->n_tets, nb = (nt + TET_LANES - 1) / TET_LANES;
 #pragma omp parallel for schedule(static) reduction(min : first_bad)
-  for (int64_t t = 0; t < nt; t++)
-    if (tet_force(s, t, &s->corner_force[12 * t], &s->tet_energy[t], &s->tet_power[t]) && t < first_bad) first_bad = t;
+  for (int64_t b = 0; b < nb; b++) {
+    int64_t t0 = b * TET_LANES;
+    int nl = (int)(nt - t0 < TET_LANES ? nt - t0 : TET_LANES);
+    double out[12 * TET_LANES], e[TET_LANES], pw[TET_LANES];
+    int bad = tet_block(s, t0, nl, out, e, pw);
+    memcpy(&s->corner_force[12 * t0], out, (size_t)(12 * nl) * sizeof(double));
+    memcpy(&s->tet_energy[t0], e, (size_t)nl * sizeof(double));
+    memcpy(&s->tet_power[t0], pw, (size_t)nl * sizeof(double));
+    for (int l = 0; l < nl; l++)
+      if (bad >> l & 1) {
+        memset(&s->corner_force[12 * (t0 + l)], 0, 12 * sizeof(double));
+        s->tet_energy[t0 + l] = s->tet_power[t0 + l] = 0;
+        if (t0 + l < first_bad) first_bad = t0 + l;
+      }
+  }
   return first_bad == INT64_MAX ? -1 : first_bad;
 }
 

@@ -161,96 +161,14 @@ fdem_status solid_init(fdem_sim *s, fdem_error *err)
   return build_gather(s, err);
 }
 
-/* The element kernel. Everything a tet needs is read, its 12 corner forces
- * and its strain energy are written to its own slots. */
-static inline int tet_force(const fdem_sim *s, int64_t t, double *restrict out, double *restrict energy,
-                            double *restrict power)
-{
-  const int64_t *n = &s->model->tet[4 * t];
-  const double *inv = &s->tc.dm_inv[9 * t];
-  double ds[9], dv[9];
-  for (int c = 0; c < 3; c++) {
-    int64_t a = n[c + 1], o = n[0];
-    ds[c] = s->x[a] - s->x[o], ds[3 + c] = s->y[a] - s->y[o], ds[6 + c] = s->z[a] - s->z[o];
-    dv[c] = s->vx[a] - s->vx[o], dv[3 + c] = s->vy[a] - s->vy[o], dv[6 + c] = s->vz[a] - s->vz[o];
-  }
-  double F[9], Fd[9];
-  for (int r = 0; r < 3; r++)
-    for (int c = 0; c < 3; c++) {
-      F[3 * r + c] = ds[3 * r] * inv[c] + ds[3 * r + 1] * inv[3 + c] + ds[3 * r + 2] * inv[6 + c];
-      Fd[3 * r + c] = dv[3 * r] * inv[c] + dv[3 * r + 1] * inv[3 + c] + dv[3 * r + 2] * inv[6 + c];
-    }
-  double Fi[9], J;
-  inverse3(F, Fi, &J);
-  if (!(J > 0)) {
-    memset(out, 0, 12 * sizeof *out);
-    *energy = 0;
-    *power = 0;
-    return 1;
-  }
-  double mu = s->tc.mu[t], lam = s->tc.lambda[t], eta = s->tc.eta[t], V = s->tc.volume0[t];
-  /* Invariants from H = F - I so that the energy of a small strain is not
-   * lost to cancellation: J - 1 = tr H + I2(H) + det H, ln J = log1p(J - 1),
-   * I1 - 3 = 2 tr H + |H|^2. */
-  double Hm[9];
-  for (int i = 0; i < 9; i++) Hm[i] = F[i] - (i % 4 == 0);
-  double trH = Hm[0] + Hm[4] + Hm[8];
-  double HH = 0, HHt = 0;
-  for (int r = 0; r < 3; r++)
-    for (int c = 0; c < 3; c++) HH += Hm[3 * r + c] * Hm[3 * r + c], HHt += Hm[3 * r + c] * Hm[3 * c + r];
-  double I2 = 0.5 * (trH * trH - HHt);
-  double detH = Hm[0] * (Hm[4] * Hm[8] - Hm[5] * Hm[7]) - Hm[1] * (Hm[3] * Hm[8] - Hm[5] * Hm[6]) +
-                Hm[2] * (Hm[3] * Hm[7] - Hm[4] * Hm[6]);
-  double lnJ = log1p(trH + I2 + detH);
-  double P[9];
-  *power = 0;
-  /* F^-T[r][c] = Fi[c][r] */
-  for (int r = 0; r < 3; r++)
-    for (int c = 0; c < 3; c++) P[3 * r + c] = mu * (F[3 * r + c] - Fi[3 * c + r]) + lam * lnJ * Fi[3 * c + r];
-  if (eta > 0) {
-    double L[9], D[9];
-    for (int r = 0; r < 3; r++)
-      for (int c = 0; c < 3; c++) L[3 * r + c] = Fd[3 * r] * Fi[c] + Fd[3 * r + 1] * Fi[3 + c] + Fd[3 * r + 2] * Fi[6 + c];
-    for (int r = 0; r < 3; r++)
-      for (int c = 0; c < 3; c++) D[3 * r + c] = 0.5 * (L[3 * r + c] + L[3 * c + r]);
-    for (int r = 0; r < 3; r++)
-      for (int c = 0; c < 3; c++)
-        P[3 * r + c] += J * eta * (D[3 * r] * Fi[c] + D[3 * r + 1] * Fi[3 + c] + D[3 * r + 2] * Fi[6 + c]);
-    double dd = 0;
-    for (int i = 0; i < 9; i++) dd += D[i] * D[i];
-    *power = V * J * eta * dd; /* viscous dissipation rate, W */
-  }
-  double W = mu * (trH + 0.5 * HH - lnJ) + 0.5 * lam * lnJ * lnJ;
-  if (s->tc.has_prestress) {
-    const double *p = s->tc.prestress;
-    double S0[9] = {p[0], p[5], p[4], p[5], p[1], p[3], p[4], p[3], p[2]};
-    for (int r = 0; r < 3; r++)
-      for (int c = 0; c < 3; c++) P[3 * r + c] += F[3 * r] * S0[c] + F[3 * r + 1] * S0[3 + c] + F[3 * r + 2] * S0[6 + c];
-    /* S0 : E with E = (H + H^T + H^T H) / 2 */
-    for (int a = 0; a < 3; a++)
-      for (int b = 0; b < 3; b++) {
-        double HtH = Hm[a] * Hm[b] + Hm[3 + a] * Hm[3 + b] + Hm[6 + a] * Hm[6 + b];
-        W += 0.5 * S0[3 * a + b] * (Hm[3 * a + b] + Hm[3 * b + a] + HtH);
-      }
-  }
-  *energy = V * W;
-  /* H = -V P Dm^-T: corner k (1..3) gets column k-1: H[r][k] = -V sum_m P[r][m] inv[k][m] */
-  double f0[3] = {0, 0, 0};
-  for (int k = 0; k < 3; k++)
-    for (int r = 0; r < 3; r++) {
-      double h = -V * (P[3 * r] * inv[3 * k] + P[3 * r + 1] * inv[3 * k + 1] + P[3 * r + 2] * inv[3 * k + 2]);
-      out[3 * (k + 1) + r] = h;
-      f0[r] -= h;
-    }
-  out[0] = f0[0], out[1] = f0[1], out[2] = f0[2];
-  return 0;
-}
-
-/* The same kernel on blocks of TET_LANES tets, written lane by lane so that
- * the compiler vectorizes it (the per-lane arithmetic is exactly that of
- * tet_force, so results are bitwise the same). log1p is a library call and
+/* The element kernel, on blocks of TET_LANES tets written lane by lane so
+ * that the compiler vectorizes it. Everything a tet needs is read; its 12
+ * corner forces, strain energy and viscous power are written to its own
+ * slots. Energy invariants come from H = F - I so that the energy of a small
+ * strain is not lost to cancellation: J - 1 = tr H + I2(H) + det H,
+ * ln J = log1p(J - 1), I1 - 3 = 2 tr H + |H|^2. log1p is a library call and
  * cannot be vectorized here: it runs as a scalar loop between two vector
- * stages. */
+ * stages. Returns a bit mask of the lanes whose tet is inverted (J <= 0). */
 #define TET_LANES 8
 
 static int tet_block(const fdem_sim *s, int64_t t0, int nl, double *restrict out, double *restrict energy,
@@ -386,7 +304,7 @@ int64_t solid_forces(fdem_sim *s)
 void solid_tet_stress(const fdem_sim *s, int64_t t, double sigma[6])
 {
   /* Cauchy stress = P F^T / J, from the corner forces' definition. */
-  double out[12], e, pw;
+  double out[12 * TET_LANES], e[TET_LANES], pw[TET_LANES];
   const int64_t *n = &s->model->tet[4 * t];
   const double *inv = &s->tc.dm_inv[9 * t];
   double F[9];
@@ -398,11 +316,12 @@ void solid_tet_stress(const fdem_sim *s, int64_t t, double sigma[6])
     }
   double Fi[9], J;
   inverse3(F, Fi, &J);
-  tet_force(s, t, out, &e, &pw);
+  tet_block(s, t, 1, out, e, pw);
   /* Recover P from H = -V P Dm^-T: P = -H Dm^T / V, with H's columns the corner forces 1..3. */
   double X[9]; /* Dm */
   double V = s->tc.volume0[t];
-  inverse3(inv, X, &e);
+  double det_dm;
+  inverse3(inv, X, &det_dm);
   double P[9];
   for (int r = 0; r < 3; r++)
     for (int c = 0; c < 3; c++) {

@@ -104,7 +104,7 @@ void boundary_free(fdem_sim *s)
 }
 
 /* Area vector (outward, magnitude = area) of face f from coordinate arrays. */
-static void face_area(const double *x, const double *y, const double *z, const int64_t nd[3], double a[3])
+void face_area(const double *x, const double *y, const double *z, const int64_t nd[3], double a[3])
 {
   double u[3] = {x[nd[1]] - x[nd[0]], y[nd[1]] - y[nd[0]], z[nd[1]] - z[nd[0]]};
   double v[3] = {x[nd[2]] - x[nd[0]], y[nd[2]] - y[nd[0]], z[nd[2]] - z[nd[0]]};
@@ -113,7 +113,7 @@ static void face_area(const double *x, const double *y, const double *z, const i
   a[2] = 0.5 * (u[0] * v[1] - u[1] * v[0]);
 }
 
-static void add_face_force(fdem_sim *s, const int64_t nd[3], const double f[3])
+void add_face_force(fdem_sim *s, const int64_t nd[3], const double f[3])
 {
   for (int k = 0; k < 3; k++) {
     s->ext_x[nd[k]] += f[0] / 3;

@@ -170,15 +170,6 @@ void fluid_update_connectivity(fdem_sim *s, int64_t first_event)
   }
 }
 
-static void tri_area(const fdem_sim *s, const int64_t nd[3], double a[3])
-{
-  double u[3] = {s->x[nd[1]] - s->x[nd[0]], s->y[nd[1]] - s->y[nd[0]], s->z[nd[1]] - s->z[nd[0]]};
-  double v[3] = {s->x[nd[2]] - s->x[nd[0]], s->y[nd[2]] - s->y[nd[0]], s->z[nd[2]] - s->z[nd[0]]};
-  a[0] = 0.5 * (u[1] * v[2] - u[2] * v[1]);
-  a[1] = 0.5 * (u[2] * v[0] - u[0] * v[2]);
-  a[2] = 0.5 * (u[0] * v[1] - u[1] * v[0]);
-}
-
 /* Volume between the two faces of crack c: opening (side 1 - side 0 along
  * the side-0 area vector) averaged over the vertices (exact for a linear
  * opening), times the area. */
@@ -186,7 +177,7 @@ static double crack_gap_volume(const fdem_sim *s, int64_t c)
 {
   const fdem_crack_element *ce = &s->model->cracks[c];
   double a[3], v = 0;
-  tri_area(s, ce->node[0], a);
+  face_area(s->x, s->y, s->z, ce->node[0], a);
   for (int k = 0; k < 3; k++) {
     int64_t p = ce->node[0][k], q = ce->node[1][k];
     v += ((s->x[q] - s->x[p]) * a[0] + (s->y[q] - s->y[p]) * a[1] + (s->z[q] - s->z[p]) * a[2]) / 3;
@@ -203,21 +194,12 @@ double fluid_volume(const fdem_sim *s)
     for (int64_t fc = m->surface_offset[f->surface[i]]; fc < m->surface_offset[f->surface[i] + 1]; fc++) {
       const int64_t *nd = m->faces[fc].node;
       double a[3], c[3] = {0, 0, 0};
-      tri_area(s, nd, a);
+      face_area(s->x, s->y, s->z, nd, a);
       for (int k = 0; k < 3; k++) c[0] += s->x[nd[k]] / 3, c[1] += s->y[nd[k]] / 3, c[2] += s->z[nd[k]] / 3;
       v -= (c[0] * a[0] + c[1] * a[1] + c[2] * a[2]) / 3; /* faces point into the cavity */
     }
   for (int64_t i = 0; i < f->n_wet; i++) v += crack_gap_volume(s, f->wet_list[i]);
   return v;
-}
-
-static void push(fdem_sim *s, const int64_t nd[3], const double force[3])
-{
-  for (int k = 0; k < 3; k++) {
-    s->ext_x[nd[k]] += force[0] / 3;
-    s->ext_y[nd[k]] += force[1] / 3;
-    s->ext_z[nd[k]] += force[2] / 3;
-  }
 }
 
 /* Mass, volume and pressure at time t, then the pressure loads (added to the
@@ -241,18 +223,18 @@ void fluid_loads(fdem_sim *s, double t)
   for (int i = 0; i < f->n_surfaces; i++)
     for (int64_t fc = m->surface_offset[f->surface[i]]; fc < m->surface_offset[f->surface[i] + 1]; fc++) {
       double a[3], force[3];
-      tri_area(s, m->faces[fc].node, a);
+      face_area(s->x, s->y, s->z, m->faces[fc].node, a);
       for (int d = 0; d < 3; d++) force[d] = -P * a[d];
-      push(s, m->faces[fc].node, force);
+      add_face_force(s, m->faces[fc].node, force);
     }
   for (int64_t i = 0; i < f->n_wet; i++) {
     const fdem_crack_element *ce = &m->cracks[f->wet_list[i]];
     double a[3], force[3];
-    tri_area(s, ce->node[0], a); /* points from side 0 into side 1 */
+    face_area(s->x, s->y, s->z, ce->node[0], a); /* points from side 0 into side 1 */
     for (int d = 0; d < 3; d++) force[d] = -P * a[d];
-    push(s, ce->node[0], force);
+    add_face_force(s, ce->node[0], force);
     for (int d = 0; d < 3; d++) force[d] = P * a[d];
-    push(s, ce->node[1], force);
+    add_face_force(s, ce->node[1], force);
   }
   /* Breakdown: the pressure peak that comes with the first Mode I crack. */
   if (P > f->max_pressure) {

@@ -161,6 +161,10 @@ void fluid_loads(fdem_sim *s, double t);
 fdem_status boundary_init(fdem_sim *s, fdem_error *err);
 void boundary_loads(fdem_sim *s, double t);
 void boundary_free(fdem_sim *s);
+/* Area vector of a triangle (magnitude = area) from SoA coordinates. */
+void face_area(const double *x, const double *y, const double *z, const int64_t nd[3], double a[3]);
+/* Adds a face force to the external forces, a third to each vertex. */
+void add_face_force(fdem_sim *s, const int64_t nd[3], const double f[3]);
 
 /* stable_step.c */
 void stable_step_compute(fdem_sim *s);

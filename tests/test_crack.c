@@ -216,8 +216,48 @@ static void threads_agree(void)
 #endif
 }
 
+/* A bar pulled slowly (velocity ramp, fixed far end) breaks at f_t x its
+ * cross-section: the peak reaction within 15% (the crack faces of an
+ * unstructured mesh are not all normal to the load, which raises it), all in
+ * Mode I, and the bar is cut through (the reaction falls to a few percent). */
+static void bar_in_tension(void)
+{
+  const char *json =
+      "{\"geometry\": {\"type\": \"box\", \"size\": [0.1, 0.02, 0.02]}, \"mesh\": {\"size_far\": 0.01},"
+      " \"material\": {\"density\": 2300, \"youngs_modulus\": 10e9, \"poissons_ratio\": 0.27, \"damping_ratio\": 0.5,"
+      "  \"tensile_strength\": 0.5e6, \"cohesion\": 10e6, \"mode_I_fracture_energy\": 0.1,"
+      "  \"mode_II_fracture_energy\": 10, \"friction_angle_deg\": 23, \"normal_contact_penalty\": 200e9,"
+      "  \"tangential_contact_penalty\": 200e9, \"fracture_penalty\": 100e9},"
+      " \"boundary_conditions\": [{\"type\": \"fixed\", \"surface\": \"box_xmin\"},"
+      "   {\"type\": \"velocity\", \"surface\": \"box_xmax\", \"component\": \"x\","
+      "    \"value\": {\"times\": [0, 1e-4], \"values\": [0, 0.005]}}],"
+      " \"breakable\": {\"type\": \"all\"},"
+      " \"damping\": {\"mass_proportional_ratio\": 0.5, \"mass_proportional_frequency\": 10000},"
+      " \"run\": {\"end_time\": 2e-3}}";
+  world w;
+  CHECK(make_world(&w, json), "bar world");
+  fdem_sim *s = w.sim;
+  fdem_error err = {0};
+  double peak = 0, worst = 0;
+  while (!fdem_sim_done(s)) {
+    CHECK(fdem_sim_advance(s, 1, NULL, &err) == FDEM_OK, "step: %s", err.message);
+    peak = fmax(peak, s->reactions[1].force[0]);
+    worst = fmax(worst, s->energy.balance_error);
+  }
+  double fA = f_t * 0.02 * 0.02, final = s->reactions[1].force[0];
+  printf("bar in tension: peak reaction %.4g N vs f_t A = %.4g N (%+.1f%%), final %.3g N, %lld broken (I %lld), "
+         "worst energy balance error %.2e\n", peak, fA, 100 * (peak / fA - 1), final, (long long)s->n_events,
+         (long long)s->n_broken[FDEM_MODE_I], worst);
+  CHECK_REL(peak, fA, 0.15, "peak tensile force");
+  CHECK(final < 0.05 * peak, "the bar is cut through: %.3g N left", final);
+  CHECK(s->n_events > 0 && s->n_broken[FDEM_MODE_I] == s->n_events, "all breaks Mode I");
+  CHECK(worst < 0.02, "energy balance error %.3g", worst);
+  free_world(&w);
+}
+
 int main(void)
 {
+  bar_in_tension();
   pure_mode(1, "Mode I");
   pure_mode(0, "Mode II");
   unload_reload();

@@ -192,7 +192,8 @@ static void finish_step(fdem_sim *s)
               ((s->prev_x[n] + s->ext_x[n]) * vo[0] + (s->prev_y[n] + s->ext_y[n]) * vo[1] +
                (s->prev_z[n] + s->ext_z[n]) * vo[2]);
       double va[3] = {0.5 * (vo[0] + vn[0]), 0.5 * (vo[1] + vn[1]), 0.5 * (vo[2] + vn[2])};
-      loss += dt * alpha * s->mass[n] * (va[0] * va[0] + va[1] * va[1] + va[2] * va[2]);
+      /* The decay acts on the velocity of the effective mass (m + dt d). */
+      loss += dt * alpha * meff * (va[0] * va[0] + va[1] * va[1] + va[2] * va[2]);
       s->x[n] += dt * vn[0];
       s->y[n] += dt * vn[1];
       s->z[n] += dt * vn[2];

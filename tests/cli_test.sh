@@ -64,5 +64,16 @@ import json; s=json.load(open('$tmp/from_file.json')); s['boundary_conditions'][
 check "unknown surface in a msh file exits 2" exit_is 2 "$fdem" mesh "$tmp/badname.json"
 check "unknown surface is named" grep -q '/boundary_conditions/0/surface: the mesh has no surface named "packer"' "$tmp/err"
 
+# A run stopped by SIGINT ends cleanly: exit 6, summary "dismissed", the rows written so far kept.
+"$fdem" run "$src/api/examples/cavity_injection_coarse.json" --out "$tmp/stopped" --quiet >"$tmp/stopped.json" 2>/dev/null &
+pid=$!
+sleep 3
+kill -INT $pid
+wait $pid
+rc=$?
+check "SIGINT stops a run with exit 6" test $rc -eq 6
+check "the summary says dismissed" grep -q '"status":[[:space:]]*"dismissed"' "$tmp/stopped/summary.json"
+check "history rows are kept" test "$(wc -l <"$tmp/stopped/history.csv")" -gt 2
+
 echo "cli_test: $fails failed"
 test $fails -eq 0

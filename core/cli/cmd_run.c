@@ -1,6 +1,7 @@
 /* fdem run: one simulation from a scene file, without the daemon. */
 #include <cjson/cJSON.h>
 #include <errno.h>
+#include <signal.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -23,7 +24,19 @@ void usage_run(FILE *out)
                "per constrained surface), DIR/events.csv (one row per crack element that\n"
                "breaks: time, element, centroid, area, mode, energy) and DIR/summary.json, and prints the summary on stdout. DIR defaults to out/NAME.\n"
                "Progress goes to stderr: a bar on a terminal, plain lines otherwise.\n"
-               "exit: 0 done, 2 invalid scene or mesh, 3 numerical failure, 4 I/O error.\n");
+               "SIGINT or SIGTERM stops the run at the next progress check; the summary then says\n"
+               "\"dismissed\" and every history row written so far is kept.\n"
+               "exit: 0 done, 2 invalid scene or mesh, 3 numerical failure, 4 I/O error, 6 stopped.\n");
+}
+
+/* Set by SIGINT/SIGTERM: the progress hook then cancels the run, which ends
+ * with a summary saying so (a signal handler may only set a flag). */
+static volatile sig_atomic_t stop_requested = 0;
+
+static void on_signal(int sig)
+{
+  (void)sig;
+  stop_requested = 1;
 }
 
 typedef struct run_ctx {
@@ -57,6 +70,7 @@ static void on_history(const fdem_sim *sim, const fdem_status_report *r, void *u
   for (int i = 0; i < r->n_reactions; i++)
     fprintf(c->history, ",%.9g,%.9g,%.9g", r->reactions[i].force[0], r->reactions[i].force[1], r->reactions[i].force[2]);
   fputc('\n', c->history);
+  fflush(c->history); /* a killed run keeps every row it wrote */
   if (r->step > 0 && e->balance_error > c->max_balance_error) c->max_balance_error = e->balance_error;
   for (; c->events_written < r->n_events; c->events_written++) {
     const fdem_fracture_event *ev = &r->events[c->events_written];
@@ -64,12 +78,14 @@ static void on_history(const fdem_sim *sim, const fdem_status_report *r, void *u
             (long long)ev->element, ev->centroid[0], ev->centroid[1], ev->centroid[2], ev->area,
             fdem_fracture_mode_name(ev->mode), ev->energy);
   }
+  fflush(c->events);
 }
 
 static int on_progress(const fdem_sim *sim, const fdem_status_report *r, void *user)
 {
   (void)sim;
   run_ctx *c = user;
+  if (stop_requested) return 1;
   if (c->quiet) return 0;
   double frac = r->end_time > 0 ? r->time / r->end_time : 0;
   double eta = frac > 0 ? r->wall_seconds * (1 - frac) / frac : 0;
@@ -210,7 +226,11 @@ int cmd_run(int argc, char **argv)
                       "brittly, dissipating more than G_Ic; refine the mesh there\n", (long long)r0.cracks_oversized);
   }
   fdem_hooks hooks = {.user = &ctx, .history = on_history, .progress = on_progress,
-                      .progress_seconds = ctx.tty ? 0.25 : 5.0};
+                      .progress_seconds = ctx.tty ? 0.25 : (quiet ? 0.5 : 5.0)};
+  struct sigaction sa = {.sa_handler = on_signal};
+  sigemptyset(&sa.sa_mask);
+  sigaction(SIGINT, &sa, NULL);
+  sigaction(SIGTERM, &sa, NULL);
   if (st == FDEM_OK) st = fdem_sim_run(sim, &hooks, &err);
   if (ctx.tty && !quiet) fputc('\n', stderr);
   int io_bad = ferror(ctx.history) != 0 || ferror(ctx.events) != 0;
@@ -218,7 +238,7 @@ int cmd_run(int argc, char **argv)
   io_bad |= fclose(ctx.events) != 0;
 
   cJSON *sum = cJSON_CreateObject();
-  cJSON_AddStringToObject(sum, "status", st == FDEM_OK ? "successful" : "failed");
+  cJSON_AddStringToObject(sum, "status", st == FDEM_OK ? "successful" : st == FDEM_ERR_CANCELLED ? "dismissed" : "failed");
   if (st != FDEM_OK) cJSON_AddStringToObject(sum, "message", err.message);
   cJSON_AddStringToObject(sum, "scene", scene.name);
   cJSON_AddStringToObject(sum, "version", FDEM_VERSION);

@@ -21,7 +21,7 @@ static void usage(FILE *out)
           "commands:\n");
   for (int i = 0; i < n_commands; i++) fprintf(out, "  %-10s %s\n", commands[i].name, commands[i].summary);
   fprintf(out, "\n'fdem COMMAND --help' describes one command.\n"
-               "exit codes: 0 ok, 1 usage, 2 invalid input, 3 numerical failure, 4 I/O error.\n");
+               "exit codes: 0 ok, 1 usage, 2 invalid input, 3 numerical failure, 4 I/O error, 6 stopped by a signal.\n");
 }
 
 int main(int argc, char **argv)

@@ -43,6 +43,7 @@ endif()
 # ---- dependencies (Debian 12 packages, see deploy/install-deps.sh) ---------
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(CJSON REQUIRED IMPORTED_TARGET libcjson)
+pkg_check_modules(HDF5 REQUIRED IMPORTED_TARGET hdf5)
 find_library(GMSH_LIBRARY NAMES gmsh REQUIRED)
 find_path(GMSH_INCLUDE_DIR NAMES gmshc.h REQUIRED)
 find_package(Threads REQUIRED)

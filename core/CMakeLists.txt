@@ -31,10 +31,11 @@ add_library(fdem STATIC
   src/stable_step.c
   src/reduce.c
   src/sim.c
+  src/results_h5.c
   ${SCHEMA_C})
 target_include_directories(fdem PUBLIC include PRIVATE src)
 target_include_directories(fdem SYSTEM PRIVATE ${GMSH_INCLUDE_DIR})
-target_link_libraries(fdem PUBLIC PkgConfig::CJSON ${GMSH_LIBRARY} Threads::Threads m)
+target_link_libraries(fdem PUBLIC PkgConfig::CJSON PkgConfig::HDF5 ${GMSH_LIBRARY} Threads::Threads m)
 if(FDEM_OPENMP)
   target_link_libraries(fdem PUBLIC OpenMP::OpenMP_C)
 endif()

@@ -75,5 +75,18 @@ check "SIGINT stops a run with exit 6" test $rc -eq 6
 check "the summary says dismissed" grep -q '"status":[[:space:]]*"dismissed"' "$tmp/stopped/summary.json"
 check "history rows are kept" test "$(wc -l <"$tmp/stopped/history.csv")" -gt 2
 
+# Killed with SIGKILL mid-run: the results file opens and the .xmf names only data that exist.
+"$fdem" run "$src/api/examples/cavity_injection_coarse.json" --out "$tmp/killed" --quiet >/dev/null 2>&1 &
+pid=$!
+sleep 8
+kill -KILL $pid
+wait $pid 2>/dev/null
+check "a killed run's results.h5 opens (h5dump -H)" bash -c "h5dump -H '$tmp/killed/results.h5' >/dev/null"
+h5ls -r "$tmp/killed/results.h5" | awk '{print $1}' >"$tmp/objects"
+grep -o 'results.h5:[^<]*' "$tmp/killed/results.xmf" | sed 's/results.h5://' | sort -u >"$tmp/xmf_paths"
+check "the killed run's .xmf names at least one snapshot" test "$(grep -c snapshots "$tmp/xmf_paths")" -gt 0
+check "every .xmf data item exists in the killed run's .h5" bash -c "! grep -vxFf '$tmp/objects' '$tmp/xmf_paths'"
+check "unwritable output folder exits 4" exit_is 4 "$fdem" run "$src/api/examples/cavity_injection_coarse.json" --out /proc/fdem-test --quiet
+
 echo "cli_test: $fails failed"
 test $fails -eq 0

@@ -14,6 +14,7 @@
 
 #include "cli.h"
 #include "fdem/mesh.h"
+#include "fdem/results.h"
 #include "fdem/sim.h"
 
 void usage_run(FILE *out)
@@ -22,7 +23,9 @@ void usage_run(FILE *out)
                "Runs the scene to its end time. Writes DIR/history.csv (one row per history\n"
                "interval: time, dt, energies, broken crack elements by mode, reaction forces\n"
                "per constrained surface), DIR/events.csv (one row per crack element that\n"
-               "breaks: time, element, centroid, area, mode, energy) and DIR/summary.json, and prints the summary on stdout. DIR defaults to out/NAME.\n"
+               "breaks: time, element, centroid, area, mode, energy), DIR/results.h5 and\n"
+               "DIR/results.xmf (mesh and snapshots every output interval, for ParaView) and\n"
+               "DIR/summary.json, and prints the summary on stdout. DIR defaults to out/NAME.\n"
                "Progress goes to stderr: a bar on a terminal, plain lines otherwise.\n"
                "SIGINT or SIGTERM stops the run at the next progress check; the summary then says\n"
                "\"dismissed\" and every history row written so far is kept.\n"
@@ -41,6 +44,8 @@ static void on_signal(int sig)
 
 typedef struct run_ctx {
   FILE *history, *events;
+  fdem_results *results;
+  fdem_error results_err;
   int64_t events_written;
   int tty, quiet;
   int header_done;
@@ -57,10 +62,11 @@ static void write_history_header(run_ctx *c, const fdem_status_report *r)
   c->header_done = 1;
 }
 
-static void on_history(const fdem_sim *sim, const fdem_status_report *r, void *user)
+static int on_history(const fdem_sim *sim, const fdem_status_report *r, void *user)
 {
   (void)sim;
   run_ctx *c = user;
+  if (c->results && fdem_results_history(c->results, r, &c->results_err) != FDEM_OK) return 1;
   if (!c->header_done) write_history_header(c, r);
   const fdem_energy *e = &r->energy;
   fprintf(c->history, "%lld,%.9g,%.6g,%.9g,%.9g,%.9g,%.9g,%.9g,%.3g,%lld,%lld,%lld", (long long)r->step, r->time, r->dt,
@@ -79,6 +85,14 @@ static void on_history(const fdem_sim *sim, const fdem_status_report *r, void *u
             fdem_fracture_mode_name(ev->mode), ev->energy);
   }
   fflush(c->events);
+  return ferror(c->history) || ferror(c->events);
+}
+
+static int on_snapshot(const fdem_sim *sim, const fdem_status_report *r, void *user)
+{
+  (void)r;
+  run_ctx *c = user;
+  return c->results && fdem_results_snapshot(c->results, sim, &c->results_err) != FDEM_OK;
 }
 
 static int on_progress(const fdem_sim *sim, const fdem_status_report *r, void *user)
@@ -225,7 +239,11 @@ int cmd_run(int argc, char **argv)
       fprintf(stderr, "fdem run: note: %lld crack elements are larger than 3 G_Ic p_f / (4 f_t^2) and will break "
                       "brittly, dissipating more than G_Ic; refine the mesh there\n", (long long)r0.cracks_oversized);
   }
-  fdem_hooks hooks = {.user = &ctx, .history = on_history, .progress = on_progress,
+  if (st == FDEM_OK) {
+    st = fdem_results_create(dir, sim, &ctx.results, &err);
+    if (st == FDEM_OK) st = fdem_results_scene(ctx.results, scene.source_json, &err);
+  }
+  fdem_hooks hooks = {.user = &ctx, .history = on_history, .snapshot = on_snapshot, .progress = on_progress,
                       .progress_seconds = ctx.tty ? 0.25 : (quiet ? 0.5 : 5.0)};
   struct sigaction sa = {.sa_handler = on_signal};
   sigemptyset(&sa.sa_mask);
@@ -233,6 +251,12 @@ int cmd_run(int argc, char **argv)
   sigaction(SIGTERM, &sa, NULL);
   if (st == FDEM_OK) st = fdem_sim_run(sim, &hooks, &err);
   if (ctx.tty && !quiet) fputc('\n', stderr);
+  if (st == FDEM_ERR_IO && ctx.results_err.status != FDEM_OK) err = ctx.results_err;
+  fdem_error close_err = {0};
+  if (fdem_results_close(ctx.results, &close_err) != FDEM_OK && st == FDEM_OK) {
+    st = FDEM_ERR_IO;
+    err = close_err;
+  }
   int io_bad = ferror(ctx.history) != 0 || ferror(ctx.events) != 0;
   io_bad |= fclose(ctx.history) != 0;
   io_bad |= fclose(ctx.events) != 0;

@@ -297,30 +297,39 @@ void fdem_sim_report(const fdem_sim *s, fdem_status_report *r)
   memcpy(r->phase_seconds, s->phase_seconds, sizeof r->phase_seconds);
 }
 
-static void emit_history(fdem_sim *s, const fdem_hooks *h)
+/* Calls an output hook when its next time has come; advances that time. */
+static fdem_status emit(fdem_sim *s, const fdem_hooks *h, int snapshot, fdem_error *err)
 {
-  if (!h || !h->history) return;
+  double *next = snapshot ? &s->next_output : &s->next_history;
+  double interval = snapshot ? s->scene->run.output_interval : s->scene->run.history_interval;
+  int (*hook)(const fdem_sim *, const fdem_status_report *, void *) = h ? (snapshot ? h->snapshot : h->history) : NULL;
+  int due = s->step == 0 ? *next == 0 : s->time >= *next * (1 - 1e-12) || fdem_sim_done(s);
+  if (!due) return FDEM_OK;
+  while (*next <= s->time * (1 + 1e-12)) *next += interval;
+  if (!hook) return FDEM_OK;
   double t0 = fdem_now();
   fdem_status_report r;
   fdem_sim_report(s, &r);
-  h->history(s, &r, h->user);
+  int bad = hook(s, &r, h->user);
   s->phase_seconds[FDEM_PHASE_OUTPUT] += fdem_now() - t0;
+  return bad ? fdem_fail(err, FDEM_ERR_IO, "writing %s at step %lld failed", snapshot ? "a snapshot" : "history",
+                         (long long)s->step)
+             : FDEM_OK;
 }
 
 fdem_status fdem_sim_advance(fdem_sim *s, int64_t n, const fdem_hooks *h, fdem_error *err)
 {
-  double interval = s->scene->run.history_interval;
-  if (s->step == 0 && s->next_history == 0) {
-    emit_history(s, h);
-    s->next_history = interval;
+  fdem_status st = FDEM_OK;
+  if (s->step == 0) {
+    st = emit(s, h, 0, err);
+    if (st == FDEM_OK) st = emit(s, h, 1, err);
+    if (st != FDEM_OK) return st;
   }
   for (int64_t i = 0; (n <= 0 || i < n) && !fdem_sim_done(s); i++) {
-    fdem_status st = step(s, err);
+    st = step(s, err);
+    if (st == FDEM_OK) st = emit(s, h, 0, err);
+    if (st == FDEM_OK) st = emit(s, h, 1, err);
     if (st != FDEM_OK) return st;
-    if (s->time >= s->next_history * (1 - 1e-12) || fdem_sim_done(s)) {
-      emit_history(s, h);
-      while (s->next_history <= s->time * (1 + 1e-12)) s->next_history += interval;
-    }
     if (h && h->progress && (s->step & 15) == 0) {
       double now = fdem_now();
       if (now >= s->next_progress_wall) {
@@ -359,3 +368,12 @@ double fdem_sim_cavity_volume(const fdem_sim *s, const char *const *surfaces, in
 const double *fdem_sim_positions(const fdem_sim *s, int axis) { return axis == 0 ? s->x : axis == 1 ? s->y : s->z; }
 const double *fdem_sim_velocities(const fdem_sim *s, int axis) { return axis == 0 ? s->vx : axis == 1 ? s->vy : s->vz; }
 const fdem_model *fdem_sim_model(const fdem_sim *s) { return s->model; }
+
+double fdem_sim_crack_damage(const fdem_sim *s, int64_t c)
+{
+  double d = 0;
+  for (int q = 0; q < 7; q++) d = fmax(d, s->crack_damage[7 * c + q]);
+  return d;
+}
+
+int fdem_sim_crack_broken(const fdem_sim *s, int64_t c) { return s->crack_state[c] != CRACK_INTACT; }

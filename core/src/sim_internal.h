@@ -130,7 +130,7 @@ struct fdem_sim {
   /* timing */
   double wall_start, wall_seconds;
   double phase_seconds[FDEM_PHASE_COUNT];
-  double next_history, next_progress_wall;
+  double next_history, next_output, next_progress_wall;
 };
 
 /* solid.c */

@@ -79,8 +79,12 @@ typedef struct fdem_status_report {
 
 typedef struct fdem_hooks {
   void *user;
-  /* Every run.history_interval of simulated time (and at t = 0 and the end). */
-  void (*history)(const fdem_sim *sim, const fdem_status_report *r, void *user);
+  /* Every run.history_interval of simulated time (and at t = 0 and the end).
+   * Output hooks return nonzero when they could not write: the run then
+   * stops with FDEM_ERR_IO rather than go on without its results. */
+  int (*history)(const fdem_sim *sim, const fdem_status_report *r, void *user);
+  /* Every run.output_interval (and at t = 0 and the end): results snapshots. */
+  int (*snapshot)(const fdem_sim *sim, const fdem_status_report *r, void *user);
   /* About every progress_seconds of wall time; return nonzero to cancel. */
   int (*progress)(const fdem_sim *sim, const fdem_status_report *r, void *user);
   double progress_seconds;
@@ -106,5 +110,9 @@ double fdem_sim_cavity_volume(const fdem_sim *sim, const char *const *surfaces, 
 const double *fdem_sim_positions(const fdem_sim *sim, int axis);
 const double *fdem_sim_velocities(const fdem_sim *sim, int axis);
 const fdem_model *fdem_sim_model(const fdem_sim *sim);
+/* Largest damage over the 7 points of crack element c (0 intact, >= 1 failed). */
+double fdem_sim_crack_damage(const fdem_sim *sim, int64_t c);
+/* 1 when crack element c is broken. */
+int fdem_sim_crack_broken(const fdem_sim *sim, int64_t c);
 
 #endif

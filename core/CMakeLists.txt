@@ -32,6 +32,7 @@ add_library(fdem STATIC
   src/reduce.c
   src/sim.c
   src/results_h5.c
+  src/checkpoint.c
   ${SCHEMA_C})
 target_include_directories(fdem PUBLIC include PRIVATE src)
 target_include_directories(fdem SYSTEM PRIVATE ${GMSH_INCLUDE_DIR})

@@ -13,19 +13,24 @@
 #endif
 
 #include "cli.h"
+#include "fdem/checkpoint.h"
 #include "fdem/mesh.h"
 #include "fdem/results.h"
 #include "fdem/sim.h"
 
 void usage_run(FILE *out)
 {
-  fprintf(out, "usage: fdem run SCENE.json [--out DIR] [--threads N] [--quiet]\n\n"
+  fprintf(out, "usage: fdem run SCENE.json [--out DIR] [--threads N] [--quiet]\n"
+               "       fdem run --resume DIR [--threads N] [--quiet]\n\n"
                "Runs the scene to its end time. Writes DIR/history.csv (one row per history\n"
                "interval: time, dt, energies, broken crack elements by mode, reaction forces\n"
                "per constrained surface), DIR/events.csv (one row per crack element that\n"
                "breaks: time, element, centroid, area, mode, energy), DIR/results.h5 and\n"
                "DIR/results.xmf (mesh and snapshots every output interval, for ParaView) and\n"
                "DIR/summary.json, and prints the summary on stdout. DIR defaults to out/NAME.\n"
+               "With each snapshot it writes DIR/checkpoint.bin; --resume DIR continues from\n"
+               "it (scene from DIR/scene.json) and ends with the same results, bit for bit,\n"
+               "as a run never stopped.\n"
                "Progress goes to stderr: a bar on a terminal, plain lines otherwise.\n"
                "SIGINT or SIGTERM stops the run at the next progress check; the summary then says\n"
                "\"dismissed\" and every history row written so far is kept.\n"
@@ -42,10 +47,18 @@ static void on_signal(int sig)
   stop_requested = 1;
 }
 
+/* What the CLI stores with each checkpoint: where its outputs stood. */
+typedef struct output_marks {
+  int64_t history_bytes, events_bytes, events_written;
+  fdem_results_counts results;
+  double max_balance_error;
+} output_marks;
+
 typedef struct run_ctx {
   FILE *history, *events;
   fdem_results *results;
   fdem_error results_err;
+  char checkpoint_path[1200];
   int64_t events_written;
   int tty, quiet;
   int header_done;
@@ -88,11 +101,24 @@ static int on_history(const fdem_sim *sim, const fdem_status_report *r, void *us
   return ferror(c->history) || ferror(c->events);
 }
 
+/* A snapshot, then a checkpoint that knows how far every output got. */
 static int on_snapshot(const fdem_sim *sim, const fdem_status_report *r, void *user)
 {
   (void)r;
   run_ctx *c = user;
-  return c->results && fdem_results_snapshot(c->results, sim, &c->results_err) != FDEM_OK;
+  if (!c->results || fdem_results_snapshot(c->results, sim, &c->results_err) != FDEM_OK) return 1;
+  output_marks mk = {.history_bytes = ftell(c->history), .events_bytes = ftell(c->events),
+                     .events_written = c->events_written, .max_balance_error = c->max_balance_error};
+  fdem_results_get_counts(c->results, &mk.results);
+  return fdem_checkpoint_write(sim, c->checkpoint_path, &mk, sizeof mk, &c->results_err) != FDEM_OK;
+}
+
+/* Cuts a text output back to the length it had at the checkpoint. */
+static FILE *reopen_at(const char *path, int64_t bytes)
+{
+  if (truncate(path, (off_t)bytes) != 0) return NULL;
+  FILE *f = fopen(path, "a");
+  return f;
 }
 
 static int on_progress(const fdem_sim *sim, const fdem_status_report *r, void *user)
@@ -168,10 +194,12 @@ static int write_atomically(const char *dir, const char *name, const char *text)
 
 int cmd_run(int argc, char **argv)
 {
-  const char *scene_path = NULL, *out_dir = NULL;
+  const char *scene_path = NULL, *out_dir = NULL, *resume = NULL;
   int threads = 0, quiet = 0;
+  char resume_scene[1200];
   for (int i = 0; i < argc; i++) {
     if (!strcmp(argv[i], "--out") && i + 1 < argc) out_dir = argv[++i];
+    else if (!strcmp(argv[i], "--resume") && i + 1 < argc) resume = argv[++i];
     else if (!strcmp(argv[i], "--threads") && i + 1 < argc) threads = atoi(argv[++i]);
     else if (!strcmp(argv[i], "--quiet")) quiet = 1;
     else if (!scene_path && argv[i][0] != '-') scene_path = argv[i];
@@ -179,6 +207,15 @@ int cmd_run(int argc, char **argv)
       usage_run(stderr);
       return 1;
     }
+  }
+  if (resume) {
+    if (scene_path || out_dir) {
+      fprintf(stderr, "fdem run: --resume DIR takes the scene and the output folder from DIR\n");
+      return 1;
+    }
+    snprintf(resume_scene, sizeof resume_scene, "%s/scene.json", resume);
+    scene_path = resume_scene;
+    out_dir = resume;
   }
   if (!scene_path || threads < 0) {
     usage_run(stderr);
@@ -201,15 +238,23 @@ int cmd_run(int argc, char **argv)
     fdem_scene_free(&scene);
     return 4;
   }
-  char hist_path[1200];
+  char hist_path[1200], ev_path[1200];
   snprintf(hist_path, sizeof hist_path, "%s/history.csv", dir);
-  run_ctx ctx = {.tty = isatty(2), .quiet = quiet};
-  ctx.history = fopen(hist_path, "w");
-  char ev_path[1200];
   snprintf(ev_path, sizeof ev_path, "%s/events.csv", dir);
-  ctx.events = fopen(ev_path, "w");
-  if (ctx.events) fprintf(ctx.events, "time,step,element,x,y,z,area,mode,energy\n");
-  if (!ctx.history || !ctx.events) {
+  run_ctx ctx = {.tty = isatty(2), .quiet = quiet};
+  snprintf(ctx.checkpoint_path, sizeof ctx.checkpoint_path, "%s/checkpoint.bin", dir);
+  if (!resume) {
+    /* The scene as given travels with its results, for --resume and for the record. */
+    if (write_atomically(dir, "scene.json", scene.source_json) != 0) {
+      fprintf(stderr, "%s/scene.json: cannot write: %s\n", dir, strerror(errno));
+      fdem_scene_free(&scene);
+      return 4;
+    }
+    ctx.history = fopen(hist_path, "w");
+    ctx.events = fopen(ev_path, "w");
+    if (ctx.events) fprintf(ctx.events, "time,step,element,x,y,z,area,mode,energy\n");
+  } /* a resumed run reopens them at the checkpoint's lengths, below */
+  if (!resume && (!ctx.history || !ctx.events)) {
     fprintf(stderr, "%s: %s\n", ctx.history ? ev_path : hist_path, strerror(errno));
     if (ctx.history) fclose(ctx.history);
     if (ctx.events) fclose(ctx.events);
@@ -239,9 +284,28 @@ int cmd_run(int argc, char **argv)
       fprintf(stderr, "fdem run: note: %lld crack elements are larger than 3 G_Ic p_f / (4 f_t^2) and will break "
                       "brittly, dissipating more than G_Ic; refine the mesh there\n", (long long)r0.cracks_oversized);
   }
-  if (st == FDEM_OK) {
+  if (st == FDEM_OK && !resume) {
     st = fdem_results_create(dir, sim, &ctx.results, &err);
     if (st == FDEM_OK) st = fdem_results_scene(ctx.results, scene.source_json, &err);
+  } else if (st == FDEM_OK) {
+    output_marks mk;
+    size_t got = 0;
+    st = fdem_checkpoint_read(sim, ctx.checkpoint_path, &mk, sizeof mk, &got, &err);
+    if (st == FDEM_OK && got != sizeof mk) st = fdem_fail(&err, FDEM_ERR_IO, "%s: not written by fdem run", ctx.checkpoint_path);
+    if (st == FDEM_OK) {
+      ctx.history = reopen_at(hist_path, mk.history_bytes);
+      ctx.events = reopen_at(ev_path, mk.events_bytes);
+      ctx.events_written = mk.events_written;
+      ctx.header_done = 1;
+      ctx.max_balance_error = mk.max_balance_error;
+      if (!ctx.history || !ctx.events) st = fdem_fail(&err, FDEM_ERR_IO, "%s: cannot rewind the CSV outputs", dir);
+    }
+    if (st == FDEM_OK) st = fdem_results_reopen(dir, sim, &mk.results, &ctx.results, &err);
+    if (st == FDEM_OK && !quiet) {
+      fdem_status_report r1;
+      fdem_sim_report(sim, &r1);
+      fprintf(stderr, "fdem run: resuming %s at step %lld, t = %.6g s\n", dir, (long long)r1.step, r1.time);
+    }
   }
   fdem_hooks hooks = {.user = &ctx, .history = on_history, .snapshot = on_snapshot, .progress = on_progress,
                       .progress_seconds = ctx.tty ? 0.25 : (quiet ? 0.5 : 5.0)};
@@ -257,9 +321,9 @@ int cmd_run(int argc, char **argv)
     st = FDEM_ERR_IO;
     err = close_err;
   }
-  int io_bad = ferror(ctx.history) != 0 || ferror(ctx.events) != 0;
-  io_bad |= fclose(ctx.history) != 0;
-  io_bad |= fclose(ctx.events) != 0;
+  int io_bad = 0;
+  if (ctx.history) io_bad |= ferror(ctx.history) != 0 || fclose(ctx.history) != 0;
+  if (ctx.events) io_bad |= ferror(ctx.events) != 0 || fclose(ctx.events) != 0;
 
   cJSON *sum = cJSON_CreateObject();
   cJSON_AddStringToObject(sum, "status", st == FDEM_OK ? "successful" : st == FDEM_ERR_CANCELLED ? "dismissed" : "failed");

@@ -339,6 +339,88 @@ fdem_status fdem_results_snapshot(fdem_results *r, const fdem_sim *sim, fdem_err
   return FDEM_OK;
 }
 
+void fdem_results_get_counts(const fdem_results *r, fdem_results_counts *out)
+{
+  out->snapshots = r->n_snapshots;
+  out->history_rows = r->history_rows;
+  out->events = r->events_written;
+}
+
+static int shrink_table(hid_t f, const char *name, int cols, int64_t rows)
+{
+  hid_t ds = H5Dopen2(f, name, H5P_DEFAULT);
+  if (ds < 0) return -1;
+  hsize_t d[2] = {(hsize_t)rows, (hsize_t)cols};
+  int bad = H5Dset_extent(ds, d) < 0;
+  H5Dclose(ds);
+  return bad ? -1 : 0;
+}
+
+fdem_status fdem_results_reopen(const char *dir, const fdem_sim *sim, const fdem_results_counts *keep,
+                                fdem_results **out, fdem_error *err)
+{
+  *out = NULL;
+  const fdem_model *m = fdem_sim_model(sim);
+  fdem_results *r = calloc(1, sizeof *r);
+  if (!r) return fdem_fail(err, FDEM_ERR_NOMEM, "out of memory");
+  snprintf(r->dir, sizeof r->dir, "%s", dir);
+  snprintf(r->h5_path, sizeof r->h5_path, "%s/results.h5", dir);
+  r->n_nodes = m->n_nodes, r->n_tets = m->n_tets, r->n_cracks = m->n_cracks;
+  r->buf = malloc((size_t)(3 * r->n_nodes + 1) * sizeof *r->buf);
+  r->ibuf = malloc((size_t)(3 * r->n_cracks + 1) * sizeof *r->ibuf);
+  r->bbuf = malloc((size_t)r->n_cracks + 1);
+  r->cap_snapshots = (int)keep->snapshots + 32;
+  r->snaps = malloc((size_t)r->cap_snapshots * sizeof *r->snaps);
+  H5Eset_auto2(H5E_DEFAULT, NULL, NULL);
+  r->file = r->buf && r->ibuf && r->bbuf && r->snaps ? H5Fopen(r->h5_path, H5F_ACC_RDWR, H5P_DEFAULT) : -1;
+  if (r->file < 0) {
+    fdem_status st = h5_fail(err, "reopening the file", r->h5_path);
+    fdem_results_close(r, NULL);
+    return st;
+  }
+  int bad = shrink_table(r->file, "history", HISTORY_COLUMNS, keep->history_rows);
+  bad |= shrink_table(r->file, "events", EVENT_COLUMNS, keep->events);
+  r->history_rows = keep->history_rows;
+  r->events_written = keep->events;
+  /* Snapshots past the checkpoint are dropped; the kept ones are listed again. */
+  for (int i = 0;; i++) {
+    char name[64];
+    snprintf(name, sizeof name, "/snapshots/%06d", i);
+    if (H5Lexists(r->file, name, H5P_DEFAULT) <= 0) break;
+    if (i >= keep->snapshots) {
+      bad |= H5Ldelete(r->file, name, H5P_DEFAULT) < 0;
+      continue;
+    }
+    hid_t g = H5Gopen2(r->file, name, H5P_DEFAULT);
+    snapshot_info si = {0};
+    hid_t a = H5Aopen(g, "time", H5P_DEFAULT);
+    bad |= a < 0 || H5Aread(a, H5T_NATIVE_DOUBLE, &si.time) < 0;
+    if (a >= 0) H5Aclose(a);
+    a = H5Aopen(g, "step", H5P_DEFAULT);
+    bad |= a < 0 || H5Aread(a, H5T_NATIVE_INT64, &si.step) < 0;
+    if (a >= 0) H5Aclose(a);
+    hid_t ds = H5Dopen2(g, "broken_faces", H5P_DEFAULT);
+    hid_t sp = H5Dget_space(ds);
+    hsize_t d[2] = {0, 0};
+    H5Sget_simple_extent_dims(sp, d, NULL);
+    si.n_broken = (int64_t)d[0];
+    H5Sclose(sp);
+    H5Dclose(ds);
+    H5Gclose(g);
+    r->snaps[r->n_snapshots++] = si;
+  }
+  if (r->n_snapshots != keep->snapshots) bad = 1;
+  if (H5Aexists(r->file, "snapshots") > 0) H5Adelete(r->file, "snapshots");
+  bad |= H5Fflush(r->file, H5F_SCOPE_GLOBAL) < 0 || write_xmf(r);
+  if (bad) {
+    fdem_status st = h5_fail(err, "rewinding the file to the checkpoint", r->h5_path);
+    fdem_results_close(r, NULL);
+    return st;
+  }
+  *out = r;
+  return FDEM_OK;
+}
+
 fdem_status fdem_results_close(fdem_results *r, fdem_error *err)
 {
   if (!r) return FDEM_OK;

@@ -24,6 +24,17 @@ fdem_status fdem_results_history(fdem_results *res, const fdem_status_report *r,
 /* Appends a snapshot of the current state (positions, displacement,
  * velocity, crack damage, broken faces). */
 fdem_status fdem_results_snapshot(fdem_results *res, const fdem_sim *sim, fdem_error *err);
+/* What the file holds so far (for checkpoints). */
+typedef struct fdem_results_counts {
+  int64_t snapshots, history_rows, events;
+} fdem_results_counts;
+void fdem_results_get_counts(const fdem_results *res, fdem_results_counts *out);
+
+/* Reopens DIR/results.h5 to continue a resumed run: everything written
+ * after `keep` (the counts stored with the checkpoint) is dropped. */
+fdem_status fdem_results_reopen(const char *dir, const fdem_sim *sim, const fdem_results_counts *keep,
+                                fdem_results **out, fdem_error *err);
+
 /* Flushes and closes; NULL is a no-op. */
 fdem_status fdem_results_close(fdem_results *res, fdem_error *err);
 

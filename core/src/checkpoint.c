@@ -1,0 +1,159 @@
+/* Checkpoints: the whole mutable state of a simulation in one file, so that
+ * a run continues from it with bitwise the same results as a run never
+ * stopped. Everything derived from the scene and the mesh (masses, element
+ * constants, gather lists, the time step) is rebuilt by fdem_sim_create(),
+ * which is deterministic; only what the steps change is stored.
+ *
+ * Format: a fixed header (magic, version, sizes, a hash of the scene text),
+ * then the scalars and arrays in a fixed order, then an opaque host blob
+ * (the CLI keeps its output offsets there), then a trailer magic. Written to
+ * a temporary name, flushed, and renamed: a crash leaves the previous
+ * checkpoint intact.
+ */
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <unistd.h>
+
+#include "fdem/checkpoint.h"
+#include "sim_internal.h"
+
+#define CKPT_MAGIC "FDEMCKP1"
+#define CKPT_TRAILER "FDEMEND1"
+
+/* Hash of the scene text, trailing white space ignored (a copy saved to a
+ * file may gain a final newline). */
+static uint64_t fnv1a(const char *s)
+{
+  uint64_t h = 1469598103934665603ULL;
+  size_t n = s ? strlen(s) : 0;
+  while (n > 0 && (s[n - 1] == '\n' || s[n - 1] == ' ' || s[n - 1] == '\r' || s[n - 1] == '\t')) n--;
+  for (size_t i = 0; i < n; i++) h = (h ^ (uint8_t)s[i]) * 1099511628211ULL;
+  return h;
+}
+
+typedef struct {
+  FILE *f;
+  int write, bad;
+} io;
+
+static void xfer(io *o, void *p, size_t n)
+{
+  if (o->bad || n == 0) return;
+  size_t k = o->write ? fwrite(p, 1, n, o->f) : fread(p, 1, n, o->f);
+  if (k != n) o->bad = 1;
+}
+
+#define XFER(o, v) xfer(o, &(v), sizeof(v))
+#define XFER_N(o, p, count) xfer(o, (void *)(p), (size_t)(count) * sizeof *(p))
+
+/* One list of everything the steps change, used for both directions. */
+static void state(io *o, fdem_sim *s)
+{
+  int64_t nn = s->n_nodes, nc = s->n_cracks;
+  XFER(o, s->step);
+  XFER(o, s->time);
+  XFER(o, s->next_history);
+  XFER(o, s->next_output);
+  XFER(o, s->energy);
+  double *node_arrays[] = {s->x, s->y, s->z, s->vx, s->vy, s->vz, s->prev_x, s->prev_y, s->prev_z};
+  for (size_t i = 0; i < sizeof node_arrays / sizeof *node_arrays; i++) XFER_N(o, node_arrays[i], nn);
+  for (int r = 0; r < s->n_reactions; r++) XFER(o, s->reactions[r].force);
+  if (nc) {
+    XFER_N(o, s->crack_damage, 7 * nc);
+    XFER_N(o, s->crack_point_mode, 7 * nc);
+    XFER_N(o, s->crack_state, nc);
+    XFER_N(o, s->crack_prev_force, 18 * nc);
+    XFER_N(o, s->crack_work, nc);
+    XFER_N(o, s->crack_energy, nc);
+    XFER_N(o, s->crack_tracking, nc);
+  }
+  XFER(o, s->n_events);
+  XFER(o, s->n_broken);
+  if (s->n_events < 0 || s->n_events > nc) {
+    o->bad = 1;
+    return;
+  }
+  XFER_N(o, s->events, s->n_events);
+  fluid_state *f = &s->fluid;
+  if (f->active) {
+    XFER(o, f->mass);
+    XFER(o, f->volume);
+    XFER(o, f->pressure);
+    XFER(o, f->max_pressure);
+    XFER(o, f->max_pressure_time);
+    XFER(o, f->breakdown_pressure);
+    XFER(o, f->breakdown_time);
+    XFER(o, f->n_wet);
+    if (f->n_wet < 0 || f->n_wet > nc) {
+      o->bad = 1;
+      return;
+    }
+    if (nc) XFER_N(o, f->wet, nc);
+    XFER_N(o, f->wet_list, f->n_wet);
+  }
+}
+
+typedef struct {
+  char magic[8];
+  uint32_t version, reserved;
+  int64_t n_nodes, n_tets, n_cracks;
+  uint64_t scene_hash;
+  double dt;
+} ckpt_header;
+
+fdem_status fdem_checkpoint_write(const fdem_sim *sim, const char *path, const void *host, size_t host_len,
+                                  fdem_error *err)
+{
+  fdem_sim *s = (fdem_sim *)sim; /* state() only reads when writing */
+  char tmp[1200];
+  snprintf(tmp, sizeof tmp, "%s.tmp", path);
+  io o = {.f = fopen(tmp, "wb"), .write = 1};
+  if (!o.f) return fdem_fail(err, FDEM_ERR_IO, "%s: cannot create the checkpoint", tmp);
+  ckpt_header h = {.version = 1, .n_nodes = s->n_nodes, .n_tets = s->n_tets, .n_cracks = s->n_cracks,
+                   .scene_hash = fnv1a(s->scene->source_json), .dt = s->dt};
+  memcpy(h.magic, CKPT_MAGIC, 8);
+  XFER(&o, h);
+  state(&o, s);
+  uint64_t hl = host_len;
+  XFER(&o, hl);
+  xfer(&o, (void *)host, host_len);
+  xfer(&o, CKPT_TRAILER, 8);
+  o.bad |= fflush(o.f) != 0 || fsync(fileno(o.f)) != 0;
+  o.bad |= fclose(o.f) != 0;
+  if (o.bad || rename(tmp, path) != 0) {
+    unlink(tmp);
+    return fdem_fail(err, FDEM_ERR_IO, "%s: cannot write the checkpoint (disk full?)", path);
+  }
+  return FDEM_OK;
+}
+
+fdem_status fdem_checkpoint_read(fdem_sim *s, const char *path, void *host, size_t host_cap, size_t *host_len,
+                                 fdem_error *err)
+{
+  io o = {.f = fopen(path, "rb")};
+  if (!o.f) return fdem_fail(err, FDEM_ERR_IO, "%s: no checkpoint to resume from", path);
+  ckpt_header h;
+  XFER(&o, h);
+  fdem_status st = FDEM_OK;
+  if (o.bad || memcmp(h.magic, CKPT_MAGIC, 8) || h.version != 1)
+    st = fdem_fail(err, FDEM_ERR_IO, "%s: not an fdem checkpoint (or another version)", path);
+  else if (h.n_nodes != s->n_nodes || h.n_tets != s->n_tets || h.n_cracks != s->n_cracks || h.dt != s->dt ||
+           h.scene_hash != fnv1a(s->scene->source_json))
+    st = fdem_fail(err, FDEM_ERR_IO, "%s: the checkpoint belongs to another scene or mesh", path);
+  if (st == FDEM_OK) {
+    state(&o, s);
+    uint64_t hl = 0;
+    XFER(&o, hl);
+    if (!o.bad && hl > host_cap) o.bad = 1;
+    if (!o.bad) xfer(&o, host, (size_t)hl);
+    char trailer[8];
+    xfer(&o, trailer, 8);
+    if (o.bad || memcmp(trailer, CKPT_TRAILER, 8))
+      st = fdem_fail(err, FDEM_ERR_IO, "%s: truncated or corrupt checkpoint", path);
+    else if (host_len)
+      *host_len = (size_t)hl;
+  }
+  fclose(o.f);
+  return st;
+}

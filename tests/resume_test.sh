@@ -1,0 +1,43 @@
+#!/usr/bin/env bash
+# Checkpoint and restart: a run killed with SIGKILL and resumed with
+# `fdem run --resume` ends with the same bits as one never stopped: the same
+# history.csv and events.csv bytes, the same summary figures, the same
+# results.h5 data (h5diff).
+# usage: resume_test.sh FDEM_BINARY SOURCE_DIR
+set -u
+fdem=$1 src=$2
+tmp=$(mktemp -d) && trap 'rm -rf "$tmp"' EXIT
+python3 - "$src/api/examples/cavity_injection_coarse.json" "$tmp/scene.json" <<'PY'
+import json, sys
+s = json.load(open(sys.argv[1]))
+s["run"].update({"end_time": 2e-3, "output_interval": 2e-4})  # through breakdown, 11 checkpoints
+json.dump(s, open(sys.argv[2], "w"))
+PY
+fails=0
+check() { local what=$1; shift; if "$@"; then echo "ok: $what"; else echo "FAILED: $what"; fails=$((fails + 1)); fi; }
+"$fdem" run "$tmp/scene.json" --out "$tmp/a" --quiet >/dev/null
+"$fdem" run "$tmp/scene.json" --out "$tmp/b" --quiet >/dev/null 2>&1 &
+pid=$!
+sleep 5
+kill -KILL $pid 2>/dev/null
+wait $pid 2>/dev/null
+check "the killed run left a checkpoint" test -s "$tmp/b/checkpoint.bin"
+check "and had not finished" bash -c "! test -f '$tmp/b/summary.json'"
+"$fdem" run --resume "$tmp/b" --quiet >/dev/null
+check "resume finishes" test -f "$tmp/b/summary.json"
+check "history.csv is the same, byte for byte" cmp "$tmp/a/history.csv" "$tmp/b/history.csv"
+check "events.csv is the same, byte for byte" cmp "$tmp/a/events.csv" "$tmp/b/events.csv"
+check "the summaries agree" python3 -c "
+import json; a=json.load(open('$tmp/a/summary.json')); b=json.load(open('$tmp/b/summary.json'))
+keys=['steps','sim_time','energy','broken','breakdown_pressure','final_pressure','final_volume','energy_balance_error_max']
+bad=[k for k in keys if a.get(k)!=b.get(k)]
+assert not bad, bad"
+check "results.h5 holds the same data (h5diff)" h5diff -q "$tmp/a/results.h5" "$tmp/b/results.h5"
+other_scene_refused() {
+  cp "$tmp/b/checkpoint.bin" "$tmp/a/checkpoint.bin"
+  sed 's/"end_time": 0.002/"end_time": 0.003/' "$tmp/a/scene.json" >"$tmp/a/s2" && mv "$tmp/a/s2" "$tmp/a/scene.json"
+  ! "$fdem" run --resume "$tmp/a" --quiet >/dev/null 2>"$tmp/err" && grep -q "another scene" "$tmp/err"
+}
+check "a checkpoint of another scene is refused" other_scene_refused
+echo "resume_test: $fails failed"
+test $fails -eq 0

@@ -48,6 +48,7 @@ add_executable(fdem_cli
   cli/cmd_mesh.c
   cli/cmd_run.c
   cli/cmd_bench.c
+  cli/cmd_inspect.c
   cli/cli_util.c)
 set_target_properties(fdem_cli PROPERTIES OUTPUT_NAME fdem)
 target_link_libraries(fdem_cli PRIVATE fdem)

@@ -13,7 +13,7 @@ exit_is() { local want=$1; shift; "$@" >"$tmp/out" 2>"$tmp/err"; test $? -eq "$w
 
 check "--version names the version" bash -c "'$fdem' --version | grep -Eq '^fdem [0-9]+\.[0-9]+\.[0-9]+$'"
 check "--help exits 0" exit_is 0 "$fdem" --help
-for c in validate mesh run bench; do
+for c in validate mesh run inspect bench; do
   check "$c --help exits 0 and shows usage" bash -c "'$fdem' $c --help | grep -q 'usage: fdem $c'"
 done
 check "unknown command exits 1" exit_is 1 "$fdem" frobnicate
@@ -86,6 +86,8 @@ h5ls -r "$tmp/killed/results.h5" | awk '{print $1}' >"$tmp/objects"
 grep -o 'results.h5:[^<]*' "$tmp/killed/results.xmf" | sed 's/results.h5://' | sort -u >"$tmp/xmf_paths"
 check "the killed run's .xmf names at least one snapshot" test "$(grep -c snapshots "$tmp/xmf_paths")" -gt 0
 check "every .xmf data item exists in the killed run's .h5" bash -c "! grep -vxFf '$tmp/objects' '$tmp/xmf_paths'"
+check "inspect lists the killed run's snapshots" bash -c "'$fdem' inspect '$tmp/killed' | python3 -c 'import json,sys; d=json.load(sys.stdin); assert d[\"snapshots\"] and d[\"status\"].startswith(\"interrupted\"), d'"
+check "inspect of a folder without results exits 4" exit_is 4 "$fdem" inspect "$tmp"
 check "unwritable output folder exits 4" exit_is 4 "$fdem" run "$src/api/examples/cavity_injection_coarse.json" --out /proc/fdem-test --quiet
 
 echo "cli_test: $fails failed"

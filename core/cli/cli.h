@@ -19,6 +19,8 @@ int cmd_mesh(int argc, char **argv);
 void usage_mesh(FILE *out);
 int cmd_run(int argc, char **argv);
 void usage_run(FILE *out);
+int cmd_inspect(int argc, char **argv);
+void usage_inspect(FILE *out);
 int cmd_bench(int argc, char **argv);
 void usage_bench(FILE *out);
 

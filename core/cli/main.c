@@ -8,6 +8,7 @@ static const cli_command commands[] = {
     {"validate", "check a scene file against the schema and its rules", cmd_validate, usage_validate},
     {"mesh", "mesh a scene and print mesh statistics as JSON", cmd_mesh, usage_mesh},
     {"run", "run a scene; write history.csv and summary.json", cmd_run, usage_run},
+    {"inspect", "list what a run's output folder holds", cmd_inspect, usage_inspect},
     {"bench", "time the step on a scene's mesh for 1 and 2 threads", cmd_bench, usage_bench},
 };
 static const int n_commands = sizeof commands / sizeof *commands;

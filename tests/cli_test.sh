@@ -88,6 +88,21 @@ check "the killed run's .xmf names at least one snapshot" test "$(grep -c snapsh
 check "every .xmf data item exists in the killed run's .h5" bash -c "! grep -vxFf '$tmp/objects' '$tmp/xmf_paths'"
 check "inspect lists the killed run's snapshots" bash -c "'$fdem' inspect '$tmp/killed' | python3 -c 'import json,sys; d=json.load(sys.stdin); assert d[\"snapshots\"] and d[\"status\"].startswith(\"interrupted\"), d'"
 check "inspect of a folder without results exits 4" exit_is 4 "$fdem" inspect "$tmp"
+check "the killed run's .xmf is well-formed XML" python3 -c "import xml.etree.ElementTree as E; E.parse('$tmp/killed/results.xmf')"
+# A full disk (a 300 KiB tmpfs; needs root, as CI runs): exit 4, a message naming the file, a
+# summary that says failed, and an .xmf that names only what was written.
+mkdir -p "$tmp/full"
+if mount -t tmpfs -o size=300k tmpfs "$tmp/full" 2>/dev/null; then
+  "$fdem" run "$src/api/examples/cavity_injection_coarse.json" --out "$tmp/full/run" --quiet >/dev/null 2>"$tmp/full.err"
+  rc=$?
+  check "disk full exits 4" test $rc -eq 4
+  check "disk full is reported with the file" grep -q "disk full" "$tmp/full.err"
+  check "the summary of a disk-full run says failed" grep -q '"status":[[:space:]]*"failed"' "$tmp/full/run/summary.json"
+  check "the disk-full run's .xmf is well-formed" python3 -c "import xml.etree.ElementTree as E; E.parse('$tmp/full/run/results.xmf')"
+  umount "$tmp/full"
+else
+  echo "note: not root, the disk-full case was not run"
+fi
 check "unwritable output folder exits 4" exit_is 4 "$fdem" run "$src/api/examples/cavity_injection_coarse.json" --out /proc/fdem-test --quiet
 
 echo "cli_test: $fails failed"

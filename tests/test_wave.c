@@ -9,7 +9,7 @@
  * travels at c_p = sqrt((lambda + 2 mu) / rho) exactly in the continuum. */
 #define BAR                                                                                          \
   "{\"geometry\": {\"type\": \"box\", \"size\": [0.4, 0.02, 0.02]}, \"mesh\": {\"size_far\": 0.004}," \
-  " \"material\": {\"density\": 2300, \"youngs_modulus\": 10e9, \"poissons_ratio\": 0.27},"          \
+  " \"material\": {\"density\": 2300, \"youngs_modulus\": 10e9, \"poissons_ratio\": 0.27 %s}, %s"     \
   " \"boundary_conditions\": [%s"                                                                    \
   "  {\"type\": \"fixed\", \"surface\": \"box_ymin\", \"components\": [\"y\"]},"                     \
   "  {\"type\": \"fixed\", \"surface\": \"box_ymax\", \"components\": [\"y\"]},"                     \
@@ -26,7 +26,16 @@ static double section_velocity(const fdem_sim *s, double x, double half)
   return n ? sum / n : 0;
 }
 
-static void test_p_wave(void)
+/* Crack-element material and region, for the compliance measurement. */
+#define CRACKS_MATERIAL                                                                                   \
+  ", \"tensile_strength\": 0.5e6, \"cohesion\": 10e6, \"mode_I_fracture_energy\": 0.1,"                   \
+  " \"mode_II_fracture_energy\": 10, \"friction_angle_deg\": 23, \"normal_contact_penalty\": 200e9,"        \
+  " \"tangential_contact_penalty\": 200e9, \"fracture_penalty\": 100e9"
+#define CRACKS_REGION "\"breakable\": {\"type\": \"all\"},"
+
+/* Front speed of a velocity step in the confined bar, with or without crack
+ * elements everywhere. */
+static double wave_speed(int cracks, double *cp_out)
 {
   const double E = 10e9, nu = 0.27, rho = 2300, v0 = 0.01, ramp = 2e-6;
   double cp = sqrt(E * (1 - nu) / ((1 + nu) * (1 - 2 * nu)) / rho);
@@ -34,10 +43,12 @@ static void test_p_wave(void)
   snprintf(bc, sizeof bc,
            "{\"type\": \"velocity\", \"surface\": \"box_xmin\", \"component\": \"x\","
            " \"value\": {\"times\": [0, %g], \"values\": [0, %g]}},", ramp, v0);
-  snprintf(json, sizeof json, BAR, bc, 1.8e-4); /* the reflection reaches x = 0.1 at 2.1e-4 s */
+  snprintf(json, sizeof json, BAR, cracks ? CRACKS_MATERIAL : "", cracks ? CRACKS_REGION : "", bc,
+           1.8e-4); /* the reflection reaches x = 0.1 at 2.1e-4 s */
+  *cp_out = cp;
   world w;
   CHECK(make_world(&w, json), "bar");
-  if (!w.sim) return;
+  if (!w.sim) return 0;
   fdem_sim *s = w.sim;
   /* Front = where the section velocity crosses v0/2, measured at two stations
    * so that the start-up of the ramp cancels. */
@@ -49,18 +60,37 @@ static void test_p_wave(void)
     if (tb < 0 && section_velocity(s, xb, 0.004) >= v0 / 2) tb = s->time;
   }
   double c = (xb - xa) / (tb - ta);
-  printf("P-wave: %.1f m/s measured between x = %.2f and %.2f m, c_p = %.1f m/s (%.2f%%), dt = %.3g s\n", c, xa, xb,
-         cp, 100 * (c / cp - 1), s->dt);
   CHECK(ta > 0 && tb > 0, "the wave arrived");
-  CHECK_REL(c, cp, 0.02, "P-wave speed");
+  CHECK(s->n_events == 0, "the wave broke %lld crack elements", (long long)s->n_events);
   free_world(&w);
+  return c;
+}
+
+static void test_p_wave(void)
+{
+  double cp, c = wave_speed(0, &cp);
+  printf("P-wave: %.1f m/s measured between x = -0.10 and 0.10 m, c_p = %.1f m/s (%.2f%%)\n", c, cp, 100 * (c / cp - 1));
+  CHECK_REL(c, cp, 0.02, "P-wave speed");
+  /* Artificial compliance of intrinsic crack elements: springs p_f / h per
+   * area in series with the elements. In 1D with one crack per element
+   * length h, M_eff / M = 1 / (1 + M / p_f); on an unstructured mesh the
+   * number of faces a wave crosses per h is a mesh constant kappa, so
+   * (c / c_eff)^2 = 1 + kappa M / p_f. Measured here and reported. */
+  double cc = wave_speed(1, &cp);
+  double M = 10e9 * 0.73 / (1.27 * 0.46), kappa = ((cp / cc) * (cp / cc) - 1) * 100e9 / M;
+  printf("P-wave with crack elements on every face: %.1f m/s, %.2f%% below the continuum's %.1f m/s; "
+         "(c/c_eff)^2 - 1 = kappa M/p_f with kappa = %.2f (1D layering: kappa = 1)\n", cc, 100 * (1 - cc / c), c, kappa);
+  CHECK(cc < c, "crack elements make the rock more compliant");
+  /* Measured 3.74 on this 4 mm mesh (docs/formulation.md): faces of a tet mesh lie at all angles
+   * and a wave crosses several per edge length, so the 1D estimate is low by that factor. */
+  CHECK(kappa > 2 && kappa < 6, "compliance factor kappa = %.3g outside [2, 6]", kappa);
 }
 
 static void test_energy_conservation(void)
 {
   /* A compressive traction pulse on one end, then free vibration, undamped. */
   char json[4096];
-  snprintf(json, sizeof json, BAR,
+  snprintf(json, sizeof json, BAR, "", "",
            "{\"type\": \"traction\", \"surface\": \"box_xmin\", \"value\": "
            "[{\"times\": [0, 5e-6, 1e-5], \"values\": [0, 1e6, 0]}, 0, 0]},", 3e-4);
   world w;

@@ -222,22 +222,33 @@ static int write_xmf(const fdem_results *r)
   return 0;
 }
 
-fdem_status fdem_results_create(const char *dir, const fdem_sim *sim, fdem_results **out, fdem_error *err)
+/* The writer and its scratch buffers (sized for the model), or NULL. */
+static fdem_results *results_alloc(const char *dir, const fdem_sim *sim, int snapshot_capacity)
 {
-  *out = NULL;
   const fdem_model *m = fdem_sim_model(sim);
   fdem_results *r = calloc(1, sizeof *r);
-  if (!r) return fdem_fail(err, FDEM_ERR_NOMEM, "out of memory");
+  if (!r) return NULL;
   snprintf(r->dir, sizeof r->dir, "%s", dir);
   snprintf(r->h5_path, sizeof r->h5_path, "%s/results.h5", dir);
   r->n_nodes = m->n_nodes, r->n_tets = m->n_tets, r->n_cracks = m->n_cracks;
   r->buf = malloc((size_t)(3 * r->n_nodes + 1) * sizeof *r->buf);
   r->ibuf = malloc((size_t)(3 * r->n_cracks + 1) * sizeof *r->ibuf);
   r->bbuf = malloc((size_t)r->n_cracks + 1);
-  if (!r->buf || !r->ibuf || !r->bbuf) {
+  r->cap_snapshots = snapshot_capacity;
+  r->snaps = snapshot_capacity ? malloc((size_t)snapshot_capacity * sizeof *r->snaps) : NULL;
+  if (!r->buf || !r->ibuf || !r->bbuf || (snapshot_capacity && !r->snaps)) {
     fdem_results_close(r, NULL);
-    return fdem_fail(err, FDEM_ERR_NOMEM, "out of memory");
+    return NULL;
   }
+  return r;
+}
+
+fdem_status fdem_results_create(const char *dir, const fdem_sim *sim, fdem_results **out, fdem_error *err)
+{
+  *out = NULL;
+  fdem_results *r = results_alloc(dir, sim, 0);
+  if (!r) return fdem_fail(err, FDEM_ERR_NOMEM, "out of memory");
+  const fdem_model *m = fdem_sim_model(sim);
   H5Eset_auto2(H5E_DEFAULT, NULL, NULL); /* errors become our messages, not stderr dumps */
   r->file = H5Fcreate(r->h5_path, H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
   if (r->file < 0) {
@@ -360,19 +371,10 @@ fdem_status fdem_results_reopen(const char *dir, const fdem_sim *sim, const fdem
                                 fdem_results **out, fdem_error *err)
 {
   *out = NULL;
-  const fdem_model *m = fdem_sim_model(sim);
-  fdem_results *r = calloc(1, sizeof *r);
+  fdem_results *r = results_alloc(dir, sim, (int)keep->snapshots + 32);
   if (!r) return fdem_fail(err, FDEM_ERR_NOMEM, "out of memory");
-  snprintf(r->dir, sizeof r->dir, "%s", dir);
-  snprintf(r->h5_path, sizeof r->h5_path, "%s/results.h5", dir);
-  r->n_nodes = m->n_nodes, r->n_tets = m->n_tets, r->n_cracks = m->n_cracks;
-  r->buf = malloc((size_t)(3 * r->n_nodes + 1) * sizeof *r->buf);
-  r->ibuf = malloc((size_t)(3 * r->n_cracks + 1) * sizeof *r->ibuf);
-  r->bbuf = malloc((size_t)r->n_cracks + 1);
-  r->cap_snapshots = (int)keep->snapshots + 32;
-  r->snaps = malloc((size_t)r->cap_snapshots * sizeof *r->snaps);
   H5Eset_auto2(H5E_DEFAULT, NULL, NULL);
-  r->file = r->buf && r->ibuf && r->bbuf && r->snaps ? H5Fopen(r->h5_path, H5F_ACC_RDWR, H5P_DEFAULT) : -1;
+  r->file = H5Fopen(r->h5_path, H5F_ACC_RDWR, H5P_DEFAULT);
   if (r->file < 0) {
     fdem_status st = h5_fail(err, "reopening the file", r->h5_path);
     fdem_results_close(r, NULL);

@@ -171,11 +171,11 @@ static double crack_point(const crack_params *cp, double Z, const double n[3], c
       if (o > 0) {
         double x = o * cp->inv_o_p;
         sigma = (2 * x - x * x) * cp->f_t;
-        stored = cp->f_t * cp->o_p * (x * x - x * x * x / 3);
+        stored = cp->f_t * cp->o_p * (x * x - x * x * x * (1.0 / 3)); /* no divide in the hot path */
       }
       double y = sl * inv_s_p;
       tau = (2 * y - y * y) * f_s;
-      stored += f_s * s_p * (y * y - y * y * y / 3);
+      stored += f_s * s_p * (y * y - y * y * y * (1.0 / 3));
     } else if (D < 1) { /* softened: envelope, or the secant below it */
       double z = softening_z(D);
       if (o > 0) {
@@ -211,8 +211,8 @@ static void element_forces(fdem_sim *s, int64_t c, double *restrict out)
     v[dim] = 0.5 * (pa[2][dim] + pb[2][dim] - pa[0][dim] - pb[0][dim]);
   }
   n[0] = u[1] * v[2] - u[2] * v[1], n[1] = u[2] * v[0] - u[0] * v[2], n[2] = u[0] * v[1] - u[1] * v[0];
-  double ln = sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
-  for (int dim = 0; dim < 3; dim++) n[dim] /= ln;
+  double inv_ln = 1.0 / sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
+  for (int dim = 0; dim < 3; dim++) n[dim] *= inv_ln;
 
   double A = s->crack_area0[c], f[3][3] = {{0}}, energy = 0;
   double *D = &s->crack_damage[7 * c];

@@ -10,6 +10,9 @@ check() { # description, command...
   if "$@"; then echo "ok: $what"; else echo "FAILED: $what"; fails=$((fails + 1)); fi
 }
 exit_is() { local want=$1; shift; "$@" >"$tmp/out" 2>"$tmp/err"; test $? -eq "$want"; }
+# Waits (up to 120 s, for slow sanitizer builds on a busy machine) until a command succeeds.
+wait_for() { local i; for i in $(seq 1 240); do "$@" 2>/dev/null && return 0; sleep 0.5; done; return 1; }
+rows_over() { test "$(wc -l <"$1")" -gt "$2"; }
 
 check "--version names the version" bash -c "'$fdem' --version | grep -Eq '^fdem [0-9]+\.[0-9]+\.[0-9]+$'"
 check "--help exits 0" exit_is 0 "$fdem" --help
@@ -67,7 +70,7 @@ check "unknown surface is named" grep -q '/boundary_conditions/0/surface: the me
 # A run stopped by SIGINT ends cleanly: exit 6, summary "dismissed", the rows written so far kept.
 "$fdem" run "$src/api/examples/cavity_injection_coarse.json" --out "$tmp/stopped" --quiet >"$tmp/stopped.json" 2>/dev/null &
 pid=$!
-sleep 3
+wait_for rows_over "$tmp/stopped/history.csv" 3
 kill -INT $pid
 wait $pid
 rc=$?
@@ -78,7 +81,7 @@ check "history rows are kept" test "$(wc -l <"$tmp/stopped/history.csv")" -gt 2
 # Killed with SIGKILL mid-run: the results file opens and the .xmf names only data that exist.
 "$fdem" run "$src/api/examples/cavity_injection_coarse.json" --out "$tmp/killed" --quiet >/dev/null 2>&1 &
 pid=$!
-sleep 8
+wait_for grep -q "snapshots/000001" "$tmp/killed/results.xmf"
 kill -KILL $pid
 wait $pid 2>/dev/null
 check "a killed run's results.h5 opens (h5dump -H)" bash -c "h5dump -H '$tmp/killed/results.h5' >/dev/null"

@@ -18,7 +18,8 @@ check() { local what=$1; shift; if "$@"; then echo "ok: $what"; else echo "FAILE
 "$fdem" run "$tmp/scene.json" --out "$tmp/a" --quiet >/dev/null
 "$fdem" run "$tmp/scene.json" --out "$tmp/b" --quiet >/dev/null 2>&1 &
 pid=$!
-sleep 5
+# Kill it after a few checkpoints (polling: a busy machine may be slow).
+for i in $(seq 1 240); do grep -q "snapshots/000003" "$tmp/b/results.xmf" 2>/dev/null && break; sleep 0.5; done
 kill -KILL $pid 2>/dev/null
 wait $pid 2>/dev/null
 check "the killed run left a checkpoint" test -s "$tmp/b/checkpoint.bin"

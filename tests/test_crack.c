@@ -173,15 +173,7 @@ static void mixed_mode(void)
 static void threads_agree(void)
 {
 #ifdef _OPENMP
-  const char *json =
-      "{\"geometry\": {\"type\": \"box\", \"size\": [0.06, 0.03, 0.03]}, \"mesh\": {\"size_far\": 0.01},"
-      " \"material\": {\"density\": 2300, \"youngs_modulus\": 10e9, \"poissons_ratio\": 0.27, \"damping_ratio\": 0.5,"
-      "  \"tensile_strength\": 0.5e6, \"cohesion\": 2e6, \"mode_I_fracture_energy\": 0.1,"
-      "  \"mode_II_fracture_energy\": 1, \"friction_angle_deg\": 23, \"normal_contact_penalty\": 200e9,"
-      "  \"tangential_contact_penalty\": 200e9, \"fracture_penalty\": 100e9},"
-      " \"boundary_conditions\": [{\"type\": \"fixed\", \"surface\": \"box_xmin\"},"
-      "   {\"type\": \"velocity\", \"surface\": \"box_xmax\", \"component\": \"x\", \"value\": 0.5}],"
-      " \"breakable\": {\"type\": \"all\"}, \"run\": {\"end_time\": 1e-4}}";
+  const char *json = TEST_PULLED_BAR_SCENE("\"end_time\": 1e-4");
   int64_t events[2] = {0, 0};
   double energy[2];
   int64_t *broken[2] = {NULL, NULL};

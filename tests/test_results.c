@@ -53,16 +53,7 @@ static int path_exists(hid_t f, const char *path)
 
 int main(void)
 {
-  const char *json =
-      "{\"geometry\": {\"type\": \"box\", \"size\": [0.06, 0.03, 0.03]}, \"mesh\": {\"size_far\": 0.01},"
-      " \"material\": {\"density\": 2300, \"youngs_modulus\": 10e9, \"poissons_ratio\": 0.27, \"damping_ratio\": 0.5,"
-      "  \"tensile_strength\": 0.5e6, \"cohesion\": 2e6, \"mode_I_fracture_energy\": 0.1,"
-      "  \"mode_II_fracture_energy\": 1, \"friction_angle_deg\": 23, \"normal_contact_penalty\": 200e9,"
-      "  \"tangential_contact_penalty\": 200e9, \"fracture_penalty\": 100e9},"
-      " \"boundary_conditions\": [{\"type\": \"fixed\", \"surface\": \"box_xmin\"},"
-      "   {\"type\": \"velocity\", \"surface\": \"box_xmax\", \"component\": \"x\", \"value\": 0.5}],"
-      " \"breakable\": {\"type\": \"all\"},"
-      " \"run\": {\"end_time\": 1e-4, \"history_interval\": 5e-6, \"output_interval\": 2.5e-5}}";
+  const char *json = TEST_PULLED_BAR_SCENE("\"end_time\": 1e-4, \"history_interval\": 5e-6, \"output_interval\": 2.5e-5");
   world w;
   CHECK(make_world(&w, json), "world");
   fdem_error err = {0};

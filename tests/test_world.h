@@ -14,6 +14,18 @@ typedef struct {
   fdem_sim *sim;
 } world;
 
+/* A small all-breakable bar pulled apart at 0.5 m/s (x max) from a fixed end
+ * (x min): it breaks within 1e-4 s. RUN is the body of the "run" object. */
+#define TEST_PULLED_BAR_SCENE(RUN)                                                                               \
+  "{\"geometry\": {\"type\": \"box\", \"size\": [0.06, 0.03, 0.03]}, \"mesh\": {\"size_far\": 0.01},"           \
+  " \"material\": {\"density\": 2300, \"youngs_modulus\": 10e9, \"poissons_ratio\": 0.27, \"damping_ratio\": 0.5," \
+  "  \"tensile_strength\": 0.5e6, \"cohesion\": 2e6, \"mode_I_fracture_energy\": 0.1,"                            \
+  "  \"mode_II_fracture_energy\": 1, \"friction_angle_deg\": 23, \"normal_contact_penalty\": 200e9,"                \
+  "  \"tangential_contact_penalty\": 200e9, \"fracture_penalty\": 100e9},"                                          \
+  " \"boundary_conditions\": [{\"type\": \"fixed\", \"surface\": \"box_xmin\"},"                                 \
+  "   {\"type\": \"velocity\", \"surface\": \"box_xmax\", \"component\": \"x\", \"value\": 0.5}],"               \
+  " \"breakable\": {\"type\": \"all\"}, \"run\": {" RUN "}}"
+
 static inline int make_world(world *w, const char *json)
 {
   fdem_diagnostics d = {0};

@@ -33,6 +33,8 @@ add_library(fdem STATIC
   src/sim.c
   src/results_h5.c
   src/checkpoint.c
+  src/run.c
+  src/run_summary.c
   ${SCHEMA_C})
 target_include_directories(fdem PUBLIC include PRIVATE src)
 target_include_directories(fdem SYSTEM PRIVATE ${GMSH_INCLUDE_DIR})

@@ -146,10 +146,21 @@ int main(void)
   CHECK(load_text("{\"name\": \"x\",\n  \"run\": {,}}", &d) == FDEM_ERR_INVALID_SCENE && d.count == 1 &&
             strstr(d.items[0].message, "line 2"), "syntax error location: %s", d.count ? d.items[0].message : "");
   CHECK(load_text("{\"name\": \"x\"", &d) == FDEM_ERR_INVALID_SCENE && strstr(d.items[0].message, "ends early"),
-        "truncated document");
+        "truncated document: %s", d.count ? d.items[0].message : "");
   CHECK(load_text("{} {}", &d) == FDEM_ERR_INVALID_SCENE && strstr(d.items[0].message, "malformed"),
         "trailing garbage");
   CHECK(load_text("", &d) == FDEM_ERR_INVALID_SCENE, "empty document");
+  /* Bytes that are not UTF-8 (a Latin-1 name, a cut sequence, an encoded
+   * surrogate) are refused with their place; valid multi-byte text passes the check. */
+  CHECK(load_text("{\"name\": \"gr\xe9s\"}", &d) == FDEM_ERR_INVALID_SCENE &&
+            strstr(d.items[0].message, "invalid UTF-8 at line 1, column 13"), "latin-1 byte: %s",
+        d.count ? d.items[0].message : "");
+  CHECK(load_text("{\"name\": \"\xed\xa0\x80\"}", &d) == FDEM_ERR_INVALID_SCENE &&
+            strstr(d.items[0].message, "invalid UTF-8"), "surrogate");
+  CHECK(load_text("{\"name\": \"\xe2\x82", &d) == FDEM_ERR_INVALID_SCENE && strstr(d.items[0].message, "invalid UTF-8"),
+        "cut sequence");
+  CHECK(load_text("{\"name\": \"gr\xc3\xa8s\"}", &d) == FDEM_ERR_INVALID_SCENE && !strstr(d.items[0].message, "UTF-8"),
+        "valid UTF-8 is not the problem: %s", d.count ? d.items[0].message : "");
   CHECK(load_text("[1, 2]", &d) == FDEM_ERR_INVALID_SCENE && strstr(d.items[0].message, "must be an object"),
         "wrong root type: %s", d.count ? d.items[0].message : "");
   char dup[8192];

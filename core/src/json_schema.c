@@ -369,8 +369,59 @@ static int unclosed_depth(const char *text, size_t len)
   return depth + in_string;
 }
 
+/* Offset of the first byte that is not well-formed UTF-8 (RFC 3629: no
+ * overlong forms, no surrogates, nothing above U+10FFFF) or is a NUL, or
+ * len when the text is clean. cJSON passes such bytes through; names and
+ * messages built from them would then be invalid JSON in our own answers. */
+static size_t utf8_invalid_at(const unsigned char *s, size_t len)
+{
+  size_t i = 0;
+  while (i < len) {
+    unsigned c = s[i];
+    if (c == 0) return i;
+    if (c < 0x80) {
+      i++;
+      continue;
+    }
+    size_t n = c >= 0xC2 && c <= 0xDF ? 1 : c >= 0xE0 && c <= 0xEF ? 2 : c >= 0xF0 && c <= 0xF4 ? 3 : 0;
+    if (n == 0 || i + n >= len) return i; /* not a lead byte, or cut short */
+    unsigned lo = 0x80, hi = 0xBF; /* allowed range of the second byte */
+    if (c == 0xE0) lo = 0xA0;
+    else if (c == 0xED) hi = 0x9F;
+    else if (c == 0xF0) lo = 0x90;
+    else if (c == 0xF4) hi = 0x8F;
+    if (s[i + 1] < lo || s[i + 1] > hi) return i;
+    for (size_t k = 2; k <= n; k++)
+      if ((s[i + k] & 0xC0) != 0x80) return i;
+    i += n + 1;
+  }
+  return len;
+}
+
+static void line_column(const char *text, const char *end, int *line, int *col)
+{
+  *line = 1;
+  *col = 1;
+  for (const char *p = text; p < end; p++) {
+    if (*p == '\n') {
+      (*line)++;
+      *col = 1;
+    } else {
+      (*col)++;
+    }
+  }
+}
+
 cJSON *json_parse_located(const char *text, size_t len, fdem_diagnostics *out)
 {
+  int line, col;
+  size_t bad = utf8_invalid_at((const unsigned char *)text, len);
+  if (bad < len) {
+    line_column(text, text + bad, &line, &col);
+    fdem_diagnostics_add(out, "", "%s at line %d, column %d (byte %zu)",
+                         text[bad] ? "invalid UTF-8" : "NUL byte", line, col, bad);
+    return NULL;
+  }
   const char *end = NULL;
   cJSON *doc = cJSON_ParseWithLengthOpts(text, len, &end, 0);
   if (doc) {
@@ -383,15 +434,7 @@ cJSON *json_parse_located(const char *text, size_t len, fdem_diagnostics *out)
     end = p;
   }
   if (!end || end < text || end > text + len) end = text + len;
-  int line = 1, col = 1;
-  for (const char *p = text; p < end; p++) {
-    if (*p == '\n') {
-      line++;
-      col = 1;
-    } else {
-      col++;
-    }
-  }
+  line_column(text, end, &line, &col);
   if (end >= text + len - 1 && unclosed_depth(text, len) > 0)
     fdem_diagnostics_add(out, "", "malformed JSON: document ends early (line %d, column %d)", line, col);
   else

@@ -1,0 +1,247 @@
+/* fdem_run(): a scene from mesh to results folder (see fdem/run.h). */
+#include <errno.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+#include <unistd.h>
+#ifdef _OPENMP
+#include <omp.h>
+#endif
+
+#include "fdem/checkpoint.h"
+#include "run_internal.h"
+
+int fdem_make_dirs(const char *path)
+{
+  char buf[1024];
+  if (snprintf(buf, sizeof buf, "%s", path) >= (int)sizeof buf) {
+    errno = ENAMETOOLONG;
+    return -1;
+  }
+  for (char *p = buf + 1; *p; p++)
+    if (*p == '/') {
+      *p = 0;
+      if (mkdir(buf, 0755) && errno != EEXIST) return -1;
+      *p = '/';
+    }
+  return mkdir(buf, 0755) && errno != EEXIST ? -1 : 0;
+}
+
+static int write_atomically(const char *dir, const char *name, const char *text)
+{
+  char tmp[1200], path[1200];
+  snprintf(tmp, sizeof tmp, "%s/.%s.tmp", dir, name);
+  snprintf(path, sizeof path, "%s/%s", dir, name);
+  FILE *f = fopen(tmp, "w");
+  if (!f) return -1;
+  int bad = fputs(text, f) < 0 || fputc('\n', f) == EOF;
+  bad |= fclose(f) != 0;
+  if (bad || rename(tmp, path) != 0) {
+    unlink(tmp);
+    return -1;
+  }
+  return 0;
+}
+
+static void write_history_header(run_state *c, const fdem_status_report *r)
+{
+  fprintf(c->history, "step,time,dt,kinetic,strain,external_work,damping,fracture,balance_error,broken_I,broken_II,"
+                      "broken_mixed,pressure,volume,mass,wet_cracks");
+  for (int i = 0; i < r->n_reactions; i++)
+    fprintf(c->history, ",reaction_%s_x,reaction_%s_y,reaction_%s_z", r->reactions[i].surface,
+            r->reactions[i].surface, r->reactions[i].surface);
+  fputc('\n', c->history);
+  c->header_done = 1;
+}
+
+static void write_history_row(FILE *f, const fdem_status_report *r)
+{
+  const fdem_energy *e = &r->energy;
+  fprintf(f, "%lld,%.9g,%.6g,%.9g,%.9g,%.9g,%.9g,%.9g,%.3g,%lld,%lld,%lld", (long long)r->step, r->time, r->dt,
+          e->kinetic, e->strain, e->external_work, e->damping, e->fracture, e->balance_error, (long long)r->broken[0],
+          (long long)r->broken[1], (long long)r->broken[2]);
+  fprintf(f, ",%.9g,%.9g,%.9g,%lld", r->pressure, r->volume, r->mass, (long long)r->wet_cracks);
+  for (int i = 0; i < r->n_reactions; i++)
+    fprintf(f, ",%.9g,%.9g,%.9g", r->reactions[i].force[0], r->reactions[i].force[1], r->reactions[i].force[2]);
+  fputc('\n', f);
+}
+
+static int on_history(const fdem_sim *sim, const fdem_status_report *r, void *user)
+{
+  (void)sim;
+  run_state *c = user;
+  if (fdem_results_history(c->results, r, &c->output_err) != FDEM_OK) return 1;
+  if (!c->header_done) write_history_header(c, r);
+  write_history_row(c->history, r);
+  fflush(c->history); /* a killed run keeps every row it wrote */
+  if (r->step > 0 && r->energy.balance_error > c->max_balance_error) c->max_balance_error = r->energy.balance_error;
+  int64_t first_event = c->events_written;
+  for (; c->events_written < r->n_events; c->events_written++) {
+    const fdem_fracture_event *ev = &r->events[c->events_written];
+    fprintf(c->events, "%.9g,%lld,%lld,%.9g,%.9g,%.9g,%.6g,%s,%.6g\n", ev->time, (long long)ev->step,
+            (long long)ev->element, ev->centroid[0], ev->centroid[1], ev->centroid[2], ev->area,
+            fdem_fracture_mode_name(ev->mode), ev->energy);
+  }
+  fflush(c->events);
+  if (ferror(c->history) || ferror(c->events)) {
+    fdem_fail(&c->output_err, FDEM_ERR_IO, "%s: cannot write history.csv or events.csv: %s", c->dir, strerror(errno));
+    return 1;
+  }
+  int64_t row = c->history_rows++;
+  if (c->obs && c->obs->history && c->obs->history(r, row, first_event, c->obs->user)) {
+    fdem_fail(&c->output_err, FDEM_ERR_IO, "the host could not store history row %lld", (long long)row);
+    return 1;
+  }
+  return 0;
+}
+
+static int write_checkpoint(run_state *c)
+{
+  run_marks mk = {.history_bytes = ftell(c->history), .events_bytes = ftell(c->events),
+                  .events_written = c->events_written, .history_rows = c->history_rows,
+                  .max_balance_error = c->max_balance_error};
+  fdem_results_get_counts(c->results, &mk.results);
+  return fdem_checkpoint_write(c->sim, c->checkpoint_path, &mk, sizeof mk, &c->output_err) != FDEM_OK;
+}
+
+/* A snapshot, then a checkpoint that knows how far every output got. */
+static int on_snapshot(const fdem_sim *sim, const fdem_status_report *r, void *user)
+{
+  (void)r;
+  run_state *c = user;
+  if (fdem_results_snapshot(c->results, sim, &c->output_err) != FDEM_OK) return 1;
+  return write_checkpoint(c);
+}
+
+static int on_progress(const fdem_sim *sim, const fdem_status_report *r, void *user)
+{
+  (void)sim;
+  run_state *c = user;
+  return c->obs && c->obs->progress ? c->obs->progress(r, c->obs->user) : 0;
+}
+
+/* Cuts a text output back to the length it had at the checkpoint. */
+static FILE *reopen_at(const char *path, int64_t bytes)
+{
+  if (truncate(path, (off_t)bytes) != 0) return NULL;
+  return fopen(path, "a");
+}
+
+static fdem_status open_fresh(run_state *c, fdem_error *err)
+{
+  char path[1200];
+  if (write_atomically(c->dir, "scene.json", c->scene->source_json) != 0)
+    return fdem_fail(err, FDEM_ERR_IO, "%s/scene.json: cannot write: %s", c->dir, strerror(errno));
+  snprintf(path, sizeof path, "%s/history.csv", c->dir);
+  c->history = fopen(path, "w");
+  if (!c->history) return fdem_fail(err, FDEM_ERR_IO, "%s: %s", path, strerror(errno));
+  snprintf(path, sizeof path, "%s/events.csv", c->dir);
+  c->events = fopen(path, "w");
+  if (!c->events) return fdem_fail(err, FDEM_ERR_IO, "%s: %s", path, strerror(errno));
+  fprintf(c->events, "time,step,element,x,y,z,area,mode,energy\n");
+  fdem_status st = fdem_results_create(c->dir, c->sim, &c->results, err);
+  if (st == FDEM_OK) st = fdem_results_scene(c->results, c->scene->source_json, err);
+  return st;
+}
+
+static fdem_status open_resumed(run_state *c, fdem_error *err)
+{
+  run_marks mk;
+  size_t got = 0;
+  char path[1200];
+  fdem_status st = fdem_checkpoint_read(c->sim, c->checkpoint_path, &mk, sizeof mk, &got, err);
+  if (st != FDEM_OK) return st;
+  if (got != sizeof mk) return fdem_fail(err, FDEM_ERR_IO, "%s: not written by this version of fdem", c->checkpoint_path);
+  snprintf(path, sizeof path, "%s/history.csv", c->dir);
+  c->history = reopen_at(path, mk.history_bytes);
+  snprintf(path, sizeof path, "%s/events.csv", c->dir);
+  c->events = reopen_at(path, mk.events_bytes);
+  if (!c->history || !c->events) return fdem_fail(err, FDEM_ERR_IO, "%s: cannot rewind the CSV outputs: %s", c->dir, strerror(errno));
+  c->events_written = mk.events_written;
+  c->history_rows = mk.history_rows;
+  c->header_done = 1;
+  c->max_balance_error = mk.max_balance_error;
+  return fdem_results_reopen(c->dir, c->sim, &mk.results, &c->results, err);
+}
+
+/* Mesh, model, simulation, outputs: everything before the first step. */
+static fdem_status prepare(run_state *c, int resume, fdem_error *err)
+{
+  fdem_mesh mesh = {0};
+  fdem_status st = fdem_mesh_for_scene(c->scene, &mesh, err);
+  if (st == FDEM_OK) st = fdem_model_build(&mesh, c->scene, &c->model, err);
+  if (st == FDEM_OK) fdem_model_stats(&c->model, &mesh, &c->stats);
+  fdem_mesh_free(&mesh); /* the model holds all the run needs */
+  if (st == FDEM_OK) st = fdem_sim_create(c->scene, &c->model, &c->sim, err);
+  if (st == FDEM_OK) st = resume ? open_resumed(c, err) : open_fresh(c, err);
+  if (st == FDEM_OK && c->obs && c->obs->started) {
+    fdem_run_start s = {.mesh = c->stats, .resumed = resume, .history_rows = c->history_rows,
+                        .events = c->events_written};
+    fdem_sim_report(c->sim, &s.initial);
+    c->obs->started(&s, c->obs->user);
+  }
+  return st;
+}
+
+static fdem_status finish_outputs(run_state *c, fdem_status st, fdem_error *err)
+{
+  fdem_error close_err = {0};
+  if (fdem_results_close(c->results, &close_err) != FDEM_OK && st == FDEM_OK) {
+    st = FDEM_ERR_IO;
+    *err = close_err;
+  }
+  int bad = 0;
+  if (c->history) bad |= ferror(c->history) != 0 || fclose(c->history) != 0;
+  if (c->events) bad |= ferror(c->events) != 0 || fclose(c->events) != 0;
+  if (bad && st == FDEM_OK) st = fdem_fail(err, FDEM_ERR_IO, "%s: cannot write the CSV outputs", c->dir);
+  return st;
+}
+
+fdem_status fdem_run(const fdem_scene *scene, const fdem_run_options *opt, const fdem_run_observer *obs,
+                     char **summary_json, fdem_error *err)
+{
+  run_state c = {.scene = scene, .obs = obs};
+  fdem_scene loaded = {0};
+  fdem_status st = FDEM_OK;
+  if (summary_json) *summary_json = NULL;
+#ifdef _OPENMP
+  c.threads = omp_get_max_threads();
+#else
+  c.threads = 1;
+#endif
+  snprintf(c.dir, sizeof c.dir, "%s", opt->dir);
+  snprintf(c.checkpoint_path, sizeof c.checkpoint_path, "%s/checkpoint.bin", c.dir);
+  if (fdem_make_dirs(c.dir) != 0) return fdem_fail(err, FDEM_ERR_IO, "%s: cannot create the folder: %s", c.dir, strerror(errno));
+  if (opt->resume) {
+    char path[1200];
+    fdem_diagnostics diag = {0};
+    fdem_limits lim = fdem_limits_default();
+    snprintf(path, sizeof path, "%s/scene.json", c.dir);
+    st = fdem_scene_load_file(&loaded, path, &lim, &diag);
+    if (st != FDEM_OK)
+      fdem_fail(err, st, "%s: %s%s%s", path, diag.count ? diag.items[0].where : "", diag.count ? ": " : "",
+                diag.count ? diag.items[0].message : fdem_status_text(st));
+    fdem_diagnostics_free(&diag);
+    if (st != FDEM_OK) return st;
+    c.scene = &loaded;
+  }
+  st = prepare(&c, opt->resume, err);
+  if (st == FDEM_OK) {
+    fdem_hooks hooks = {.user = &c, .history = on_history, .snapshot = on_snapshot, .progress = on_progress,
+                        .progress_seconds = obs ? obs->progress_seconds : 1.0};
+    st = fdem_sim_run(c.sim, &hooks, err);
+    if (st == FDEM_ERR_IO && c.output_err.status != FDEM_OK) *err = c.output_err;
+    /* Stopped on request: keep the state, so that the run can go on later. */
+    if (st == FDEM_ERR_CANCELLED && write_checkpoint(&c) != 0) fdem_error_clear(&c.output_err);
+  }
+  st = finish_outputs(&c, st, err);
+  char *text = run_summary_json(&c, st, err);
+  if (text && write_atomically(c.dir, "summary.json", text) != 0 && st == FDEM_OK)
+    st = fdem_fail(err, FDEM_ERR_IO, "%s/summary.json: cannot write: %s", c.dir, strerror(errno));
+  if (summary_json) *summary_json = text;
+  else free(text);
+  fdem_sim_destroy(c.sim);
+  fdem_model_free(&c.model);
+  if (opt->resume) fdem_scene_free(&loaded);
+  return st;
+}

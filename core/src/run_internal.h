@@ -1,0 +1,37 @@
+/* State of one fdem_run() (core/src/run.c), shared with the summary writer. */
+#ifndef FDEM_RUN_INTERNAL_H
+#define FDEM_RUN_INTERNAL_H
+
+#include <stdio.h>
+
+#include "fdem/results.h"
+#include "fdem/run.h"
+
+/* What a checkpoint stores besides the simulation: where every output stood,
+ * so that a resumed run cuts them back to that point. */
+typedef struct run_marks {
+  int64_t history_bytes, events_bytes, events_written, history_rows;
+  fdem_results_counts results;
+  double max_balance_error;
+} run_marks;
+
+typedef struct run_state {
+  const fdem_scene *scene;
+  const fdem_run_observer *obs;
+  fdem_model model;
+  fdem_mesh_stats stats;
+  fdem_sim *sim;
+  FILE *history, *events;
+  fdem_results *results;
+  fdem_error output_err; /* why an output hook failed */
+  char dir[1024];
+  char checkpoint_path[1100];
+  int64_t events_written, history_rows;
+  int header_done;
+  int threads;
+  double max_balance_error;
+} run_state;
+
+char *run_summary_json(const run_state *rs, fdem_status st, const fdem_error *err);
+
+#endif

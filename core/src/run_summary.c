@@ -1,0 +1,88 @@
+/* summary.json: what a run did and what it cost, as one JSON document. */
+#include <cjson/cJSON.h>
+#include <math.h>
+
+#include "run_internal.h"
+
+static cJSON *mesh_json(const fdem_model *m, const fdem_mesh_stats *st)
+{
+  cJSON *o = cJSON_CreateObject();
+  cJSON_AddNumberToObject(o, "nodes", (double)st->nodes);
+  cJSON_AddNumberToObject(o, "tets", (double)st->tets);
+  cJSON_AddNumberToObject(o, "crack_elements", (double)st->crack_elements);
+  cJSON_AddNumberToObject(o, "boundary_faces", (double)st->boundary_faces);
+  cJSON *sf = cJSON_AddObjectToObject(o, "surface_faces");
+  for (int s = 0; s < m->n_surfaces; s++)
+    cJSON_AddNumberToObject(sf, m->surface_names[s], (double)(m->surface_offset[s + 1] - m->surface_offset[s]));
+  cJSON_AddNumberToObject(o, "breakable_fraction", st->breakable_fraction);
+  cJSON_AddNumberToObject(o, "size_min", st->size_min);
+  cJSON_AddNumberToObject(o, "size_max", st->size_max);
+  cJSON_AddNumberToObject(o, "min_dihedral_deg", st->min_dihedral_deg);
+  cJSON_AddNumberToObject(o, "volume", st->volume);
+  cJSON_AddNumberToObject(o, "mesh_seconds", st->mesh_seconds);
+  return o;
+}
+
+/* NaN is not JSON: a quantity not yet defined (a breakdown that has not
+ * happened) is null. */
+static void add_number_or_null(cJSON *o, const char *name, double v)
+{
+  if (isnan(v)) cJSON_AddNullToObject(o, name);
+  else cJSON_AddNumberToObject(o, name, v);
+}
+
+static void add_report(cJSON *sum, const fdem_status_report *r, const fdem_mesh_stats *stats, double max_balance_error)
+{
+  cJSON_AddNumberToObject(sum, "steps", (double)r->step);
+  cJSON_AddNumberToObject(sum, "sim_time", r->time);
+  cJSON_AddNumberToObject(sum, "wall_time", r->wall_seconds);
+  cJSON_AddNumberToObject(sum, "dt", r->dt);
+  cJSON_AddStringToObject(sum, "dt_limit", fdem_dt_limit_name(r->dt_limit));
+  cJSON_AddNumberToObject(sum, "dt_limit_element", (double)r->dt_limit_element);
+  cJSON_AddNumberToObject(sum, "energy_balance_error", r->energy.balance_error);
+  cJSON_AddNumberToObject(sum, "energy_balance_error_max", max_balance_error);
+  cJSON *en = cJSON_AddObjectToObject(sum, "energy");
+  cJSON_AddNumberToObject(en, "kinetic", r->energy.kinetic);
+  cJSON_AddNumberToObject(en, "strain", r->energy.strain);
+  cJSON_AddNumberToObject(en, "external_work", r->energy.external_work);
+  cJSON_AddNumberToObject(en, "damping", r->energy.damping);
+  cJSON_AddNumberToObject(en, "fracture", r->energy.fracture);
+  cJSON_AddNumberToObject(en, "initial", r->energy.initial);
+  cJSON_AddNumberToObject(sum, "crack_elements_oversized", (double)r->cracks_oversized);
+  if (r->fluid_active) {
+    add_number_or_null(sum, "breakdown_pressure", r->breakdown_pressure);
+    add_number_or_null(sum, "breakdown_time", r->breakdown_time);
+    cJSON_AddNumberToObject(sum, "max_pressure", r->max_pressure);
+    cJSON_AddNumberToObject(sum, "final_pressure", r->pressure);
+    cJSON_AddNumberToObject(sum, "final_volume", r->volume);
+    cJSON_AddNumberToObject(sum, "wet_crack_elements", (double)r->wet_cracks);
+  }
+  cJSON *br = cJSON_AddObjectToObject(sum, "broken");
+  cJSON_AddNumberToObject(br, "mode_I", (double)r->broken[0]);
+  cJSON_AddNumberToObject(br, "mode_II", (double)r->broken[1]);
+  cJSON_AddNumberToObject(br, "mixed", (double)r->broken[2]);
+  cJSON *ph = cJSON_AddObjectToObject(sum, "phase_seconds");
+  for (int p = 0; p < FDEM_PHASE_COUNT; p++) cJSON_AddNumberToObject(ph, fdem_phase_name((fdem_phase)p), r->phase_seconds[p]);
+  double updates = (double)r->step * (double)stats->tets;
+  double tet_seconds = r->phase_seconds[FDEM_PHASE_ELEMENTS];
+  cJSON_AddNumberToObject(sum, "tet_updates_per_second", tet_seconds > 0 ? updates / tet_seconds : 0);
+}
+
+char *run_summary_json(const run_state *rs, fdem_status st, const fdem_error *err)
+{
+  cJSON *sum = cJSON_CreateObject();
+  cJSON_AddStringToObject(sum, "status", st == FDEM_OK ? "successful" : st == FDEM_ERR_CANCELLED ? "dismissed" : "failed");
+  if (st != FDEM_OK) cJSON_AddStringToObject(sum, "message", err->message);
+  cJSON_AddStringToObject(sum, "scene", rs->scene ? rs->scene->name : "");
+  cJSON_AddStringToObject(sum, "version", FDEM_VERSION);
+  if (rs->sim) {
+    fdem_status_report r;
+    fdem_sim_report(rs->sim, &r);
+    add_report(sum, &r, &rs->stats, rs->max_balance_error);
+  }
+  cJSON_AddNumberToObject(sum, "threads", rs->threads);
+  if (rs->model.n_tets) cJSON_AddItemToObject(sum, "mesh", mesh_json(&rs->model, &rs->stats));
+  char *text = cJSON_Print(sum);
+  cJSON_Delete(sum);
+  return text;
+}

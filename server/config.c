@@ -1,0 +1,138 @@
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <unistd.h>
+
+#include "config.h"
+
+void config_usage(FILE *out)
+{
+  fprintf(out,
+          "usage: fdemd [--listen HOST:PORT] [--data-dir DIR] [--workers N] [--threads-per-job M]\n"
+          "             [--token TOKEN] [--max-body BYTES] [--queue-max N] [--timeout S] [--verbose]\n\n"
+          "The fdem job service: scenes in over HTTP, simulations in worker threads, results in\n"
+          "DIR (SQLite database fdemd.sqlite3 and one folder per job). API: api/openapi.yaml.\n\n"
+          "  --listen HOST:PORT   address to serve (FDEMD_LISTEN; default 127.0.0.1:8080; port 0: any)\n"
+          "  --data-dir DIR       data folder (FDEMD_DATA_DIR; default $HOME/.local/share/fdemd)\n"
+          "  --workers N          simulations at once (FDEMD_WORKERS; default: cores / threads-per-job)\n"
+          "  --threads-per-job M  OpenMP threads per simulation (FDEMD_THREADS_PER_JOB; default 1)\n"
+          "  --token TOKEN        require 'Authorization: Bearer TOKEN' (FDEMD_TOKEN); needed for a\n"
+          "                       non-loopback address\n"
+          "  --max-body BYTES     largest scene accepted (default 1048576)\n"
+          "  --queue-max N        jobs waiting for a worker before 503 (default 64)\n"
+          "  --timeout S          idle connection timeout in seconds (default 60)\n"
+          "  --share-dir DIR      shipped examples, API document and dashboard (FDEMD_SHARE_DIR)\n"
+          "  --verbose            debug log lines\n");
+}
+
+int config_host_is_loopback(const char *host)
+{
+  return !strncmp(host, "127.", 4) || !strcmp(host, "::1") || !strcmp(host, "localhost");
+}
+
+static int parse_int(const char *what, const char *s, long lo, long hi, long *out)
+{
+  char *end;
+  long v = strtol(s, &end, 10);
+  if (!*s || *end || v < lo || v > hi) {
+    fprintf(stderr, "fdemd: %s: '%s' is not an integer in [%ld, %ld]\n", what, s, lo, hi);
+    return -1;
+  }
+  *out = v;
+  return 0;
+}
+
+static int parse_listen(fdemd_config *c, const char *s)
+{
+  const char *colon = strrchr(s, ':');
+  long port;
+  if (!colon || colon == s || (size_t)(colon - s) >= sizeof c->host) {
+    fprintf(stderr, "fdemd: --listen: '%s' is not HOST:PORT\n", s);
+    return -1;
+  }
+  if (parse_int("--listen port", colon + 1, 0, 65535, &port)) return -1;
+  const char *h = s;
+  size_t n = (size_t)(colon - s);
+  if (h[0] == '[' && n >= 2 && h[n - 1] == ']') { /* [::1]:8080 */
+    h++;
+    n -= 2;
+  }
+  memcpy(c->host, h, n);
+  c->host[n] = 0;
+  c->port = (int)port;
+  return 0;
+}
+
+static int set_option(fdemd_config *c, const char *name, const char *val)
+{
+  long v;
+  if (!strcmp(name, "--listen")) return parse_listen(c, val);
+  if (!strcmp(name, "--data-dir")) return snprintf(c->data_dir, sizeof c->data_dir, "%s", val) >= (int)sizeof c->data_dir ? -1 : 0;
+  if (!strcmp(name, "--share-dir")) return snprintf(c->share_dir, sizeof c->share_dir, "%s", val) >= (int)sizeof c->share_dir ? -1 : 0;
+  if (!strcmp(name, "--token")) {
+    if (strlen(val) < 16 || strlen(val) >= sizeof c->token) {
+      fprintf(stderr, "fdemd: --token: give 16 to 255 characters (a guessable token is no protection)\n");
+      return -1;
+    }
+    snprintf(c->token, sizeof c->token, "%s", val);
+    return 0;
+  }
+  if (!strcmp(name, "--workers")) return parse_int(name, val, 1, 256, &v) ? -1 : (c->workers = (int)v, 0);
+  if (!strcmp(name, "--threads-per-job")) return parse_int(name, val, 1, 256, &v) ? -1 : (c->threads_per_job = (int)v, 0);
+  if (!strcmp(name, "--max-body")) return parse_int(name, val, 1024, 64L << 20, &v) ? -1 : (c->max_body = (size_t)v, 0);
+  if (!strcmp(name, "--queue-max")) return parse_int(name, val, 1, 100000, &v) ? -1 : (c->queue_max = (int)v, 0);
+  if (!strcmp(name, "--timeout")) return parse_int(name, val, 1, 3600, &v) ? -1 : (c->timeout_s = (int)v, 0);
+  fprintf(stderr, "fdemd: unknown option %s (see fdemd --help)\n", name);
+  return -1;
+}
+
+int config_parse(fdemd_config *c, int argc, char **argv)
+{
+  memset(c, 0, sizeof *c);
+  snprintf(c->host, sizeof c->host, "127.0.0.1");
+  c->port = 8080;
+  c->threads_per_job = 1;
+  c->max_body = 1 << 20;
+  c->queue_max = 64;
+  c->timeout_s = 60;
+  c->max_connections = 256;
+  const char *home = getenv("HOME");
+  snprintf(c->data_dir, sizeof c->data_dir, "%s/.local/share/fdemd", home && *home ? home : ".");
+  snprintf(c->share_dir, sizeof c->share_dir, "%s", FDEMD_SHARE_DIR);
+  static const struct { const char *env, *opt; } envs[] = {
+      {"FDEMD_LISTEN", "--listen"}, {"FDEMD_DATA_DIR", "--data-dir"}, {"FDEMD_WORKERS", "--workers"},
+      {"FDEMD_THREADS_PER_JOB", "--threads-per-job"}, {"FDEMD_TOKEN", "--token"}, {"FDEMD_SHARE_DIR", "--share-dir"}};
+  for (size_t i = 0; i < sizeof envs / sizeof envs[0]; i++) {
+    const char *v = getenv(envs[i].env);
+    if (v && *v && set_option(c, envs[i].opt, v)) {
+      fprintf(stderr, "fdemd: (from %s)\n", envs[i].env);
+      return -1;
+    }
+  }
+  for (int i = 1; i < argc; i++) {
+    if (!strcmp(argv[i], "-h") || !strcmp(argv[i], "--help")) {
+      config_usage(stdout);
+      return 1;
+    }
+    if (!strcmp(argv[i], "--verbose")) {
+      c->verbose = 1;
+      continue;
+    }
+    if (i + 1 >= argc) {
+      fprintf(stderr, "fdemd: %s needs a value (see fdemd --help)\n", argv[i]);
+      return -1;
+    }
+    if (set_option(c, argv[i], argv[i + 1])) return -1;
+    i++;
+  }
+  if (!c->workers) {
+    long cores = sysconf(_SC_NPROCESSORS_ONLN);
+    c->workers = cores > c->threads_per_job ? (int)(cores / c->threads_per_job) : 1;
+  }
+  if (!c->token[0] && !config_host_is_loopback(c->host)) {
+    fprintf(stderr, "fdemd: refusing to serve %s without a token: anyone who can reach it could run jobs.\n"
+                    "       Give --token (or FDEMD_TOKEN), or listen on 127.0.0.1.\n", c->host);
+    return -1;
+  }
+  return 0;
+}

@@ -1,0 +1,32 @@
+/* fdemd's settings: command line over environment over defaults. The
+ * defaults serve without configuration: loopback, a data folder under the
+ * user's home, one worker per core. */
+#ifndef FDEMD_CONFIG_H
+#define FDEMD_CONFIG_H
+
+#include <stddef.h>
+#include <stdio.h>
+
+typedef struct fdemd_config {
+  char host[256];          /* address to bind */
+  int port;                /* 0: any free port (logged) */
+  char data_dir[1024];     /* fdemd.sqlite3 and jobs/<id>/ */
+  char share_dir[1024];    /* api/examples, api/openapi.yaml, web/ */
+  int workers;             /* simulations at once */
+  int threads_per_job;     /* OpenMP threads of each simulation */
+  char token[256];         /* "" : no authentication (loopback only) */
+  size_t max_body;         /* bytes of a submitted scene */
+  int queue_max;           /* accepted jobs waiting for a worker */
+  int timeout_s;           /* idle connection timeout */
+  int max_connections;
+  int verbose;
+} fdemd_config;
+
+/* Fills `c` from the environment and argv. Returns 0, 1 when help was
+ * printed, or -1 after printing what is wrong. */
+int config_parse(fdemd_config *c, int argc, char **argv);
+void config_usage(FILE *out);
+/* True for 127.0.0.0/8, ::1 and "localhost". */
+int config_host_is_loopback(const char *host);
+
+#endif

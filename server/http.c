@@ -1,0 +1,276 @@
+#include <arpa/inet.h>
+#include <fcntl.h>
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+#include <time.h>
+#include <unistd.h>
+
+#include "http.h"
+#include "log.h"
+
+#define PROBLEM_BASE "https://fdem.dev/problems/"
+
+/* Per-request state, from the first call of the access handler to the
+ * completion notice. */
+typedef struct conn_ctx {
+  char *body;
+  size_t len, cap;
+  int too_large;
+  unsigned status;
+  struct timespec t0;
+} conn_ctx;
+
+static enum MHD_Result queue(const request *rq, unsigned status, struct MHD_Response *r)
+{
+  if (!r) return MHD_NO;
+  MHD_add_response_header(r, "Cache-Control", "no-store");
+  MHD_add_response_header(r, "X-Content-Type-Options", "nosniff");
+  enum MHD_Result res = MHD_queue_response(rq->conn, status, r);
+  MHD_destroy_response(r);
+  if (rq->status_out) *rq->status_out = status;
+  return res;
+}
+
+enum MHD_Result respond_text(const request *rq, unsigned status, const char *content_type, const char *text, size_t len)
+{
+  struct MHD_Response *r = MHD_create_response_from_buffer(len, (void *)text, MHD_RESPMEM_MUST_COPY);
+  if (r) MHD_add_response_header(r, "Content-Type", content_type);
+  return queue(rq, status, r);
+}
+
+enum MHD_Result respond_json(const request *rq, unsigned status, cJSON *doc)
+{
+  char *text = doc ? cJSON_PrintUnformatted(doc) : NULL;
+  cJSON_Delete(doc);
+  if (!text) return respond_text(rq, 500, "text/plain", "out of memory\n", 14);
+  size_t n = strlen(text);
+  text[n] = 0;
+  struct MHD_Response *r = MHD_create_response_from_buffer(n, text, MHD_RESPMEM_MUST_COPY);
+  cJSON_free(text);
+  if (r) MHD_add_response_header(r, "Content-Type", "application/json");
+  return queue(rq, status, r);
+}
+
+enum MHD_Result respond_problem(const request *rq, unsigned status, const char *type, const char *title,
+                                const char *detail, cJSON *errors)
+{
+  cJSON *p = cJSON_CreateObject();
+  char uri[160];
+  snprintf(uri, sizeof uri, PROBLEM_BASE "%s", type);
+  cJSON_AddStringToObject(p, "type", uri);
+  cJSON_AddStringToObject(p, "title", title);
+  cJSON_AddNumberToObject(p, "status", status);
+  if (detail) cJSON_AddStringToObject(p, "detail", detail);
+  cJSON_AddStringToObject(p, "instance", rq->path);
+  if (errors) cJSON_AddItemToObject(p, "errors", errors);
+  char *text = cJSON_PrintUnformatted(p);
+  cJSON_Delete(p);
+  if (!text) return respond_text(rq, 500, "text/plain", "out of memory\n", 14);
+  struct MHD_Response *r = MHD_create_response_from_buffer(strlen(text), text, MHD_RESPMEM_MUST_COPY);
+  cJSON_free(text);
+  if (r) MHD_add_response_header(r, "Content-Type", "application/problem+json");
+  if (r && status == 401) MHD_add_response_header(r, "WWW-Authenticate", "Bearer realm=\"fdemd\"");
+  if (r && status == 503) MHD_add_response_header(r, "Retry-After", "30");
+  return queue(rq, status, r);
+}
+
+enum MHD_Result respond_file(const request *rq, const char *path, const char *content_type, const char *download_name)
+{
+  int fd = open(path, O_RDONLY | O_CLOEXEC);
+  struct stat sb;
+  if (fd < 0 || fstat(fd, &sb) != 0 || !S_ISREG(sb.st_mode)) {
+    if (fd >= 0) close(fd);
+    return respond_problem(rq, 404, "not-found", "Not found", "the file is not there (any more)", NULL);
+  }
+  struct MHD_Response *r = MHD_create_response_from_fd((size_t)sb.st_size, fd); /* closes fd */
+  if (r) {
+    MHD_add_response_header(r, "Content-Type", content_type);
+    if (download_name) {
+      char cd[300];
+      snprintf(cd, sizeof cd, "attachment; filename=\"%s\"", download_name);
+      MHD_add_response_header(r, "Content-Disposition", cd);
+    }
+  } else {
+    close(fd);
+  }
+  return queue(rq, 200, r);
+}
+
+const char *query_text(const request *rq, const char *name)
+{
+  return MHD_lookup_connection_value(rq->conn, MHD_GET_ARGUMENT_KIND, name);
+}
+
+const char *header(const request *rq, const char *name)
+{
+  return MHD_lookup_connection_value(rq->conn, MHD_HEADER_KIND, name);
+}
+
+static int bad_parameter(const request *rq, const char *name, const char *why, enum MHD_Result *res)
+{
+  char detail[300];
+  snprintf(detail, sizeof detail, "query parameter '%s': %s", name, why);
+  cJSON *errs = cJSON_CreateArray();
+  cJSON *e = cJSON_CreateObject();
+  cJSON_AddStringToObject(e, "parameter", name);
+  cJSON_AddStringToObject(e, "message", why);
+  cJSON_AddItemToArray(errs, e);
+  *res = respond_problem(rq, 400, "invalid-parameter", "Invalid query parameter", detail, errs);
+  return -1;
+}
+
+int query_double(const request *rq, const char *name, double lo, double hi, double *out, enum MHD_Result *res)
+{
+  const char *s = query_text(rq, name);
+  if (!s) return 0;
+  char *end;
+  double v = strtod(s, &end);
+  char why[160];
+  snprintf(why, sizeof why, "'%.40s' is not a number in [%g, %g]", s, lo, hi);
+  if (!*s || *end || !isfinite(v) || v < lo || v > hi) return bad_parameter(rq, name, why, res);
+  *out = v;
+  return 0;
+}
+
+int query_int(const request *rq, const char *name, long lo, long hi, long *out, enum MHD_Result *res)
+{
+  const char *s = query_text(rq, name);
+  if (!s) return 0;
+  char *end;
+  long v = strtol(s, &end, 10);
+  char why[160];
+  snprintf(why, sizeof why, "'%.40s' is not an integer in [%ld, %ld]", s, lo, hi);
+  if (!*s || *end || v < lo || v > hi) return bad_parameter(rq, name, why, res);
+  *out = v;
+  return 0;
+}
+
+static double ms_since(const struct timespec *t0)
+{
+  struct timespec t;
+  clock_gettime(CLOCK_MONOTONIC, &t);
+  return 1e3 * (double)(t.tv_sec - t0->tv_sec) + 1e-6 * (double)(t.tv_nsec - t0->tv_nsec);
+}
+
+static enum MHD_Result on_request(void *cls, struct MHD_Connection *conn, const char *url, const char *method,
+                                  const char *version, const char *upload_data, size_t *upload_size, void **con_cls)
+{
+  (void)version;
+  app *a = cls;
+  conn_ctx *c = *con_cls;
+  if (!c) { /* first call: headers only */
+    c = calloc(1, sizeof *c);
+    if (!c) return MHD_NO;
+    clock_gettime(CLOCK_MONOTONIC, &c->t0);
+    *con_cls = c;
+    const char *cl = MHD_lookup_connection_value(conn, MHD_HEADER_KIND, "Content-Length");
+    if (cl && strtoull(cl, NULL, 10) > a->cfg->max_body) c->too_large = 1;
+    return MHD_YES;
+  }
+  if (*upload_size) { /* a piece of the body */
+    if (!c->too_large && c->len + *upload_size > a->cfg->max_body) c->too_large = 1;
+    if (!c->too_large) {
+      if (c->len + *upload_size + 1 > c->cap) {
+        size_t cap = c->cap ? c->cap : 4096;
+        while (cap < c->len + *upload_size + 1) cap *= 2;
+        char *b = realloc(c->body, cap);
+        if (!b) return MHD_NO;
+        c->body = b;
+        c->cap = cap;
+      }
+      memcpy(c->body + c->len, upload_data, *upload_size);
+      c->len += *upload_size;
+      c->body[c->len] = 0;
+    }
+    *upload_size = 0; /* consumed (or discarded, when too large) */
+    return MHD_YES;
+  }
+  const char *q = strchr(url, '?'); /* MHD gives the path without the query already; be safe */
+  char path[512];
+  snprintf(path, sizeof path, "%.*s", q ? (int)(q - url) : (int)strlen(url), url);
+  request rq = {.app = a, .conn = conn, .method = method, .path = path, .body = c->body ? c->body : "",
+                .body_len = c->len, .status_out = &c->status};
+  if (c->too_large) {
+    char detail[160];
+    snprintf(detail, sizeof detail, "the request body exceeds %zu bytes (fdemd --max-body)", a->cfg->max_body);
+    return respond_problem(&rq, 413, "body-too-large", "Request body too large", detail, NULL);
+  }
+  return route_request(&rq);
+}
+
+static void on_completed(void *cls, struct MHD_Connection *conn, void **con_cls, enum MHD_RequestTerminationCode toe)
+{
+  (void)cls;
+  conn_ctx *c = *con_cls;
+  if (!c) return;
+  const union MHD_ConnectionInfo *ci = MHD_get_connection_info(conn, MHD_CONNECTION_INFO_CLIENT_ADDRESS);
+  char who[64] = "?";
+  if (ci && ci->client_addr && ci->client_addr->sa_family == AF_INET)
+    inet_ntop(AF_INET, &((const struct sockaddr_in *)ci->client_addr)->sin_addr, who, sizeof who);
+  log_event(toe == MHD_REQUEST_TERMINATED_COMPLETED_OK ? LOG_DEBUG : LOG_INFO, "http_request",
+            "client=%s status=%u ms=%.1f end=%s", who, c->status, ms_since(&c->t0),
+            toe == MHD_REQUEST_TERMINATED_COMPLETED_OK ? "ok" : toe == MHD_REQUEST_TERMINATED_TIMEOUT_REACHED ? "timeout"
+            : toe == MHD_REQUEST_TERMINATED_CLIENT_ABORT ? "client_abort" : "error");
+  free(c->body);
+  free(c);
+  *con_cls = NULL;
+}
+
+static void on_mhd_error(void *cls, const char *fmt, va_list ap)
+{
+  (void)cls;
+  char msg[512];
+  vsnprintf(msg, sizeof msg, fmt, ap);
+  size_t n = strlen(msg);
+  while (n && (msg[n - 1] == '\n' || msg[n - 1] == '\r')) msg[--n] = 0;
+  log_event(LOG_WARN, "http_library", "message=\"%s\"", msg);
+}
+
+int http_start(app *a, char *why, size_t why_len)
+{
+  struct sockaddr_storage ss;
+  memset(&ss, 0, sizeof ss);
+  unsigned flags = MHD_USE_THREAD_PER_CONNECTION | MHD_USE_INTERNAL_POLLING_THREAD | MHD_USE_ERROR_LOG |
+                   MHD_USE_ITC; /* MHD_quiesce_daemon needs it */
+  const char *host = strcmp(a->cfg->host, "localhost") ? a->cfg->host : "127.0.0.1";
+  struct sockaddr_in *v4 = (struct sockaddr_in *)&ss;
+  struct sockaddr_in6 *v6 = (struct sockaddr_in6 *)&ss;
+  if (inet_pton(AF_INET, host, &v4->sin_addr) == 1) {
+    v4->sin_family = AF_INET;
+    v4->sin_port = htons((uint16_t)a->cfg->port);
+  } else if (inet_pton(AF_INET6, host, &v6->sin6_addr) == 1) {
+    v6->sin6_family = AF_INET6;
+    v6->sin6_port = htons((uint16_t)a->cfg->port);
+    flags |= MHD_USE_IPv6;
+  } else {
+    snprintf(why, why_len, "--listen: '%s' is not an IPv4 or IPv6 address", a->cfg->host);
+    return -1;
+  }
+  a->mhd = MHD_start_daemon(flags, (uint16_t)a->cfg->port, NULL, NULL, on_request, a,
+                            MHD_OPTION_EXTERNAL_LOGGER, on_mhd_error, a, /* first, or MHD logs its own way */
+                            MHD_OPTION_SOCK_ADDR, (struct sockaddr *)&ss,
+                            MHD_OPTION_CONNECTION_TIMEOUT, (unsigned)a->cfg->timeout_s,
+                            MHD_OPTION_CONNECTION_LIMIT, (unsigned)a->cfg->max_connections,
+                            MHD_OPTION_PER_IP_CONNECTION_LIMIT, (unsigned)(a->cfg->max_connections / 2),
+                            MHD_OPTION_NOTIFY_COMPLETED, on_completed, a,
+                            MHD_OPTION_LISTENING_ADDRESS_REUSE, 1u,
+                            MHD_OPTION_END);
+  if (!a->mhd) {
+    snprintf(why, why_len, "cannot listen on %s:%d (in use, or not an address of this machine)", a->cfg->host, a->cfg->port);
+    return -1;
+  }
+  const union MHD_DaemonInfo *di = MHD_get_daemon_info(a->mhd, MHD_DAEMON_INFO_BIND_PORT);
+  a->port = di ? di->port : a->cfg->port;
+  return 0;
+}
+
+void http_stop(app *a)
+{
+  if (!a->mhd) return;
+  MHD_socket s = MHD_quiesce_daemon(a->mhd); /* no new connections while the open ones finish */
+  MHD_stop_daemon(a->mhd);
+  if (s != MHD_INVALID_SOCKET) close(s);
+  a->mhd = NULL;
+}

@@ -1,0 +1,64 @@
+/* The HTTP side of fdemd: libmicrohttpd in thread-per-connection mode (so
+ * that an event stream may block its own thread while it waits for new
+ * events), request bodies capped, every error an RFC 7807 problem document. */
+#ifndef FDEMD_HTTP_H
+#define FDEMD_HTTP_H
+
+#include <cjson/cJSON.h>
+#include <microhttpd.h>
+#include <stddef.h>
+
+#include "config.h"
+#include "jobs.h"
+#include "store.h"
+
+typedef struct app {
+  const fdemd_config *cfg;
+  store *store;
+  jobs *jobs;
+  struct MHD_Daemon *mhd;
+  int port; /* bound port */
+} app;
+
+typedef struct request {
+  app *app;
+  struct MHD_Connection *conn;
+  const char *method;
+  const char *path;     /* without the query string */
+  const char *body;
+  size_t body_len;
+  unsigned *status_out; /* for the access log */
+} request;
+
+int http_start(app *a, char *why, size_t why_len);
+/* Stops accepting, wakes event streams (via jobs_stop first), then stops. */
+void http_stop(app *a);
+
+/* Responses; each takes ownership of what it is given and returns MHD's result. */
+enum MHD_Result respond_json(const request *rq, unsigned status, cJSON *doc);
+enum MHD_Result respond_text(const request *rq, unsigned status, const char *content_type, const char *text, size_t len);
+/* type: short name under https://fdem.dev/problems/ (e.g. "invalid-scene"). */
+enum MHD_Result respond_problem(const request *rq, unsigned status, const char *type, const char *title,
+                                const char *detail, cJSON *errors);
+enum MHD_Result respond_file(const request *rq, const char *path, const char *content_type, const char *download_name);
+
+/* Query parameter helpers: 0 ok (or absent, value untouched), -1 after
+ * answering 400 naming the parameter. */
+int query_double(const request *rq, const char *name, double lo, double hi, double *out, enum MHD_Result *res);
+int query_int(const request *rq, const char *name, long lo, long hi, long *out, enum MHD_Result *res);
+const char *query_text(const request *rq, const char *name);
+const char *header(const request *rq, const char *name);
+
+/* Routes (routes_*.c). */
+enum MHD_Result route_request(const request *rq);
+enum MHD_Result handle_jobs_collection(const request *rq);
+enum MHD_Result handle_job(const request *rq, const char *id);
+enum MHD_Result handle_job_history(const request *rq, const char *id);
+enum MHD_Result handle_job_events(const request *rq, const char *id);
+enum MHD_Result handle_job_results(const request *rq, const char *id, const char *name);
+enum MHD_Result handle_job_stream(const request *rq, const char *id);
+enum MHD_Result handle_health(const request *rq);
+enum MHD_Result handle_examples(const request *rq, const char *name);
+enum MHD_Result handle_static(const request *rq);
+
+#endif

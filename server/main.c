@@ -1,0 +1,98 @@
+/* fdemd: the fdem job service. Start-up, signals, shutdown. */
+#include <errno.h>
+#include <fcntl.h>
+#include <signal.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/file.h>
+#include <unistd.h>
+
+#include "fdem/run.h"
+#include "http.h"
+#include "log.h"
+
+/* One daemon per data folder: two would run the same queued jobs. */
+static int lock_data_dir(const char *dir)
+{
+  char path[1200];
+  snprintf(path, sizeof path, "%s/fdemd.lock", dir);
+  int fd = open(path, O_RDWR | O_CREAT | O_CLOEXEC, 0644);
+  if (fd < 0) return -1;
+  if (flock(fd, LOCK_EX | LOCK_NB) != 0) {
+    close(fd);
+    errno = EWOULDBLOCK;
+    return -1;
+  }
+  return fd; /* held until the process exits */
+}
+
+static void write_url_file(const char *dir, const char *host, int port)
+{
+  char path[1200], tmp[1200];
+  snprintf(path, sizeof path, "%s/fdemd.url", dir);
+  snprintf(tmp, sizeof tmp, "%s/.fdemd.url.tmp", dir);
+  FILE *f = fopen(tmp, "w");
+  if (!f) return;
+  int v6 = strchr(host, ':') != NULL;
+  fprintf(f, "http://%s%s%s:%d\n", v6 ? "[" : "", host, v6 ? "]" : "", port);
+  if (fclose(f) == 0) rename(tmp, path);
+}
+
+int main(int argc, char **argv)
+{
+  fdemd_config cfg;
+  int rc = config_parse(&cfg, argc, argv);
+  if (rc) return rc > 0 ? 0 : 2;
+  log_set_level(cfg.verbose ? LOG_DEBUG : LOG_INFO);
+
+  /* Signals go to this thread only (sigwait below); block them before any thread starts. */
+  sigset_t sigs;
+  sigemptyset(&sigs);
+  sigaddset(&sigs, SIGINT);
+  sigaddset(&sigs, SIGTERM);
+  pthread_sigmask(SIG_BLOCK, &sigs, NULL);
+  signal(SIGPIPE, SIG_IGN); /* a client that goes away is an error on its socket, not our death */
+
+  char jobs_dir[1200], db_path[1200], why[1400];
+  snprintf(jobs_dir, sizeof jobs_dir, "%s/jobs", cfg.data_dir);
+  snprintf(db_path, sizeof db_path, "%s/fdemd.sqlite3", cfg.data_dir);
+  if (fdem_make_dirs(jobs_dir) != 0) {
+    log_event(LOG_ERROR, "startup_failed", "data_dir=%s error=\"cannot create: %s\"", cfg.data_dir, strerror(errno));
+    return 4;
+  }
+  if (lock_data_dir(cfg.data_dir) < 0) {
+    log_event(LOG_ERROR, "startup_failed", "data_dir=%s error=\"%s\"", cfg.data_dir,
+              errno == EWOULDBLOCK ? "another fdemd is serving this data folder" : strerror(errno));
+    return 4;
+  }
+  app a = {.cfg = &cfg};
+  if (store_open(db_path, &a.store, why, sizeof why) != 0) {
+    log_event(LOG_ERROR, "startup_failed", "error=\"%s\"", why);
+    return 4;
+  }
+  a.jobs = jobs_create(a.store, &cfg);
+  if (!a.jobs || jobs_start(a.jobs) != 0) {
+    log_event(LOG_ERROR, "startup_failed", "error=\"cannot start the workers\"");
+    return 4;
+  }
+  if (http_start(&a, why, sizeof why) != 0) {
+    log_event(LOG_ERROR, "startup_failed", "error=\"%s\"", why);
+    jobs_stop(a.jobs);
+    return 4;
+  }
+  write_url_file(cfg.data_dir, cfg.host, a.port);
+  log_event(LOG_INFO, "listening", "url=http://%s:%d data_dir=%s workers=%d threads_per_job=%d auth=%s version=%s",
+            cfg.host, a.port, cfg.data_dir, cfg.workers, cfg.threads_per_job, cfg.token[0] ? "token" : "none",
+            FDEM_VERSION);
+
+  int sig = 0;
+  sigwait(&sigs, &sig);
+  log_event(LOG_INFO, "stopping", "signal=%s", sig == SIGINT ? "SIGINT" : "SIGTERM");
+  jobs_stop(a.jobs);  /* running jobs checkpoint and return to accepted; streams end */
+  http_stop(&a);
+  jobs_destroy(a.jobs);
+  store_close(a.store);
+  log_event(LOG_INFO, "stopped", NULL);
+  return 0;
+}

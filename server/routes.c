@@ -1,0 +1,100 @@
+/* The URL map of the API (api/openapi.yaml) and the token check. */
+#include <string.h>
+
+#include "http.h"
+
+#define API "/api/v1"
+
+/* Equal-time comparison: the time taken does not tell how much matched. */
+static int same_secret(const char *a, const char *b)
+{
+  size_t la = strlen(a), lb = strlen(b);
+  unsigned char diff = (unsigned char)(la != lb);
+  for (size_t i = 0; i < la; i++) diff |= (unsigned char)(a[i] ^ b[i % (lb ? lb : 1)]);
+  return diff == 0;
+}
+
+static int authorized(const request *rq)
+{
+  const char *token = rq->app->cfg->token;
+  if (!token[0]) return 1;
+  const char *auth = header(rq, "Authorization");
+  if (auth && !strncmp(auth, "Bearer ", 7) && same_secret(auth + 7, token)) return 1;
+  /* EventSource cannot send headers: the stream (only) takes the token as a parameter. */
+  const char *qt = query_text(rq, "access_token");
+  return qt && strstr(rq->path, "/stream") && same_secret(qt, token);
+}
+
+/* A job id is a UUID; anything else cannot name a job (and never reaches SQL or a path). */
+static int valid_job_id(const char *s, size_t n)
+{
+  if (n != 36) return 0;
+  for (size_t i = 0; i < n; i++) {
+    char ch = s[i];
+    int dash = i == 8 || i == 13 || i == 18 || i == 23;
+    if (dash ? ch != '-' : !((ch >= '0' && ch <= '9') || (ch >= 'a' && ch <= 'f'))) return 0;
+  }
+  return 1;
+}
+
+static enum MHD_Result not_found(const request *rq)
+{
+  return respond_problem(rq, 404, "not-found", "Not found", "no such resource; the API is described at " API "/openapi.yaml", NULL);
+}
+
+static enum MHD_Result no_such_job(const request *rq)
+{
+  return respond_problem(rq, 404, "no-such-job", "No such job", "there is no job with this id", NULL);
+}
+
+static enum MHD_Result method_not_allowed(const request *rq, const char *allow)
+{
+  char detail[128];
+  snprintf(detail, sizeof detail, "%s is not allowed here; use %s", rq->method, allow);
+  return respond_problem(rq, 405, "method-not-allowed", "Method not allowed", detail, NULL);
+}
+
+/* /api/v1/jobs/{id}[/{what}[/{name}]] */
+static enum MHD_Result route_job(const request *rq, const char *rest)
+{
+  const char *slash = strchr(rest, '/');
+  size_t idlen = slash ? (size_t)(slash - rest) : strlen(rest);
+  if (!valid_job_id(rest, idlen)) return no_such_job(rq);
+  char id[JOB_ID_LEN + 1];
+  memcpy(id, rest, JOB_ID_LEN);
+  id[JOB_ID_LEN] = 0;
+  int get = !strcmp(rq->method, "GET") || !strcmp(rq->method, "HEAD");
+  if (!slash || !slash[1]) {
+    if (get || !strcmp(rq->method, "DELETE")) return handle_job(rq, id);
+    return method_not_allowed(rq, "GET or DELETE");
+  }
+  const char *what = slash + 1;
+  if (!get) return method_not_allowed(rq, "GET");
+  if (!strcmp(what, "history")) return handle_job_history(rq, id);
+  if (!strcmp(what, "events")) return handle_job_events(rq, id);
+  if (!strcmp(what, "stream")) return handle_job_stream(rq, id);
+  if (!strcmp(what, "results")) return handle_job_results(rq, id, NULL);
+  if (!strncmp(what, "results/", 8) && what[8]) return handle_job_results(rq, id, what + 8);
+  return not_found(rq);
+}
+
+enum MHD_Result route_request(const request *rq)
+{
+  const char *p = rq->path;
+  int get = !strcmp(rq->method, "GET") || !strcmp(rq->method, "HEAD");
+  if (strncmp(p, API, strlen(API)) != 0 || (p[strlen(API)] != '/' && p[strlen(API)] != 0)) {
+    if (!get) return method_not_allowed(rq, "GET");
+    return handle_static(rq);
+  }
+  p += strlen(API);
+  if (!strcmp(p, "/health")) return get ? handle_health(rq) : method_not_allowed(rq, "GET");
+  if (!authorized(rq))
+    return respond_problem(rq, 401, "unauthorized", "Unauthorized",
+                           "this server needs 'Authorization: Bearer TOKEN' (the token fdemd was started with)", NULL);
+  if (!strcmp(p, "/jobs") || !strcmp(p, "/jobs/")) return handle_jobs_collection(rq);
+  if (!strncmp(p, "/jobs/", 6)) return route_job(rq, p + 6);
+  if (!strcmp(p, "/examples") || !strcmp(p, "/examples/")) return get ? handle_examples(rq, NULL) : method_not_allowed(rq, "GET");
+  if (!strncmp(p, "/examples/", 10)) return get ? handle_examples(rq, p + 10) : method_not_allowed(rq, "GET");
+  if (!strcmp(p, "/openapi.yaml") || !strcmp(p, "/scene.schema.json")) return get ? handle_static(rq) : method_not_allowed(rq, "GET");
+  return not_found(rq);
+}

@@ -1,0 +1,141 @@
+/* /jobs/{id}/stream: the job's event log as Server-Sent Events.
+ *
+ * Every event has the id of its row in the stream table, so a client that
+ * reconnects with Last-Event-ID gets what it missed, then live events. The
+ * reader runs in its connection's own thread (thread-per-connection mode)
+ * and blocks there until the workers commit more, or a heartbeat is due:
+ * readers never hold a lock or a transaction the workers need. */
+#include <stdlib.h>
+#include <string.h>
+
+#include "http.h"
+#include "job_store.h"
+#include "series_store.h"
+
+#define HEARTBEAT_MS 10000
+#define READ_BATCH 64
+
+typedef struct stream_ctx {
+  app *app;
+  char id[JOB_ID_LEN + 1];
+  int64_t cursor;   /* last seq sent */
+  uint64_t gen;     /* commit generation last seen */
+  char *out;        /* formatted, not yet sent */
+  size_t out_len, out_off, out_cap;
+  int done;         /* the "done" event is formatted: end after it */
+} stream_ctx;
+
+static void out_append(stream_ctx *s, const char *text, size_t n)
+{
+  if (s->out_len + n > s->out_cap) {
+    size_t cap = s->out_cap ? s->out_cap : 8192;
+    while (cap < s->out_len + n) cap *= 2;
+    char *p = realloc(s->out, cap);
+    if (!p) return;
+    s->out = p;
+    s->out_cap = cap;
+  }
+  memcpy(s->out + s->out_len, text, n);
+  s->out_len += n;
+}
+
+static void format_event(stream_ctx *s, const stream_item *it)
+{
+  char head[96];
+  int n = snprintf(head, sizeof head, "id: %lld\nevent: %s\ndata: ", (long long)it->seq, it->event);
+  out_append(s, head, (size_t)n);
+  out_append(s, it->data, strlen(it->data)); /* compact JSON: one line */
+  out_append(s, "\n\n", 2);
+  if (!strcmp(it->event, "done")) s->done = 1;
+}
+
+/* Reads what was committed after the cursor; returns how many. */
+static int fetch(stream_ctx *s)
+{
+  sqlite3 *db = store_acquire(s->app->store);
+  if (!db) return -1;
+  stream_item items[READ_BATCH];
+  int n = series_read_stream(db, s->id, s->cursor, items, READ_BATCH);
+  store_release(s->app->store, db);
+  for (int i = 0; i < n; i++) {
+    if (!s->done) format_event(s, &items[i]);
+    s->cursor = items[i].seq;
+    free(items[i].data);
+  }
+  return n;
+}
+
+static ssize_t read_stream(void *cls, uint64_t pos, char *buf, size_t max)
+{
+  (void)pos;
+  stream_ctx *s = cls;
+  while (s->out_off == s->out_len) {
+    s->out_len = s->out_off = 0;
+    if (s->done) return MHD_CONTENT_READER_END_OF_STREAM;
+    uint64_t gen = jobs_stream_generation(s->app->jobs);
+    int n = fetch(s);
+    if (n < 0) return MHD_CONTENT_READER_END_WITH_ERROR;
+    if (n > 0) continue;
+    if (gen != s->gen) { /* something was committed since we last looked: look again first */
+      s->gen = gen;
+      continue;
+    }
+    int w = jobs_wait_stream(s->app->jobs, &s->gen, HEARTBEAT_MS);
+    if (w < 0) return MHD_CONTENT_READER_END_OF_STREAM; /* daemon stopping; the client reconnects */
+    if (w == 0) out_append(s, ": heartbeat\n\n", 13);
+  }
+  size_t n = s->out_len - s->out_off < max ? s->out_len - s->out_off : max;
+  memcpy(buf, s->out + s->out_off, n);
+  s->out_off += n;
+  return (ssize_t)n;
+}
+
+static void free_stream(void *cls)
+{
+  stream_ctx *s = cls;
+  free(s->out);
+  free(s);
+}
+
+enum MHD_Result handle_job_stream(const request *rq, const char *id)
+{
+  enum MHD_Result res;
+  long after = 0;
+  const char *last = header(rq, "Last-Event-ID");
+  if (query_int(rq, "after", 0, 1L << 40, &after, &res)) return res;
+  if (last) {
+    char *end;
+    long long v = strtoll(last, &end, 10);
+    if (*last && !*end && v >= 0) after = (long)v;
+  }
+  sqlite3 *db = store_acquire(rq->app->store);
+  job_row r;
+  int found = db ? job_store_get(db, id, 0, &r) : -1;
+  int64_t last_seq = found == 0 ? series_last_stream_seq(db, id) : 0;
+  store_release(rq->app->store, db);
+  if (found == 1) return respond_problem(rq, 404, "no-such-job", "No such job", "there is no job with this id", NULL);
+  if (found != 0) return respond_problem(rq, 503, "store-unavailable", "Job store unavailable", NULL, NULL);
+  int final = job_state_is_final(r.state);
+  job_row_free(&r);
+  /* A finished job whose whole log the client has: tell it to stop reconnecting. */
+  if (final && after >= last_seq) return respond_text(rq, 204, "text/plain", "", 0);
+  stream_ctx *s = calloc(1, sizeof *s);
+  if (!s) return MHD_NO;
+  s->app = rq->app;
+  memcpy(s->id, id, sizeof s->id);
+  s->cursor = after;
+  s->gen = jobs_stream_generation(rq->app->jobs);
+  out_append(s, "retry: 2000\n\n", 13);
+  struct MHD_Response *resp = MHD_create_response_from_callback(MHD_SIZE_UNKNOWN, 16384, read_stream, s, free_stream);
+  if (!resp) {
+    free_stream(s);
+    return MHD_NO;
+  }
+  MHD_add_response_header(resp, "Content-Type", "text/event-stream");
+  MHD_add_response_header(resp, "Cache-Control", "no-cache");
+  MHD_add_response_header(resp, "X-Accel-Buffering", "no");
+  enum MHD_Result out = MHD_queue_response(rq->conn, 200, resp);
+  MHD_destroy_response(resp);
+  if (rq->status_out) *rq->status_out = 200;
+  return out;
+}

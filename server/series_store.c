@@ -1,0 +1,114 @@
+#include <stdlib.h>
+#include <string.h>
+
+#include "series_store.h"
+#include "store.h"
+
+int series_add_history(sqlite3 *db, const char *job, int64_t idx, const fdem_status_report *r)
+{
+  sqlite3_stmt *st = store_prepare(db, "INSERT OR REPLACE INTO history VALUES (?1,?2,?3,?4,?5,?6,?7,?8,?9,?10,?11,?12,?13,?14,?15,?16,?17,?18)");
+  if (!st) return -1;
+  const fdem_energy *e = &r->energy;
+  const double reals[] = {r->time, r->dt, r->pressure, r->volume, r->mass, e->kinetic, e->strain,
+                          e->external_work, e->damping, e->fracture, e->balance_error};
+  sqlite3_bind_text(st, 1, job, -1, SQLITE_STATIC);
+  sqlite3_bind_int64(st, 2, idx);
+  sqlite3_bind_int64(st, 3, r->step);
+  for (int i = 0; i < 11; i++) sqlite3_bind_double(st, 4 + i, reals[i]);
+  for (int i = 0; i < 3; i++) sqlite3_bind_int64(st, 15 + i, r->broken[i]);
+  sqlite3_bind_int64(st, 18, r->wet_cracks);
+  return store_run(st);
+}
+
+int series_add_events(sqlite3 *db, const char *job, int64_t first_idx, const fdem_fracture_event *ev, int64_t n)
+{
+  if (n <= 0) return 0;
+  sqlite3_stmt *st = store_prepare(db, "INSERT OR REPLACE INTO events VALUES (?1,?2,?3,?4,?5,?6,?7,?8,?9,?10,?11)");
+  if (!st) return -1;
+  int bad = 0;
+  for (int64_t i = 0; i < n && !bad; i++) {
+    const fdem_fracture_event *e = &ev[i];
+    sqlite3_bind_text(st, 1, job, -1, SQLITE_STATIC);
+    sqlite3_bind_int64(st, 2, first_idx + i);
+    sqlite3_bind_double(st, 3, e->time);
+    sqlite3_bind_int64(st, 4, e->step);
+    sqlite3_bind_int64(st, 5, e->element);
+    for (int k = 0; k < 3; k++) sqlite3_bind_double(st, 6 + k, e->centroid[k]);
+    sqlite3_bind_double(st, 9, e->area);
+    sqlite3_bind_text(st, 10, fdem_fracture_mode_name(e->mode), -1, SQLITE_STATIC);
+    sqlite3_bind_double(st, 11, e->energy);
+    bad = sqlite3_step(st) != SQLITE_DONE;
+    sqlite3_reset(st);
+  }
+  sqlite3_finalize(st);
+  return bad ? -1 : 0;
+}
+
+int series_add_stream(sqlite3 *db, const char *job, int64_t seq, const char *event, const char *data)
+{
+  sqlite3_stmt *st = store_prepare(db, "INSERT OR REPLACE INTO stream VALUES (?1, ?2, ?3, ?4)");
+  if (!st) return -1;
+  sqlite3_bind_text(st, 1, job, -1, SQLITE_STATIC);
+  sqlite3_bind_int64(st, 2, seq);
+  sqlite3_bind_text(st, 3, event, -1, SQLITE_STATIC);
+  sqlite3_bind_text(st, 4, data, -1, SQLITE_STATIC);
+  return store_run(st);
+}
+
+static int delete_from(sqlite3 *db, const char *sql, const char *job, int64_t from)
+{
+  sqlite3_stmt *st = store_prepare(db, sql);
+  if (!st) return -1;
+  sqlite3_bind_text(st, 1, job, -1, SQLITE_STATIC);
+  sqlite3_bind_int64(st, 2, from);
+  return store_run(st);
+}
+
+int series_truncate(sqlite3 *db, const char *job, int64_t history_from, int64_t events_from)
+{
+  int bad = delete_from(db, "DELETE FROM history WHERE job = ?1 AND idx >= ?2", job, history_from);
+  bad |= delete_from(db, "DELETE FROM events WHERE job = ?1 AND idx >= ?2", job, events_from);
+  return bad ? -1 : 0;
+}
+
+int64_t series_last_stream_seq(sqlite3 *db, const char *job)
+{
+  sqlite3_stmt *st = store_prepare(db, "SELECT IFNULL(MAX(seq), 0) FROM stream WHERE job = ?1");
+  if (!st) return -1;
+  sqlite3_bind_text(st, 1, job, -1, SQLITE_STATIC);
+  int64_t seq = sqlite3_step(st) == SQLITE_ROW ? sqlite3_column_int64(st, 0) : -1;
+  sqlite3_finalize(st);
+  return seq;
+}
+
+int series_read_stream(sqlite3 *db, const char *job, int64_t after, stream_item *out, int max)
+{
+  sqlite3_stmt *st = store_prepare(db, "SELECT seq, event, data FROM stream WHERE job = ?1 AND seq > ?2 ORDER BY seq LIMIT ?3");
+  if (!st) return -1;
+  sqlite3_bind_text(st, 1, job, -1, SQLITE_STATIC);
+  sqlite3_bind_int64(st, 2, after);
+  sqlite3_bind_int(st, 3, max);
+  int n = 0, rc;
+  while (n < max && (rc = sqlite3_step(st)) == SQLITE_ROW) {
+    out[n].seq = sqlite3_column_int64(st, 0);
+    snprintf(out[n].event, sizeof out[n].event, "%s", (const char *)sqlite3_column_text(st, 1));
+    const unsigned char *d = sqlite3_column_text(st, 2);
+    out[n].data = strdup(d ? (const char *)d : "");
+    n++;
+  }
+  sqlite3_finalize(st); /* promptly: an open read keeps the WAL from checkpointing */
+  return n;
+}
+
+int series_add_artifact(sqlite3 *db, const char *job, const char *name, const char *path, int64_t size,
+                        const char *sha256)
+{
+  sqlite3_stmt *st = store_prepare(db, "INSERT OR REPLACE INTO artifacts VALUES (?1, ?2, ?3, ?4, ?5)");
+  if (!st) return -1;
+  sqlite3_bind_text(st, 1, job, -1, SQLITE_STATIC);
+  sqlite3_bind_text(st, 2, name, -1, SQLITE_STATIC);
+  sqlite3_bind_text(st, 3, path, -1, SQLITE_STATIC);
+  sqlite3_bind_int64(st, 4, size);
+  sqlite3_bind_text(st, 5, sha256, -1, SQLITE_STATIC);
+  return store_run(st);
+}

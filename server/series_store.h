@@ -1,0 +1,31 @@
+/* The per-job series: injection history samples, fracture events, the
+ * server-sent event log, and the result files (artifacts). */
+#ifndef FDEMD_SERIES_STORE_H
+#define FDEMD_SERIES_STORE_H
+
+#include <sqlite3.h>
+#include <stdint.h>
+
+#include "fdem/sim.h"
+
+/* Inside the caller's transaction. */
+int series_add_history(sqlite3 *db, const char *job, int64_t idx, const fdem_status_report *r);
+int series_add_events(sqlite3 *db, const char *job, int64_t first_idx, const fdem_fracture_event *ev, int64_t n);
+int series_add_stream(sqlite3 *db, const char *job, int64_t seq, const char *event, const char *data);
+/* Drops history rows from `history_from` and events from `events_from` on
+ * (a run resumed from a checkpoint writes them again). */
+int series_truncate(sqlite3 *db, const char *job, int64_t history_from, int64_t events_from);
+int64_t series_last_stream_seq(sqlite3 *db, const char *job);
+
+typedef struct stream_item {
+  int64_t seq;
+  char event[24];
+  char *data;
+} stream_item;
+/* Up to `max` stream items with seq > after, in order; returns the count or -1. */
+int series_read_stream(sqlite3 *db, const char *job, int64_t after, stream_item *out, int max);
+
+int series_add_artifact(sqlite3 *db, const char *job, const char *name, const char *path, int64_t size,
+                        const char *sha256);
+
+#endif

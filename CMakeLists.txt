@@ -6,6 +6,7 @@ option(FDEM_NATIVE     "Optimize for this CPU (-march=native)"             OFF)
 option(FDEM_OPENMP     "Parallel time step with OpenMP"                     ON)
 option(FDEM_SANITIZE   "Build everything with AddressSanitizer + UBSan"     OFF)
 option(FDEM_WERROR     "Treat warnings as errors (CI)"                      OFF)
+option(FDEM_FUZZ       "Build the libFuzzer targets (clang)"                OFF)
 
 if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE RelWithDebInfo CACHE STRING "Build type" FORCE)

@@ -11,7 +11,7 @@ PACKAGES=(
   libcjson-dev           # JSON (scenes, API)
   libsqlite3-dev         # fdemd job store
   libomp-14-dev clang    # clang builds (fuzzer, TSan) use LLVM's OpenMP
-  curl python3           # integration tests drive the daemon with curl
+  curl python3 python3-yaml # integration tests drive the daemon (and read api/openapi.yaml)
 )
 
 missing=()

@@ -14,6 +14,17 @@ echo "== build (ASan + UBSan)"
 # Optimized: the sanitizers still see every access, and the suite stays fast.
 ./deploy/build.sh build-asan -DFDEM_WERROR=ON -DFDEM_SANITIZE=ON -DCMAKE_BUILD_TYPE=RelWithDebInfo || exit 1
 
+echo "== build (clang libFuzzer target)"
+CC=clang FDEM_BUILD_TARGET=fuzz_scene ./deploy/build.sh build-fuzz -DFDEM_FUZZ=ON -DFDEM_OPENMP=OFF -DFDEM_WERROR=ON || exit 1
+
+echo "== fuzzing the scene loader for 30 s (seeds: the shipped scenes)"
+corpus=$(mktemp -d)
+cp api/examples/*.json tests/server/tiny_injection.json "$corpus"/
+build-fuzz/tests/fuzz_scene -max_total_time=30 -max_len=16384 -timeout=10 -print_final_stats=0 "$corpus" \
+  >build-fuzz/fuzz.log 2>&1 || { tail -40 build-fuzz/fuzz.log; echo "fuzz: the scene loader failed" >&2; status=1; }
+grep -E "^Done" build-fuzz/fuzz.log || true
+rm -rf "$corpus"
+
 echo "== tests under ASan + UBSan"
 export ASAN_OPTIONS=detect_leaks=1:abort_on_error=0:strict_string_checks=1
 export LSAN_OPTIONS=suppressions=$PWD/tests/lsan.supp:print_suppressions=0

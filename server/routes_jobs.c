@@ -105,6 +105,7 @@ static enum MHD_Result submit(const request *rq)
   fdem_scene scene;
   fdem_status st = rq->body_len ? fdem_scene_load(&scene, rq->body, rq->body_len, NULL, &lim, &diag) : FDEM_ERR_INVALID_SCENE;
   if (!rq->body_len) fdem_diagnostics_add(&diag, "", "the request has no body: send a scene (see GET /api/v1/examples)");
+  int loaded = st == FDEM_OK;
   if (st == FDEM_OK && scene.geometry.type == FDEM_GEOM_MSH_FILE) {
     fdem_diagnostics_add(&diag, "/geometry/type", "the service does not read mesh files from its own disk; "
                                                   "use a generated geometry (box or box_with_cavity)");
@@ -116,7 +117,7 @@ static enum MHD_Result submit(const request *rq)
              diag.count ? " (first: " : "", diag.count ? diag.items[0].where[0] ? diag.items[0].where : "/" : "",
              diag.count ? ")" : "");
     cJSON *errs = diagnostics_json(&diag);
-    if (st == FDEM_OK) fdem_scene_free(&scene);
+    if (loaded) fdem_scene_free(&scene);
     fdem_diagnostics_free(&diag);
     return respond_problem(rq, 400, st == FDEM_ERR_LIMIT ? "scene-too-large" : "invalid-scene",
                            st == FDEM_ERR_LIMIT ? "Scene exceeds the service's limits" : "Invalid scene", detail, errs);

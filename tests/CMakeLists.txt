@@ -35,3 +35,38 @@ set_tests_properties(seed_coarse_test PROPERTIES LABELS slow TIMEOUT 600)
 fdem_test(test_results LABEL quick)
 add_test(NAME resume_test COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/resume_test.sh $<TARGET_FILE:fdem_cli> ${CMAKE_SOURCE_DIR})
 set_tests_properties(resume_test PROPERTIES LABELS slow TIMEOUT 300)
+
+# fdemd against a real daemon on a free loopback port (tests/server/).
+if(TARGET fdemd)
+  foreach(group lifecycle errors concurrency recovery auth)
+    add_test(NAME fdemd_${group}
+             COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/server/test_fdemd.py $<TARGET_FILE:fdemd> $<TARGET_FILE:fdem_cli> ${group})
+    set_tests_properties(fdemd_${group} PROPERTIES LABELS "quick;server" TIMEOUT 600)
+  endforeach()
+  add_executable(test_sha256 server/test_sha256.c ${CMAKE_SOURCE_DIR}/server/sha256.c)
+  target_include_directories(test_sha256 PRIVATE ${CMAKE_SOURCE_DIR}/server)
+  set_target_properties(test_sha256 PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+  add_test(NAME test_sha256 COMMAND test_sha256)
+  set_tests_properties(test_sha256 PROPERTIES LABELS "quick;server")
+endif()
+
+# libFuzzer target for the scene loader (clang only: deploy/test.sh builds it
+# in build-fuzz and runs it for a short while with the examples as seeds).
+if(FDEM_FUZZ)
+  set(FUZZ_SCHEMA_C ${CMAKE_CURRENT_BINARY_DIR}/fuzz_scene_schema_text.c)
+  add_custom_command(
+    OUTPUT  ${FUZZ_SCHEMA_C}
+    COMMAND ${CMAKE_COMMAND} -DIN=${CMAKE_SOURCE_DIR}/api/scene.schema.json -DOUT=${FUZZ_SCHEMA_C}
+            -DSYMBOL=fdem_scene_schema_text -P ${CMAKE_SOURCE_DIR}/core/embed_text.cmake
+    DEPENDS ${CMAKE_SOURCE_DIR}/api/scene.schema.json ${CMAKE_SOURCE_DIR}/core/embed_text.cmake)
+  add_executable(fuzz_scene fuzz/fuzz_scene.c
+    ${CMAKE_SOURCE_DIR}/core/src/error.c ${CMAKE_SOURCE_DIR}/core/src/diagnostics.c
+    ${CMAKE_SOURCE_DIR}/core/src/json_schema.c ${CMAKE_SOURCE_DIR}/core/src/scene.c
+    ${CMAKE_SOURCE_DIR}/core/src/scene_checks.c ${FUZZ_SCHEMA_C})
+  target_include_directories(fuzz_scene PRIVATE ${CMAKE_SOURCE_DIR}/core/include ${CMAKE_SOURCE_DIR}/core/src)
+  target_compile_options(fuzz_scene PRIVATE -fsanitize=fuzzer,address,undefined)
+  target_link_options(fuzz_scene PRIVATE -fsanitize=fuzzer,address,undefined)
+  target_link_libraries(fuzz_scene PRIVATE PkgConfig::CJSON m)
+  target_compile_definitions(fuzz_scene PRIVATE FDEM_VERSION="${PROJECT_VERSION}")
+  set_target_properties(fuzz_scene PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+endif()

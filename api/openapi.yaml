@@ -1,0 +1,390 @@
+openapi: 3.0.3
+info:
+  title: fdemd - the fdem job service
+  version: 0.1.0
+  description: |
+    Submit a scene (api/scene.schema.json), follow the simulation as it runs,
+    fetch its results. Job conventions follow OGC API - Processes - Part 1 (1.0):
+    statusInfo, status values accepted | running | successful | failed | dismissed,
+    201 + Location on submission, 404 result-not-ready, RFC 7807 problem details.
+    fdem's own figures (step, simulated time, pressure, broken counts, ETA) are in
+    the `fdem` object of statusInfo. When fdemd runs with --token, every path but
+    /api/v1/health needs `Authorization: Bearer TOKEN` (the event stream also takes
+    `?access_token=TOKEN`, as browsers' EventSource cannot send headers).
+    The integration tests (tests/server/test_fdemd.py) check the server against
+    this document.
+servers:
+  - url: http://127.0.0.1:8080
+security:
+  - bearer: []
+paths:
+  /api/v1/health:
+    get:
+      summary: Liveness, version, workers and queue
+      security: []
+      responses:
+        "200":
+          description: The daemon is serving
+          content:
+            application/json:
+              schema: {$ref: "#/components/schemas/health"}
+  /api/v1/jobs:
+    post:
+      summary: Submit a scene; the job is queued
+      requestBody:
+        required: true
+        content:
+          application/json:
+            schema: {$ref: "https://fdem.dev/api/scene.schema.json"}
+      responses:
+        "201":
+          description: Accepted; Location names the job
+          headers:
+            Location: {schema: {type: string}, description: "/api/v1/jobs/{jobId}"}
+          content:
+            application/json:
+              schema: {$ref: "#/components/schemas/statusInfo"}
+        "400": {$ref: "#/components/responses/invalidScene"}
+        "401": {$ref: "#/components/responses/problem"}
+        "413": {$ref: "#/components/responses/problem"}
+        "415": {$ref: "#/components/responses/problem"}
+        "503":
+          description: Queue full (Retry-After says when to try again) or store unavailable
+          headers:
+            Retry-After: {schema: {type: integer}}
+          content:
+            application/problem+json:
+              schema: {$ref: "#/components/schemas/problem"}
+    get:
+      summary: Jobs, newest first
+      parameters:
+        - {name: status, in: query, schema: {$ref: "#/components/schemas/status"}}
+        - {name: limit, in: query, schema: {type: integer, minimum: 1, maximum: 10000, default: 100}}
+      responses:
+        "200":
+          description: The jobs
+          content:
+            application/json:
+              schema: {$ref: "#/components/schemas/jobList"}
+        "400": {$ref: "#/components/responses/problem"}
+  /api/v1/jobs/{jobId}:
+    parameters:
+      - $ref: "#/components/parameters/jobId"
+    get:
+      summary: The job's statusInfo
+      responses:
+        "200":
+          description: statusInfo
+          content:
+            application/json:
+              schema: {$ref: "#/components/schemas/statusInfo"}
+        "404": {$ref: "#/components/responses/problem"}
+    delete:
+      summary: Dismiss a queued or running job (a running one stops at its next progress check, within about 0.25 s)
+      responses:
+        "200":
+          description: Dismissed
+          content:
+            application/json:
+              schema: {$ref: "#/components/schemas/statusInfo"}
+        "404": {$ref: "#/components/responses/problem"}
+        "409":
+          description: The job already finished; nothing is deleted
+          content:
+            application/problem+json:
+              schema: {$ref: "#/components/schemas/problem"}
+  /api/v1/jobs/{jobId}/history:
+    parameters:
+      - $ref: "#/components/parameters/jobId"
+    get:
+      summary: The injection history, one sample per run.history_interval of simulated time
+      parameters:
+        - {name: since, in: query, description: only samples with time > since (s), schema: {type: number, minimum: 0}}
+        - {name: every, in: query, description: every n-th sample (by index), schema: {type: integer, minimum: 1}}
+        - {name: format, in: query, description: csv for text/csv (or send Accept text/csv), schema: {type: string, enum: [json, csv]}}
+      responses:
+        "200":
+          description: Columns of equal length (SI units, docs/service.md)
+          content:
+            application/json:
+              schema: {$ref: "#/components/schemas/history"}
+            text/csv:
+              schema: {type: string}
+        "400": {$ref: "#/components/responses/problem"}
+        "404": {$ref: "#/components/responses/problem"}
+  /api/v1/jobs/{jobId}/events:
+    parameters:
+      - $ref: "#/components/parameters/jobId"
+    get:
+      summary: Fracture events, one per crack element that broke
+      parameters:
+        - {name: since, in: query, schema: {type: number, minimum: 0}}
+        - {name: after, in: query, description: only events with idx > after, schema: {type: integer}}
+        - {name: limit, in: query, schema: {type: integer, minimum: 1, maximum: 1000000, default: 100000}}
+      responses:
+        "200":
+          description: Events in the order they happened
+          content:
+            application/json:
+              schema: {$ref: "#/components/schemas/events"}
+            text/csv:
+              schema: {type: string}
+        "404": {$ref: "#/components/responses/problem"}
+  /api/v1/jobs/{jobId}/stream:
+    parameters:
+      - $ref: "#/components/parameters/jobId"
+    get:
+      summary: Server-Sent Events - status, progress (about 4 per second), fracture (batched), done
+      description: |
+        Each event has an `id:`; a client that reconnects with Last-Event-ID (or ?after=N)
+        gets every event after it, then live events. A comment line is sent every 10 s
+        as a heartbeat. The stream ends after `done`; a finished job whose events the
+        client already has answers 204 (EventSource then stops reconnecting).
+        Event data (JSON on one line): status {status, message, ...}; progress
+        {progress, fdem}; fracture {first, count, events[] (at most 200 listed)};
+        done {status, message}.
+      parameters:
+        - {name: Last-Event-ID, in: header, schema: {type: integer}}
+        - {name: after, in: query, schema: {type: integer, minimum: 0}}
+      responses:
+        "200":
+          description: The event stream
+          content:
+            text/event-stream:
+              schema: {type: string}
+        "204": {description: Finished, and the client has every event}
+        "404": {$ref: "#/components/responses/problem"}
+  /api/v1/jobs/{jobId}/results:
+    parameters:
+      - $ref: "#/components/parameters/jobId"
+    get:
+      summary: Summary and result files of a finished job (successful, failed or dismissed)
+      responses:
+        "200":
+          description: Summary and artifacts
+          content:
+            application/json:
+              schema: {$ref: "#/components/schemas/results"}
+        "404":
+          description: No such job, or result-not-ready while it is accepted or running
+          content:
+            application/problem+json:
+              schema: {$ref: "#/components/schemas/problem"}
+  /api/v1/jobs/{jobId}/results/{name}:
+    parameters:
+      - $ref: "#/components/parameters/jobId"
+      - {name: name, in: path, required: true, schema: {type: string, enum: [summary.json, scene.json, history.csv, events.csv, results.h5, results.xmf]}}
+    get:
+      summary: Download one result file (only names in the artifact list; never a path)
+      responses:
+        "200":
+          description: The file
+          content:
+            application/octet-stream:
+              schema: {type: string, format: binary}
+        "404": {$ref: "#/components/responses/problem"}
+  /api/v1/examples:
+    get:
+      summary: The shipped example scenes
+      responses:
+        "200":
+          description: Names and links
+          content:
+            application/json:
+              schema:
+                type: object
+                required: [examples]
+                properties:
+                  examples:
+                    type: array
+                    items:
+                      type: object
+                      required: [name, href]
+                      properties:
+                        name: {type: string}
+                        href: {type: string}
+  /api/v1/examples/{name}:
+    parameters:
+      - {name: name, in: path, required: true, schema: {type: string}}
+    get:
+      summary: One example scene, ready to POST to /api/v1/jobs
+      responses:
+        "200":
+          description: A scene
+          content:
+            application/json:
+              schema: {type: object}
+        "404": {$ref: "#/components/responses/problem"}
+  /api/v1/openapi.yaml:
+    get:
+      summary: This document
+      responses:
+        "200": {description: OpenAPI 3.0 YAML}
+  /api/v1/scene.schema.json:
+    get:
+      summary: The JSON Schema of a scene
+      responses:
+        "200": {description: JSON Schema (draft 2020-12)}
+components:
+  securitySchemes:
+    bearer: {type: http, scheme: bearer}
+  parameters:
+    jobId:
+      name: jobId
+      in: path
+      required: true
+      schema: {type: string, pattern: "^[0-9a-f]{8}-[0-9a-f]{4}-[0-9a-f]{4}-[0-9a-f]{4}-[0-9a-f]{12}$"}
+  responses:
+    problem:
+      description: RFC 7807 problem details
+      content:
+        application/problem+json:
+          schema: {$ref: "#/components/schemas/problem"}
+    invalidScene:
+      description: The scene is not valid; `errors` lists every problem with its JSON pointer
+      content:
+        application/problem+json:
+          schema: {$ref: "#/components/schemas/problem"}
+  schemas:
+    status:
+      type: string
+      enum: [accepted, running, successful, failed, dismissed]
+    link:
+      type: object
+      required: [href]
+      properties:
+        href: {type: string}
+        rel: {type: string}
+        type: {type: string}
+        title: {type: string}
+    statusInfo:
+      type: object
+      required: [jobID, status, type]
+      properties:
+        jobID: {type: string}
+        processID: {type: string}
+        type: {type: string, enum: [process]}
+        status: {$ref: "#/components/schemas/status"}
+        message: {type: string}
+        created: {type: string, format: date-time}
+        started: {type: string, format: date-time}
+        finished: {type: string, format: date-time}
+        updated: {type: string, format: date-time}
+        progress: {type: integer, minimum: 0, maximum: 100}
+        links: {type: array, items: {$ref: "#/components/schemas/link"}}
+        fdem: {$ref: "#/components/schemas/fdemProgress"}
+    fdemProgress:
+      type: object
+      description: Where the simulation stands (SI units). Absent fields are not known yet.
+      required: [scene]
+      properties:
+        scene: {type: string}
+        step: {type: integer}
+        time: {type: number, description: simulated time (s)}
+        end_time: {type: number}
+        dt: {type: number, description: time step (s)}
+        dt_limit: {type: string}
+        pressure: {type: number, description: fluid pressure (Pa)}
+        volume: {type: number, description: "wet volume: cavity and connected cracks (m^3)"}
+        mass: {type: number, description: fluid mass (kg)}
+        max_pressure: {type: number}
+        breakdown_pressure: {type: number, nullable: true, description: pressure at the first Mode I break (Pa)}
+        breakdown_time: {type: number, nullable: true}
+        wet_crack_elements: {type: integer}
+        broken:
+          type: object
+          properties:
+            mode_I: {type: integer}
+            mode_II: {type: integer}
+            mixed: {type: integer}
+        energy_balance_error: {type: number}
+        wall_seconds: {type: number}
+        eta_seconds: {type: number, nullable: true}
+    jobList:
+      type: object
+      required: [jobs, links]
+      properties:
+        jobs: {type: array, items: {$ref: "#/components/schemas/statusInfo"}}
+        links: {type: array, items: {$ref: "#/components/schemas/link"}}
+    history:
+      type: object
+      required: [jobID, columns, data, count]
+      properties:
+        jobID: {type: string}
+        columns: {type: array, items: {type: string}}
+        data: {type: object, description: "one array per column: idx, step, time, dt, pressure, volume, mass, kinetic, strain, external_work, damping, fracture, balance_error, broken_I, broken_II, broken_mixed, wet_cracks"}
+        count: {type: integer}
+    events:
+      type: object
+      required: [events, count]
+      properties:
+        count: {type: integer}
+        events:
+          type: array
+          items:
+            type: object
+            required: [idx, time, element, centroid, area, mode, energy]
+            properties:
+              idx: {type: integer}
+              time: {type: number}
+              step: {type: integer}
+              element: {type: integer}
+              centroid: {type: array, items: {type: number}}
+              area: {type: number}
+              mode: {type: string, enum: [I, II, mixed]}
+              energy: {type: number}
+    results:
+      type: object
+      required: [jobID, status, summary, artifacts]
+      properties:
+        jobID: {type: string}
+        status: {$ref: "#/components/schemas/status"}
+        summary: {type: object, nullable: true}
+        artifacts:
+          type: array
+          items:
+            type: object
+            required: [name, size, sha256, href]
+            properties:
+              name: {type: string}
+              type: {type: string}
+              size: {type: integer}
+              sha256: {type: string}
+              href: {type: string}
+    health:
+      type: object
+      required: [status, version, workers, queue]
+      properties:
+        status: {type: string, enum: [ok, stopping]}
+        version: {type: string}
+        workers:
+          type: object
+          required: [busy, total]
+          properties:
+            busy: {type: integer}
+            total: {type: integer}
+            threads_per_job: {type: integer}
+        queue:
+          type: object
+          required: [length, max]
+          properties:
+            length: {type: integer}
+            max: {type: integer}
+        auth: {type: boolean}
+    problem:
+      type: object
+      required: [type, title, status]
+      properties:
+        type: {type: string}
+        title: {type: string}
+        status: {type: integer}
+        detail: {type: string}
+        instance: {type: string}
+        errors:
+          type: array
+          items:
+            type: object
+            properties:
+              pointer: {type: string, description: JSON pointer into the scene}
+              parameter: {type: string, description: the offending query parameter}
+              message: {type: string}

@@ -1,0 +1,404 @@
+#!/usr/bin/env python3
+"""Integration tests of fdemd against a real daemon on a free loopback port.
+
+usage: test_fdemd.py FDEMD FDEM GROUP    (GROUP: lifecycle errors concurrency recovery auth)
+
+Every check compares with something that can disagree: the CLI's results
+for the same scene (runs are deterministic), the downloaded bytes' sha256,
+event counts against the summary, a run never interrupted."""
+import csv
+import hashlib
+import io
+import json
+import os
+import shutil
+import signal
+import socket
+import subprocess
+import sys
+import tempfile
+import threading
+import time
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from fdemd_harness import (Daemon, load_openapi, raw_exchange, read_sse, response_schema,  # noqa: E402
+                           scene, schema_errors)
+
+FDEMD, FDEM, GROUP = sys.argv[1], sys.argv[2], sys.argv[3]
+failures = 0
+checks = 0
+
+
+def check(cond, what, detail=""):
+    global failures, checks
+    checks += 1
+    if not cond:
+        failures += 1
+        print("FAIL: %s %s" % (what, detail), flush=True)
+
+
+def cli_reference(s):
+    """Runs the scene with the CLI; returns (summary, history rows)."""
+    d = tempfile.mkdtemp(prefix="fdem-ref-")
+    path = os.path.join(d, "scene.json")
+    json.dump(s, open(path, "w"))
+    subprocess.run([FDEM, "run", path, "--out", os.path.join(d, "out"), "--quiet", "--threads", "1"],
+                   check=True, stdout=subprocess.DEVNULL)
+    summary = json.load(open(os.path.join(d, "out", "summary.json")))
+    rows = list(csv.DictReader(open(os.path.join(d, "out", "history.csv"))))
+    shutil.rmtree(d)
+    return summary, rows
+
+
+def problem(status_hdr_doc, status, field=None, text=None):
+    st, hdr, doc, raw = status_hdr_doc
+    ok = st == status and hdr.get("content-type") == "application/problem+json" and doc and doc["status"] == status
+    if ok and field:
+        ok = any(e.get("pointer") == field or e.get("parameter") == field for e in doc.get("errors", []))
+    if ok and text:
+        ok = text in json.dumps(doc)
+    return ok, "%s %s" % (st, raw[:300])
+
+
+def test_lifecycle():
+    d = Daemon(FDEMD, args=["--workers", "1", "--threads-per-job", "1"]).start()
+    try:
+        st, _, h, _ = d.request("GET", "/api/v1/health")
+        check(st == 200 and h["status"] == "ok" and h["workers"]["total"] == 1, "health", h)
+        s = scene()
+        st, hdr, doc, _ = d.request("POST", "/api/v1/jobs", s)
+        check(st == 201 and doc["status"] == "accepted" and hdr.get("location") == "/api/v1/jobs/" + doc["jobID"],
+              "submit answers 201 + Location + statusInfo", (st, hdr, doc))
+        jid = doc["jobID"]
+        code, events = read_sse(d, jid)
+        kinds = [e[1] for e in events]
+        ids = [e[0] for e in events]
+        check(code == 200 and kinds[0] == "status" and kinds[-1] == "done", "stream from accepted to done", kinds)
+        check(ids == sorted(ids) and len(set(ids)) == len(ids), "stream ids increase", ids)
+        check("progress" in kinds and "fracture" in kinds, "stream carries progress and fracture events", kinds)
+        check(events[-1][2]["status"] == "successful", "done says successful", events[-1])
+        j = d.job(jid)
+        check(j["status"] == "successful" and j["progress"] == 100 and j["started"] and j["finished"], "final statusInfo", j)
+        # Replay: what follows a given id, then 204 once the client has it all.
+        code, again = read_sse(d, jid, last_event_id=ids[2])
+        check(code == 200 and [e[0] for e in again] == ids[3:], "Last-Event-ID replays what was missed",
+              ([e[0] for e in again], ids))
+        code, _ = read_sse(d, jid, last_event_id=ids[-1])
+        check(code == 204, "a finished stream answers 204 to a client that has it all", code)
+
+        ref, ref_rows = cli_reference(s)
+        st, _, res, _ = d.request("GET", "/api/v1/jobs/%s/results" % jid)
+        check(st == 200 and res["summary"]["status"] == "successful", "results", (st, res))
+        summ = res["summary"]
+        for key in ("steps", "breakdown_pressure", "max_pressure", "final_volume"):
+            check(summ[key] == ref[key], "service run equals CLI run: " + key, (summ[key], ref[key]))
+        check(summ["broken"] == ref["broken"], "broken counts equal CLI", (summ["broken"], ref["broken"]))
+        names = sorted(a["name"] for a in res["artifacts"])
+        check(names == sorted(["events.csv", "history.csv", "results.h5", "results.xmf", "scene.json", "summary.json"]),
+              "artifact list", names)
+        for a in res["artifacts"]:
+            st, hdr, _, raw = d.request("GET", a["href"])
+            check(st == 200 and len(raw) == a["size"] and hashlib.sha256(raw).hexdigest() == a["sha256"],
+                  "download %s matches size and sha256" % a["name"], (st, len(raw), a))
+        # History: every row the CLI wrote, same values; CSV and 'every'/'since' filters.
+        st, _, hist, _ = d.request("GET", "/api/v1/jobs/%s/history" % jid)
+        check(st == 200 and hist["count"] == len(ref_rows), "history row count equals CLI", (hist["count"], len(ref_rows)))
+        p_cli = [float(r["pressure"]) for r in ref_rows]
+        p_srv = hist["data"]["pressure"]
+        check(len(p_srv) == len(p_cli) and all(abs(a - b) <= 1e-8 * max(1.0, abs(b)) for a, b in zip(p_srv, p_cli)),
+              "history pressure equals CLI (to CSV rounding)")
+        st, hdr, _, raw = d.request("GET", "/api/v1/jobs/%s/history" % jid, headers={"Accept": "text/csv"})
+        rows = list(csv.DictReader(io.StringIO(raw.decode())))
+        check(st == 200 and hdr["content-type"] == "text/csv" and len(rows) == len(ref_rows), "history as CSV", len(rows))
+        st, _, h5, _ = d.request("GET", "/api/v1/jobs/%s/history?every=5" % jid)
+        check(h5["count"] == (len(ref_rows) + 4) // 5, "history every=5", h5["count"])
+        t_mid = hist["data"]["time"][len(ref_rows) // 2]
+        st, _, hs, _ = d.request("GET", "/api/v1/jobs/%s/history?since=%r" % (jid, t_mid))
+        check(all(t > t_mid for t in hs["data"]["time"]) and hs["count"] == len(ref_rows) - len(ref_rows) // 2 - 1,
+              "history since", hs["count"])
+        st, _, ev, _ = d.request("GET", "/api/v1/jobs/%s/events" % jid)
+        total = sum(ref["broken"].values())
+        check(st == 200 and ev["count"] == total, "one event per broken crack element", (ev["count"], total))
+        check(all(e["mode"] in ("I", "II", "mixed") and len(e["centroid"]) == 3 for e in ev["events"]), "event fields")
+        frac = sum(e[2]["count"] for e in events if e[1] == "fracture")
+        check(frac == total, "stream fracture batches add up to every event", (frac, total))
+        # Listing and filters.
+        st, _, lst, _ = d.request("GET", "/api/v1/jobs?status=successful&limit=5")
+        check(st == 200 and [x["jobID"] for x in lst["jobs"]] == [jid], "list filtered by status", lst)
+        st, _, lst, _ = d.request("GET", "/api/v1/jobs?status=running")
+        check(st == 200 and lst["jobs"] == [], "list: no running jobs", lst)
+        # Cancel a long job while it runs: 200 dismissed, the stream ends with done/dismissed.
+        jid2 = d.submit(scene(end_time=0.02))
+        d.wait(jid2, states=("running",))
+        st, _, _, _ = d.request("GET", "/api/v1/jobs/%s/results" % jid2)
+        ok, why = problem(d.request("GET", "/api/v1/jobs/%s/results" % jid2), 404, text="result-not-ready")
+        check(ok, "results of a running job: 404 result-not-ready", why)
+        st, _, doc, _ = d.request("DELETE", "/api/v1/jobs/" + jid2)
+        check(st == 200 and doc["status"] == "dismissed", "DELETE a running job", (st, doc))
+        code, ev2 = read_sse(d, jid2)
+        check(ev2 and ev2[-1][1] == "done" and ev2[-1][2]["status"] == "dismissed", "stream of a dismissed job ends", ev2[-1:])
+        j2 = d.wait(jid2)
+        check(j2["status"] == "dismissed" and j2["finished"], "dismissed job keeps its state", j2)
+        st, _, r2, _ = d.request("GET", "/api/v1/jobs/%s/results" % jid2)
+        check(st == 200 and r2["summary"]["status"] == "dismissed" and r2["summary"]["sim_time"] < 0.02,
+              "a dismissed job keeps its partial results", r2.get("summary"))
+        ok, why = problem(d.request("DELETE", "/api/v1/jobs/" + jid), 409)
+        check(ok, "DELETE a finished job: 409, results kept", why)
+        # Examples.
+        st, _, ex, _ = d.request("GET", "/api/v1/examples")
+        names = [e["name"] for e in ex["examples"]]
+        check("cavity_injection" in names and "cavity_injection_coarse" in names, "examples list", names)
+        st, _, one, _ = d.request("GET", "/api/v1/examples/cavity_injection_coarse")
+        check(st == 200 and one["name"] == "cavity_injection_coarse", "one example", st)
+        st, hdr, _, raw = d.request("GET", "/api/v1/openapi.yaml")
+        check(st == 200 and raw.startswith(b"openapi: 3"), "the OpenAPI document is served", raw[:40])
+        check_contract(d, jid)
+    finally:
+        rc = d.stop()
+        check(rc == 0, "clean exit on SIGTERM", rc)
+        check("stopped" in d.log(), "log says stopped")
+    shutil.rmtree(d.data_dir)
+
+
+def check_contract(d, jid):
+    """Every path and method of api/openapi.yaml is served, and answers match its schemas."""
+    spec = load_openapi()
+    samples = {"{jobId}": jid, "{name}": "summary.json"}
+    for path, item in spec["paths"].items():
+        concrete = path
+        for k, v in samples.items():
+            concrete = concrete.replace(k, v)
+        if concrete.startswith("/api/v1/examples/"):
+            concrete = "/api/v1/examples/cavity_injection_coarse"
+        for method in ("get", "post", "delete"):
+            if method not in item:
+                continue
+            if method == "post":
+                st, _, doc, _ = d.request("POST", concrete, scene())
+            elif method == "delete":
+                st, _, doc, _ = d.request("DELETE", concrete)  # finished: 409, documented
+            else:
+                st, _, doc, _ = d.request("GET", concrete)
+            documented = str(st) in item[method]["responses"]
+            check(documented, "contract: %s %s answers a documented status" % (method.upper(), path), st)
+            schema = response_schema(spec, path, method, st) if documented else None
+            if schema and doc is not None and "json" in json.dumps(schema) + "json":
+                errs = schema_errors(doc, schema, spec)
+                check(not errs, "contract: %s %s %s matches its schema" % (method.upper(), path, st), errs[:5])
+    bad = d.request("POST", "/api/v1/jobs", {"name": 1})
+    errs = schema_errors(bad[2], response_schema(spec, "/api/v1/jobs", "post", 400), spec)
+    check(bad[0] == 400 and not errs, "contract: invalid scene problem matches its schema", errs)
+
+
+def test_errors():
+    d = Daemon(FDEMD, args=["--workers", "1", "--max-body", "65536", "--timeout", "2"]).start()
+    try:
+        unknown = "00000000-0000-4000-8000-000000000000"
+        for path in ("/api/v1/jobs/" + unknown, "/api/v1/jobs/not-a-job", "/api/v1/jobs/%s/results" % unknown,
+                     "/api/v1/jobs/%s/history" % unknown, "/api/v1/jobs/%s/stream" % unknown):
+            ok, why = problem(d.request("GET", path), 404)
+            check(ok, "unknown job 404: " + path, why)
+        ok, why = problem(d.request("DELETE", "/api/v1/jobs/" + unknown), 404)
+        check(ok, "DELETE unknown 404", why)
+        s = scene()
+        bad = json.loads(json.dumps(s))
+        bad["material"]["youngs_modulus"] = -1
+        bad["material"]["density"] = "2300"
+        bad["run"]["bogus"] = 1
+        st, hdr, doc, raw = d.request("POST", "/api/v1/jobs", bad)
+        ptrs = sorted(e["pointer"] for e in (doc or {}).get("errors", []))
+        check(st == 400 and ptrs == ["/material/density", "/material/youngs_modulus", "/run/bogus"],
+              "invalid scene: 400 listing every error with its pointer", (st, ptrs))
+        cases = [
+            ("truncated JSON", json.dumps(s)[:200], "ends early"),
+            ("malformed JSON", '{"name": "x",,}', "line 1"),
+            ("invalid UTF-8", b'{"name": "gr\xe9s"}', "UTF-8"),
+            ("NUL byte", b'{"name": "a\x00b"}', "NUL"),
+            ("huge number", json.dumps(s).replace('"density": 2300', '"density": 1e999'), "/material/density"),
+            ("absurd size", json.dumps(dict(s, mesh=dict(s["mesh"], size_near=1e-5, size_far=1e-5))), "limit"),
+            ("wrong root type", "[1,2,3]", "object"),
+            ("deep nesting", "[" * 20000 + "]" * 20000, "malformed"),
+            ("empty body", "", "no body"),
+            ("mesh file from the server's disk", json.dumps(dict(s, geometry={"type": "msh_file", "path": "/etc/passwd"})),
+             "/geometry"),
+        ]
+        for what, body, text in cases:
+            body = body.encode() if isinstance(body, str) else body
+            r = d.request("POST", "/api/v1/jobs", body, {"Content-Type": "application/json"})
+            ok, why = problem(r, 400, text=text)
+            check(ok, "bad scene: " + what, why)
+        ok, why = problem(d.request("POST", "/api/v1/jobs", "x" * 70000, {"Content-Type": "application/json"}), 413)
+        check(ok, "body too large: 413", why)
+        ok, why = problem(d.request("POST", "/api/v1/jobs", json.dumps(s), {"Content-Type": "text/plain"}), 415)
+        check(ok, "wrong media type: 415", why)
+        ok, why = problem(d.request("PUT", "/api/v1/jobs"), 405)
+        check(ok, "PUT /jobs: 405", why)
+        for q, field in (("status=finished", "status"), ("limit=0", "limit"), ("limit=abc", "limit")):
+            ok, why = problem(d.request("GET", "/api/v1/jobs?" + q), 400, field=field)
+            check(ok, "bad list parameter " + q, why)
+        jid = d.submit(s)
+        d.wait(jid)
+        for q, field in (("every=0", "every"), ("since=-1", "since"), ("since=nan", "since")):
+            ok, why = problem(d.request("GET", "/api/v1/jobs/%s/history?%s" % (jid, q)), 400, field=field)
+            check(ok, "bad history parameter " + q, why)
+        for path in ("/api/v1/jobs/%s/results/../../fdemd.sqlite3" % jid, "/api/v1/jobs/%s/results/checkpoint.bin" % jid,
+                     "/api/v1/jobs/%s/results/%%2e%%2e%%2ffdemd.sqlite3" % jid, "/../fdemd.sqlite3", "/.hidden",
+                     "/api/v1/examples/..%2f..%2fCMakeLists.txt", "/api/v1/nothing"):
+            st = d.request("GET", path)[0]
+            check(st == 404, "no traversal or unknown path: " + path, st)
+        raw = raw_exchange(d, b"GARBAGE / HTTP/1.1\r\nHost: x\r\n\r\n")
+        check(raw.startswith(b"HTTP/1.1 4") or raw == b"", "a garbage request line is refused", raw[:60])
+        # Slow loris: a body that never arrives is cut off by the idle timeout,
+        # and other clients are served meanwhile.
+        sock = socket.create_connection((d.host, d.port))
+        sock.sendall(b"POST /api/v1/jobs HTTP/1.1\r\nHost: x\r\nContent-Type: application/json\r\n"
+                     b"Content-Length: 1000\r\n\r\n{\"name\":")
+        t0 = time.time()
+        st = d.request("GET", "/api/v1/health")[0]
+        check(st == 200, "served while a slow client stalls", st)
+        sock.settimeout(10)
+        try:
+            closed = sock.recv(100) == b""
+        except (socket.timeout, ConnectionResetError):
+            closed = False
+        check(closed and time.time() - t0 < 8, "a stalled body is dropped after the idle timeout", time.time() - t0)
+        sock.close()
+        check(d.proc.poll() is None, "daemon alive after hostile input")
+        # Every stored row is still there.
+        st, _, lst, _ = d.request("GET", "/api/v1/jobs")
+        check(len(lst["jobs"]) == 1 and lst["jobs"][0]["status"] == "successful", "bad input stored nothing", lst)
+    finally:
+        d.stop()
+    # A full queue answers 503 with Retry-After.
+    d = Daemon(FDEMD, args=["--workers", "1", "--queue-max", "1"]).start()
+    try:
+        long_scene = scene(end_time=0.02)
+        a = d.submit(long_scene)
+        d.wait(a, states=("running",))
+        b = d.submit(long_scene)
+        r = d.request("POST", "/api/v1/jobs", long_scene)
+        ok, why = problem(r, 503)
+        check(ok and r[1].get("retry-after"), "queue full: 503 + Retry-After", why)
+        st, _, doc, _ = d.request("DELETE", "/api/v1/jobs/" + b)
+        check(st == 200 and doc["status"] == "dismissed", "DELETE a queued job", doc)
+        d.request("DELETE", "/api/v1/jobs/" + a)
+        d.wait(a)
+    finally:
+        d.stop()
+
+
+def test_concurrency():
+    """50 stream clients and 4 concurrent submissions: all jobs finish right, every client sees done."""
+    d = Daemon(FDEMD, args=["--workers", "2"]).start()
+    try:
+        s = scene()
+        ref, _ = cli_reference(s)
+        ids, lock = [], threading.Lock()
+
+        def submit():
+            jid = d.submit(s)
+            with lock:
+                ids.append(jid)
+
+        subs = [threading.Thread(target=submit) for _ in range(4)]
+        for t in subs:
+            t.start()
+        for t in subs:
+            t.join()
+        check(len(ids) == 4, "4 concurrent submissions accepted", ids)
+        results = {}
+
+        def watch(k):
+            jid = ids[k % len(ids)]
+            code, ev = read_sse(d, jid, timeout=300)
+            results[k] = (jid, code, ev)
+
+        watchers = [threading.Thread(target=watch, args=(k,)) for k in range(50)]
+        for t in watchers:
+            t.start()
+        for t in watchers:
+            t.join(400)
+        ok = sum(1 for k, (jid, code, ev) in results.items() if code == 200 and ev and ev[-1][1] == "done")
+        check(ok == 50, "every one of 50 stream clients got its job's done event", ok)
+        per_job = {}
+        for jid, code, ev in results.values():
+            per_job.setdefault(jid, []).append([e[0] for e in ev])
+        check(all(all(x == v[0] for x in v) for v in per_job.values()), "clients of one job saw the same events")
+        for jid in ids:
+            j = d.wait(jid)
+            res = d.request("GET", "/api/v1/jobs/%s/results" % jid)[2]
+            check(j["status"] == "successful" and res["summary"]["breakdown_pressure"] == ref["breakdown_pressure"] and
+                  res["summary"]["broken"] == ref["broken"], "concurrent job %s equals the CLI run" % jid, j["status"])
+    finally:
+        d.stop()
+
+
+def test_recovery():
+    """kill -9 mid-run and SIGTERM mid-run: the job resumes and ends exactly like a run never stopped."""
+    s = scene(end_time=0.004, output_interval=0.0002)
+    ref, ref_rows = cli_reference(s)
+    for sig in (signal.SIGKILL, signal.SIGTERM):
+        d = Daemon(FDEMD, args=["--workers", "1"]).start()
+        jid = d.submit(s)
+        d.wait(jid, states=("running",))
+        deadline = time.time() + 60
+        while time.time() < deadline:  # past a few checkpoints
+            j = d.job(jid)
+            if j["fdem"].get("time", 0) > 0.0012:
+                break
+            time.sleep(0.05)
+        before = d.request("GET", "/api/v1/jobs/%s/history" % jid)[2]["count"]
+        rc = d.stop(sig)
+        check(rc == (-9 if sig == signal.SIGKILL else 0), "daemon stopped by %s" % sig.name, rc)
+        d.start()
+        j = d.wait(jid, timeout=180)
+        check(j["status"] == "successful", "%s: the job completes after a restart" % sig.name, j)
+        check("resumed" in (d.log()), "%s: the log says it resumed" % sig.name)
+        st, _, hist, _ = d.request("GET", "/api/v1/jobs/%s/history" % jid)
+        check(hist["count"] == len(ref_rows) and before <= hist["count"], "%s: no history row lost or doubled" % sig.name,
+              (before, hist["count"], len(ref_rows)))
+        same = all(abs(a - float(r["pressure"])) <= 1e-8 * max(1.0, abs(float(r["pressure"])))
+                   for a, r in zip(hist["data"]["pressure"], ref_rows))
+        check(same, "%s: the resumed history equals an uninterrupted run" % sig.name)
+        summ = d.request("GET", "/api/v1/jobs/%s/results" % jid)[2]["summary"]
+        check(summ["steps"] == ref["steps"] and summ["breakdown_pressure"] == ref["breakdown_pressure"] and
+              summ["broken"] == ref["broken"], "%s: the resumed result equals an uninterrupted run" % sig.name,
+              (summ["steps"], ref["steps"]))
+        ev = d.request("GET", "/api/v1/jobs/%s/events" % jid)[2]
+        check(ev["count"] == sum(ref["broken"].values()), "%s: fracture events neither lost nor doubled" % sig.name,
+              ev["count"])
+        d.stop()
+        shutil.rmtree(d.data_dir)
+
+
+def test_auth():
+    token = "s3cret-token-0123456789"
+    d = Daemon(FDEMD, args=["--token", token]).start()
+    try:
+        check(d.request("GET", "/api/v1/health")[0] == 200, "health needs no token")
+        ok, why = problem(d.request("GET", "/api/v1/jobs"), 401)
+        check(ok, "no token: 401", why)
+        ok, why = problem(d.request("GET", "/api/v1/jobs", headers={"Authorization": "Bearer wrong"}), 401)
+        check(ok, "wrong token: 401", why)
+        ok, why = problem(d.request("POST", "/api/v1/jobs", scene()), 401)
+        check(ok, "submit without token: 401", why)
+        st = d.request("GET", "/api/v1/jobs", headers={"Authorization": "Bearer " + token})[0]
+        check(st == 200, "right token: 200", st)
+    finally:
+        d.stop()
+    r = subprocess.run([FDEMD, "--listen", "0.0.0.0:0", "--data-dir", tempfile.mkdtemp()], capture_output=True, text=True,
+                       timeout=20)
+    check(r.returncode != 0 and "token" in r.stderr, "a non-loopback address without a token is refused", r.stderr)
+    r = subprocess.run([FDEMD, "--workers", "zero"], capture_output=True, text=True, timeout=20)
+    check(r.returncode == 2 and "--workers" in r.stderr, "a bad option names itself", r.stderr)
+    dd = tempfile.mkdtemp()
+    first = Daemon(FDEMD, data_dir=dd).start()
+    r = subprocess.run([FDEMD, "--listen", "127.0.0.1:0", "--data-dir", dd], capture_output=True, text=True, timeout=20)
+    check(r.returncode != 0 and "another fdemd" in r.stderr, "one daemon per data folder", r.stderr)
+    first.stop()
+
+
+{"lifecycle": test_lifecycle, "errors": test_errors, "concurrency": test_concurrency, "recovery": test_recovery,
+ "auth": test_auth}[GROUP]()
+print("fdemd %s: %d checks, %d failed" % (GROUP, checks, failures))
+sys.exit(1 if failures else 0)

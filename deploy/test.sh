@@ -1,7 +1,9 @@
 #!/usr/bin/env bash
 # The whole test suite, from a fresh Debian 12 machine: installs what is
-# missing, builds the normal tree (warnings as errors) and an ASan+UBSan tree,
-# runs every test in both, and ends with ctest's summary of the normal tree.
+# missing, builds the normal tree (warnings as errors), an ASan+UBSan tree, a
+# clang libFuzzer tree and a ThreadSanitizer tree of the daemon; fuzzes the
+# scene loader for 30 s, runs the quick tests under ASan+UBSan, the daemon's
+# tests under TSan, and every test in the normal tree (its summary last).
 set -uo pipefail
 cd "$(dirname "$0")/.."
 ./deploy/install-deps.sh || exit 1
@@ -31,6 +33,13 @@ export LSAN_OPTIONS=suppressions=$PWD/tests/lsan.supp:print_suppressions=0
 export UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
 ctest --test-dir build-asan --output-on-failure -j "$jobs" -LE slow || status=1
 unset ASAN_OPTIONS LSAN_OPTIONS UBSAN_OPTIONS
+
+echo "== build (ThreadSanitizer: the daemon and the CLI, OpenMP off)"
+FDEM_BUILD_TARGET="fdemd fdem_cli" ./deploy/build.sh build-tsan -DFDEM_TSAN=ON -DFDEM_OPENMP=OFF -DFDEM_WERROR=ON || exit 1
+echo "== server tests under ThreadSanitizer"
+export TSAN_OPTIONS="suppressions=$PWD/tests/tsan.supp halt_on_error=0 report_signal_unsafe=0"
+ctest --test-dir build-tsan --output-on-failure -j "$jobs" -R '^fdemd_(lifecycle|errors|concurrency)$' || status=1
+unset TSAN_OPTIONS
 
 echo "== tests"
 ctest --test-dir build --output-on-failure -j "$jobs" || status=1

@@ -153,6 +153,11 @@ def test_lifecycle():
         st, hdr, _, raw = d.request("GET", "/api/v1/openapi.yaml")
         check(st == 200 and raw.startswith(b"openapi: 3"), "the OpenAPI document is served", raw[:40])
         check_contract(d, jid)
+        st, hdr, _, raw = d.request("GET", "/")
+        check(st == 200 and hdr["content-type"].startswith("text/html") and b"dashboard.js" in raw, "GET / serves the dashboard", st)
+        for f, ctype in (("/dashboard.js", "text/javascript"), ("/dashboard.css", "text/css")):
+            st, hdr, _, _ = d.request("GET", f)
+            check(st == 200 and hdr["content-type"] == ctype, "dashboard file " + f, (st, hdr.get("content-type")))
     finally:
         rc = d.stop()
         check(rc == 0, "clean exit on SIGTERM", rc)

@@ -17,14 +17,21 @@ static enum MHD_Result store_unavailable(const request *rq)
   return respond_problem(rq, 503, "store-unavailable", "Job store unavailable", "the database could not be reached; see the daemon's log", NULL);
 }
 
-/* 0 with the job's row (caller frees), or an answer already queued. */
-static int find_job(const request *rq, sqlite3 *db, const char *id, job_row *r, enum MHD_Result *res)
+/* A connection for reading one job's rows, or NULL with the answer (404,
+ * 503) already queued in *res. With `row`, the job's row too (caller frees). */
+static sqlite3 *open_job(const request *rq, const char *id, job_row *row, enum MHD_Result *res)
 {
-  int found = db ? job_store_get(db, id, 0, r) : -1;
-  if (found == 0) return 0;
+  sqlite3 *db = store_acquire(rq->app->store);
+  job_row tmp;
+  int found = db ? job_store_get(db, id, 0, row ? row : &tmp) : -1;
+  if (found == 0) {
+    if (!row) job_row_free(&tmp);
+    return db;
+  }
+  store_release(rq->app->store, db);
   *res = found == 1 ? respond_problem(rq, 404, "no-such-job", "No such job", "there is no job with this id", NULL)
                     : store_unavailable(rq);
-  return -1;
+  return NULL;
 }
 
 static int wants_csv(const request *rq)
@@ -68,13 +75,8 @@ enum MHD_Result handle_job_history(const request *rq, const char *id)
   double since = -1;
   long every = 1;
   if (query_double(rq, "since", 0, 1e30, &since, &res) || query_int(rq, "every", 1, 1000000000L, &every, &res)) return res;
-  sqlite3 *db = store_acquire(rq->app->store);
-  job_row job;
-  if (find_job(rq, db, id, &job, &res)) {
-    store_release(rq->app->store, db);
-    return res;
-  }
-  job_row_free(&job);
+  sqlite3 *db = open_job(rq, id, NULL, &res);
+  if (!db) return res;
   sqlite3_stmt *st = store_prepare(db, "SELECT idx, step, time, dt, pressure, volume, mass, kinetic, strain, external_work,"
                                        " damping, fracture, balance_error, broken_I, broken_II, broken_mixed, wet_cracks"
                                        " FROM history WHERE job = ?1 AND time > ?2 AND idx % ?3 = 0 ORDER BY idx");
@@ -133,13 +135,8 @@ enum MHD_Result handle_job_events(const request *rq, const char *id)
   if (query_double(rq, "since", 0, 1e30, &since, &res) || query_int(rq, "limit", 1, 1000000, &limit, &res) ||
       query_int(rq, "after", -1, 1L << 40, &after, &res))
     return res;
-  sqlite3 *db = store_acquire(rq->app->store);
-  job_row job;
-  if (find_job(rq, db, id, &job, &res)) {
-    store_release(rq->app->store, db);
-    return res;
-  }
-  job_row_free(&job);
+  sqlite3 *db = open_job(rq, id, NULL, &res);
+  if (!db) return res;
   sqlite3_stmt *st = store_prepare(db, "SELECT idx, time, step, element, x, y, z, area, mode, energy FROM events"
                                        " WHERE job = ?1 AND time > ?2 AND idx > ?3 ORDER BY idx LIMIT ?4");
   if (!st) {
@@ -202,12 +199,9 @@ static const char *content_type_of(const char *name)
 enum MHD_Result handle_job_results(const request *rq, const char *id, const char *name)
 {
   enum MHD_Result res;
-  sqlite3 *db = store_acquire(rq->app->store);
   job_row job;
-  if (find_job(rq, db, id, &job, &res)) {
-    store_release(rq->app->store, db);
-    return res;
-  }
+  sqlite3 *db = open_job(rq, id, &job, &res);
+  if (!db) return res;
   if (!job_state_is_final(job.state)) {
     char detail[160];
     snprintf(detail, sizeof detail, "the job is %s; results exist once it has finished", job.state);

@@ -27,6 +27,7 @@ add_library(fdem STATIC
   src/solid.c
   src/crack.c
   src/fluid.c
+  src/contact.c
   src/boundary.c
   src/stable_step.c
   src/reduce.c

@@ -33,6 +33,7 @@ fdem_test(test_fluid LABEL quick TIMEOUT 300)
 add_test(NAME seed_coarse_test COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/seed_coarse_test.sh $<TARGET_FILE:fdem_cli> ${CMAKE_SOURCE_DIR})
 set_tests_properties(seed_coarse_test PROPERTIES LABELS slow TIMEOUT 600)
 fdem_test(test_results LABEL quick)
+fdem_test(test_contact LABEL quick TIMEOUT 600)
 add_test(NAME resume_test COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/resume_test.sh $<TARGET_FILE:fdem_cli> ${CMAKE_SOURCE_DIR})
 set_tests_properties(resume_test PROPERTIES LABELS slow TIMEOUT 300)
 
@@ -70,3 +71,9 @@ if(FDEM_FUZZ)
   target_compile_definitions(fuzz_scene PRIVATE FDEM_VERSION="${PROJECT_VERSION}")
   set_target_properties(fuzz_scene PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
 endif()
+
+# Benchmarks (run by hand, figures in docs/): not tests, no timing asserted.
+add_executable(bench_contact_search bench_contact_search.c)
+target_link_libraries(bench_contact_search PRIVATE fdem)
+target_include_directories(bench_contact_search PRIVATE ${CMAKE_SOURCE_DIR}/core/src)
+set_target_properties(bench_contact_search PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})

@@ -18,7 +18,7 @@
 #include "fdem/checkpoint.h"
 #include "sim_internal.h"
 
-#define CKPT_MAGIC "FDEMCKP1"
+#define CKPT_MAGIC "FDEMCKP2" /* 2: friction of crack elements, contact pairs */
 #define CKPT_TRAILER "FDEMEND1"
 
 /* Hash of the scene text, trailing white space ignored (a copy saved to a
@@ -35,6 +35,7 @@ static uint64_t fnv1a(const char *s)
 typedef struct {
   FILE *f;
   int write, bad;
+  fdem_error err;
 } io;
 
 static void xfer(io *o, void *p, size_t n)
@@ -67,6 +68,31 @@ static void state(io *o, fdem_sim *s)
     XFER_N(o, s->crack_work, nc);
     XFER_N(o, s->crack_energy, nc);
     XFER_N(o, s->crack_tracking, nc);
+    XFER_N(o, s->crack_friction, 21 * nc);
+  }
+  contact_state *ct = &s->contact;
+  if (ct->enabled) {
+    int64_t np = ct->n_pairs;
+    XFER(o, np);
+    if (!o->write && (np < 0 || np > (int64_t)1 << 40)) {
+      o->bad = 1;
+      return;
+    }
+    if (!o->write && contact_reserve_pairs(s, np, &o->err) != FDEM_OK) {
+      o->bad = 1;
+      return;
+    }
+    XFER_N(o, ct->pair_node, np);
+    XFER_N(o, ct->pair_face, np);
+    XFER_N(o, ct->node_ft, 3 * nn);
+    XFER_N(o, ct->node_face, nn);
+    XFER_N(o, ct->pair_prev, 12 * np);
+    XFER_N(o, ct->ref, 3 * nn);
+    XFER(o, ct->work_on_nodes);
+    XFER(o, ct->need_search);
+    XFER(o, ct->searches);
+    XFER(o, ct->touching);
+    if (!o->write && !o->bad) contact_rebuild(s);
   }
   XFER(o, s->n_events);
   XFER(o, s->n_broken);

@@ -19,8 +19,11 @@
  * A point fails at D >= 1; an element breaks when 4 of its 7 points have
  * failed (more than half, as in the Y code). A failed point, and a broken
  * element, keep only the compression penalty, so the faces do not pass
- * through each other and the hand-over is continuous; friction and contact
- * with other faces come with the contact issue.
+ * through each other and the hand-over is continuous, plus Coulomb friction:
+ * an incremental tangential spring k_t = min(p_t, p_f) / h on the sliding,
+ * capped at tan(phi) times the compressive stress (zero when open). Its
+ * stored part counts as element energy and its slip as dissipation. Faces
+ * that were never bonded touch through contact.c.
  *
  * The work done on each element (trapezoid rule on its own nodal forces)
  * minus the energy it stores is its dissipation; on breaking it is the
@@ -84,9 +87,11 @@ fdem_status crack_init(fdem_sim *s, fdem_error *err)
   s->crack_prev_force = calloc((size_t)nc * 18, sizeof(double));
   s->crack_work = calloc((size_t)nc, sizeof(double));
   s->crack_tracking = calloc((size_t)nc, 1);
+  s->crack_friction = calloc((size_t)nc * 21, sizeof(double));
   s->events = malloc((size_t)nc * sizeof *s->events);
   if (!s->crack_par || !s->crack_area0 || !s->crack_stiffness || !s->crack_energy || !s->crack_damage ||
       !s->crack_point_mode || !s->crack_state || !s->crack_prev_force || !s->crack_work || !s->crack_tracking ||
+      !s->crack_friction ||
       !s->events)
     return fdem_fail(err, FDEM_ERR_NOMEM, "out of memory for %lld crack elements", (long long)nc);
   s->softening_integral = softening_integral();
@@ -111,6 +116,9 @@ fdem_status crack_init(fdem_sim *s, fdem_error *err)
     cp->f_t = mat->tensile_strength;
     cp->c = mat->cohesion;
     cp->tan_phi = tan(mat->friction_angle_deg * M_PI / 180);
+    /* Friction spring of failed points: p_t / h, not stiffer than the bond's
+     * own penalty, for which the time step is sized (stable_step.c). */
+    cp->k_t = fmin(mat->tangential_contact_penalty, mat->fracture_penalty) / edge;
     cp->G_I = mat->mode_I_fracture_energy;
     cp->G_II = mat->mode_II_fracture_energy;
     cp->o_p = 2 * cp->f_t / cp->k;
@@ -193,6 +201,43 @@ static double crack_point(const crack_params *cp, double Z, const double n[3], c
   return stored;
 }
 
+/* Coulomb friction at a failed point: the tangential traction tau (state,
+ * kept in the current plane) grows with the slip of the last step and is
+ * capped at tan(phi) sigma_c. Adds it to t; returns its stored energy per
+ * area tau^2 / (2 k_t). */
+static double point_friction(const fdem_sim *s, const crack_params *cp, const fdem_crack_element *ce, const double g[4],
+                             const double n[3], const double delta[3], double tau[3], double t[3])
+{
+  double on = delta[0] * n[0] + delta[1] * n[1] + delta[2] * n[2];
+  double sigma_c = on < 0 ? -cp->k * on : 0, cap = cp->tan_phi * sigma_c;
+  if (cap <= 0 || cp->k_t <= 0) {
+    tau[0] = tau[1] = tau[2] = 0;
+    return 0;
+  }
+  /* Slip of the last step: dt times the relative velocity v_{n-1/2} at the point. */
+  double dv[3] = {0, 0, 0};
+  for (int k = 0; k < 3; k++) {
+    int64_t a = ce->node[0][k], b = ce->node[1][k];
+    dv[0] += g[k] * (s->vx[b] - s->vx[a]);
+    dv[1] += g[k] * (s->vy[b] - s->vy[a]);
+    dv[2] += g[k] * (s->vz[b] - s->vz[a]);
+  }
+  double dn = dv[0] * n[0] + dv[1] * n[1] + dv[2] * n[2], tn = tau[0] * n[0] + tau[1] * n[1] + tau[2] * n[2];
+  double mag2 = 0;
+  for (int d = 0; d < 3; d++) {
+    /* The traction on side 0 pulls it along the slip of side 1 (like the bond). */
+    tau[d] = (tau[d] - tn * n[d]) + cp->k_t * s->dt * (dv[d] - dn * n[d]);
+    mag2 += tau[d] * tau[d];
+  }
+  if (mag2 > cap * cap) {
+    double scale = cap / sqrt(mag2);
+    for (int d = 0; d < 3; d++) tau[d] *= scale;
+    mag2 = cap * cap;
+  }
+  for (int d = 0; d < 3; d++) t[d] += tau[d];
+  return 0.5 * mag2 / cp->k_t;
+}
+
 static void element_forces(fdem_sim *s, int64_t c, double *restrict out)
 {
   const fdem_crack_element *ce = &s->model->cracks[c];
@@ -223,7 +268,9 @@ static void element_forces(fdem_sim *s, int64_t c, double *restrict out)
     double delta[3], t[3];
     for (int dim = 0; dim < 3; dim++) delta[dim] = g[0] * d[0][dim] + g[1] * d[1][dim] + g[2] * d[2][dim];
     double w = g[3] * A;
-    energy += w * crack_point(cp, s->softening_integral, n, delta, broken || D[q] >= 1, &D[q], &mode[q], t);
+    int gone = broken || D[q] >= 1;
+    energy += w * crack_point(cp, s->softening_integral, n, delta, gone, &D[q], &mode[q], t);
+    if (gone) energy += w * point_friction(s, cp, ce, g, n, delta, &s->crack_friction[21 * c + 3 * q], t);
     failed += D[q] >= 1;
     for (int k = 0; k < 3; k++)
       for (int dim = 0; dim < 3; dim++) f[k][dim] += w * g[k] * t[dim];

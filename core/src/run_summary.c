@@ -47,6 +47,7 @@ static void add_report(cJSON *sum, const fdem_status_report *r, const fdem_mesh_
   cJSON_AddNumberToObject(en, "external_work", r->energy.external_work);
   cJSON_AddNumberToObject(en, "damping", r->energy.damping);
   cJSON_AddNumberToObject(en, "fracture", r->energy.fracture);
+  cJSON_AddNumberToObject(en, "contact", r->energy.contact);
   cJSON_AddNumberToObject(en, "initial", r->energy.initial);
   cJSON_AddNumberToObject(sum, "crack_elements_oversized", (double)r->cracks_oversized);
   if (r->fluid_active) {
@@ -57,6 +58,10 @@ static void add_report(cJSON *sum, const fdem_status_report *r, const fdem_mesh_
     cJSON_AddNumberToObject(sum, "final_volume", r->volume);
     cJSON_AddNumberToObject(sum, "wet_crack_elements", (double)r->wet_cracks);
   }
+  cJSON *ct = cJSON_AddObjectToObject(sum, "contact");
+  cJSON_AddNumberToObject(ct, "touching", (double)r->contacts);
+  cJSON_AddNumberToObject(ct, "pairs", (double)r->contact_pairs);
+  cJSON_AddNumberToObject(ct, "searches", (double)r->contact_searches);
   cJSON *br = cJSON_AddObjectToObject(sum, "broken");
   cJSON_AddNumberToObject(br, "mode_I", (double)r->broken[0]);
   cJSON_AddNumberToObject(br, "mode_II", (double)r->broken[1]);

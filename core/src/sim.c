@@ -36,7 +36,7 @@ const char *fdem_dt_limit_name(fdem_dt_limit l)
 
 const char *fdem_phase_name(fdem_phase p)
 {
-  static const char *const names[] = {"elements", "cracks", "nodes", "loads", "energy", "output"};
+  static const char *const names[] = {"elements", "cracks", "contact", "nodes", "loads", "energy", "output"};
   return (unsigned)p < FDEM_PHASE_COUNT ? names[p] : "unknown";
 }
 
@@ -75,6 +75,7 @@ fdem_status fdem_sim_create(const fdem_scene *scene, const fdem_model *model, fd
   if (st == FDEM_OK) st = crack_init(s, err);
   if (st == FDEM_OK) st = boundary_init(s, err);
   if (st == FDEM_OK) st = fluid_init(s, err);
+  if (st == FDEM_OK) st = contact_init(s, err);
   if (st != FDEM_OK) {
     fdem_sim_destroy(s);
     return st;
@@ -90,7 +91,13 @@ fdem_status fdem_sim_create(const fdem_scene *scene, const fdem_model *model, fd
   solid_forces(s);
   crack_forces(s);
   s->energy.strain = det_sum(s->tet_energy, s->n_tets, s->block_sums) + det_sum(s->crack_energy, s->n_cracks, s->block_sums);
-  s->energy.initial = s->energy.strain;
+  if (contact_step(s, 0, err) != FDEM_OK) {
+    fdem_sim_destroy(s);
+    return err->status;
+  }
+  s->contact_initial = s->contact.stored; /* faces that start pressed together */
+  s->energy.contact = s->contact_initial;
+  s->energy.initial = s->energy.strain + s->contact_initial;
   boundary_loads(s, 0.0);
   fluid_loads(s, 0.0);
   memcpy(s->prev_x, s->ext_x, (size_t)nn * sizeof(double));
@@ -109,7 +116,7 @@ void fdem_sim_destroy(fdem_sim *s)
                       s->node_scratch, s->block_sums, s->corner_force, s->tet_energy, s->tet_power,
                       s->tc.dm_inv, s->tc.volume0, s->tc.mu, s->tc.lambda, s->tc.eta, s->tc.altitude,
                       s->tc.wave_speed, s->crack_area0, s->crack_stiffness, s->crack_energy,
-                      s->crack_damage, s->crack_prev_force, s->crack_work};
+                      s->crack_damage, s->crack_prev_force, s->crack_work, s->crack_friction};
   for (size_t i = 0; i < sizeof arrays / sizeof *arrays; i++) free(arrays[i]);
   free(s->constrained);
   free(s->crack_par);
@@ -121,6 +128,7 @@ void fdem_sim_destroy(fdem_sim *s)
   free(s->corner_list);
   boundary_free(s);
   fluid_free(s);
+  contact_free(s);
   free(s);
 }
 
@@ -138,6 +146,7 @@ static void update_velocities(fdem_sim *s)
       const double *c = &cf[3 * list[i]];
       f[0] += c[0], f[1] += c[1], f[2] += c[2];
     }
+    contact_gather(s, n, f);
     double w = dt * s->inv_mass_eff[n];
     s->wx[n] = decay * (s->vx[n] + w * f[0]);
     s->wy[n] = decay * (s->vy[n] + w * f[1]);
@@ -209,7 +218,8 @@ static void finish_step(fdem_sim *s)
   e->damping += loss + dt * det_sum(s->tet_power, s->n_tets, s->block_sums);
   e->strain = det_sum(s->tet_energy, s->n_tets, s->block_sums) + det_sum(s->crack_energy, s->n_cracks, s->block_sums);
   e->fracture = s->n_cracks ? crack_dissipated(s) : 0;
-  double total = e->kinetic + e->strain + e->damping + e->fracture;
+  e->contact = s->contact_initial + contact_energy(s);
+  double total = e->kinetic + e->strain + e->damping + e->fracture + e->contact;
   double scale = fmax(fmax(fabs(e->external_work), fabs(e->initial)), total);
   scale = fmax(scale, s->energy_floor);
   e->balance_error = scale > 0 ? fabs(total - e->external_work - e->initial) / scale : 0.0;
@@ -228,6 +238,9 @@ static fdem_status step(fdem_sim *s, fdem_error *err)
   int64_t first_new = s->n_events;
   crack_collect_events(s);
   if (s->n_events > first_new) fluid_update_connectivity(s, first_new);
+  double t06 = fdem_now();
+  fdem_status cst = contact_step(s, s->n_events > first_new, err);
+  if (cst != FDEM_OK) return cst;
   double t1 = fdem_now();
   if (bad >= 0)
     return fdem_fail(err, FDEM_ERR_NUMERICAL,
@@ -243,7 +256,8 @@ static fdem_status step(fdem_sim *s, fdem_error *err)
   finish_step(s);
   double t4 = fdem_now();
   s->phase_seconds[FDEM_PHASE_ELEMENTS] += t05 - t0;
-  s->phase_seconds[FDEM_PHASE_CRACKS] += t1 - t05;
+  s->phase_seconds[FDEM_PHASE_CRACKS] += t06 - t05;
+  s->phase_seconds[FDEM_PHASE_CONTACT] += t1 - t06;
   s->phase_seconds[FDEM_PHASE_LOADS] += t2 - t1;
   s->phase_seconds[FDEM_PHASE_NODES] += t3 - t2;
   s->phase_seconds[FDEM_PHASE_ENERGY] += t4 - t3;
@@ -289,6 +303,9 @@ void fdem_sim_report(const fdem_sim *s, fdem_status_report *r)
   r->volume = s->fluid.volume;
   r->mass = s->fluid.mass;
   r->wet_cracks = s->fluid.n_wet;
+  r->contacts = s->contact.touching;
+  r->contact_pairs = s->contact.n_pairs;
+  r->contact_searches = s->contact.searches;
   r->max_pressure = s->fluid.max_pressure;
   r->breakdown_pressure = s->fluid.breakdown_pressure;
   r->breakdown_time = s->fluid.breakdown_time;

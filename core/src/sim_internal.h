@@ -28,6 +28,7 @@ typedef struct crack_params {
   double f_t, c, tan_phi, G_I, G_II;
   double o_p, o_t; /* peak opening 2 f_t / k; softening length from G_I */
   double inv_o_p, s_p0, inv_s_p0; /* 1/o_p; peak sliding without compression 2 c / k, its inverse */
+  double k_t;      /* friction spring of failed points, Pa/m */
 } crack_params;
 
 enum { CRACK_INTACT = 0, CRACK_BREAKING = 1, CRACK_BROKEN = 2 };
@@ -46,6 +47,45 @@ typedef struct fluid_state {
   int64_t n_wet;
   int64_t *wet_list;       /* wet crack elements, in the order they got wet */
 } fluid_state;
+
+/* Contact between free faces (contact.c). Arrays named cap_* grow only
+ * when the contact set outgrows every size seen before. */
+typedef struct contact_state {
+  int enabled, need_search;
+  int64_t n_faces, n_boundary;  /* face slots: boundary faces of breakable tets, then 2 per crack element */
+  int64_t *face_node, *face_tet;/* 3 outward-ordered nodes and the tet of each slot */
+  double *face_h;               /* altitude of the face's tet over the face (m) */
+  double p_n, p_t, mu, buffer;  /* Pa, Pa, tan(phi), m */
+  int64_t n_active, *active;    /* free faces, in slot order */
+  int64_t n_contactors, *contactors;
+  uint8_t *is_contactor;
+  double *node_area;            /* tributary free-face area per node (m^2) */
+  double *ref;                  /* 3 per node: position at the last search */
+  /* grid */
+  double inv_cell;
+  int64_t n_buckets, cap_buckets, cap_boxes, cap_entries, cap_entry_faces, cap_bucket_faces;
+  int64_t *bucket_start, *bucket_faces, *entry_key, *entry_face;
+  double *face_box;
+  /* pairs, sorted by (node, face) */
+  int64_t n_pairs, cap_pairs, cap_pair_face, cap_pair_k, cap_pair_force, cap_pair_prev;
+  int64_t cap_pair_scratch, cap_pair_blocks;
+  int64_t *pair_node, *pair_face;
+  double *pair_k;               /* 2 per pair: normal and tangential stiffness (N/m) */
+  double *pair_force;           /* 12 per pair: on the node, then on the face's 3 vertices */
+  double *pair_prev;            /* the same at the previous step (work) */
+  double *pair_scratch, *pair_blocks;
+  int64_t cap_old, cap_old_face, cap_old_prev;
+  int64_t *old_node, *old_face;
+  double *old_prev;
+  int64_t n_runs, cap_runs, *run_start; /* pairs of one node: [run_start[r], run_start[r+1]) */
+  double *node_ft;              /* 3 per node: friction force (N) of its contact, the spring's state */
+  int64_t *node_face;           /* per node: the face it touches (-1: none), kept while it stays valid */
+  int64_t *gather_start, *gather_list, cap_gather;
+  /* results */
+  double work_on_nodes, stored;
+  int64_t touching, searches;
+  double search_seconds;
+} contact_state;
 
 /* Node sets for boundary conditions. */
 typedef struct node_set {
@@ -98,12 +138,15 @@ struct fdem_sim {
   double *crack_prev_force; /* 18 per element: nodal forces of the previous step (work integral) */
   double *crack_work;       /* work done on each element by its nodes so far */
   uint8_t *crack_tracking;  /* work is integrated since the element's first damage */
+  double *crack_friction;   /* 21 per element: friction traction (Pa) at each failed point */
   double softening_integral;/* integral of z(D) over [0, 1] */
   int64_t n_cracks_oversized; /* elements too large to soften with G_Ic (brittle) */
   int64_t n_events, n_broken[3];
   fdem_fracture_event *events; /* capacity n_cracks: each element breaks once */
 
   fluid_state fluid;
+  contact_state contact;
+  double contact_initial;   /* J stored in contact penalties at t = 0 */
 
   /* boundary conditions */
   int n_bcs;
@@ -156,6 +199,21 @@ void fluid_free(fdem_sim *s);
 void fluid_update_connectivity(fdem_sim *s, int64_t first_event);
 double fluid_volume(const fdem_sim *s);
 void fluid_loads(fdem_sim *s, double t);
+
+/* contact.c */
+fdem_status contact_init(fdem_sim *s, fdem_error *err);
+void contact_free(fdem_sim *s);
+/* Broad phase: free faces, grid, candidate pairs, gather lists. */
+fdem_status contact_search(fdem_sim *s, fdem_error *err);
+/* Re-searches when needed (broke: crack elements broke this step), then the
+ * pair forces and the contact energy terms. */
+fdem_status contact_step(fdem_sim *s, int broke, fdem_error *err);
+void contact_gather(const fdem_sim *s, int64_t n, double f[3]);
+/* Reading a checkpoint: room for n stored pairs, then (once they are read)
+ * everything they imply: free faces, stiffnesses, gather lists. */
+fdem_status contact_reserve_pairs(fdem_sim *s, int64_t n, fdem_error *err);
+void contact_rebuild(fdem_sim *s);
+double contact_energy(const fdem_sim *s);
 
 /* boundary.c */
 fdem_status boundary_init(fdem_sim *s, fdem_error *err);

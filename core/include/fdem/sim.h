@@ -23,7 +23,7 @@ const char *fdem_dt_limit_name(fdem_dt_limit l);
 
 /* Wall-clock seconds spent per phase of the step (for `fdem bench` and the
  * summary; where time goes is a result too). */
-typedef enum { FDEM_PHASE_ELEMENTS, FDEM_PHASE_CRACKS, FDEM_PHASE_NODES, FDEM_PHASE_LOADS, FDEM_PHASE_ENERGY, FDEM_PHASE_OUTPUT,
+typedef enum { FDEM_PHASE_ELEMENTS, FDEM_PHASE_CRACKS, FDEM_PHASE_CONTACT, FDEM_PHASE_NODES, FDEM_PHASE_LOADS, FDEM_PHASE_ENERGY, FDEM_PHASE_OUTPUT,
                FDEM_PHASE_COUNT } fdem_phase;
 const char *fdem_phase_name(fdem_phase p);
 
@@ -32,9 +32,10 @@ typedef struct fdem_energy {
   double strain;        /* J, stored elastic energy of the tets and the crack elements */
   double external_work; /* J, work of loads (gravity, tractions, pressure) and prescribed velocities */
   double damping;       /* J, dissipated by viscous and mass-proportional damping */
-  double fracture;      /* J, dissipated by crack elements (softening and breaking) */
+  double fracture;      /* J, dissipated by crack elements (softening, breaking, friction of their failed faces) */
+  double contact;       /* J, taken by contact between free faces: penalty energy stored now + friction dissipated */
   double initial;       /* J, kinetic + strain at t = 0 */
-  double balance_error; /* |kinetic + strain + damping - external_work - initial| / scale */
+  double balance_error; /* |kinetic + strain + damping + fracture + contact - external_work - initial| / scale */
 } fdem_energy;
 
 typedef enum { FDEM_MODE_I, FDEM_MODE_II, FDEM_MODE_MIXED } fdem_fracture_mode;
@@ -70,6 +71,8 @@ typedef struct fdem_status_report {
   int fluid_active;
   double pressure, volume, mass; /* Pa, m^3, kg of the injected fluid */
   int64_t wet_cracks;   /* broken crack elements connected to the cavity */
+  int64_t contacts;     /* node-face pairs in contact */
+  int64_t contact_pairs, contact_searches; /* candidate pairs of the last search; searches so far */
   double max_pressure, breakdown_pressure, breakdown_time; /* NaN until the first Mode I break */
   int64_t n_events;     /* fracture events so far; the first n_events of `events` */
   const fdem_fracture_event *events;

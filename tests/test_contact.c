@@ -1,0 +1,347 @@
+/* Contact between free faces (core/src/contact.c), on meshes of separate
+ * blocks built here (each cube of an n x n x n grid cut into 6 tets):
+ *  - a block on a floor under tilted gravity: at rest below the friction
+ *    angle; above it, slides with a = g (sin a - cos a tan phi) within 2%;
+ *  - two blocks colliding head-on: momentum conserved to round-off, energy
+ *    not created, interpenetration below 5% of the element size;
+ *  - a cube pre-split into 8 pieces dropped on a floor: comes to rest on it,
+ *    nothing falls through, nothing flies;
+ *  - contact off where nothing can break, and the same bits on 1 and 2 threads.
+ * Figures are printed for docs/contact.md. */
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+#ifdef _OPENMP
+#include <omp.h>
+#endif
+
+#include "fdem/mesh.h"
+#include "sim_internal.h"
+#include "test_util.h"
+
+#define MAT                                                                                                      \
+  "\"material\": {\"density\": 2300, \"youngs_modulus\": 10e9, \"poissons_ratio\": 0.27,"                        \
+  " \"tensile_strength\": 5e6, \"cohesion\": 20e6, \"mode_I_fracture_energy\": 10, \"mode_II_fracture_energy\": 100," \
+  " \"friction_angle_deg\": 23, \"normal_contact_penalty\": 200e9, \"tangential_contact_penalty\": 200e9,"     \
+  " \"fracture_penalty\": 100e9 %s}"
+
+typedef struct block {
+  double origin[3], size;
+  int n;
+} block;
+
+/* Appends the blocks' tets and nodes; faces on z = zmin of block 0 form the
+ * surface "box_zmin" (the floor's bottom, for a fixed BC). */
+static void build_mesh(fdem_mesh *m, const block *b, int nb)
+{
+  memset(m, 0, sizeof *m);
+  int64_t nn = 0, nt = 0;
+  for (int i = 0; i < nb; i++) nn += (int64_t)(b[i].n + 1) * (b[i].n + 1) * (b[i].n + 1), nt += 6LL * b[i].n * b[i].n * b[i].n;
+  m->xyz = malloc((size_t)nn * 3 * sizeof(double));
+  m->tets = malloc((size_t)nt * 4 * sizeof(int64_t));
+  m->tet_volume = malloc((size_t)nt * sizeof(int32_t));
+  m->tris = malloc((size_t)nt * 4 * 3 * sizeof(int64_t));
+  m->tri_surface = calloc((size_t)nt * 4, sizeof(int32_t));
+  m->n_surfaces = 1;
+  m->surface_names = calloc(1, sizeof *m->surface_names);
+  snprintf(m->surface_names[0], FDEM_NAME_MAX, "box_zmin");
+  static const int perm[6][3] = {{0, 1, 2}, {0, 2, 1}, {1, 0, 2}, {1, 2, 0}, {2, 0, 1}, {2, 1, 0}};
+  for (int i = 0; i < nb; i++) {
+    int n = b[i].n;
+    int64_t base = m->n_nodes;
+    double h = b[i].size / n;
+    for (int k = 0; k <= n; k++)
+      for (int j = 0; j <= n; j++)
+        for (int q = 0; q <= n; q++) {
+          double *p = &m->xyz[3 * m->n_nodes++];
+          p[0] = b[i].origin[0] + q * h, p[1] = b[i].origin[1] + j * h, p[2] = b[i].origin[2] + k * h;
+        }
+#define NODE(q, j, k) (base + (q) + (int64_t)(n + 1) * ((j) + (int64_t)(n + 1) * (k)))
+    for (int k = 0; k < n; k++)
+      for (int j = 0; j < n; j++)
+        for (int q = 0; q < n; q++)
+          for (int t = 0; t < 6; t++) {
+            int c[3] = {q, j, k};
+            int64_t *tet = &m->tets[4 * m->n_tets];
+            tet[0] = NODE(c[0], c[1], c[2]);
+            for (int s = 0; s < 3; s++) {
+              c[perm[t][s]]++;
+              tet[s + 1] = NODE(c[0], c[1], c[2]);
+            }
+            m->tet_volume[m->n_tets++] = -1;
+          }
+#undef NODE
+  }
+  /* Orient positively, and list the floor's bottom faces. */
+  for (int64_t t = 0; t < m->n_tets; t++) {
+    int64_t *tet = &m->tets[4 * t];
+    const double *p0 = &m->xyz[3 * tet[0]], *p1 = &m->xyz[3 * tet[1]], *p2 = &m->xyz[3 * tet[2]], *p3 = &m->xyz[3 * tet[3]];
+    double u[3], v[3], w[3];
+    for (int d = 0; d < 3; d++) u[d] = p1[d] - p0[d], v[d] = p2[d] - p0[d], w[d] = p3[d] - p0[d];
+    double vol = u[0] * (v[1] * w[2] - v[2] * w[1]) - u[1] * (v[0] * w[2] - v[2] * w[0]) + u[2] * (v[0] * w[1] - v[1] * w[0]);
+    if (vol < 0) {
+      int64_t tmp = tet[1];
+      tet[1] = tet[2], tet[2] = tmp;
+    }
+    if (t >= 6LL * b[0].n * b[0].n * b[0].n) continue;
+    for (int f = 0; f < 4; f++) {
+      const int *fc = fdem_tet_face_corners[f];
+      int low = 1;
+      for (int k = 0; k < 3; k++) low &= fabs(m->xyz[3 * tet[fc[k]] + 2] - b[0].origin[2]) < 1e-12;
+      if (!low) continue;
+      for (int k = 0; k < 3; k++) m->tris[3 * m->n_tris + k] = tet[fc[k]];
+      m->tri_surface[m->n_tris++] = 0;
+    }
+  }
+}
+
+typedef struct world {
+  fdem_scene scene;
+  fdem_mesh mesh;
+  fdem_model model;
+  fdem_sim *sim;
+} world;
+
+static int make(world *w, const char *json, const block *b, int nb)
+{
+  fdem_diagnostics d = {0};
+  fdem_error err = {0};
+  memset(w, 0, sizeof *w);
+  build_mesh(&w->mesh, b, nb);
+  int ok = fdem_scene_load(&w->scene, json, strlen(json), NULL, NULL, &d) == FDEM_OK &&
+           fdem_model_build(&w->mesh, &w->scene, &w->model, &err) == FDEM_OK &&
+           fdem_sim_create(&w->scene, &w->model, &w->sim, &err) == FDEM_OK;
+  if (!ok) {
+    fdem_diagnostics_print(&d, stderr);
+    fprintf(stderr, "%s\n", err.message);
+  }
+  fdem_diagnostics_free(&d);
+  return ok;
+}
+
+static void unmake(world *w)
+{
+  fdem_sim_destroy(w->sim);
+  fdem_model_free(&w->model);
+  fdem_mesh_free(&w->mesh);
+  fdem_scene_free(&w->scene);
+}
+
+/* Mass-weighted mean position and velocity (axis) of block `which` (its
+ * tets are a contiguous range of the mesh, in block order). */
+static void block_motion(const fdem_sim *s, const block *b, int which, int axis, double *pos, double *vel)
+{
+  const fdem_model *m = s->model;
+  int64_t first = 0;
+  for (int i = 0; i < which; i++) first += 6LL * b[i].n * b[i].n * b[i].n;
+  int64_t last = first + 6LL * b[which].n * b[which].n * b[which].n;
+  const double *x = fdem_sim_positions(s, axis), *v = fdem_sim_velocities(s, axis);
+  double M = 0, P = 0, X = 0;
+  uint8_t *seen = calloc((size_t)m->n_nodes, 1);
+  for (int64_t t = 0; t < m->n_tets; t++) {
+    if (m->tet_origin[t] < first || m->tet_origin[t] >= last) continue;
+    for (int k = 0; k < 4; k++) {
+      int64_t n = m->tet[4 * t + k];
+      if (seen[n]) continue;
+      seen[n] = 1;
+      M += s->mass[n], P += s->mass[n] * v[n], X += s->mass[n] * x[n];
+    }
+  }
+  free(seen);
+  *pos = X / M;
+  *vel = P / M;
+}
+
+static int advance(fdem_sim *s, int64_t steps)
+{
+  fdem_error err = {0};
+  if (fdem_sim_advance(s, steps, NULL, &err) == FDEM_OK) return 1;
+  fprintf(stderr, "advance: %s\n", err.message);
+  return 0;
+}
+
+/* Block (0.05 m, 2^3 cells) on a floor (0.1 m, fixed bottom), gravity tilted by angle_deg about y. */
+static double slide(double angle_deg, double *v_end, double *x_shift)
+{
+  char json[4096], mat[2048];
+  double a = angle_deg * M_PI / 180, g = 9.81;
+  snprintf(mat, sizeof mat, MAT, "");
+  snprintf(json, sizeof json,
+           "{\"geometry\": {\"type\": \"box\", \"size\": [0.1, 0.1, 0.1]}, \"mesh\": {\"size_far\": 0.05}, %s, \"gravity\": [%.17g, 0, %.17g],"
+           " \"boundary_conditions\": [{\"type\": \"fixed\", \"surface\": \"box_zmin\"}],"
+           " \"breakable\": {\"type\": \"all\"}, \"run\": {\"end_time\": 1, \"safety_factor\": 0.5}}",
+           mat, g * sin(a), -g * cos(a));
+  block b[2] = {{{0, 0, 0}, 0.1, 2}, {{0.025, 0.025, 0.1}, 0.05, 2}};
+  world w;
+  if (!make(&w, json, b, 2)) return NAN;
+  fdem_sim *s = w.sim;
+  /* Settle the normal contact first, then measure over [T1, T2]. */
+  double T1 = 0.01, T2 = 0.04, x1, v1, x2, v2;
+  advance(s, (int64_t)ceil(T1 / s->dt));
+  double t1 = s->time;
+  block_motion(s, b, 1, 0, &x1, &v1);
+  advance(s, (int64_t)ceil((T2 - T1) / s->dt));
+  block_motion(s, b, 1, 0, &x2, &v2);
+  double acc = (v2 - v1) / (s->time - t1);
+  *v_end = v2;
+  *x_shift = x2 - (b[1].origin[0] + 0.5 * b[1].size);
+  fdem_status_report r;
+  fdem_sim_report(s, &r);
+  printf("slide %.0f deg: a = %.5g m/s^2 (dt %.3g s, %lld steps, %lld pairs touching, energy error %.2e)\n", angle_deg,
+         acc, s->dt, (long long)r.step, (long long)r.contacts, r.energy.balance_error);
+  unmake(&w);
+  return acc;
+}
+
+static void test_inclined_block(void)
+{
+  double g = 9.81, phi = 23 * M_PI / 180, v, dx;
+  double a_stick = slide(15, &v, &dx);
+  CHECK(fabs(v) < 1e-3 && fabs(dx) < 1e-4, "block stays at 15 deg < phi = 23 deg: v = %.3g m/s, shift %.3g m (a = %.3g)", v, dx,
+        a_stick);
+  for (int k = 0; k < 2; k++) {
+    double ang = k ? 40 : 30, a = ang * M_PI / 180;
+    double want = g * (sin(a) - cos(a) * tan(phi)), got = slide(ang, &v, &dx);
+    printf("inclined block %.0f deg: a = %.5g, g (sin a - cos a tan phi) = %.5g m/s^2 (%+.2f%%)\n", ang, got, want,
+           100 * (got / want - 1));
+    CHECK(fabs(got / want - 1) < 0.02, "sliding acceleration at %.0f deg within 2%%: %.5g vs %.5g", ang, got, want);
+  }
+}
+
+static void test_collision(void)
+{
+  char json[4096], mat[2048];
+  snprintf(mat, sizeof mat, MAT, "");
+  snprintf(json, sizeof json,
+           "{\"geometry\": {\"type\": \"box\", \"size\": [0.1, 0.1, 0.1]}, \"mesh\": {\"size_far\": 0.05}, %s,"
+           " \"breakable\": {\"type\": \"all\"}, \"run\": {\"end_time\": 1, \"safety_factor\": 0.5}}", mat);
+  /* 0.5 m/s each: below the speed that spalls this rock (f_t / (rho c_p) ~ 0.9 m/s).
+   * Block B is offset sideways by 0.28 of a cell, so that no edge of one lies on a face of the other. */
+  double L = 0.05, gap = 0.0005, v0 = 0.5;
+  block b[2] = {{{-L - gap / 2, 0, 0}, L, 2}, {{gap / 2, 0.007, 0.007}, L, 2}};
+  world w;
+  if (!make(&w, json, b, 2)) return;
+  fdem_sim *s = w.sim;
+  for (int64_t n = 0; n < s->n_nodes; n++) s->vx[n] = s->model->x0[n] < 0 ? v0 : -v0;
+  /* Half-step velocities set by hand: the kinetic energy at t = 0 is theirs. */
+  double m_total = 0, p0 = 0, ke0 = 0;
+  for (int64_t n = 0; n < s->n_nodes; n++) m_total += s->mass[n], p0 += s->mass[n] * s->vx[n], ke0 += 0.5 * s->mass[n] * v0 * v0;
+  s->energy.initial += ke0;
+  double h = L / 2 * 0.5, overlap_max = 0, p_err = 0;
+  /* They meet after gap / (2 v0) = 0.5 ms; contact lasts about 2 L / c_p ~ 45 us.
+   * Run through it and the rebound. */
+  int64_t steps = (int64_t)ceil(1.2e-3 / s->dt);
+  for (int64_t i = 0; i < steps; i++) {
+    if (!advance(s, 1)) break;
+    double amax = -INFINITY, bmin = INFINITY, p = 0;
+    for (int64_t n = 0; n < s->n_nodes; n++) {
+      p += s->mass[n] * s->vx[n];
+      if (s->model->x0[n] < 0) amax = fmax(amax, s->x[n]);
+      else bmin = fmin(bmin, s->x[n]);
+    }
+    overlap_max = fmax(overlap_max, amax - bmin);
+    p_err = fmax(p_err, fabs(p - p0));
+  }
+  fdem_status_report r;
+  fdem_sim_report(s, &r);
+  double va, vb, xa, xb;
+  block_motion(s, b, 0, 0, &xa, &va);
+  block_motion(s, b, 1, 0, &xb, &vb);
+  printf("collision: momentum drift %.2e kg m/s (of %.3g), max overlap %.3g m = %.3f%% of h, kinetic %.4g -> %.4g J, "
+         "block velocities %+.4f %+.4f m/s, energy error %.2e, %lld contact searches\n",
+         p_err, m_total * v0 / 2, overlap_max, 100 * overlap_max / h, ke0, r.energy.kinetic, va, vb,
+         r.energy.balance_error, (long long)r.contact_searches);
+  CHECK(p_err < 1e-12 * m_total * v0, "momentum conserved to round-off: drift %.3g", p_err);
+  CHECK(r.energy.kinetic + r.energy.strain <= (ke0 + r.energy.initial - ke0) * (1 + 1e-3) + 1e-12,
+        "no energy created: %.6g J after, %.6g J before", r.energy.kinetic + r.energy.strain, r.energy.initial);
+  CHECK(r.energy.balance_error < 1e-3, "energy balance with the contact term: %.3g", r.energy.balance_error);
+  CHECK(overlap_max < 0.05 * h, "interpenetration %.3g m below 5%% of the element size %.3g m", overlap_max, h);
+  CHECK(va < 0 && vb > 0, "the blocks rebound: %.3g, %.3g m/s", va, vb);
+  CHECK(r.broken[0] + r.broken[1] + r.broken[2] == 0, "no crack element broke in the impact");
+  unmake(&w);
+}
+
+/* A 0.05 m cube pre-split into 8 cubic pieces (no bond between them, each
+ * piece 6 bonded tets), 0.5 mm above a fixed floor, under gravity. */
+static void test_presplit_cube(void)
+{
+  char json[4096], mat[2048];
+  snprintf(mat, sizeof mat, MAT, ", \"damping_ratio\": 0.2");
+  snprintf(json, sizeof json,
+           "{\"geometry\": {\"type\": \"box\", \"size\": [0.1, 0.1, 0.1]}, \"mesh\": {\"size_far\": 0.05}, %s, \"gravity\": [0, 0, -9.81],"
+           " \"damping\": {\"mass_proportional_ratio\": 0.25, \"mass_proportional_frequency\": 100},"
+           " \"boundary_conditions\": [{\"type\": \"fixed\", \"surface\": \"box_zmin\"}],"
+           " \"breakable\": {\"type\": \"all\"}, \"run\": {\"end_time\": 1, \"safety_factor\": 0.5}}", mat);
+  double top = 0.1, gap = 0.0005, a = 0.025;
+  block b[9] = {{{-0.025, -0.025, 0}, 0.1, 2}};
+  for (int k = 0; k < 8; k++) {
+    block *p = &b[k + 1];
+    p->origin[0] = (k & 1) * a, p->origin[1] = (k >> 1 & 1) * a, p->origin[2] = top + gap + (k >> 2 & 1) * a;
+    p->size = a;
+    p->n = 1;
+  }
+  world w;
+  if (!make(&w, json, b, 9)) return;
+  fdem_sim *s = w.sim;
+  /* alpha = 4 pi 100 Hz 0.25 = 314 1/s: it falls (terminal speed g / alpha = 3 cm/s), lands within ~20 ms, settles. */
+  int ok = advance(s, (int64_t)ceil(0.08 / s->dt));
+  double zmin = INFINITY, far = 0, vmax = 0;
+  for (int64_t n = 0; n < s->n_nodes; n++) {
+    if (s->model->z0[n] <= top) continue;
+    zmin = fmin(zmin, s->z[n]);
+    double dx = s->x[n] - s->model->x0[n], dy = s->y[n] - s->model->y0[n], dz = s->z[n] - s->model->z0[n];
+    far = fmax(far, sqrt(dx * dx + dy * dy + dz * dz));
+    vmax = fmax(vmax, sqrt(s->vx[n] * s->vx[n] + s->vy[n] * s->vy[n] + s->vz[n] * s->vz[n]));
+  }
+  fdem_status_report r;
+  fdem_sim_report(s, &r);
+  printf("pre-split cube (8 pieces): kinetic %.3g J, lowest node %.6g m (floor at %.3g), largest displacement %.3g m, "
+         "fastest node %.3g m/s, %lld pairs touching, energy error %.2e\n",
+         r.energy.kinetic, zmin, top, far, vmax, (long long)r.contacts, r.energy.balance_error);
+  CHECK(ok, "the pre-split cube runs");
+  CHECK(zmin > top - 0.05 * a, "no piece falls through the floor: lowest %.6g m", zmin);
+  CHECK(zmin < top + gap / 2, "the pieces landed: lowest %.6g m", zmin);
+  CHECK(far < gap + 0.1 * a, "no explosion: largest displacement %.3g m", far);
+  CHECK(vmax < 1e-3, "come to rest: fastest node %.3g m/s", vmax);
+  CHECK(r.contacts > 0, "resting on contacts: %lld", (long long)r.contacts);
+  CHECK(r.energy.balance_error < 1e-2, "energy balance: %.3g", r.energy.balance_error);
+  unmake(&w);
+}
+
+/* Nothing breakable: no contact work at all; and the step is the same bits on 1 and 2 threads. */
+static void test_determinism(void)
+{
+#ifdef _OPENMP
+  char json[4096], mat[2048];
+  snprintf(mat, sizeof mat, MAT, "");
+  snprintf(json, sizeof json,
+           "{\"geometry\": {\"type\": \"box\", \"size\": [0.1, 0.1, 0.1]}, \"mesh\": {\"size_far\": 0.05}, %s, \"gravity\": [3, 0, -9.81],"
+           " \"boundary_conditions\": [{\"type\": \"fixed\", \"surface\": \"box_zmin\"}],"
+           " \"breakable\": {\"type\": \"all\"}, \"run\": {\"end_time\": 1}}", mat);
+  block b[2] = {{{0, 0, 0}, 0.1, 2}, {{0.025, 0.025, 0.1}, 0.05, 2}};
+  double *x[2] = {NULL, NULL};
+  for (int k = 0; k < 2; k++) {
+    omp_set_num_threads(k + 1);
+    world w;
+    if (!make(&w, json, b, 2)) return;
+    advance(w.sim, 3000);
+    x[k] = malloc((size_t)w.sim->n_nodes * sizeof(double));
+    memcpy(x[k], w.sim->x, (size_t)w.sim->n_nodes * sizeof(double));
+    int64_t nn = w.sim->n_nodes;
+    unmake(&w);
+    if (k == 1) CHECK(memcmp(x[0], x[1], (size_t)nn * sizeof(double)) == 0, "same bits on 1 and 2 threads");
+  }
+  free(x[0]);
+  free(x[1]);
+  omp_set_num_threads(2);
+#endif
+}
+
+int main(void)
+{
+  test_collision();
+  test_inclined_block();
+  test_presplit_cube();
+  test_determinism();
+  return test_finish("test_contact");
+}

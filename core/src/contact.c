@@ -174,35 +174,32 @@ static void collect_active(fdem_sim *s)
 }
 
 /* Files the active faces in the hash grid (counting sort by bucket: faces in
- * a bucket stay in face order). */
+ * a bucket stay in face order). Cells are about the mean edge (plus the
+ * buffer): a face goes into every cell its inflated box overlaps, a node
+ * looks in its own cell only. Cells no smaller than a quarter of the longest
+ * edge keep a face within 5 cells per axis. */
+#define MAX_FACE_CELLS 125
 static int build_grid(fdem_sim *s)
 {
   contact_state *c = &s->contact;
-  double hmax = 0, emax = 0;
+  double emax = 0, esum = 0;
   for (int64_t i = 0; i < c->n_active; i++) {
-    int64_t f = c->active[i];
-    hmax = fmax(hmax, c->face_h[f]);
-    const int64_t *nd = &c->face_node[3 * f];
+    const int64_t *nd = &c->face_node[3 * c->active[i]];
     for (int k = 0; k < 3; k++) {
       int64_t a = nd[k], b = nd[(k + 1) % 3];
-      double dx = s->x[a] - s->x[b], dy = s->y[a] - s->y[b], dz = s->z[a] - s->z[b];
-      emax = fmax(emax, sqrt(dx * dx + dy * dy + dz * dz));
+      double dx = s->x[a] - s->x[b], dy = s->y[a] - s->y[b], dz = s->z[a] - s->z[b], e = sqrt(dx * dx + dy * dy + dz * dz);
+      emax = fmax(emax, e);
+      esum += e;
     }
   }
-  /* A cell at least as large as any inflated face box: a face overlaps at
-   * most 8 cells, and a node finds every face near it in its own cell. */
-  double cell = fmax(emax + 2 * c->buffer, 1e-12);
+  double emean = c->n_active ? esum / (3.0 * (double)c->n_active) : 0;
+  double cell = fmax(fmax(emean, 0.25 * emax) + 2 * c->buffer, 1e-12);
   c->inv_cell = 1.0 / cell;
   int64_t nb = 1;
   while (nb < 2 * c->n_active) nb *= 2;
   c->n_buckets = nb;
   if (reserve((void **)&c->bucket_start, &c->cap_buckets, nb + 1, sizeof(int64_t)) ||
-      reserve((void **)&c->face_box, &c->cap_boxes, 6 * c->n_active, sizeof(double)) ||
-      reserve((void **)&c->entry_key, &c->cap_entries, 8 * c->n_active, sizeof(int64_t)))
-    return -1;
-  int64_t cap = c->cap_entries;
-  if (reserve((void **)&c->entry_face, &c->cap_entry_faces, cap, sizeof(int64_t)) ||
-      reserve((void **)&c->bucket_faces, &c->cap_bucket_faces, cap, sizeof(int64_t)))
+      reserve((void **)&c->face_box, &c->cap_boxes, 6 * c->n_active, sizeof(double)))
     return -1;
   int64_t ne = 0;
   for (int64_t i = 0; i < c->n_active; i++) {
@@ -214,23 +211,27 @@ static int build_grid(fdem_sim *s)
       for (int d = 0; d < 3; d++) box[d] = fmin(box[d], p[d]), box[3 + d] = fmax(box[3 + d], p[d]);
     }
     for (int d = 0; d < 3; d++) box[d] -= c->buffer, box[3 + d] += c->buffer;
-    /* Every cell the box overlaps (at most 2 per axis); duplicate keys from
-     * hash collisions are dropped. */
-    int64_t keys[8];
+    /* Every cell the box overlaps; duplicate keys (hash collisions) dropped. */
+    int64_t lo[3], hi[3], keys[MAX_FACE_CELLS];
     int nk = 0;
-    for (int cx = 0; cx < 2; cx++)
-      for (int cy = 0; cy < 2; cy++)
-        for (int cz = 0; cz < 2; cz++) {
-          int64_t key = cell_key(c, box[3 * cx], box[1 + 3 * cy], box[2 + 3 * cz]);
+    for (int d = 0; d < 3; d++) lo[d] = (int64_t)floor(box[d] * c->inv_cell), hi[d] = (int64_t)floor(box[3 + d] * c->inv_cell);
+    for (int64_t ix = lo[0]; ix <= hi[0]; ix++)
+      for (int64_t iy = lo[1]; iy <= hi[1]; iy++)
+        for (int64_t iz = lo[2]; iz <= hi[2] && nk < MAX_FACE_CELLS; iz++) {
+          int64_t key = cell_key(c, ((double)ix + 0.5) * cell, ((double)iy + 0.5) * cell, ((double)iz + 0.5) * cell);
           int dup = 0;
           for (int j = 0; j < nk; j++) dup |= keys[j] == key;
           if (!dup) keys[nk++] = key;
         }
+    if (reserve((void **)&c->entry_key, &c->cap_entries, ne + nk, sizeof(int64_t)) ||
+        reserve((void **)&c->entry_face, &c->cap_entry_faces, c->cap_entries, sizeof(int64_t)))
+      return -1;
     for (int j = 0; j < nk; j++) {
       c->entry_key[ne] = keys[j];
       c->entry_face[ne++] = i;
     }
   }
+  if (reserve((void **)&c->bucket_faces, &c->cap_bucket_faces, ne > 0 ? ne : 1, sizeof(int64_t))) return -1;
   memset(c->bucket_start, 0, (size_t)(nb + 1) * sizeof(int64_t));
   for (int64_t e = 0; e < ne; e++) c->bucket_start[c->entry_key[e] + 1]++;
   for (int64_t b = 0; b < nb; b++) c->bucket_start[b + 1] += c->bucket_start[b];

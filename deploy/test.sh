@@ -27,6 +27,11 @@ build-fuzz/tests/fuzz_scene -max_total_time=30 -max_len=16384 -timeout=10 -print
 grep -E "^Done" build-fuzz/fuzz.log || true
 rm -rf "$corpus"
 
+# ctest runs $jobs tests at once: one OpenMP thread each, or small steps
+# spend their time at barriers of oversubscribed cores. (Tests that compare
+# thread counts set their own.)
+export OMP_NUM_THREADS=1 OMP_WAIT_POLICY=passive
+
 echo "== tests under ASan + UBSan"
 export ASAN_OPTIONS=detect_leaks=1:abort_on_error=0:strict_string_checks=1
 export LSAN_OPTIONS=suppressions=$PWD/tests/lsan.supp:print_suppressions=0

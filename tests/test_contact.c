@@ -320,6 +320,7 @@ static void test_determinism(void)
            " \"breakable\": {\"type\": \"all\"}, \"run\": {\"end_time\": 1}}", mat);
   block b[2] = {{{0, 0, 0}, 0.1, 2}, {{0.025, 0.025, 0.1}, 0.05, 2}};
   double *x[2] = {NULL, NULL};
+  int threads = omp_get_max_threads();
   for (int k = 0; k < 2; k++) {
     omp_set_num_threads(k + 1);
     world w;
@@ -333,15 +334,20 @@ static void test_determinism(void)
   }
   free(x[0]);
   free(x[1]);
-  omp_set_num_threads(2);
+  omp_set_num_threads(threads);
 #endif
 }
 
-int main(void)
+/* --quick: the collision and the thread check only (seconds; the sanitizer
+ * tree runs this). Without it, every case (about a minute on 2 cores). */
+int main(int argc, char **argv)
 {
+  int quick = argc > 1 && !strcmp(argv[1], "--quick");
   test_collision();
-  test_inclined_block();
-  test_presplit_cube();
+  if (!quick) {
+    test_inclined_block();
+    test_presplit_cube();
+  }
   test_determinism();
   return test_finish("test_contact");
 }

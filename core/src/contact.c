@@ -30,7 +30,6 @@
  */
 #include <math.h>
 #include <stdlib.h>
-#include <stdio.h>
 #include <string.h>
 
 #include "sim_internal.h"
@@ -426,8 +425,7 @@ static int moved_too_far(const fdem_sim *s)
 
 /* Where node n stands against face f: signed distance d along the face's
  * outward normal un, and the barycentric coordinates of its projection. */
-void node_face_geometry(const fdem_sim *s, int64_t n, int64_t f, double *d, double un[3], double lam[3]);
-void node_face_geometry(const fdem_sim *s, int64_t n, int64_t f, double *d, double un[3], double lam[3])
+static void node_face_geometry(const fdem_sim *s, int64_t n, int64_t f, double *d, double un[3], double lam[3])
 {
   const int64_t *nd = &s->contact.face_node[3 * f];
   double a[3] = {s->x[nd[0]], s->y[nd[0]], s->z[nd[0]]};
@@ -455,8 +453,7 @@ static double det3(const double a[3], const double b[3], const double c[3])
  * faces: the smallest of its barycentric coordinates at f's three vertices
  * (negative: outside). A node behind f that is not inside f's tet is not
  * in contact with f (it sits behind a neighbour's face plane). */
-double inside_face_tet(const fdem_sim *s, int64_t n, int64_t f);
-double inside_face_tet(const fdem_sim *s, int64_t n, int64_t f)
+static double inside_face_tet(const fdem_sim *s, int64_t n, int64_t f)
 {
   const contact_state *c = &s->contact;
   const int64_t *tet = &s->model->tet[4 * c->face_tet[f]], *nd = &c->face_node[3 * f];

@@ -121,6 +121,7 @@ fdem_status crack_init(fdem_sim *s, fdem_error *err)
     cp->k_t = fmin(mat->tangential_contact_penalty, mat->fracture_penalty) / edge;
     cp->G_I = mat->mode_I_fracture_energy;
     cp->G_II = mat->mode_II_fracture_energy;
+    cp->two_over_k = 2 / cp->k;
     cp->o_p = 2 * cp->f_t / cp->k;
     cp->inv_o_p = 1 / cp->o_p;
     cp->s_p0 = 2 * cp->c / cp->k;
@@ -151,12 +152,13 @@ static double crack_point(const crack_params *cp, double Z, const double n[3], c
   double sl = sqrt(sv[0] * sv[0] + sv[1] * sv[1] + sv[2] * sv[2]);
   double sigma_c = o < 0 ? -cp->k * o : 0; /* compressive normal stress */
   double sigma = o < 0 ? cp->k * o : 0, tau = 0, stored = o < 0 ? 0.5 * cp->k * o * o : 0;
+  double tau_per_slip = -1; /* set where it comes cheaply; else tau / sl below */
   if (!failed_or_broken) {
     /* Divisions only where compression raises the shear strength. */
     double f_s = cp->c, inv_s_p = cp->inv_s_p0, s_p = cp->s_p0;
     if (sigma_c > 0) {
       f_s += sigma_c * cp->tan_phi;
-      s_p = 2 * f_s / cp->k;
+      s_p = f_s * cp->two_over_k;
       inv_s_p = 1.0 / s_p;
     }
     double dn = o > cp->o_p ? (o - cp->o_p) / cp->o_t : 0, ds = 0, s_t = 0;
@@ -183,6 +185,7 @@ static double crack_point(const crack_params *cp, double Z, const double n[3], c
       }
       double y = sl * inv_s_p;
       tau = (2 * y - y * y) * f_s;
+      tau_per_slip = (2 - y) * f_s * inv_s_p; /* tau / sl without the divide (most points take this path) */
       stored += f_s * s_p * (y * y - y * y * y * (1.0 / 3));
     } else if (D < 1) { /* softened: envelope, or the secant below it */
       double z = softening_z(D);
@@ -196,7 +199,7 @@ static double crack_point(const crack_params *cp, double Z, const double n[3], c
       stored += 0.5 * tau * sl;
     }
   }
-  double tau_per_slip = sl > 0 ? tau / sl : 0;
+  if (tau_per_slip < 0) tau_per_slip = sl > 0 ? tau / sl : 0;
   for (int d = 0; d < 3; d++) t[d] = sigma * n[d] + tau_per_slip * sv[d];
   return stored;
 }

@@ -29,6 +29,7 @@ typedef struct crack_params {
   double o_p, o_t; /* peak opening 2 f_t / k; softening length from G_I */
   double inv_o_p, s_p0, inv_s_p0; /* 1/o_p; peak sliding without compression 2 c / k, its inverse */
   double k_t;      /* friction spring of failed points, Pa/m */
+  double two_over_k; /* 2 / k, m/Pa */
 } crack_params;
 
 enum { CRACK_INTACT = 0, CRACK_BREAKING = 1, CRACK_BROKEN = 2 };

@@ -312,7 +312,7 @@ components:
       properties:
         jobID: {type: string}
         columns: {type: array, items: {type: string}}
-        data: {type: object, description: "one array per column: idx, step, time, dt, pressure, volume, mass, kinetic, strain, external_work, damping, fracture, balance_error, broken_I, broken_II, broken_mixed, wet_cracks"}
+        data: {type: object, description: "one array per column: idx, step, time, dt, pressure, volume, mass, kinetic, strain, external_work, damping, fracture, balance_error, broken_I, broken_II, broken_mixed, wet_cracks, contact (J taken by contact), contacts (node-face pairs touching)"}
         count: {type: integer}
     events:
       type: object

@@ -9,8 +9,8 @@
 
 static const char *HISTORY_COLUMNS[] = {"idx", "step", "time", "dt", "pressure", "volume", "mass", "kinetic", "strain",
                                         "external_work", "damping", "fracture", "balance_error", "broken_I",
-                                        "broken_II", "broken_mixed", "wet_cracks"};
-#define N_HISTORY_COLUMNS 17
+                                        "broken_II", "broken_mixed", "wet_cracks", "contact", "contacts"};
+#define N_HISTORY_COLUMNS 19
 
 static enum MHD_Result store_unavailable(const request *rq)
 {
@@ -78,7 +78,7 @@ enum MHD_Result handle_job_history(const request *rq, const char *id)
   sqlite3 *db = open_job(rq, id, NULL, &res);
   if (!db) return res;
   sqlite3_stmt *st = store_prepare(db, "SELECT idx, step, time, dt, pressure, volume, mass, kinetic, strain, external_work,"
-                                       " damping, fracture, balance_error, broken_I, broken_II, broken_mixed, wet_cracks"
+                                       " damping, fracture, balance_error, broken_I, broken_II, broken_mixed, wet_cracks, contact, contacts"
                                        " FROM history WHERE job = ?1 AND time > ?2 AND idx % ?3 = 0 ORDER BY idx");
   if (!st) {
     store_release(rq->app->store, db);

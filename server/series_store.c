@@ -6,7 +6,10 @@
 
 int series_add_history(sqlite3 *db, const char *job, int64_t idx, const fdem_status_report *r)
 {
-  sqlite3_stmt *st = store_prepare(db, "INSERT OR REPLACE INTO history VALUES (?1,?2,?3,?4,?5,?6,?7,?8,?9,?10,?11,?12,?13,?14,?15,?16,?17,?18)");
+  sqlite3_stmt *st = store_prepare(db, "INSERT OR REPLACE INTO history (job, idx, step, time, dt, pressure, volume, mass,"
+                                       " kinetic, strain, external_work, damping, fracture, balance_error, broken_I,"
+                                       " broken_II, broken_mixed, wet_cracks, contact, contacts)"
+                                       " VALUES (?1,?2,?3,?4,?5,?6,?7,?8,?9,?10,?11,?12,?13,?14,?15,?16,?17,?18,?19,?20)");
   if (!st) return -1;
   const fdem_energy *e = &r->energy;
   const double reals[] = {r->time, r->dt, r->pressure, r->volume, r->mass, e->kinetic, e->strain,
@@ -17,6 +20,8 @@ int series_add_history(sqlite3 *db, const char *job, int64_t idx, const fdem_sta
   for (int i = 0; i < 11; i++) sqlite3_bind_double(st, 4 + i, reals[i]);
   for (int i = 0; i < 3; i++) sqlite3_bind_int64(st, 15 + i, r->broken[i]);
   sqlite3_bind_int64(st, 18, r->wet_cracks);
+  sqlite3_bind_double(st, 19, r->energy.contact);
+  sqlite3_bind_int64(st, 20, r->contacts);
   return store_run(st);
 }
 

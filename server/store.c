@@ -28,6 +28,7 @@ static const char *SCHEMA =
     "  job TEXT NOT NULL, idx INTEGER NOT NULL, step INTEGER, time REAL, dt REAL, pressure REAL, volume REAL,"
     "  mass REAL, kinetic REAL, strain REAL, external_work REAL, damping REAL, fracture REAL, balance_error REAL,"
     "  broken_I INTEGER, broken_II INTEGER, broken_mixed INTEGER, wet_cracks INTEGER,"
+    "  contact REAL, contacts INTEGER,"
     "  PRIMARY KEY (job, idx)) WITHOUT ROWID;"
     "CREATE TABLE IF NOT EXISTS events("
     "  job TEXT NOT NULL, idx INTEGER NOT NULL, time REAL, step INTEGER, element INTEGER, x REAL, y REAL, z REAL,"
@@ -38,6 +39,32 @@ static const char *SCHEMA =
     "CREATE TABLE IF NOT EXISTS artifacts("
     "  job TEXT NOT NULL, name TEXT NOT NULL, path TEXT NOT NULL, size INTEGER NOT NULL, sha256 TEXT NOT NULL,"
     "  PRIMARY KEY (job, name)) WITHOUT ROWID;";
+
+/* Schema versions (PRAGMA user_version): 1 the first, 2 adds the contact
+ * columns of history. A database of an older fdemd is upgraded in place. */
+#define SCHEMA_VERSION 2
+static int migrate(sqlite3 *db, char **msg)
+{
+  sqlite3_stmt *st = NULL;
+  int version = 0;
+  if (sqlite3_prepare_v2(db, "PRAGMA user_version", -1, &st, NULL) == SQLITE_OK && sqlite3_step(st) == SQLITE_ROW)
+    version = sqlite3_column_int(st, 0);
+  sqlite3_finalize(st);
+  if (version >= SCHEMA_VERSION) return 0;
+  /* A new database got the current tables from SCHEMA; an old one lacks the columns. */
+  int has_contact = 0;
+  if (sqlite3_prepare_v2(db, "SELECT count(*) FROM pragma_table_info('history') WHERE name = 'contact'", -1, &st, NULL) ==
+          SQLITE_OK &&
+      sqlite3_step(st) == SQLITE_ROW)
+    has_contact = sqlite3_column_int(st, 0) > 0;
+  sqlite3_finalize(st);
+  const char *sql = has_contact ? "BEGIN IMMEDIATE; PRAGMA user_version = 2; COMMIT;"
+                                : "BEGIN IMMEDIATE; ALTER TABLE history ADD COLUMN contact REAL;"
+                                  " ALTER TABLE history ADD COLUMN contacts INTEGER; PRAGMA user_version = 2; COMMIT;";
+  if (sqlite3_exec(db, sql, NULL, NULL, msg) == SQLITE_OK) return 0;
+  sqlite3_exec(db, "ROLLBACK", NULL, NULL, NULL);
+  return -1;
+}
 
 static sqlite3 *open_connection(const char *path)
 {
@@ -71,8 +98,8 @@ int store_open(const char *path, store **out, char *why, size_t why_len)
   char *msg = NULL;
   if (!db) {
     snprintf(why, why_len, "%s: cannot open the database", path);
-  } else if (sqlite3_exec(db, SCHEMA, NULL, NULL, &msg) != SQLITE_OK) {
-    snprintf(why, why_len, "%s: cannot create the schema: %s", path, msg ? msg : "?");
+  } else if (sqlite3_exec(db, SCHEMA, NULL, NULL, &msg) != SQLITE_OK || migrate(db, &msg) != 0) {
+    snprintf(why, why_len, "%s: cannot create or upgrade the schema: %s", path, msg ? msg : "?");
     sqlite3_free(msg);
     sqlite3_close(db);
     db = NULL;

@@ -41,7 +41,7 @@ set_tests_properties(resume_test PROPERTIES LABELS slow TIMEOUT 300)
 
 # fdemd against a real daemon on a free loopback port (tests/server/).
 if(TARGET fdemd)
-  foreach(group lifecycle errors concurrency recovery auth)
+  foreach(group lifecycle errors concurrency recovery auth upgrade)
     add_test(NAME fdemd_${group}
              COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/server/test_fdemd.py $<TARGET_FILE:fdemd> $<TARGET_FILE:fdem_cli> ${group})
     set_tests_properties(fdemd_${group} PROPERTIES LABELS "quick;server" TIMEOUT 600)

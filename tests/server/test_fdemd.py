@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Integration tests of fdemd against a real daemon on a free loopback port.
 
-usage: test_fdemd.py FDEMD FDEM GROUP    (GROUP: lifecycle errors concurrency recovery auth)
+usage: test_fdemd.py FDEMD FDEM GROUP    (GROUP: lifecycle errors concurrency recovery auth upgrade)
 
 Every check compares with something that can disagree: the CLI's results
 for the same scene (runs are deterministic), the downloaded bytes' sha256,
@@ -403,7 +403,43 @@ def test_auth():
     first.stop()
 
 
+def test_upgrade():
+    """A data folder of the first schema (no contact columns) is upgraded in place; its rows stay."""
+    import sqlite3
+    dd = tempfile.mkdtemp()
+    db = sqlite3.connect(os.path.join(dd, "fdemd.sqlite3"))
+    db.executescript("""
+      CREATE TABLE jobs(id TEXT PRIMARY KEY, name TEXT NOT NULL, scene TEXT NOT NULL, state TEXT NOT NULL,
+        message TEXT NOT NULL DEFAULT '', created TEXT NOT NULL, started TEXT, finished TEXT, updated TEXT NOT NULL,
+        progress INTEGER NOT NULL DEFAULT 0, live TEXT, summary TEXT, starts INTEGER NOT NULL DEFAULT 0);
+      CREATE TABLE history(job TEXT NOT NULL, idx INTEGER NOT NULL, step INTEGER, time REAL, dt REAL, pressure REAL,
+        volume REAL, mass REAL, kinetic REAL, strain REAL, external_work REAL, damping REAL, fracture REAL,
+        balance_error REAL, broken_I INTEGER, broken_II INTEGER, broken_mixed INTEGER, wet_cracks INTEGER,
+        PRIMARY KEY (job, idx)) WITHOUT ROWID;
+      INSERT INTO jobs VALUES ('11111111-1111-4111-8111-111111111111', 'old', '{}', 'successful', 'done',
+        '2026-12-13T00:00:00.000Z', NULL, '2026-12-13T00:00:01.000Z', '2026-12-13T00:00:01.000Z', 100, NULL, NULL, 1);
+      INSERT INTO history VALUES ('11111111-1111-4111-8111-111111111111', 0, 0, 0.0, 1e-7, 5.0, 1.0, 1.0,
+        0, 0, 0, 0, 0, 0, 0, 0, 0, 0);
+    """)
+    db.commit()
+    db.close()
+    d = Daemon(FDEMD, data_dir=dd).start()
+    try:
+        st, _, h, _ = d.request("GET", "/api/v1/jobs/11111111-1111-4111-8111-111111111111/history")
+        check(st == 200 and h["count"] == 1 and h["data"]["pressure"] == [5.0] and h["data"]["contact"] == [None],
+              "old rows served after the upgrade", (st, h))
+        jid = d.submit(scene())
+        d.wait(jid)
+        st, _, h2, _ = d.request("GET", "/api/v1/jobs/%s/history" % jid)
+        check(st == 200 and h2["count"] > 0 and all(c is not None for c in h2["data"]["contacts"]),
+              "new rows carry the contact columns", st)
+    finally:
+        d.stop()
+    v = sqlite3.connect(os.path.join(dd, "fdemd.sqlite3")).execute("PRAGMA user_version").fetchone()[0]
+    check(v == 2, "schema version 2 after the upgrade", v)
+
+
 {"lifecycle": test_lifecycle, "errors": test_errors, "concurrency": test_concurrency, "recovery": test_recovery,
- "auth": test_auth}[GROUP]()
+ "auth": test_auth, "upgrade": test_upgrade}[GROUP]()
 print("fdemd %s: %d checks, %d failed" % (GROUP, checks, failures))
 sys.exit(1 if failures else 0)

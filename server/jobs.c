@@ -163,8 +163,10 @@ void jobs_destroy(jobs *j)
   free(j);
 }
 
-submit_result jobs_submit(jobs *j, const char *name, const char *scene_text, char id[JOB_ID_LEN + 1])
+submit_result jobs_submit(jobs *j, const char *name, const char *scene_text, job_row *out)
 {
+  char id[JOB_ID_LEN + 1];
+  memset(out, 0, sizeof *out);
   new_job_id(id);
   pthread_mutex_lock(&j->lock);
   int full = j->q_len >= j->cfg->queue_max;
@@ -177,6 +179,7 @@ submit_result jobs_submit(jobs *j, const char *name, const char *scene_text, cha
     snprintf(data, sizeof data, "{\"status\":\"accepted\",\"message\":\"queued\"}");
     if (series_add_stream(db, id, 1, "status", data) != 0) rc = -1;
   }
+  if (rc == 0 && job_store_get(db, id, 0, out) != 0) rc = -1;
   store_release(j->store, db);
   if (rc != 0) return SUBMIT_STORE_ERROR;
   pthread_mutex_lock(&j->lock);

@@ -32,7 +32,9 @@ int jobs_start(jobs *j);
 void jobs_stop(jobs *j);
 void jobs_destroy(jobs *j);
 
-submit_result jobs_submit(jobs *j, const char *name, const char *scene_text, char id[JOB_ID_LEN + 1]);
+/* Stores and queues a job; *out is its row as accepted (read before a
+ * worker can take it up; caller frees). */
+submit_result jobs_submit(jobs *j, const char *name, const char *scene_text, job_row *out);
 cancel_result jobs_cancel(jobs *j, const char *id);
 void jobs_get_stats(jobs *j, jobs_stats *out);
 

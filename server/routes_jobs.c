@@ -55,7 +55,7 @@ static enum MHD_Result store_unavailable(const request *rq)
   return respond_problem(rq, 503, "store-unavailable", "Job store unavailable", "the database could not be reached; see the daemon's log", NULL);
 }
 
-static enum MHD_Result answer_job(const request *rq, const char *id, unsigned status, int location)
+static enum MHD_Result answer_job(const request *rq, const char *id, unsigned status)
 {
   sqlite3 *db = store_acquire(rq->app->store);
   if (!db) return store_unavailable(rq);
@@ -66,7 +66,14 @@ static enum MHD_Result answer_job(const request *rq, const char *id, unsigned st
   if (found != 0) return store_unavailable(rq);
   cJSON *doc = status_info(&r);
   job_row_free(&r);
-  if (!location) return respond_json(rq, status, doc);
+  return respond_json(rq, status, doc);
+}
+
+/* 201 with Location and the job's statusInfo as accepted. */
+static enum MHD_Result answer_created(const request *rq, const job_row *r)
+{
+  const char *id = r->id;
+  cJSON *doc = status_info(r);
   char *text = cJSON_PrintUnformatted(doc);
   cJSON_Delete(doc);
   struct MHD_Response *resp = text ? MHD_create_response_from_buffer(strlen(text), text, MHD_RESPMEM_MUST_COPY) : NULL;
@@ -76,9 +83,9 @@ static enum MHD_Result answer_job(const request *rq, const char *id, unsigned st
   snprintf(href, sizeof href, "/api/v1/jobs/%s", id);
   MHD_add_response_header(resp, "Content-Type", "application/json");
   MHD_add_response_header(resp, "Location", href);
-  enum MHD_Result res = MHD_queue_response(rq->conn, status, resp);
+  enum MHD_Result res = MHD_queue_response(rq->conn, 201, resp);
   MHD_destroy_response(resp);
-  if (rq->status_out) *rq->status_out = status;
+  if (rq->status_out) *rq->status_out = 201;
   return res;
 }
 
@@ -123,15 +130,21 @@ static enum MHD_Result submit(const request *rq)
                            st == FDEM_ERR_LIMIT ? "Scene exceeds the service's limits" : "Invalid scene", detail, errs);
   }
   fdem_diagnostics_free(&diag);
-  char id[JOB_ID_LEN + 1], name[FDEM_NAME_MAX];
+  char name[FDEM_NAME_MAX];
   snprintf(name, sizeof name, "%s", scene.name);
   fdem_scene_free(&scene);
-  submit_result sr = jobs_submit(rq->app->jobs, name, rq->body, id);
+  job_row row;
+  submit_result sr = jobs_submit(rq->app->jobs, name, rq->body, &row);
   if (sr == SUBMIT_QUEUE_FULL)
     return respond_problem(rq, 503, "queue-full", "Queue full", "too many jobs are waiting; retry later", NULL);
-  if (sr != SUBMIT_OK) return store_unavailable(rq);
-  log_event(LOG_INFO, "job_accepted", "job=%s scene=\"%s\" bytes=%zu", id, name, rq->body_len);
-  return answer_job(rq, id, 201, 1);
+  if (sr != SUBMIT_OK) {
+    job_row_free(&row);
+    return store_unavailable(rq);
+  }
+  log_event(LOG_INFO, "job_accepted", "job=%s scene=\"%s\" bytes=%zu", row.id, name, rq->body_len);
+  enum MHD_Result res = answer_created(rq, &row);
+  job_row_free(&row);
+  return res;
 }
 
 typedef struct list_ctx {
@@ -187,11 +200,11 @@ enum MHD_Result handle_jobs_collection(const request *rq)
 
 enum MHD_Result handle_job(const request *rq, const char *id)
 {
-  if (strcmp(rq->method, "DELETE") != 0) return answer_job(rq, id, 200, 0);
+  if (strcmp(rq->method, "DELETE") != 0) return answer_job(rq, id, 200);
   switch (jobs_cancel(rq->app->jobs, id)) {
   case CANCEL_DONE:
     log_event(LOG_INFO, "job_dismissed", "job=%s", id);
-    return answer_job(rq, id, 200, 0);
+    return answer_job(rq, id, 200);
   case CANCEL_NOT_FOUND:
     return respond_problem(rq, 404, "no-such-job", "No such job", "there is no job with this id", NULL);
   case CANCEL_FINISHED:

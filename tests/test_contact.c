@@ -18,6 +18,7 @@
 #include "fdem/mesh.h"
 #include "sim_internal.h"
 #include "test_util.h"
+#include "test_world.h"
 
 #define MAT                                                                                                      \
   "\"material\": {\"density\": 2300, \"youngs_modulus\": 10e9, \"poissons_ratio\": 0.27,"                        \
@@ -95,37 +96,14 @@ static void build_mesh(fdem_mesh *m, const block *b, int nb)
   }
 }
 
-typedef struct world {
-  fdem_scene scene;
-  fdem_mesh mesh;
-  fdem_model model;
-  fdem_sim *sim;
-} world;
-
 static int make(world *w, const char *json, const block *b, int nb)
 {
-  fdem_diagnostics d = {0};
-  fdem_error err = {0};
-  memset(w, 0, sizeof *w);
-  build_mesh(&w->mesh, b, nb);
-  int ok = fdem_scene_load(&w->scene, json, strlen(json), NULL, NULL, &d) == FDEM_OK &&
-           fdem_model_build(&w->mesh, &w->scene, &w->model, &err) == FDEM_OK &&
-           fdem_sim_create(&w->scene, &w->model, &w->sim, &err) == FDEM_OK;
-  if (!ok) {
-    fdem_diagnostics_print(&d, stderr);
-    fprintf(stderr, "%s\n", err.message);
-  }
-  fdem_diagnostics_free(&d);
-  return ok;
+  fdem_mesh mesh;
+  build_mesh(&mesh, b, nb);
+  return make_world_with_mesh(w, json, &mesh);
 }
 
-static void unmake(world *w)
-{
-  fdem_sim_destroy(w->sim);
-  fdem_model_free(&w->model);
-  fdem_mesh_free(&w->mesh);
-  fdem_scene_free(&w->scene);
-}
+static void unmake(world *w) { free_world(w); }
 
 /* Mass-weighted mean position and velocity (axis) of block `which` (its
  * tets are a contiguous range of the mesh, in block order). */

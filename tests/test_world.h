@@ -26,13 +26,16 @@ typedef struct {
   "   {\"type\": \"velocity\", \"surface\": \"box_xmax\", \"component\": \"x\", \"value\": 0.5}],"               \
   " \"breakable\": {\"type\": \"all\"}, \"run\": {" RUN "}}"
 
-static inline int make_world(world *w, const char *json)
+/* Builds the world from a scene; with `mesh` (taken over, freed with the
+ * world) its tets instead of the scene's geometry. */
+static inline int make_world_with_mesh(world *w, const char *json, fdem_mesh *mesh)
 {
   fdem_diagnostics d = {0};
   fdem_error err = {0};
   memset(w, 0, sizeof *w);
+  if (mesh) w->mesh = *mesh;
   int ok = fdem_scene_load(&w->scene, json, strlen(json), NULL, NULL, &d) == FDEM_OK &&
-           fdem_mesh_for_scene(&w->scene, &w->mesh, &err) == FDEM_OK &&
+           (mesh || fdem_mesh_for_scene(&w->scene, &w->mesh, &err) == FDEM_OK) &&
            fdem_model_build(&w->mesh, &w->scene, &w->model, &err) == FDEM_OK &&
            fdem_sim_create(&w->scene, &w->model, &w->sim, &err) == FDEM_OK;
   if (!ok) {
@@ -42,6 +45,8 @@ static inline int make_world(world *w, const char *json)
   fdem_diagnostics_free(&d);
   return ok;
 }
+
+static inline int make_world(world *w, const char *json) { return make_world_with_mesh(w, json, NULL); }
 
 static inline void free_world(world *w)
 {

@@ -376,7 +376,6 @@ static int build_gather(fdem_sim *s)
 fdem_status contact_search(fdem_sim *s, fdem_error *err)
 {
   contact_state *c = &s->contact;
-  double t0 = fdem_now();
   collect_active(s);
   if (build_grid(s) || find_pairs(s) || build_runs(c) || build_gather(s))
     return fdem_fail(err, FDEM_ERR_NOMEM, "out of memory for %lld contact pairs", (long long)c->n_pairs);
@@ -387,7 +386,6 @@ fdem_status contact_search(fdem_sim *s, fdem_error *err)
   }
   c->need_search = 0;
   c->searches++;
-  c->search_seconds += fdem_now() - t0;
   return FDEM_OK;
 }
 

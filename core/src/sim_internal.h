@@ -85,7 +85,6 @@ typedef struct contact_state {
   /* results */
   double work_on_nodes, stored;
   int64_t touching, searches;
-  double search_seconds;
 } contact_state;
 
 /* Node sets for boundary conditions. */

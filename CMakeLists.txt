@@ -2,7 +2,7 @@ cmake_minimum_required(VERSION 3.25)
 project(fdem VERSION 0.1.0 LANGUAGES C)
 
 # ---- options -------------------------------------------------------------
-option(FDEM_NATIVE     "Optimize for this CPU (-march=native)"             OFF)
+option(FDEM_NATIVE     "Optimize for this CPU (-march=native; OFF: a portable x86-64 binary)" ON)
 option(FDEM_OPENMP     "Parallel time step with OpenMP"                     ON)
 option(FDEM_SANITIZE   "Build everything with AddressSanitizer + UBSan"     OFF)
 option(FDEM_WERROR     "Treat warnings as errors (CI)"                      OFF)
@@ -24,10 +24,12 @@ add_compile_definitions(_GNU_SOURCE)
 
 # Same bits on every thread count and build: no fused multiply-add contraction
 # (it changes rounding depending on what the compiler decides to fuse), and no
-# errno from sqrt so that sqrt vectorizes (results unchanged).
+# errno from sqrt so that sqrt vectorizes, and no trapping math so that a
+# divide on one branch of a select may run in every SIMD lane (values unchanged:
+# both only drop side effects the code never reads).
 add_compile_options(-Wall -Wextra -Wshadow -Wvla -Wpointer-arith -Wstrict-prototypes
                     -Wmissing-prototypes -Wformat=2 -Wundef -Wcast-align
-                    -ffp-contract=off -fno-math-errno)
+                    -ffp-contract=off -fno-math-errno -fno-trapping-math)
 if(FDEM_WERROR)
   add_compile_options(-Werror)
 endif()

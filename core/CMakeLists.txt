@@ -26,6 +26,7 @@ add_library(fdem STATIC
   src/mesh_stats.c
   src/solid.c
   src/crack.c
+  src/crack_intact.c
   src/fluid.c
   src/contact.c
   src/boundary.c

@@ -2,6 +2,7 @@
  * case), per phase and per thread count. Prints CSV rows and a JSON summary.
  * Speed targets live here, never in tests. */
 #include <cjson/cJSON.h>
+#include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -16,10 +17,14 @@
 
 void usage_bench(FILE *out)
 {
-  fprintf(out, "usage: fdem bench [SCENE.json] [--steps N] [--threads LIST]\n\n"
+  fprintf(out, "usage: fdem bench [SCENE.json] [--steps N] [--rounds R] [--threads LIST]\n\n"
                "Times N steps (default 200) of the scene's model (default:\n"
                "api/examples/cavity_injection.json) for each thread count in LIST\n"
-               "(default 1,2). Prints one CSV row per thread count:\n"
+               "(default 1,2), in R rounds (default 5) of N/R steps; each figure is\n"
+               "the fastest round's, which filters out a busy or throttled machine.\n"
+               "Every node starts moved by a small pseudo-random offset (a loaded\n"
+               "state: every crack point opens and slides on its pre-peak branch).\n"
+               "Prints one CSV row per thread count:\n"
                "  threads,tets,nodes,steps,step_ms,tet_updates_per_s_per_core,node_updates_per_s_per_core,speedup\n"
                "then a JSON object with the rows, the phase split and peak memory per tet.\n");
 }
@@ -34,17 +39,18 @@ static double peak_rss_bytes(void)
 int cmd_bench(int argc, char **argv)
 {
   const char *path = "api/examples/cavity_injection.json", *list = "1,2";
-  int64_t steps = 200;
+  int64_t steps = 200, rounds = 5;
   for (int i = 0; i < argc; i++) {
     if (!strcmp(argv[i], "--steps") && i + 1 < argc) steps = atoll(argv[++i]);
     else if (!strcmp(argv[i], "--threads") && i + 1 < argc) list = argv[++i];
+    else if (!strcmp(argv[i], "--rounds") && i + 1 < argc) rounds = atoll(argv[++i]);
     else if (argv[i][0] != '-') path = argv[i];
     else {
       usage_bench(stderr);
       return 1;
     }
   }
-  if (steps <= 0) {
+  if (steps <= 0 || rounds <= 0 || rounds > steps) {
     usage_bench(stderr);
     return 1;
   }
@@ -79,22 +85,34 @@ int cmd_bench(int argc, char **argv)
 #endif
     fdem_sim *sim = NULL;
     st = fdem_sim_create(&scene, &model, &sim, &err);
+    if (st == FDEM_OK) fdem_sim_perturb(sim, 0.3);
     if (st == FDEM_OK) st = fdem_sim_advance(sim, 5, NULL, &err); /* warm caches and pages */
-    fdem_status_report r0, r1;
-    if (st == FDEM_OK) fdem_sim_report(sim, &r0);
-    if (st == FDEM_OK) st = fdem_sim_advance(sim, steps, NULL, &err);
+    double phase[FDEM_PHASE_COUNT], total = INFINITY;
+    for (int p = 0; p < FDEM_PHASE_COUNT; p++) phase[p] = INFINITY;
+    int64_t per_round = steps / rounds;
+    for (int64_t k = 0; k < rounds && st == FDEM_OK; k++) {
+      fdem_status_report r0, r1;
+      fdem_sim_report(sim, &r0);
+      st = fdem_sim_advance(sim, per_round, NULL, &err);
+      fdem_sim_report(sim, &r1);
+      double sum = 0;
+      for (int p = 0; p < FDEM_PHASE_COUNT; p++) {
+        double t = (r1.phase_seconds[p] - r0.phase_seconds[p]) / (double)per_round;
+        sum += t;
+        phase[p] = fmin(phase[p], t);
+      }
+      total = fmin(total, sum);
+    }
     if (st != FDEM_OK) {
       fprintf(stderr, "bench: %s\n", err.message);
       fdem_sim_destroy(sim);
       break;
     }
-    fdem_sim_report(sim, &r1);
-    double total = 0, phase[FDEM_PHASE_COUNT];
-    for (int p = 0; p < FDEM_PHASE_COUNT; p++) total += phase[p] = r1.phase_seconds[p] - r0.phase_seconds[p];
-    double ms = 1e3 * total / (double)steps;
+    double ms = 1e3 * total;
     if (base_ms == 0) base_ms = ms;
-    double tet_rate = (double)model.n_tets * (double)steps / phase[FDEM_PHASE_ELEMENTS] / threads;
-    double node_rate = (double)model.n_nodes * (double)steps / phase[FDEM_PHASE_NODES] / threads;
+    double tet_rate = (double)model.n_tets / phase[FDEM_PHASE_ELEMENTS] / threads;
+    double node_rate = (double)model.n_nodes / phase[FDEM_PHASE_NODES] / threads;
+    double crack_rate = (double)model.n_cracks / phase[FDEM_PHASE_CRACKS] / threads;
     printf("%d,%lld,%lld,%lld,%.3f,%.4g,%.4g,%.3f\n", threads, (long long)model.n_tets, (long long)model.n_nodes,
            (long long)steps, ms, tet_rate, node_rate, base_ms / ms);
     cJSON *row = cJSON_CreateObject();
@@ -102,14 +120,17 @@ int cmd_bench(int argc, char **argv)
     cJSON_AddNumberToObject(row, "step_ms", ms);
     cJSON_AddNumberToObject(row, "tet_updates_per_s_per_core", tet_rate);
     cJSON_AddNumberToObject(row, "node_updates_per_s_per_core", node_rate);
+    cJSON_AddNumberToObject(row, "crack_updates_per_s_per_core", crack_rate);
     cJSON_AddNumberToObject(row, "speedup", base_ms / ms);
     cJSON *ph = cJSON_AddObjectToObject(row, "phase_ms_per_step");
     for (int p = 0; p < FDEM_PHASE_COUNT; p++)
-      cJSON_AddNumberToObject(ph, fdem_phase_name((fdem_phase)p), 1e3 * phase[p] / (double)steps);
+      cJSON_AddNumberToObject(ph, fdem_phase_name((fdem_phase)p), 1e3 * phase[p]);
     cJSON_AddItemToArray(rows, row);
     fdem_sim_destroy(sim);
   }
   cJSON_AddNumberToObject(out, "tets", (double)model.n_tets);
+  cJSON_AddNumberToObject(out, "crack_elements", (double)model.n_cracks);
+  cJSON_AddNumberToObject(out, "steps_per_round", (double)(steps / rounds));
   cJSON_AddNumberToObject(out, "peak_rss_bytes", peak_rss_bytes());
   cJSON_AddNumberToObject(out, "peak_rss_bytes_per_tet", peak_rss_bytes() / (double)model.n_tets);
   char *text = cJSON_Print(out);

@@ -37,7 +37,7 @@
 #include "sim_internal.h"
 
 /* Dunavant (1985) degree 5: barycentric coordinates and weights (sum 1). */
-static const double gauss7[7][4] = {
+const double crack_gauss7[7][4] = {
     {1.0 / 3, 1.0 / 3, 1.0 / 3, 0.225},
     {0.059715871789770, 0.470142064105115, 0.470142064105115, 0.132394152788506},
     {0.470142064105115, 0.059715871789770, 0.470142064105115, 0.132394152788506},
@@ -125,7 +125,8 @@ fdem_status crack_init(fdem_sim *s, fdem_error *err)
     cp->o_p = 2 * cp->f_t / cp->k;
     cp->inv_o_p = 1 / cp->o_p;
     cp->s_p0 = 2 * cp->c / cp->k;
-    cp->inv_s_p0 = cp->c > 0 ? 1 / cp->s_p0 : INFINITY;
+    /* Without cohesion an unloaded point has no shear strength: y = 0, tau = 0. */
+    cp->inv_s_p0 = cp->c > 0 ? 1 / cp->s_p0 : 0;
     /* An element larger than h_max = 3 G_Ic p_f / (4 f_t^2) stores more than
      * G_Ic before its peak: it cannot soften with the right energy. It breaks
      * brittly (a short softening of 1% of o_p) and is counted, so that the
@@ -267,7 +268,7 @@ static void element_forces(fdem_sim *s, int64_t c, double *restrict out)
   uint8_t *mode = &s->crack_point_mode[7 * c];
   int broken = s->crack_state[c] != CRACK_INTACT, failed = 0;
   for (int q = 0; q < 7; q++) {
-    const double *g = gauss7[q];
+    const double *g = crack_gauss7[q];
     double delta[3], t[3];
     for (int dim = 0; dim < 3; dim++) delta[dim] = g[0] * d[0][dim] + g[1] * d[1][dim] + g[2] * d[2][dim];
     double w = g[3] * A;
@@ -316,12 +317,28 @@ static void element_forces(fdem_sim *s, int64_t c, double *restrict out)
   s->crack_energy[c] = energy;
 }
 
+/* Blocks of elements: the never-damaged ones through the vectorized
+ * pre-peak path (crack_intact.c), the rest, and any that reach a peak this
+ * step, through element_forces. */
 void crack_forces(fdem_sim *s)
 {
-  const int64_t nc = s->n_cracks;
+  const int64_t nc = s->n_cracks, nb = (nc + CRACK_LANES - 1) / CRACK_LANES;
   double *slots = s->corner_force + 3 * 4 * s->n_tets;
 #pragma omp parallel for schedule(static)
-  for (int64_t c = 0; c < nc; c++) element_forces(s, c, &slots[18 * c]);
+  for (int64_t b = 0; b < nb; b++) {
+    int64_t c0 = b * CRACK_LANES;
+    int nl = (int)(nc - c0 < CRACK_LANES ? nc - c0 : CRACK_LANES), scalar = 0;
+    double out[18 * CRACK_LANES], e[CRACK_LANES];
+    for (int l = 0; l < nl; l++) scalar |= (s->crack_tracking[c0 + l] != 0) << l;
+    if (scalar != (1 << nl) - 1) {
+      scalar |= crack_block_intact(s, c0, nl, out, e);
+      for (int l = 0; l < nl; l++)
+        if (!(scalar >> l & 1)) s->crack_energy[c0 + l] = s->crack_work[c0 + l] = e[l]; /* elastic: work = stored */
+    }
+    for (int l = 0; l < nl; l++)
+      if (scalar >> l & 1) element_forces(s, c0 + l, &out[18 * l]);
+    memcpy(&slots[18 * c0], out, (size_t)(18 * nl) * sizeof(double));
+  }
 }
 
 void crack_collect_events(fdem_sim *s)

@@ -44,6 +44,19 @@ const char *fdem_phase_name(fdem_phase p)
 
 static double *zeros(int64_t n) { return calloc((size_t)(n > 0 ? n : 1), sizeof(double)); }
 
+/* Initial state: forces at the current positions give the energy stored at t = 0. */
+static fdem_status initial_energy(fdem_sim *s, fdem_error *err)
+{
+  solid_forces(s);
+  crack_forces(s);
+  s->energy.strain = det_sum(s->tet_energy, s->n_tets, s->block_sums) + det_sum(s->crack_energy, s->n_cracks, s->block_sums);
+  if (contact_step(s, 0, err) != FDEM_OK) return err->status;
+  s->contact_initial = s->contact.stored; /* faces that start pressed together */
+  s->energy.contact = s->contact_initial;
+  s->energy.initial = s->energy.strain + s->contact_initial;
+  return FDEM_OK;
+}
+
 fdem_status fdem_sim_create(const fdem_scene *scene, const fdem_model *model, fdem_sim **out, fdem_error *err)
 {
   *out = NULL;
@@ -87,17 +100,10 @@ fdem_status fdem_sim_create(const fdem_scene *scene, const fdem_model *model, fd
   for (int64_t t = 0; t < s->n_tets; t++) stiff_volume += s->tc.volume0[t] * (s->tc.lambda[t] + 2 * s->tc.mu[t]);
   s->energy_floor = 1e-14 * stiff_volume;
   stable_step_compute(s);
-  /* Initial state: forces at x_0 give the initial strain energy. */
-  solid_forces(s);
-  crack_forces(s);
-  s->energy.strain = det_sum(s->tet_energy, s->n_tets, s->block_sums) + det_sum(s->crack_energy, s->n_cracks, s->block_sums);
-  if (contact_step(s, 0, err) != FDEM_OK) {
+  if (initial_energy(s, err) != FDEM_OK) {
     fdem_sim_destroy(s);
     return err->status;
   }
-  s->contact_initial = s->contact.stored; /* faces that start pressed together */
-  s->energy.contact = s->contact_initial;
-  s->energy.initial = s->energy.strain + s->contact_initial;
   boundary_loads(s, 0.0);
   fluid_loads(s, 0.0);
   memcpy(s->prev_x, s->ext_x, (size_t)nn * sizeof(double));
@@ -132,6 +138,8 @@ void fdem_sim_destroy(fdem_sim *s)
   free(s);
 }
 
+#define GATHER_AHEAD 12 /* nodes */
+
 /* Free update of every node: gather its corner forces in slot order. */
 static void update_velocities(fdem_sim *s)
 {
@@ -141,6 +149,11 @@ static void update_velocities(fdem_sim *s)
   const double *cf = s->corner_force;
 #pragma omp parallel for schedule(static)
   for (int64_t n = 0; n < nn; n++) {
+    /* A node's slots lie far apart (its tets' and its crack elements'), so
+     * the loop would wait on memory: ask now for those of a node further on. */
+    if (n + GATHER_AHEAD < nn)
+      for (int64_t i = start[n + GATHER_AHEAD]; i < start[n + GATHER_AHEAD + 1]; i++)
+        __builtin_prefetch(&cf[3 * list[i]]);
     double f[3] = {s->ext_x[n], s->ext_y[n], s->ext_z[n]};
     for (int64_t i = start[n]; i < start[n + 1]; i++) {
       const double *c = &cf[3 * list[i]];
@@ -394,3 +407,21 @@ double fdem_sim_crack_damage(const fdem_sim *s, int64_t c)
 }
 
 int fdem_sim_crack_broken(const fdem_sim *s, int64_t c) { return s->crack_state[c] != CRACK_INTACT; }
+
+void fdem_sim_perturb(fdem_sim *s, double fraction)
+{
+  if (s->step > 0) return; /* only a state that has not started */
+  double o = INFINITY;
+  for (int64_t c = 0; c < s->n_cracks; c++) o = fmin(o, fmin(s->crack_par[c].o_p, s->crack_par[c].s_p0));
+  if (!isfinite(o)) o = 1e-9;
+  double a = fraction * o / sqrt(3.0);
+  uint64_t h = 0x9E3779B97F4A7C15u;
+  double *pos[3] = {s->x, s->y, s->z};
+  for (int64_t n = 0; n < s->n_nodes; n++)
+    for (int d = 0; d < 3; d++) {
+      h ^= h << 13, h ^= h >> 7, h ^= h << 17; /* xorshift64 */
+      pos[d][n] += a * ((double)(h >> 11) * 0x1p-52 - 1.0);
+    }
+  fdem_error err = {0};
+  initial_energy(s, &err); /* the new state's stored energy is the initial energy */
+}

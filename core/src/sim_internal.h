@@ -185,6 +185,12 @@ int64_t solid_forces(fdem_sim *s);
 void solid_tet_stress(const fdem_sim *s, int64_t t, double sigma[6]);
 
 /* crack.c: crack elements, the cohesive law, fracture events */
+extern const double crack_gauss7[7][4]; /* Dunavant degree 5: barycentric coordinates, weight */
+/* crack_intact.c: never-damaged elements on the pre-peak branch, CRACK_LANES
+ * at a time from c0 (nl real lanes). Writes 18 forces and the stored energy
+ * per lane; returns the mask of lanes that need the full law instead. */
+#define CRACK_LANES 8
+int crack_block_intact(const fdem_sim *s, int64_t c0, int nl, double *restrict out, double *restrict energy);
 fdem_status crack_init(fdem_sim *s, fdem_error *err);
 void crack_forces(fdem_sim *s);
 double crack_stable_step(const fdem_sim *s);

@@ -171,6 +171,59 @@ fdem_status solid_init(fdem_sim *s, fdem_error *err)
  * stages. Returns a bit mask of the lanes whose tet is inverted (J <= 0). */
 #define TET_LANES 8
 
+/* Stress, energy, viscous power and the 12 corner forces (h[3 k + r]: corner
+ * k, component r) of a block, from F, its rate and inverse, J and ln J. */
+static inline __attribute__((always_inline)) void
+stress_stage(const double F[9][TET_LANES], const double Fd[9][TET_LANES], const double Fi[9][TET_LANES],
+             const double inv[9][TET_LANES], const double J[TET_LANES], const double trH[TET_LANES],
+             const double HH[TET_LANES], const double lnJ[TET_LANES], const double mu[TET_LANES],
+             const double lam[TET_LANES], const double eta[TET_LANES], const double V[TET_LANES], const double S0[9],
+             const int pre, double h[12][TET_LANES], double *restrict energy, double *restrict power)
+{
+  static const double I3[9] = {1, 0, 0, 0, 1, 0, 0, 0, 1};
+#pragma omp simd
+  for (int l = 0; l < TET_LANES; l++) {
+    double P[9];
+    for (int r = 0; r < 3; r++)
+      for (int c = 0; c < 3; c++)
+        P[3 * r + c] = mu[l] * (F[3 * r + c][l] - Fi[3 * c + r][l]) + lam[l] * lnJ[l] * Fi[3 * c + r][l];
+    double L[9], D[9], dd = 0;
+    for (int r = 0; r < 3; r++)
+      for (int c = 0; c < 3; c++)
+        L[3 * r + c] = Fd[3 * r][l] * Fi[c][l] + Fd[3 * r + 1][l] * Fi[3 + c][l] + Fd[3 * r + 2][l] * Fi[6 + c][l];
+    for (int r = 0; r < 3; r++)
+      for (int c = 0; c < 3; c++) D[3 * r + c] = 0.5 * (L[3 * r + c] + L[3 * c + r]);
+    double je = J[l] * eta[l];
+    for (int r = 0; r < 3; r++)
+      for (int c = 0; c < 3; c++)
+        P[3 * r + c] += je * (D[3 * r] * Fi[c][l] + D[3 * r + 1] * Fi[3 + c][l] + D[3 * r + 2] * Fi[6 + c][l]);
+    for (int i = 0; i < 9; i++) dd += D[i] * D[i];
+    double W = mu[l] * (trH[l] + 0.5 * HH[l] - lnJ[l]) + 0.5 * lam[l] * lnJ[l] * lnJ[l];
+    if (pre) {
+      for (int r = 0; r < 3; r++)
+        for (int c = 0; c < 3; c++)
+          P[3 * r + c] += F[3 * r][l] * S0[c] + F[3 * r + 1][l] * S0[3 + c] + F[3 * r + 2][l] * S0[6 + c];
+      for (int a = 0; a < 3; a++)
+        for (int b = 0; b < 3; b++) {
+          double Hab = F[3 * a + b][l] - I3[3 * a + b], Hba = F[3 * b + a][l] - I3[3 * a + b];
+          double HtH = (F[a][l] - I3[a]) * (F[b][l] - I3[b]) + (F[3 + a][l] - I3[3 + a]) * (F[3 + b][l] - I3[3 + b]) +
+                       (F[6 + a][l] - I3[6 + a]) * (F[6 + b][l] - I3[6 + b]);
+          W += 0.5 * S0[3 * a + b] * (Hab + Hba + HtH);
+        }
+    }
+    energy[l] = V[l] * W;
+    power[l] = V[l] * je * dd;
+    double f0[3] = {0, 0, 0};
+    for (int k = 0; k < 3; k++)
+      for (int r = 0; r < 3; r++) {
+        double hk = -V[l] * (P[3 * r] * inv[3 * k][l] + P[3 * r + 1] * inv[3 * k + 1][l] + P[3 * r + 2] * inv[3 * k + 2][l]);
+        h[3 * (k + 1) + r][l] = hk;
+        f0[r] -= hk;
+      }
+    h[0][l] = f0[0], h[1][l] = f0[1], h[2][l] = f0[2];
+  }
+}
+
 static int tet_block(const fdem_sim *s, int64_t t0, int nl, double *restrict out, double *restrict energy,
                      double *restrict power)
 {
@@ -186,6 +239,12 @@ static int tet_block(const fdem_sim *s, int64_t t0, int nl, double *restrict out
   for (int l = 0; l < TET_LANES; l++) {
     int64_t t = t0 + (l < nl ? l : nl - 1); /* pad with the last tet; its lanes are discarded */
     const int64_t *n = &s->model->tet[4 * t];
+    if (t + TET_LANES < s->n_tets) /* the next block's nodes, requested while this one computes */
+      for (int k = 0; k < 4; k++) {
+        int64_t p = n[4 * TET_LANES + k];
+        __builtin_prefetch(&s->x[p]), __builtin_prefetch(&s->y[p]), __builtin_prefetch(&s->z[p]);
+        __builtin_prefetch(&s->vx[p]), __builtin_prefetch(&s->vy[p]), __builtin_prefetch(&s->vz[p]);
+      }
     for (int c = 0; c < 3; c++) {
       int64_t a = n[c + 1], o = n[0];
       ds[c][l] = s->x[a] - s->x[o], ds[3 + c][l] = s->y[a] - s->y[o], ds[6 + c][l] = s->z[a] - s->z[o];
@@ -229,52 +288,33 @@ static int tet_block(const fdem_sim *s, int64_t t0, int nl, double *restrict out
     trH[l] = tr, HH[l] = hh;
     j1[l] = tr + I2 + detH;
   }
-  int bad = 0;
-  for (int l = 0; l < TET_LANES; l++) {
-    bad |= (l < nl && !(J[l] > 0)) << l;
-    lnJ[l] = J[l] > 0 ? log1p(j1[l]) : 0;
-  }
+  /* ln J = log1p(j1) = 2 artanh(u), u = j1 / (2 + j1): the odd series to
+   * u^13 is exact in double for |j1| <= 0.1 (the next term is below 1e-19
+   * of the sum), and vectorizes; larger strains take the library call. */
+  int bad = 0, wide = 0;
 #pragma omp simd
   for (int l = 0; l < TET_LANES; l++) {
-    double P[9];
-    for (int r = 0; r < 3; r++)
-      for (int c = 0; c < 3; c++)
-        P[3 * r + c] = mu[l] * (F[3 * r + c][l] - Fi[3 * c + r][l]) + lam[l] * lnJ[l] * Fi[3 * c + r][l];
-    double L[9], D[9], dd = 0;
-    for (int r = 0; r < 3; r++)
-      for (int c = 0; c < 3; c++)
-        L[3 * r + c] = Fd[3 * r][l] * Fi[c][l] + Fd[3 * r + 1][l] * Fi[3 + c][l] + Fd[3 * r + 2][l] * Fi[6 + c][l];
-    for (int r = 0; r < 3; r++)
-      for (int c = 0; c < 3; c++) D[3 * r + c] = 0.5 * (L[3 * r + c] + L[3 * c + r]);
-    double je = J[l] * eta[l];
-    for (int r = 0; r < 3; r++)
-      for (int c = 0; c < 3; c++)
-        P[3 * r + c] += je * (D[3 * r] * Fi[c][l] + D[3 * r + 1] * Fi[3 + c][l] + D[3 * r + 2] * Fi[6 + c][l]);
-    for (int i = 0; i < 9; i++) dd += D[i] * D[i];
-    double W = mu[l] * (trH[l] + 0.5 * HH[l] - lnJ[l]) + 0.5 * lam[l] * lnJ[l] * lnJ[l];
-    if (pre) {
-      for (int r = 0; r < 3; r++)
-        for (int c = 0; c < 3; c++)
-          P[3 * r + c] += F[3 * r][l] * S0[c] + F[3 * r + 1][l] * S0[3 + c] + F[3 * r + 2][l] * S0[6 + c];
-      for (int a = 0; a < 3; a++)
-        for (int b = 0; b < 3; b++) {
-          double Hab = F[3 * a + b][l] - (a == b), Hba = F[3 * b + a][l] - (a == b);
-          double HtH = (F[a][l] - (a == 0)) * (F[b][l] - (b == 0)) + (F[3 + a][l] - (a == 1)) * (F[3 + b][l] - (b == 1)) +
-                       (F[6 + a][l] - (a == 2)) * (F[6 + b][l] - (b == 2));
-          W += 0.5 * S0[3 * a + b] * (Hab + Hba + HtH);
-        }
-    }
-    energy[l] = V[l] * W;
-    power[l] = V[l] * je * dd;
-    double f0[3] = {0, 0, 0};
-    for (int k = 0; k < 3; k++)
-      for (int r = 0; r < 3; r++) {
-        double h = -V[l] * (P[3 * r] * inv[3 * k][l] + P[3 * r + 1] * inv[3 * k + 1][l] + P[3 * r + 2] * inv[3 * k + 2][l]);
-        out[12 * l + 3 * (k + 1) + r] = h;
-        f0[r] -= h;
-      }
-    out[12 * l] = f0[0], out[12 * l + 1] = f0[1], out[12 * l + 2] = f0[2];
+    double u = j1[l] / (2 + j1[l]), u2 = u * u;
+    double p = 1.0 / 13;
+    p = 1.0 / 11 + u2 * p, p = 1.0 / 9 + u2 * p, p = 1.0 / 7 + u2 * p;
+    p = 1.0 / 5 + u2 * p, p = 1.0 / 3 + u2 * p, p = 1.0 + u2 * p;
+    lnJ[l] = 2 * u * p;
   }
+  for (int l = 0; l < TET_LANES; l++) {
+    bad |= (l < nl && !(J[l] > 0)) << l;
+    wide |= !(fabs(j1[l]) <= 0.1) << l;
+  }
+  if (wide)
+    for (int l = 0; l < TET_LANES; l++)
+      if (wide >> l & 1) lnJ[l] = J[l] > 0 ? log1p(j1[l]) : 0;
+  /* Two copies of the stress stage, so that neither has a branch inside. */
+  double h[12][TET_LANES];
+  if (pre)
+    stress_stage(F, Fd, Fi, inv, J, trH, HH, lnJ, mu, lam, eta, V, S0, 1, h, energy, power);
+  else
+    stress_stage(F, Fd, Fi, inv, J, trH, HH, lnJ, mu, lam, eta, V, S0, 0, h, energy, power);
+  for (int l = 0; l < TET_LANES; l++)
+    for (int i = 0; i < 12; i++) out[12 * l + i] = h[i][l];
   return bad;
 }
 

@@ -117,5 +117,10 @@ const fdem_model *fdem_sim_model(const fdem_sim *sim);
 double fdem_sim_crack_damage(const fdem_sim *sim, int64_t c);
 /* 1 when crack element c is broken. */
 int fdem_sim_crack_broken(const fdem_sim *sim, int64_t c);
+/* For benchmarks: moves every node by a deterministic pseudo-random offset
+ * of up to `fraction` times the smallest peak opening of the crack elements
+ * (their pre-peak branch: every point opens or closes and slides a little,
+ * none is damaged), so that the crack law does the work of a loaded state. */
+void fdem_sim_perturb(fdem_sim *sim, double fraction);
 
 #endif

@@ -62,7 +62,7 @@ static void separate(fdem_sim *s, const double sep[3], const double prev[3], dou
   const double *slot = s->corner_force + 12 * s->n_tets;
   force[0] = force[1] = force[2] = 0;
   for (int k = 0; k < 3; k++)
-    for (int d = 0; d < 3; d++) force[d] += slot[9 + 3 * k + d];
+    for (int d = 0; d < 3; d++) force[d] -= slot[3 * k + d]; /* side 1 takes side 0's slots negated */
 }
 
 static double z_of(double D)

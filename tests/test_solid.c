@@ -19,7 +19,8 @@ static void node_force(const fdem_sim *s, int64_t n, double f[3])
 {
   f[0] = f[1] = f[2] = 0;
   for (int64_t i = s->corner_start[n]; i < s->corner_start[n + 1]; i++)
-    for (int k = 0; k < 3; k++) f[k] += s->corner_force[3 * s->corner_list[i] + k];
+    for (int k = 0; k < 3; k++)
+      f[k] += (s->corner_list[i] & 1 ? -1 : 1) * s->corner_force[3 * (s->corner_list[i] >> 1) + k];
 }
 
 static void deform(fdem_sim *s, const double A[9], const double c[3])
@@ -195,7 +196,7 @@ static void test_bonded_cracks(void)
   crack_forces(s);
   double e = 0, fmax_c = 0;
   for (int64_t k = 0; k < s->n_cracks; k++) e += s->crack_energy[k];
-  for (int64_t i = 0; i < 18 * s->n_cracks; i++) fmax_c = fmax(fmax_c, fabs(s->corner_force[12 * s->n_tets + i]));
+  for (int64_t i = 0; i < 9 * s->n_cracks; i++) fmax_c = fmax(fmax_c, fabs(s->corner_force[12 * s->n_tets + i]));
   CHECK(e < 1e-20 && fmax_c < 1e-6, "homogeneous deformation loads cracks: %.3g J, %.3g N", e, fmax_c);
   free_world(&w);
 }

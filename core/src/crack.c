@@ -27,7 +27,7 @@
  *
  * The work done on each element (trapezoid rule on its own nodal forces)
  * minus the energy it stores is its dissipation; on breaking it is the
- * event's energy. Like tets, an element writes its 6 nodal forces to its own
+ * event's energy. Like tets, an element writes its nodal forces to its own
  * slots, so the result is the same bits on any thread count.
  */
 #include <math.h>
@@ -337,7 +337,7 @@ void crack_forces(fdem_sim *s)
     }
     for (int l = 0; l < nl; l++)
       if (scalar >> l & 1) element_forces(s, c0 + l, &out[18 * l]);
-    memcpy(&slots[18 * c0], out, (size_t)(18 * nl) * sizeof(double));
+    for (int l = 0; l < nl; l++) memcpy(&slots[9 * (c0 + l)], &out[18 * l], 9 * sizeof(double)); /* side 0 */
   }
 }
 

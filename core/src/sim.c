@@ -147,19 +147,21 @@ static void update_velocities(fdem_sim *s)
   const int64_t nn = s->n_nodes;
   const int64_t *start = s->corner_start, *list = s->corner_list;
   const double *cf = s->corner_force;
+  const int contact = s->contact.enabled;
 #pragma omp parallel for schedule(static)
   for (int64_t n = 0; n < nn; n++) {
     /* A node's slots lie far apart (its tets' and its crack elements'), so
      * the loop would wait on memory: ask now for those of a node further on. */
     if (n + GATHER_AHEAD < nn)
       for (int64_t i = start[n + GATHER_AHEAD]; i < start[n + GATHER_AHEAD + 1]; i++)
-        __builtin_prefetch(&cf[3 * list[i]]);
+        __builtin_prefetch(&cf[3 * (list[i] >> 1)]);
     double f[3] = {s->ext_x[n], s->ext_y[n], s->ext_z[n]};
     for (int64_t i = start[n]; i < start[n + 1]; i++) {
-      const double *c = &cf[3 * list[i]];
-      f[0] += c[0], f[1] += c[1], f[2] += c[2];
+      const double *c = &cf[3 * (list[i] >> 1)];
+      double sign = 1.0 - (double)(2 * (list[i] & 1)); /* exact: the same bits as subtracting */
+      f[0] += sign * c[0], f[1] += sign * c[1], f[2] += sign * c[2];
     }
-    contact_gather(s, n, f);
+    if (contact) contact_gather(s, n, f);
     double w = dt * s->inv_mass_eff[n];
     s->wx[n] = decay * (s->vx[n] + w * f[0]);
     s->wy[n] = decay * (s->vy[n] + w * f[1]);

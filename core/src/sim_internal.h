@@ -115,14 +115,16 @@ struct fdem_sim {
   double *prev_x, *prev_y, *prev_z; /* the same at the previous step, for the work integral */
   uint8_t *constrained;     /* bit k: component k prescribed */
 
-  /* gather: node n sums force slots corner_list[corner_start[n] .. corner_start[n+1]);
-   * slots 0 .. 4T-1 are tet corners, 4T + 6c + j is node j of crack element c
-   * (j = 3 s + k: side s, vertex k). */
+  /* gather: node n sums the entries corner_list[corner_start[n] .. corner_start[n+1])
+   * in order; an entry is slot << 1 | negate. Slots 0 .. 4T-1 are tet corners,
+   * 4T + 3c + k is vertex k of crack element c: the force on side 0; side 1's
+   * vertex k takes the same slot negated (the element's forces balance), which
+   * halves what crack elements write and nodes read. */
   int64_t *corner_start, *corner_list;
 
   /* tets */
   tet_constants tc;
-  double *corner_force;     /* 3 per slot: tet corners, then crack element nodes */
+  double *corner_force;     /* 3 per slot: tet corners, then crack element side-0 vertices */
   double *tet_energy;       /* strain energy per tet */
   double *tet_power;        /* viscous dissipation rate per tet */
 

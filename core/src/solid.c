@@ -100,23 +100,26 @@ static fdem_status tet_setup(fdem_sim *s, int64_t t, fdem_error *err)
   return FDEM_OK;
 }
 
-/* Node -> corner slots, in increasing slot order (the fixed summation order). */
+/* Node -> slot entries, in increasing corner order (the fixed summation
+ * order). Corner i < 4T is tet corner i; corner 4T + 6c + 3 side + k is
+ * vertex k of crack element c on that side. */
 static fdem_status build_gather(fdem_sim *s, fdem_error *err)
 {
   const fdem_model *m = s->model;
   int64_t nn = s->n_nodes, nt4 = 4 * s->n_tets, nc = nt4 + 6 * m->n_cracks;
   s->corner_start = calloc((size_t)nn + 1, sizeof *s->corner_start);
-  s->corner_list = malloc((size_t)nc * sizeof *s->corner_list);
+  s->corner_list = malloc((size_t)(nc > 0 ? nc : 1) * sizeof *s->corner_list);
   if (!s->corner_start || !s->corner_list) return fdem_fail(err, FDEM_ERR_NOMEM, "out of memory (gather lists)");
-  /* Node of slot i: a tet corner, or vertex j of crack element (i - 4T) / 6. */
-#define SLOT_NODE(i) ((i) < nt4 ? m->tet[i] : m->cracks[((i) - nt4) / 6].node[((i) - nt4) % 6 / 3][((i) - nt4) % 3])
-  for (int64_t c = 0; c < nc; c++) s->corner_start[SLOT_NODE(c) + 1]++;
+#define CORNER_NODE(i) ((i) < nt4 ? m->tet[i] : m->cracks[((i) - nt4) / 6].node[((i) - nt4) % 6 / 3][((i) - nt4) % 3])
+#define CORNER_ENTRY(i) ((i) < nt4 ? (i) << 1 : (nt4 + 3 * (((i) - nt4) / 6) + ((i) - nt4) % 3) << 1 | ((i) - nt4) % 6 / 3)
+  for (int64_t c = 0; c < nc; c++) s->corner_start[CORNER_NODE(c) + 1]++;
   for (int64_t n = 0; n < nn; n++) s->corner_start[n + 1] += s->corner_start[n];
-  int64_t *fill = malloc((size_t)nn * sizeof *fill);
+  int64_t *fill = malloc((size_t)(nn > 0 ? nn : 1) * sizeof *fill);
   if (!fill) return fdem_fail(err, FDEM_ERR_NOMEM, "out of memory (gather lists)");
   memcpy(fill, s->corner_start, (size_t)nn * sizeof *fill);
-  for (int64_t c = 0; c < nc; c++) s->corner_list[fill[SLOT_NODE(c)]++] = c;
-#undef SLOT_NODE
+  for (int64_t c = 0; c < nc; c++) s->corner_list[fill[CORNER_NODE(c)]++] = CORNER_ENTRY(c);
+#undef CORNER_NODE
+#undef CORNER_ENTRY
   free(fill);
   return FDEM_OK;
 }
@@ -147,7 +150,7 @@ fdem_status solid_init(fdem_sim *s, fdem_error *err)
   tc->eta = malloc((size_t)nt * sizeof(double));
   tc->altitude = malloc((size_t)nt * sizeof(double));
   tc->wave_speed = malloc((size_t)nt * sizeof(double));
-  s->corner_force = calloc((size_t)(nt * 12 + s->model->n_cracks * 18), sizeof(double));
+  s->corner_force = calloc((size_t)(nt * 12 + s->model->n_cracks * 9), sizeof(double));
   s->tet_energy = malloc((size_t)nt * sizeof(double));
   s->tet_power = malloc((size_t)nt * sizeof(double));
   if (!tc->dm_inv || !tc->volume0 || !tc->mu || !tc->lambda || !tc->eta || !tc->altitude || !tc->wave_speed ||

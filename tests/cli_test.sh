@@ -68,7 +68,7 @@ check "unknown surface in a msh file exits 2" exit_is 2 "$fdem" mesh "$tmp/badna
 check "unknown surface is named" grep -q '/boundary_conditions/0/surface: the mesh has no surface named "packer"' "$tmp/err"
 
 # A run stopped by SIGINT ends cleanly: exit 6, summary "dismissed", the rows written so far kept.
-"$fdem" run "$src/api/examples/cavity_injection_coarse.json" --out "$tmp/stopped" --quiet >"$tmp/stopped.json" 2>/dev/null &
+"$fdem" run "$src/api/examples/cavity_injection_coarse.json" --out "$tmp/stopped" --threads 2 --quiet >"$tmp/stopped.json" 2>/dev/null &
 pid=$!
 wait_for rows_over "$tmp/stopped/history.csv" 3
 kill -INT $pid
@@ -77,6 +77,8 @@ rc=$?
 check "SIGINT stops a run with exit 6" test $rc -eq 6
 check "the summary says dismissed" grep -q '"status":[[:space:]]*"dismissed"' "$tmp/stopped/summary.json"
 check "history rows are kept" test "$(wc -l <"$tmp/stopped/history.csv")" -gt 2
+# Meshing (Gmsh sets its own OpenMP thread count) must not leave the step on one thread.
+check "--threads 2 steps on 2 threads" python3 -c "import json; t=json.load(open('$tmp/stopped/summary.json'))['threads']; assert t == 2, t"
 
 # Killed with SIGKILL mid-run: the results file opens and the .xmf names only data that exist.
 "$fdem" run "$src/api/examples/cavity_injection_coarse.json" --out "$tmp/killed" --quiet >/dev/null 2>&1 &

@@ -5,8 +5,9 @@
 
 #include "fdem/mesh.h"
 
-void gmsh_session_begin(void);
-void gmsh_session_end(void);
+/* begin returns the caller's OpenMP thread count; pass it to end. */
+int gmsh_session_begin(void);
+void gmsh_session_end(int caller_threads);
 fdem_status gmsh_failure(fdem_error *err, const char *what);
 
 /* Copies the current Gmsh model's tetrahedra, nodes and physical groups. */

@@ -12,29 +12,44 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#ifdef _OPENMP
+#include <omp.h>
+#endif
 
 #include "fdem/mesh.h"
 #include "gmsh_extract.h"
 #include "scene_internal.h"
 
 static pthread_mutex_t gmsh_lock = PTHREAD_MUTEX_INITIALIZER;
-
-void gmsh_session_begin(void)
+/* Gmsh applies General.NumThreads with omp_set_num_threads() on the calling
+ * thread, which would leave the simulation after it on one thread: begin
+ * returns the caller's setting and end puts it back. */
+int gmsh_session_begin(void)
 {
   pthread_mutex_lock(&gmsh_lock);
+  int caller_threads = 1;
+#ifdef _OPENMP
+  caller_threads = omp_get_max_threads();
+#endif
   int ierr = 0;
   gmshInitialize(0, NULL, 0, &ierr);
   gmshOptionSetNumber("General.Terminal", 0, &ierr);
   gmshOptionSetNumber("General.AbortOnError", 0, &ierr);
   gmshOptionSetNumber("General.NumThreads", 1, &ierr);
   gmshLoggerStart(&ierr);
+  return caller_threads;
 }
 
-void gmsh_session_end(void)
+void gmsh_session_end(int caller_threads)
 {
   int ierr = 0;
   gmshLoggerStop(&ierr);
   gmshFinalize(&ierr);
+#ifdef _OPENMP
+  omp_set_num_threads(caller_threads);
+#else
+  (void)caller_threads;
+#endif
   pthread_mutex_unlock(&gmsh_lock);
 }
 
@@ -225,17 +240,17 @@ static fdem_status generate_in_session(const fdem_scene *s, fdem_error *err)
 fdem_status fdem_mesh_generate(const fdem_scene *s, fdem_mesh *out, fdem_error *err)
 {
   memset(out, 0, sizeof *out);
-  gmsh_session_begin();
+  int threads = gmsh_session_begin();
   fdem_status st = generate_in_session(s, err);
   if (st == FDEM_OK) st = gmsh_extract_mesh(out, err);
-  gmsh_session_end();
+  gmsh_session_end(threads);
   if (st != FDEM_OK) fdem_mesh_free(out);
   return st;
 }
 
 fdem_status fdem_mesh_export_msh(const fdem_scene *s, const char *path, int binary, fdem_error *err)
 {
-  gmsh_session_begin();
+  int threads = gmsh_session_begin();
   fdem_status st = generate_in_session(s, err);
   if (st == FDEM_OK) {
     int ierr = 0;
@@ -244,6 +259,6 @@ fdem_status fdem_mesh_export_msh(const fdem_scene *s, const char *path, int bina
     gmshWrite(path, &ierr);
     if (ierr) st = gmsh_failure(err, "writing the mesh file");
   }
-  gmsh_session_end();
+  gmsh_session_end(threads);
   return st;
 }

@@ -228,6 +228,12 @@ fdem_status fdem_run(const fdem_scene *scene, const fdem_run_options *opt, const
   }
   st = prepare(&c, opt->resume, err);
   if (st == FDEM_OK) {
+#ifdef _OPENMP
+    /* The team the step really gets (meshing must not have changed it). */
+#pragma omp parallel
+#pragma omp single
+    c.threads = omp_get_num_threads();
+#endif
     fdem_hooks hooks = {.user = &c, .history = on_history, .snapshot = on_snapshot, .progress = on_progress,
                         .progress_seconds = obs ? obs->progress_seconds : 1.0};
     st = fdem_sim_run(c.sim, &hooks, err);

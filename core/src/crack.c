@@ -173,8 +173,15 @@ static double crack_point(const crack_params *cp, double Z, const double n[3], c
     if (dn > 0 || ds > 0) {
       double D_now = dn > 0 && ds > 0 ? sqrt(dn * dn + ds * ds) : fmax(dn, ds);
       if (D_now > *D_max) {
+        /* The point's failure mode is the separation that made it fail:
+         * Mode I (II) when opening (sliding) gives at least 90% of D^2 at
+         * the step D reaches 1, mixed otherwise. Before that the bits only
+         * record that damage started. */
+        if (D_now >= 1 && *D_max < 1)
+          *mode = dn * dn >= 0.9 * D_now * D_now ? 1 : ds * ds >= 0.9 * D_now * D_now ? 2 : 3;
+        else if (*D_max < 1)
+          *mode |= (uint8_t)((dn > 0 ? 1 : 0) | (ds > 0 ? 2 : 0));
         *D_max = D_now;
-        *mode |= (uint8_t)((dn > 0 ? 1 : 0) | (ds > 0 ? 2 : 0));
       }
     }
     double D = *D_max;

@@ -187,10 +187,95 @@ static fdem_status set_sizes(const fdem_scene *s, fdem_error *err)
   return FDEM_OK;
 }
 
+/* A disc along z with two loading strips: the rim is cut by the planes
+ * y = +-R cos(alpha), so that the two caps' curved faces are surfaces of their
+ * own; the caps stay part of the rock (fragment, not cut: one conforming mesh). */
+static fdem_status build_disc(const fdem_geometry *g, fdem_error *err)
+{
+  int ierr = 0;
+  double R = g->disc_radius, t = g->size[2], yc = R * cos(g->disc_strip_half_angle);
+  const double *c = g->center;
+  int disc = gmshModelOccAddCylinder(c[0], c[1], c[2] - t / 2, 0, 0, t, R, -1, 2 * M_PI, &ierr);
+  int top = gmshModelOccAddBox(c[0] - R, c[1] + yc, c[2] - t, 2 * R, R, 2 * t, -1, &ierr);
+  int bottom = gmshModelOccAddBox(c[0] - R, c[1] - yc - R, c[2] - t, 2 * R, R, 2 * t, -1, &ierr);
+  if (ierr) return gmsh_failure(err, "adding the disc");
+  int obj[2] = {3, disc}, tl[4] = {3, top, 3, bottom};
+  int *out = NULL, **map = NULL;
+  size_t nout = 0, *map_n = NULL, map_nn = 0;
+  gmshModelOccFragment(obj, 2, tl, 4, &out, &nout, &map, &map_n, &map_nn, -1, 1, 1, &ierr);
+  for (size_t i = 0; i < map_nn; i++) gmshFree(map[i]);
+  gmshFree(map);
+  gmshFree(map_n);
+  gmshFree(out);
+  if (ierr) return gmsh_failure(err, "cutting the loading strips");
+  /* The parts of the two boxes outside the disc are not rock. */
+  gmshModelOccSynchronize(&ierr);
+  int *vols = NULL;
+  size_t nv = 0;
+  gmshModelGetEntities(&vols, &nv, 3, &ierr);
+  for (size_t i = 0; i + 1 < nv; i += 2) {
+    double m[3];
+    gmshModelOccGetCenterOfMass(3, vols[i + 1], &m[0], &m[1], &m[2], &ierr);
+    if (hypot(m[0] - c[0], m[1] - c[1]) > R || fabs(m[2] - c[2]) > t / 2) {
+      int dt[2] = {3, vols[i + 1]};
+      gmshModelOccRemove(dt, 2, 1, &ierr);
+    }
+  }
+  gmshFree(vols);
+  gmshModelOccSynchronize(&ierr);
+  if (ierr) return gmsh_failure(err, "removing what lies outside the disc");
+  return FDEM_OK;
+}
+
+/* Names the disc's boundary surfaces: flat faces, the two strips (curved,
+ * beyond the cut planes), and the rest of the rim. */
+static fdem_status name_disc_surfaces(const fdem_geometry *g, fdem_error *err)
+{
+  int ierr = 0;
+  int *vols = NULL, *bnd = NULL;
+  size_t nv = 0, nb = 0;
+  gmshModelGetEntities(&vols, &nv, 3, &ierr);
+  if (ierr || nv == 0) return gmsh_failure(err, "listing volumes");
+  int vol_tags[64];
+  size_t nvt = 0;
+  for (size_t i = 0; i + 1 < nv && nvt < 64; i += 2) vol_tags[nvt++] = vols[i + 1];
+  gmshModelGetBoundary(vols, nv, &bnd, &nb, 1, 0, 0, &ierr);
+  gmshFree(vols);
+  if (ierr) return gmsh_failure(err, "finding boundary surfaces");
+  int faces[16], nfaces = 0, ymax[8], nymax = 0, ymin[8], nymin = 0, rim[16], nrim = 0, outer[48], nouter = 0;
+  double tol = 1e-5 * g->disc_radius, yc = g->disc_radius * cos(g->disc_strip_half_angle);
+  for (size_t i = 0; i + 1 < nb; i += 2) {
+    int tag = abs(bnd[i + 1]);
+    double lo[3], hi[3];
+    gmshModelGetBoundingBox(2, tag, &lo[0], &lo[1], &lo[2], &hi[0], &hi[1], &hi[2], &ierr);
+    if (nouter < 48) outer[nouter++] = tag;
+    if (hi[2] - lo[2] <= 10 * tol) {
+      if (nfaces < 16) faces[nfaces++] = tag;
+    } else if (lo[1] >= g->center[1] + yc - 10 * tol) {
+      if (nymax < 8) ymax[nymax++] = tag;
+    } else if (hi[1] <= g->center[1] - yc + 10 * tol) {
+      if (nymin < 8) ymin[nymin++] = tag;
+    } else if (nrim < 16) {
+      rim[nrim++] = tag;
+    }
+  }
+  gmshFree(bnd);
+  fdem_status st = add_group(2, faces, (size_t)nfaces, "disc_faces", err);
+  if (st == FDEM_OK) st = add_group(2, ymax, (size_t)nymax, "disc_strip_ymax", err);
+  if (st == FDEM_OK) st = add_group(2, ymin, (size_t)nymin, "disc_strip_ymin", err);
+  if (st == FDEM_OK) st = add_group(2, rim, (size_t)nrim, "disc_rim", err);
+  if (st == FDEM_OK) st = add_group(2, outer, (size_t)nouter, "outer", err);
+  if (st == FDEM_OK) st = add_group(3, vol_tags, nvt, FDEM_GENERATED_VOLUME_NAME, err);
+  if (st == FDEM_OK && (nymax == 0 || nymin == 0))
+    st = fdem_fail(err, FDEM_ERR_MESH, "the disc's loading strips were not found after the cut");
+  return st;
+}
+
 static fdem_status build_geometry(const fdem_geometry *g, fdem_error *err)
 {
   int ierr = 0;
   gmshModelAdd("fdem", &ierr);
+  if (g->type == FDEM_GEOM_DISC) return build_disc(g, err);
   int box = gmshModelOccAddBox(g->center[0] - g->size[0] / 2, g->center[1] - g->size[1] / 2,
                                g->center[2] - g->size[2] / 2, g->size[0], g->size[1], g->size[2], -1, &ierr);
   if (ierr) return gmsh_failure(err, "adding the box");
@@ -227,7 +312,8 @@ static fdem_status generate_in_session(const fdem_scene *s, fdem_error *err)
   if (s->geometry.type == FDEM_GEOM_MSH_FILE)
     return fdem_fail(err, FDEM_ERR_INTERNAL, "a msh_file geometry is read, not generated");
   fdem_status st = build_geometry(&s->geometry, err);
-  if (st == FDEM_OK) st = name_surfaces(&s->geometry, err);
+  if (st == FDEM_OK)
+    st = s->geometry.type == FDEM_GEOM_DISC ? name_disc_surfaces(&s->geometry, err) : name_surfaces(&s->geometry, err);
   if (st == FDEM_OK) st = set_sizes(s, err);
   if (st == FDEM_OK) {
     int ierr = 0;

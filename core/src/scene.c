@@ -215,6 +215,16 @@ static void read_geometry(loader *L, const cJSON *g, fdem_scene *s, const char *
       snprintf(geo->msh_path, sizeof geo->msh_path, "%s/%s", base_dir, p);
     return;
   }
+  if (!strcmp(type, "disc")) {
+    geo->type = FDEM_GEOM_DISC;
+    geo->disc_radius = cJSON_GetObjectItemCaseSensitive(g, "radius")->valuedouble;
+    const cJSON *a = cJSON_GetObjectItemCaseSensitive(g, "strip_half_angle_deg");
+    geo->disc_strip_half_angle = (a ? a->valuedouble : 6.0) * M_PI / 180;
+    vec3(g, "center", geo->center, 0, 0, 0);
+    geo->size[0] = geo->size[1] = 2 * geo->disc_radius;
+    geo->size[2] = cJSON_GetObjectItemCaseSensitive(g, "thickness")->valuedouble;
+    return;
+  }
   geo->type = !strcmp(type, "box") ? FDEM_GEOM_BOX : FDEM_GEOM_BOX_WITH_CAVITY;
   vec3(g, "size", geo->size, 1, 1, 1);
   vec3(g, "center", geo->center, 0, 0, 0);
@@ -261,7 +271,7 @@ static void read_mesh_params(loader *L, const cJSON *root, fdem_scene *s)
   fdem_mesh_params *p = &s->mesh;
   if (!m) {
     if (s->geometry.type != FDEM_GEOM_MSH_FILE)
-      fdem_diagnostics_add(L->diag, "/mesh", "is required for a generated geometry (box, box_with_cavity)");
+      fdem_diagnostics_add(L->diag, "/mesh", "is required for a generated geometry (box, box_with_cavity, disc)");
     return;
   }
   p->size_far = num(L, m, ms, "size_far", NAN);
@@ -278,7 +288,7 @@ static void read_mesh_params(loader *L, const cJSON *root, fdem_scene *s)
                          p->grading_start, p->grading_end);
   double smallest = fmin(s->geometry.size[0], fmin(s->geometry.size[1], s->geometry.size[2]));
   if (s->geometry.type != FDEM_GEOM_MSH_FILE && p->size_far > smallest)
-    fdem_diagnostics_add(L->diag, "/mesh/size_far", "must not exceed the smallest box edge (%.6g m), got %.6g",
+    fdem_diagnostics_add(L->diag, "/mesh/size_far", "must not exceed the smallest edge of the geometry's bounding box (%.6g m), got %.6g",
                          smallest, p->size_far);
   if (s->geometry.type == FDEM_GEOM_BOX_WITH_CAVITY && p->size_near > 2 * s->geometry.cavity_radius)
     fdem_diagnostics_add(L->diag, "/mesh/size_near",
@@ -355,7 +365,7 @@ static int read_fluid(loader *L, const cJSON *f, fdem_scene *s)
   if (fl->initial_pressure < fl->pressure_floor)
     fdem_diagnostics_add(L->diag, "/fluid/initial_pressure", "must be >= pressure_floor (%.6g), got %.6g",
                          fl->pressure_floor, fl->initial_pressure);
-  if (s->geometry.type == FDEM_GEOM_BOX)
+  if (s->geometry.type == FDEM_GEOM_BOX || s->geometry.type == FDEM_GEOM_DISC)
     fdem_diagnostics_add(L->diag, "/fluid", "needs a cavity: use box_with_cavity or a msh_file geometry");
   return 0;
 }

@@ -9,8 +9,8 @@
 
 const char *const fdem_generated_surface_names[] = {
     "box_xmin", "box_xmax", "box_ymin", "box_ymax", "box_zmin", "box_zmax",
-    "outer", "cavity_wall", "cavity_ends", "cavity"};
-const int fdem_generated_surface_count = 10;
+    "outer", "cavity_wall", "cavity_ends", "cavity", "disc_strip_ymax", "disc_strip_ymin", "disc_rim", "disc_faces"};
+const int fdem_generated_surface_count = 14;
 
 double scene_cavity_distance(const fdem_geometry *g, const double p[3])
 {
@@ -53,6 +53,7 @@ double fdem_scene_estimate_tets(const fdem_scene *s)
                        g->center[1] + g->size[1] * ((j + 0.5) / n - 0.5),
                        g->center[2] + g->size[2] * ((k + 0.5) / n - 0.5)};
         double h = s->mesh.size_far;
+        if (g->type == FDEM_GEOM_DISC && hypot(p[0] - g->center[0], p[1] - g->center[1]) > g->disc_radius) continue;
         if (g->type == FDEM_GEOM_BOX_WITH_CAVITY) {
           double d = scene_cavity_distance(g, p);
           if (d < 0) continue;
@@ -68,6 +69,7 @@ static int known_surface(const fdem_scene *s, const char *name)
   for (int i = 0; i < fdem_generated_surface_count; i++) {
     const char *n = fdem_generated_surface_names[i];
     if (s->geometry.type != FDEM_GEOM_BOX_WITH_CAVITY && !strncmp(n, "cavity", 6)) continue;
+    if ((s->geometry.type == FDEM_GEOM_DISC) != !strncmp(n, "disc_", 5) && strcmp(n, "outer")) continue;
     if (s->geometry.cavity_shape == FDEM_CAVITY_SPHERE && !strcmp(n, "cavity_ends")) continue;
     if (!strcmp(n, name)) return 1;
   }

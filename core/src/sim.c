@@ -235,7 +235,11 @@ static void finish_step(fdem_sim *s)
   e->fracture = s->n_cracks ? crack_dissipated(s) : 0;
   e->contact = s->contact_initial + contact_energy(s);
   double total = e->kinetic + e->strain + e->damping + e->fracture + e->contact;
-  double scale = fmax(fmax(fabs(e->external_work), fabs(e->initial)), total);
+  /* The scale is the size of the terms, not their sum: with an in-situ
+   * prestress the strain energy S0 : E goes negative as the rock relaxes
+   * (a cavity drilled in stressed rock), and the sum can be near zero. */
+  double size = e->kinetic + fabs(e->strain) + e->damping + fabs(e->fracture) + fabs(e->contact);
+  double scale = fmax(fmax(fabs(e->external_work), fabs(e->initial)), size);
   scale = fmax(scale, s->energy_floor);
   e->balance_error = scale > 0 ? fabs(total - e->external_work - e->initial) / scale : 0.0;
   double *t;

@@ -25,12 +25,13 @@ typedef struct fdem_time_function {
 
 double fdem_time_function_eval(const fdem_time_function *f, double t);
 
-typedef enum { FDEM_GEOM_BOX, FDEM_GEOM_BOX_WITH_CAVITY, FDEM_GEOM_MSH_FILE } fdem_geometry_type;
+typedef enum { FDEM_GEOM_BOX, FDEM_GEOM_BOX_WITH_CAVITY, FDEM_GEOM_MSH_FILE, FDEM_GEOM_DISC } fdem_geometry_type;
 typedef enum { FDEM_CAVITY_CYLINDER, FDEM_CAVITY_SPHERE } fdem_cavity_shape;
 
 typedef struct fdem_geometry {
   fdem_geometry_type type;
-  double size[3], center[3];
+  double size[3], center[3]; /* a disc: its bounding box (2R, 2R, thickness) */
+  double disc_radius, disc_strip_half_angle; /* m, rad */
   fdem_cavity_shape cavity_shape;
   double cavity_radius, cavity_length, cavity_axis[3], cavity_center[3];
   char msh_path[1024]; /* resolved against the scene file's folder */

@@ -30,6 +30,8 @@ add_test(NAME docs_scene_up_to_date COMMAND python3 ${CMAKE_SOURCE_DIR}/docs/gen
 set_tests_properties(docs_scene_up_to_date PROPERTIES LABELS quick)
 fdem_test(test_crack LABEL quick)
 fdem_test(test_fluid LABEL quick TIMEOUT 300)
+add_test(NAME test_fluid_fine COMMAND test_fluid --fine)
+set_tests_properties(test_fluid_fine PROPERTIES LABELS slow TIMEOUT 900)
 add_test(NAME seed_coarse_test COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/seed_coarse_test.sh $<TARGET_FILE:fdem_cli> ${CMAKE_SOURCE_DIR})
 set_tests_properties(seed_coarse_test PROPERTIES LABELS slow TIMEOUT 600)
 fdem_test(test_results LABEL quick)

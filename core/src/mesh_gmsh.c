@@ -76,21 +76,30 @@ static fdem_status add_group(int dim, int *tags, size_t n, const char *name, fde
   return FDEM_OK;
 }
 
+/* The model's volumes (up to 64 tags) and the surfaces of their combined
+ * boundary (dim, tag pairs; free with gmshFree). */
+static fdem_status volumes_and_boundary(int vol_tags[64], size_t *nvt, int **bnd, size_t *nb, fdem_error *err)
+{
+  int ierr = 0, *vols = NULL;
+  size_t nv = 0;
+  gmshModelGetEntities(&vols, &nv, 3, &ierr);
+  if (ierr || nv == 0) return gmsh_failure(err, "listing volumes");
+  *nvt = 0;
+  for (size_t i = 0; i + 1 < nv && *nvt < 64; i += 2) vol_tags[(*nvt)++] = vols[i + 1];
+  gmshModelGetBoundary(vols, nv, bnd, nb, 1, 0, 0, &ierr);
+  gmshFree(vols);
+  if (ierr) return gmsh_failure(err, "finding boundary surfaces");
+  return FDEM_OK;
+}
+
 /* Sorts the boundary surfaces of the cut box into the named groups by where
  * their bounding boxes and centres of mass lie. */
 static fdem_status name_surfaces(const fdem_geometry *g, fdem_error *err)
 {
-  int ierr = 0;
-  int *vols = NULL, *bnd = NULL;
-  size_t nv = 0, nb = 0;
-  gmshModelGetEntities(&vols, &nv, 3, &ierr);
-  if (ierr || nv == 0) return gmsh_failure(err, "listing volumes");
-  int vol_tags[64];
-  size_t nvt = 0;
-  for (size_t i = 0; i + 1 < nv && nvt < 64; i += 2) vol_tags[nvt++] = vols[i + 1];
-  gmshModelGetBoundary(vols, nv, &bnd, &nb, 1, 0, 0, &ierr);
-  gmshFree(vols);
-  if (ierr) return gmsh_failure(err, "finding boundary surfaces");
+  int ierr = 0, *bnd = NULL, vol_tags[64];
+  size_t nb = 0, nvt = 0;
+  fdem_status found = volumes_and_boundary(vol_tags, &nvt, &bnd, &nb, err);
+  if (found != FDEM_OK) return found;
 
   int face[6][16], nface[6] = {0}, wall[64], nwall = 0, ends[64], nends = 0, outer[96], nouter = 0, cav[128], ncav = 0;
   /* OpenCASCADE pads bounding boxes by about 1e-7 m: a face is flat along k when
@@ -231,17 +240,10 @@ static fdem_status build_disc(const fdem_geometry *g, fdem_error *err)
  * beyond the cut planes), and the rest of the rim. */
 static fdem_status name_disc_surfaces(const fdem_geometry *g, fdem_error *err)
 {
-  int ierr = 0;
-  int *vols = NULL, *bnd = NULL;
-  size_t nv = 0, nb = 0;
-  gmshModelGetEntities(&vols, &nv, 3, &ierr);
-  if (ierr || nv == 0) return gmsh_failure(err, "listing volumes");
-  int vol_tags[64];
-  size_t nvt = 0;
-  for (size_t i = 0; i + 1 < nv && nvt < 64; i += 2) vol_tags[nvt++] = vols[i + 1];
-  gmshModelGetBoundary(vols, nv, &bnd, &nb, 1, 0, 0, &ierr);
-  gmshFree(vols);
-  if (ierr) return gmsh_failure(err, "finding boundary surfaces");
+  int ierr = 0, *bnd = NULL, vol_tags[64];
+  size_t nb = 0, nvt = 0;
+  fdem_status found = volumes_and_boundary(vol_tags, &nvt, &bnd, &nb, err);
+  if (found != FDEM_OK) return found;
   int faces[16], nfaces = 0, ymax[8], nymax = 0, ymin[8], nymin = 0, rim[16], nrim = 0, outer[48], nouter = 0;
   double tol = 1e-5 * g->disc_radius, yc = g->disc_radius * cos(g->disc_strip_half_angle);
   for (size_t i = 0; i + 1 < nb; i += 2) {

@@ -222,6 +222,11 @@ static int on_history(const fdem_status_report *r, int64_t row, int64_t first_ev
   return 0;
 }
 
+/* Every row and event up to a checkpoint is committed before the checkpoint
+ * exists: a job resumed after kill -9 continues from the checkpoint's rows,
+ * and rows still in the batch would otherwise be lost. */
+static int on_checkpoint(void *user) { return flush(user) != 0; }
+
 static int on_progress(const fdem_status_report *r, void *user)
 {
   job_run *c = user;
@@ -333,7 +338,7 @@ void job_worker_run(worker *w, const char *id)
   fdem_status st = resume ? FDEM_OK : load_scene(row.scene, &scene, &err);
   if (st == FDEM_OK) {
     fdem_run_observer obs = {.user = &c, .started = on_started, .history = on_history, .progress = on_progress,
-                             .progress_seconds = FLUSH_SECONDS};
+                             .checkpoint = on_checkpoint, .progress_seconds = FLUSH_SECONDS};
     fdem_run_options opt = {.dir = dir, .resume = resume};
     st = fdem_run(resume ? NULL : &scene, &opt, &obs, &summary, &err);
   }

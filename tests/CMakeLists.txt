@@ -40,8 +40,11 @@ add_test(NAME brazilian_disc_test COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/brazilian_
 set_tests_properties(brazilian_disc_test PROPERTIES LABELS slow TIMEOUT 900)
 add_test(NAME hubbert_willis_test COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/hubbert_willis_test.sh $<TARGET_FILE:fdem_cli> ${CMAKE_SOURCE_DIR})
 set_tests_properties(hubbert_willis_test PROPERTIES LABELS slow TIMEOUT 900)
-add_test(NAME breakdown_convergence_test COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/breakdown_convergence_test.sh $<TARGET_FILE:fdem_cli> ${CMAKE_SOURCE_DIR})
-set_tests_properties(breakdown_convergence_test PROPERTIES LABELS slow TIMEOUT 900)
+foreach(shape sphere cylinder)
+  add_test(NAME breakdown_convergence_${shape}
+           COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/breakdown_convergence_test.sh $<TARGET_FILE:fdem_cli> ${CMAKE_SOURCE_DIR} ${shape})
+  set_tests_properties(breakdown_convergence_${shape} PROPERTIES LABELS slow TIMEOUT 900)
+endforeach()
 add_test(NAME test_contact_quick COMMAND test_contact --quick)
 set_tests_properties(test_contact_quick PROPERTIES LABELS quick TIMEOUT 600)
 add_test(NAME resume_test COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/resume_test.sh $<TARGET_FILE:fdem_cli> ${CMAKE_SOURCE_DIR})

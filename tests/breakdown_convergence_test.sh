@@ -1,29 +1,45 @@
 #!/usr/bin/env bash
-# Breakdown pressure of a spherical cavity against mesh size: the wall's hoop stress is P/2, so a
-# brittle rock (G_Ic = 0.01 J/m^2, l_ch = E G / f_t^2 = 0.4 mm) breaks at P_b -> 2 f_t as h -> 0.
-# A 10 mm sphere in a 0.12 m cube, crack elements within 12 mm of the wall, water injected at 2e-6 m^3/s.
-# usage: breakdown_convergence_test.sh FDEM_BINARY SOURCE_DIR [SIZES (near-wall h, m, coarse first)]
+# Breakdown pressure of a cavity against mesh size, in a brittle rock (G_Ic = 0.01 J/m^2,
+# l_ch = E G / f_t^2 = 0.4 mm, so that the strength decides): a sphere's wall sees a hoop stress of
+# P/2, so P_b -> 2 f_t as h -> 0; a long cylinder's (plane strain) P, so P_b -> f_t.
+# sphere: 10 mm radius in a 0.12 m cube, crack elements within 12 mm of the wall, 2e-6 m^3/s.
+# cylinder: 10 mm radius, 60 mm long, packer ends fixed, in a 0.12 x 0.12 x 0.1 m box, crack
+#   elements within 12 mm of the wall and |z| < 15 mm (clear of the end edges, which are
+#   singular and would break first), 4e-6 m^3/s.
+# usage: breakdown_convergence_test.sh FDEM_BINARY SOURCE_DIR [sphere|cylinder] [SIZES (m, coarse first)] [TOL]
 set -eu
-fdem=$1 src=$2 sizes=${3:-"0.004 0.003"}
+fdem=$1 src=$2 shape=${3:-sphere}
+if [ "$shape" = sphere ]; then sizes=${4:-"0.004 0.003"} tol=${5:-0.03}; else sizes=${4:-"0.004 0.003"} tol=${5:-0.1}; fi
 out=$(mktemp -d) && trap 'rm -rf "$out"' EXIT
 for h in $sizes; do
-  python3 - "$src/api/examples/cavity_injection_coarse.json" "$out/s$h.json" "$h" <<'PY'
+  python3 - "$src/api/examples/cavity_injection_coarse.json" "$out/s$h.json" "$h" "$shape" <<'PY'
 import json, sys
 s = json.load(open(sys.argv[1]))
-s["geometry"] = {"type": "box_with_cavity", "size": [0.12, 0.12, 0.12], "cavity": {"shape": "sphere", "radius": 0.01}}
-s["mesh"] = {"size_near": float(sys.argv[3]), "size_far": 0.02, "grading_start": 0.012, "grading_end": 0.05}
+h, shape = float(sys.argv[3]), sys.argv[4]
+s["mesh"] = {"size_near": h, "size_far": 0.02, "grading_start": 0.012, "grading_end": 0.05}
 s["material"]["mode_I_fracture_energy"] = 0.01
 s["breakable"] = {"type": "distance", "surfaces": ["cavity"], "distance": 0.012}
-s["boundary_conditions"] = []
-s["fluid"]["injection"] = {"type": "rate", "rate": 2e-6}
-s["run"] = {"end_time": 1.4e-3, "safety_factor": 0.5, "history_interval": 1e-5, "output_interval": 1.4e-3}
+if shape == "sphere":
+    s["geometry"] = {"type": "box_with_cavity", "size": [0.12, 0.12, 0.12], "cavity": {"shape": "sphere", "radius": 0.01}}
+    s["boundary_conditions"] = []
+    s["fluid"]["injection"] = {"type": "rate", "rate": 2e-6}
+    end = 1.4e-3
+else:
+    s["geometry"] = {"type": "box_with_cavity", "size": [0.12, 0.12, 0.1],
+                     "cavity": {"shape": "cylinder", "radius": 0.01, "length": 0.06, "axis": [0, 0, 1]}}
+    s["boundary_conditions"] = [{"type": "fixed", "surface": "cavity_ends"}]
+    s["breakable"]["clip_box"] = {"min": [-0.05, -0.05, -0.015], "max": [0.05, 0.05, 0.015]}
+    s["fluid"]["injection"] = {"type": "rate", "rate": 4e-6}
+    end = 2.0e-3
+s["run"] = {"end_time": end, "safety_factor": 0.5, "history_interval": 1e-5, "output_interval": end}
 json.dump(s, open(sys.argv[2], "w"))
 PY
   "$fdem" run "$out/s$h.json" --out "$out/o$h" --quiet >/dev/null
 done
-python3 - "$out" $sizes <<'PY'
+python3 - "$out" "$shape" "$tol" $sizes <<'PY'
 import json, sys
-out, sizes = sys.argv[1], sys.argv[2:]
+out, shape, tol, sizes = sys.argv[1], sys.argv[2], float(sys.argv[3]), sys.argv[4:]
+k = 2 if shape == "sphere" else 1  # P_b -> k f_t
 fails = []
 def check(ok, what):
     print(("ok: " if ok else "FAILED: ") + what)
@@ -34,11 +50,11 @@ for h in sizes:
     s = json.load(open("%s/o%s/summary.json" % (out, h)))
     Pb = s["breakdown_pressure"]
     check(s["status"] == "successful" and Pb, "h = %s m: breaks down" % h)
-    e = (Pb or 0) / (2 * ft) - 1
+    e = (Pb or 0) / (k * ft) - 1
     err.append(abs(e))
-    print("h = %s m (a/h = %.2g, %d tets): P_b = %.4f MPa = %.3f f_t (%+.2f%% from 2 f_t), first Mode I crack at %.3g ms"
-          % (h, a / float(h), s["mesh"]["tets"], (Pb or 0) / 1e6, (Pb or 0) / ft, 100 * e, 1e3 * (s["breakdown_time"] or 0)))
+    print("h = %s m (a/h = %.2g, %d tets): P_b = %.4f MPa = %.3f f_t (%+.2f%% from %d f_t), first Mode I crack at %.3g ms"
+          % (h, a / float(h), s["mesh"]["tets"], (Pb or 0) / 1e6, (Pb or 0) / ft, 100 * e, k, 1e3 * (s["breakdown_time"] or 0)))
 check(all(err[i + 1] < err[i] for i in range(len(err) - 1)), "the error falls as the mesh is refined")
-check(err[-1] < 0.03, "the finest mesh breaks within 3% of 2 f_t")
+check(err[-1] < tol, "the finest mesh breaks within %g%% of %d f_t" % (100 * tol, k))
 sys.exit(1 if fails else 0)
 PY

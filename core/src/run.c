@@ -98,6 +98,10 @@ static int on_history(const fdem_sim *sim, const fdem_status_report *r, void *us
 
 static int write_checkpoint(run_state *c)
 {
+  if (c->obs && c->obs->checkpoint && c->obs->checkpoint(c->obs->user)) {
+    fdem_fail(&c->output_err, FDEM_ERR_IO, "the observer could not keep the rows before a checkpoint");
+    return 1;
+  }
   run_marks mk = {.history_bytes = ftell(c->history), .events_bytes = ftell(c->events),
                   .events_written = c->events_written, .history_rows = c->history_rows,
                   .max_balance_error = c->max_balance_error};

@@ -386,7 +386,18 @@ static int read_breakable(loader *L, const cJSON *b, fdem_scene *s)
   }
   const cJSON *d = cJSON_GetObjectItemCaseSensitive(b, "distance");
   br->distance = d ? d->valuedouble : 0;
-  (void)L;
+  const cJSON *clip = cJSON_GetObjectItemCaseSensitive(b, "clip_box");
+  if (clip) {
+    br->has_clip = 1;
+    vec3(clip, "min", br->clip_min, 0, 0, 0);
+    vec3(clip, "max", br->clip_max, 0, 0, 0);
+    for (int k = 0; k < 3; k++)
+      if (!(br->clip_max[k] > br->clip_min[k])) {
+        fdem_diagnostics_add(L->diag, "/breakable/clip_box/max", "must exceed min along %c (%.6g), got %.6g", "xyz"[k],
+                             br->clip_min[k], br->clip_max[k]);
+        break;
+      }
+  }
   return 0;
 }
 

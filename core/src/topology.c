@@ -128,7 +128,9 @@ static void flag_by_distance(const fdem_mesh *m, const fdem_breakable *b, uint8_
       double d2 = point_triangle_distance2(c, &m->xyz[3 * tri[0]], &m->xyz[3 * tri[1]], &m->xyz[3 * tri[2]]);
       if (d2 < best) best = d2;
     }
-    flags[t] = best <= lim2;
+    int inside = 1;
+    for (int k = 0; k < 3 && b->has_clip; k++) inside &= c[k] >= b->clip_min[k] && c[k] <= b->clip_max[k];
+    flags[t] = best <= lim2 && inside;
   }
   free(sel);
   free(sphere);

@@ -44,6 +44,12 @@ typedef struct fdem_run_observer {
   /* About every `progress_seconds` of wall time; nonzero stops the run
    * (FDEM_ERR_CANCELLED), after a checkpoint. */
   int (*progress)(const fdem_status_report *r, void *user);
+  /* Just before each checkpoint is written (every snapshot, and on a stop).
+   * A resumed run goes on after the checkpoint's last history row, so what
+   * the observer keeps of the rows and events so far must be durable when
+   * this returns (a store that batches rows commits them here). Nonzero
+   * stops the run with FDEM_ERR_IO. Optional. */
+  int (*checkpoint)(void *user);
   double progress_seconds;
 } fdem_run_observer;
 

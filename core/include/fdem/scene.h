@@ -72,6 +72,8 @@ typedef struct fdem_breakable {
   int count;                          /* names in `names` */
   char (*names)[FDEM_NAME_MAX];       /* volumes, or surfaces for DISTANCE */
   double distance;
+  int has_clip;                       /* DISTANCE: also inside [clip_min, clip_max] */
+  double clip_min[3], clip_max[3];
 } fdem_breakable;
 
 typedef enum { FDEM_INJECT_RATE, FDEM_INJECT_PRESSURE } fdem_injection_type;

@@ -7,7 +7,9 @@ From RUN_DIR/history.csv and events.csv (what `fdem run` writes):
   OUT_PREFIX-pressure.svg  pressure and fluid volume against time (the seed's Figure 2b), with the
                            breakdown marked and the count of broken crack elements;
   OUT_PREFIX-cracks.svg    the broken crack elements (centroids, coloured by mode) at several times,
-                           seen along the cavity axis (z) and from the side (y), the seed's Figure 3.
+                           seen along the cavity axis (z) and from the side (y), the seed's Figure 3;
+and prints the pressure rise before breakdown, dP/d(ln m) fitted over 20-80% of the breakdown time,
+against K Kc/(K + Kc) with Kc = G (a long cylinder) and Kc = 4G/3 (a sphere), from RUN_DIR/scene.json.
 --times: the crack-pattern times in seconds (default: four times spread over the fracturing);
 --extent: half-width of the crack views in metres (default: the farthest crack, rounded up).
 """
@@ -119,6 +121,27 @@ def crack_plot(events, times, extent, path):
     open(path, "w").write("\n".join(out) + "\n")
 
 
+def pressure_rise(run_dir, hist, summary):
+    """Least-squares dP/d(ln m) before breakdown, against the closed forms."""
+    tb = summary.get("breakdown_time")
+    scene_path = os.path.join(run_dir, "scene.json")
+    if not tb or not os.path.exists(scene_path):
+        return
+    rows = [r for r in hist if 0.2 * tb <= float(r["time"]) <= 0.8 * tb]
+    if len(rows) < 3:
+        return
+    x = [math.log(float(r["mass"])) for r in rows]
+    y = [float(r["pressure"]) for r in rows]
+    mx, my = sum(x) / len(x), sum(y) / len(y)
+    slope = sum((a - mx) * (b - my) for a, b in zip(x, y)) / sum((a - mx) ** 2 for a in x)
+    scene = json.load(open(scene_path))
+    E, nu, K = scene["material"]["youngs_modulus"], scene["material"]["poissons_ratio"], scene["fluid"]["bulk_modulus"]
+    G = E / (2 * (1 + nu))
+    for name, Kc in (("long cylinder, Kc = G", G), ("sphere, Kc = 4G/3", 4 * G / 3)):
+        want = K * Kc / (K + Kc)
+        print("dP/d(ln m) before breakdown %.4g Pa; %s: %.4g Pa (%+.1f%%)" % (slope, name, want, 100 * (slope / want - 1)))
+
+
 def main(argv):
     if len(argv) < 3 or argv[1] in ("-h", "--help"):
         print(__doc__.strip())
@@ -132,6 +155,7 @@ def main(argv):
             extent = float(argv[i + 1])
     hist, events, summary = read(run_dir)
     pressure_plot(hist, summary, prefix + "-pressure.svg")
+    pressure_rise(run_dir, hist, summary)
     if events:
         t_first, t_last = float(events[0]["time"]), float(events[-1]["time"])
         if times is None:

@@ -75,6 +75,12 @@ static const bad_case cases[] = {
     {"/mesh/size_near", "1e-5", "/mesh/size_near", "tetrahedra, over the limit"},
     {"/material/density", "1e400", "/material/density", "must be"},
     {"/name", "123", "/name", "must be a string, got number"},
+    /* A oneOf item whose "type" names its branch is checked against that branch. */
+    {"/boundary_conditions/0", "{\"type\": \"velocity\", \"surface\": \"cavity_ends\", \"component\": \"z\", \"value\": {\"type\": \"ramp\"}}",
+     "/boundary_conditions/0/value/times", "is required"},
+    {"/breakable/clip_box", "{\"min\": [0, 0, 0.01], \"max\": [1, 1, 0]}", "/breakable/clip_box/max", "must exceed min along z"},
+    {"/geometry", "{\"type\": \"disc\", \"radius\": 0.1}", "/geometry/thickness", "is required"},
+    {"/geometry", "{\"type\": \"disc\", \"radius\": 0.1, \"thickness\": 0.05}", "/fluid", "needs a cavity"},
 };
 
 static int has_diag(const fdem_diagnostics *d, const char *where, const char *says)

@@ -276,16 +276,34 @@ static void check_array(ctx *c, const cJSON *schema, const cJSON *v)
   }
 }
 
+/* Whether an object's "type" names this branch (its properties.type has
+ * that const, or lists it in an enum): the user said which one they meant. */
+static int branch_named_by_type(const cJSON *alt, const cJSON *v)
+{
+  const cJSON *t = cJSON_GetObjectItemCaseSensitive(v, "type");
+  const cJSON *props = cJSON_GetObjectItemCaseSensitive(alt, "properties");
+  const cJSON *ts = cJSON_GetObjectItemCaseSensitive(props, "type");
+  if (!cJSON_IsString(t) || !ts) return 0;
+  const cJSON *k = cJSON_GetObjectItemCaseSensitive(ts, "const"), *e;
+  if (cJSON_IsString(k)) return !strcmp(k->valuestring, t->valuestring);
+  cJSON_ArrayForEach(e, cJSON_GetObjectItemCaseSensitive(ts, "enum"))
+  {
+    if (cJSON_IsString(e) && !strcmp(e->valuestring, t->valuestring)) return 1;
+  }
+  return 0;
+}
+
 /* oneOf: exactly one branch must hold. When none does, report the errors of
- * the closest branch (right type, fewest errors) so that the message speaks
- * of the field the user got wrong, not of every alternative. */
+ * the branch the object's "type" names, else of the closest branch (right
+ * type, fewest errors), so that the message speaks of the field the user
+ * got wrong, not of every alternative. */
 static void check_one_of(ctx *c, const cJSON *schema, const cJSON *v)
 {
   const cJSON *alts = cJSON_GetObjectItemCaseSensitive(schema, "oneOf");
   if (!alts) return;
   fdem_diagnostics best = {0}, trial = {0};
   size_t best_n = (size_t)-1;
-  int passing = 0, admitted = 0;
+  int passing = 0, admitted = 0, named = 0;
   const cJSON *a;
   cJSON_ArrayForEach(a, alts) {
     const cJSON *alt = json_schema_resolve(c->root, a);
@@ -299,7 +317,9 @@ static void check_one_of(ctx *c, const cJSON *schema, const cJSON *v)
     }
     if (!schema_admits_type(alt, v)) continue;
     admitted++;
-    if (trial.count < best_n) {
+    int by_name = !named && cJSON_IsObject(v) && branch_named_by_type(alt, v);
+    if (by_name || (!named && trial.count < best_n)) {
+      named |= by_name;
       best_n = trial.count;
       fdem_diagnostics tmp = best;
       best = trial;

@@ -169,9 +169,9 @@ fdem_status solid_init(fdem_sim *s, fdem_error *err)
  * corner forces, strain energy and viscous power are written to its own
  * slots. Energy invariants come from H = F - I so that the energy of a small
  * strain is not lost to cancellation: J - 1 = tr H + I2(H) + det H,
- * ln J = log1p(J - 1), I1 - 3 = 2 tr H + |H|^2. log1p is a library call and
- * cannot be vectorized here: it runs as a scalar loop between two vector
- * stages. Returns a bit mask of the lanes whose tet is inverted (J <= 0). */
+ * ln J = log1p(J - 1), I1 - 3 = 2 tr H + |H|^2. ln J comes from a series
+ * that vectorizes (tet_block), the library's log1p only for large strains.
+ * Returns a bit mask of the lanes whose tet is inverted (J <= 0). */
 #define TET_LANES 8
 
 /* Stress, energy, viscous power and the 12 corner forces (h[3 k + r]: corner

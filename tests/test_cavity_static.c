@@ -1,12 +1,16 @@
 /* Static pressurized cavities against closed forms (verification.md), on
- * continuum meshes, at two resolutions: the error must be within 2% on the
- * finer one and must decrease with refinement.
+ * continuum meshes, at three resolutions: the error must be within 2% on the
+ * finest (a/h = 10) and must decrease with refinement.
  *   sphere, radius a, outer radius b:  dV/V = 3 u(a)/a,
  *     u(a) = p a [(1+nu) b^3 + 2(1-2nu) a^3] / (2 E (b^3 - a^3))
- *   long cylinder (plane strain), measured at mid-length:
+ *   long cylinder (plane strain):
  *     u(a) = p a (1+nu) [b^2 + (1-2nu) a^2] / (E (b^2 - a^2))
- * b is the half-width of the box (the inscribed sphere or cylinder); the box's
- * corners make the real body slightly stiffer, well below the tolerance.
+ * Symmetry models: the sphere is an octant (cavity centre on the box corner,
+ * the three cut faces on rollers), the cylinder a quarter of a slab that the
+ * hole runs through, z held on both faces (plane strain exactly). b is the
+ * half-width of the full box; its corners make the real body slightly
+ * stiffer, well below the tolerance. The octant's cavity volume is exact from
+ * the cavity faces alone: x . n = 0 on symmetry planes through the origin.
  * Quasi-static: the pressure is ramped, then held while mass-proportional
  * damping (critical near the lowest modes) removes the dynamic response.
  */
@@ -18,22 +22,40 @@
 static const double E = 10e9, nu = 0.27, p = 1e6, a = 0.01, b = 0.1;
 
 /* Runs the scene and returns the measured quantity: relative volume change of
- * the cavity (sphere) or mean radial displacement at mid-length (cylinder). */
+ * the cavity (sphere) or mean radial displacement of the wall (cylinder). */
 static double run_case(const char *shape, double near, double *tets)
 {
   int sphere = shape[0] == 's';
   char text[4096];
-  snprintf(text, sizeof text,
-           "{\"geometry\": {\"type\": \"box_with_cavity\", \"size\": [0.2, 0.2, %s],"
-           "  \"cavity\": {\"shape\": \"%s\", \"radius\": %g %s}},"
-           " \"mesh\": {\"size_near\": %g, \"size_far\": 0.03, \"grading_start\": %g, \"grading_end\": 0.07},"
-           " \"material\": {\"density\": 2300, \"youngs_modulus\": %g, \"poissons_ratio\": %g},"
-           " \"boundary_conditions\": [{\"type\": \"pressure\", \"surface\": \"%s\","
-           "   \"value\": {\"times\": [0, 5e-4], \"values\": [0, %g]}}],"
-           " \"damping\": {\"mass_proportional_ratio\": 1.0, \"mass_proportional_frequency\": 3000},"
-           " \"run\": {\"end_time\": 2.5e-3}}",
-           sphere ? "0.2" : "0.36", shape, a, sphere ? "" : ", \"length\": 0.3", near, sphere ? 0.01 : 0.0, E, nu,
-           sphere ? "cavity" : "cavity_wall", p);
+  if (sphere)
+    snprintf(text, sizeof text,
+             "{\"geometry\": {\"type\": \"box_with_cavity\", \"size\": [0.1, 0.1, 0.1], \"center\": [0.05, 0.05, 0.05],"
+             "  \"cavity\": {\"shape\": \"sphere\", \"radius\": %g, \"center\": [0, 0, 0]}},"
+             " \"mesh\": {\"size_near\": %g, \"size_far\": 0.03, \"grading_start\": 0.01, \"grading_end\": 0.07},"
+             " \"material\": {\"density\": 2300, \"youngs_modulus\": %g, \"poissons_ratio\": %g},"
+             " \"boundary_conditions\": [{\"type\": \"pressure\", \"surface\": \"cavity\","
+             "   \"value\": {\"times\": [0, 5e-4], \"values\": [0, %g]}},"
+             "  {\"type\": \"fixed\", \"surface\": \"box_xmin\", \"components\": [\"x\"]},"
+             "  {\"type\": \"fixed\", \"surface\": \"box_ymin\", \"components\": [\"y\"]},"
+             "  {\"type\": \"fixed\", \"surface\": \"box_zmin\", \"components\": [\"z\"]}],"
+             " \"damping\": {\"mass_proportional_ratio\": 1.0, \"mass_proportional_frequency\": 3000},"
+             " \"run\": {\"end_time\": 2.5e-3}}",
+             a, near, E, nu, p);
+  else
+    snprintf(text, sizeof text,
+             "{\"geometry\": {\"type\": \"box_with_cavity\", \"size\": [0.1, 0.1, 0.01], \"center\": [0.05, 0.05, 0.005],"
+             "  \"cavity\": {\"shape\": \"cylinder\", \"radius\": %g, \"length\": 0.05, \"center\": [0, 0, 0]}},"
+             " \"mesh\": {\"size_near\": %g, \"size_far\": 0.01, \"grading_start\": 0.0, \"grading_end\": 0.07},"
+             " \"material\": {\"density\": 2300, \"youngs_modulus\": %g, \"poissons_ratio\": %g},"
+             " \"boundary_conditions\": [{\"type\": \"pressure\", \"surface\": \"cavity_wall\","
+             "   \"value\": {\"times\": [0, 5e-4], \"values\": [0, %g]}},"
+             "  {\"type\": \"fixed\", \"surface\": \"box_xmin\", \"components\": [\"x\"]},"
+             "  {\"type\": \"fixed\", \"surface\": \"box_ymin\", \"components\": [\"y\"]},"
+             "  {\"type\": \"fixed\", \"surface\": \"box_zmin\", \"components\": [\"z\"]},"
+             "  {\"type\": \"fixed\", \"surface\": \"box_zmax\", \"components\": [\"z\"]}],"
+             " \"damping\": {\"mass_proportional_ratio\": 1.0, \"mass_proportional_frequency\": 3000},"
+             " \"run\": {\"end_time\": 2.5e-3}}",
+             a, near, E, nu, p);
   world w;
   fdem_error err = {0};
   CHECK(make_world(&w, text), "world");
@@ -53,7 +75,6 @@ static double run_case(const char *shape, double near, double *tets)
     for (int64_t f = m->surface_offset[sid]; f < m->surface_offset[sid + 1]; f++)
       for (int k = 0; k < 3; k++) {
         int64_t n = m->faces[f].node[k];
-        if (fabs(m->z0[n]) > 0.03) continue;
         double r0 = hypot(m->x0[n], m->y0[n]);
         sum += (sim->x[n] * m->x0[n] + sim->y[n] * m->y0[n]) / r0 - r0; /* radial displacement */
         count++;
@@ -97,29 +118,23 @@ int main(void)
          dv_exact, 3 * p / (4 * G), u_cyl, p * a / (2 * G));
   /* Linear tetrahedra are too stiff: the cavity opens less than the closed
    * form at every resolution, and less so as the mesh is refined. */
-  double sphere_h[3] = {0.004, 0.003, 0.0022}, N[3], dv[3], err_s[3];
-  for (int i = 0; i < 3; i++) {
-    dv[i] = run_case("sphere", sphere_h[i], &N[i]);
-    err_s[i] = dv[i] / dv_exact - 1;
-    printf("  sphere h = %.4g m (a/h = %.1f): dV/V = %.6g, error %+.2f%%\n", sphere_h[i], a / sphere_h[i], dv[i],
-           100 * err_s[i]);
-    CHECK(err_s[i] < 0, "sphere: the mesh is softer than the continuum (error %+.3g%%)", 100 * err_s[i]);
-    if (i) CHECK(fabs(err_s[i]) < fabs(err_s[i - 1]), "sphere error must decrease: %.3g -> %.3g", err_s[i - 1], err_s[i]);
+  const double h[3] = {0.004, 0.002, 0.001};
+  for (int c = 0; c < 2; c++) {
+    const char *shape = c == 0 ? "sphere" : "cylinder";
+    double exact = c == 0 ? dv_exact : u_cyl, N[3], val[3], err[3];
+    for (int i = 0; i < 3; i++) {
+      val[i] = run_case(shape, h[i], &N[i]);
+      err[i] = val[i] / exact - 1;
+      printf("  %s h = %.4g m (a/h = %.1f): %s = %.6g, error %+.2f%%\n", shape, h[i], a / h[i],
+             c == 0 ? "dV/V" : "u(a)", val[i], 100 * err[i]);
+      CHECK(err[i] < 0, "%s: the mesh is softer than the continuum (error %+.3g%%)", shape, 100 * err[i]);
+      if (i) CHECK(fabs(err[i]) < fabs(err[i - 1]), "%s error must decrease: %.3g -> %.3g", shape, err[i - 1], err[i]);
+    }
+    double order, lim = extrapolate(N, val, &order);
+    printf("  %s extrapolated to h -> 0: %.6g, error %+.2f%%, observed order %.2f in h\n", shape, lim,
+           100 * (lim / exact - 1), order);
+    CHECK(fabs(err[2]) < 0.02, "%s error at a/h = 10: %.3g%% (expected < 2%%)", shape, 100 * err[2]);
+    CHECK(fabs(lim / exact - 1) < 0.015, "%s extrapolated error %.3g%% (expected < 1.5%%)", shape, 100 * (lim / exact - 1));
   }
-  double order, lim = extrapolate(N, dv, &order);
-  printf("  sphere extrapolated to h -> 0: dV/V = %.6g, error %+.2f%%, observed order %.2f\n", lim,
-         100 * (lim / dv_exact - 1), order);
-  CHECK(fabs(err_s[2]) < 0.10, "sphere error at a/h = 4.5: %.3g%% (expected < 10%%)", 100 * err_s[2]);
-  CHECK(fabs(lim / dv_exact - 1) < 0.05, "sphere extrapolated error %.3g%% (expected < 5%%)", 100 * (lim / dv_exact - 1));
-
-  double cyl_h[2] = {0.004, 0.0025}, err_c[2], tets;
-  for (int i = 0; i < 2; i++) {
-    double u = run_case("cylinder", cyl_h[i], &tets);
-    err_c[i] = u / u_cyl - 1;
-    printf("  cylinder h = %.4g m (a/h = %.1f): u(a) = %.6g m, error %+.2f%%\n", cyl_h[i], a / cyl_h[i], u, 100 * err_c[i]);
-    CHECK(err_c[i] < 0, "cylinder: the mesh is softer than the continuum (error %+.3g%%)", 100 * err_c[i]);
-  }
-  CHECK(fabs(err_c[1]) < fabs(err_c[0]), "cylinder error must decrease: %.3g -> %.3g", err_c[0], err_c[1]);
-  CHECK(fabs(err_c[1]) < 0.12, "cylinder error at a/h = 4: %.3g%% (expected < 12%%)", 100 * err_c[1]);
   return test_finish("test_cavity_static");
 }

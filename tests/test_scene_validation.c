@@ -57,6 +57,10 @@ static const bad_case cases[] = {
     {"/boundary_conditions/0/surface", "\"cavity_end\"", "/boundary_conditions/0/surface", "unknown surface \"cavity_end\""},
     {"/boundary_conditions/0/type", "\"fixd\"", "/boundary_conditions/0/type", "must be \"fixed\", got \"fixd\""},
     {"/geometry/cavity/radius", "0.2", "/geometry/cavity", "does not fit inside the box"},
+    {"/geometry/cavity/center", "[0.14, 0, 0]", "/geometry/cavity", "does not fit inside the box along x"},
+    /* On a box face it is a symmetry model, which the fluid refuses (open cavity). */
+    {"/geometry/cavity/center", "[0.15, 0, 0]", "/geometry/cavity", "is cut by a box face"},
+    {"/geometry/cavity/length", "0.5", "/geometry/cavity", "is cut by a box face"},
     {"/material/tensile_strength", NULL, "/material/tensile_strength", "is required when the scene has a breakable region"},
     {"/run/end_time", "1000", "/run/end_time", "time steps, over the limit"},
     {"/fluid/injection/rate", "{\"times\": [0, 1], \"values\": [0]}", "/fluid/injection/rate", "same length"},

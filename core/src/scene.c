@@ -249,15 +249,22 @@ static void read_geometry(loader *L, const cJSON *g, fdem_scene *s, const char *
   }
   if (n > 1e-12)
     for (int i = 0; i < 3; i++) geo->cavity_axis[i] /= n;
-  /* The cavity must lie strictly inside the box, or the cut makes no cavity. */
+  /* The cavity must lie strictly inside the box, or the cut makes no cavity,
+   * except that its centre may lie on a box face: a symmetry model (an
+   * octant of a spherical cavity, a quarter of a cylinder), in which that
+   * face is the symmetry plane and takes a fixed normal component. Such a
+   * cavity is open, and the fluid model refuses it (scene_checks.c). */
   for (int k = 0; k < 3; k++) {
-    double a = geo->cavity_axis[k], r = geo->cavity_radius;
-    double half = geo->cavity_shape == FDEM_CAVITY_SPHERE
-                      ? r : fabs(a) * geo->cavity_length / 2 + r * sqrt(fmax(0.0, 1 - a * a));
+    double a = geo->cavity_axis[k], half = scene_cavity_half_extent(geo, k);
     double lo = geo->center[k] - geo->size[k] / 2, hi = geo->center[k] + geo->size[k] / 2;
-    if (geo->cavity_center[k] - half <= lo || geo->cavity_center[k] + half >= hi) {
+    /* A cylinder along a coordinate axis may also run out through the faces
+     * across its axis: a hole through the block (a plane-strain slab). */
+    if (geo->cavity_shape == FDEM_CAVITY_CYLINDER && fabs(a) == 1.0) continue;
+    double cc = geo->cavity_center[k], on_face = 1e-9 * geo->size[k];
+    int cut_lo = fabs(cc - lo) <= on_face, cut_hi = fabs(cc - hi) <= on_face;
+    if ((!cut_lo && cc - half <= lo) || (!cut_hi && cc + half >= hi) || (cut_lo && cut_hi)) {
       fdem_diagnostics_add(L->diag, "/geometry/cavity",
-                           "cavity does not fit inside the box along %c (extends %.6g m from its centre, box "
+                           "cavity does not fit inside the box along %c, nor is its centre on a box face (extends %.6g m from its centre, box "
                            "spans [%.6g, %.6g] m)", "xyz"[k], half, lo, hi);
       break;
     }

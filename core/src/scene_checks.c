@@ -12,6 +12,24 @@ const char *const fdem_generated_surface_names[] = {
     "outer", "cavity_wall", "cavity_ends", "cavity", "disc_strip_ymax", "disc_strip_ymin", "disc_rim", "disc_faces"};
 const int fdem_generated_surface_count = 14;
 
+double scene_cavity_half_extent(const fdem_geometry *g, int k)
+{
+  double a = g->cavity_axis[k], r = g->cavity_radius;
+  return g->cavity_shape == FDEM_CAVITY_SPHERE ? r : fabs(a) * g->cavity_length / 2 + r * sqrt(fmax(0.0, 1 - a * a));
+}
+
+int scene_cavity_is_open(const fdem_geometry *g)
+{
+  if (g->type != FDEM_GEOM_BOX_WITH_CAVITY) return 0;
+  for (int k = 0; k < 3; k++) {
+    double half = scene_cavity_half_extent(g, k);
+    if (g->cavity_center[k] - half <= g->center[k] - g->size[k] / 2 ||
+        g->cavity_center[k] + half >= g->center[k] + g->size[k] / 2)
+      return 1;
+  }
+  return 0;
+}
+
 double scene_cavity_distance(const fdem_geometry *g, const double p[3])
 {
   double d[3] = {p[0] - g->cavity_center[0], p[1] - g->cavity_center[1], p[2] - g->cavity_center[2]};
@@ -101,6 +119,12 @@ void scene_check_surface_names(const fdem_scene *s, fdem_diagnostics *diag)
       snprintf(where, sizeof where, "/fluid/wetted_surfaces/%d", i);
       unknown_surface(s, diag, where, s->fluid.wetted[i]);
     }
+  /* The fluid's volume is the cavity's closed surface; a cut cavity's is
+   * not closed, and its mass and rate would be a fraction of the real one. */
+  if (s->fluid.present && scene_cavity_is_open(&s->geometry))
+    fdem_diagnostics_add(diag, "/geometry/cavity",
+                         "is cut by a box face (a symmetry model or a hole through the block); the fluid needs a "
+                         "closed cavity inside the box");
   const fdem_breakable *b = &s->breakable;
   for (int i = 0; i < b->count; i++) {
     if (b->type == FDEM_BREAK_DISTANCE && !known_surface(s, b->names[i])) {

@@ -14,6 +14,9 @@ extern const int fdem_generated_surface_count;
 /* Signed distance from p to the cavity of a box_with_cavity geometry
  * (negative inside the cavity). */
 double scene_cavity_distance(const fdem_geometry *g, const double p[3]);
+/* Half extent of the cavity along axis k; whether a box face cuts it. */
+double scene_cavity_half_extent(const fdem_geometry *g, int k);
+int scene_cavity_is_open(const fdem_geometry *g);
 
 /* Element size the mesh sizing asks for at distance d from the cavity. */
 double scene_mesh_size_at(const fdem_mesh_params *m, double d);

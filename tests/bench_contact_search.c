@@ -2,17 +2,78 @@
  * of free faces. An all-breakable box is meshed at three sizes, every crack
  * element is broken (every face free), and contact_search() is timed (best
  * of 5). Linear cost means a flat time per face across the sizes.
- *   build/tests/bench_contact_search      (figures in docs/contact.md) */
+ * With a scene file, the search on that scene's mesh with 0, 500 and 2000
+ * broken crack elements (those nearest the origin): what a search costs
+ * when a large mesh has few free faces, as in a fracturing run.
+ *   build/tests/bench_contact_search [SCENE.json]   (figures in docs/contact.md) */
 #include <math.h>
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 
 #include "fdem/mesh.h"
 #include "sim_internal.h"
 #include "test_world.h"
 
-int main(void)
+static int cmp_dist(const void *a, const void *b)
 {
+  const double *x = a, *y = b;
+  return (x[0] > y[0]) - (x[0] < y[0]);
+}
+
+/* Best of 5 searches after breaking the `count` crack elements nearest the origin. */
+static int scene_searches(const char *path)
+{
+  FILE *f = fopen(path, "rb");
+  if (!f) return perror(path), 1;
+  static char json[1 << 20];
+  size_t len = fread(json, 1, sizeof json - 1, f);
+  fclose(f);
+  json[len] = 0;
+  world w;
+  if (!make_world(&w, json)) return 1;
+  fdem_sim *s = w.sim;
+  const fdem_model *m = &w.model;
+  double *order = malloc((size_t)s->n_cracks * 2 * sizeof(double));
+  for (int64_t c = 0; c < s->n_cracks; c++) {
+    double r2 = 0;
+    for (int k = 0; k < 3; k++) {
+      int64_t n = m->cracks[c].node[0][k];
+      r2 += m->x0[n] * m->x0[n] + m->y0[n] * m->y0[n] + m->z0[n] * m->z0[n];
+    }
+    order[2 * c] = r2, order[2 * c + 1] = (double)c;
+  }
+  qsort(order, (size_t)s->n_cracks, 2 * sizeof(double), cmp_dist);
+  printf("scene,tets,nodes,broken,free_faces,pairs,search_ms,step_ms\n");
+  const int64_t counts[] = {0, 500, 2000};
+  for (int i = 0; i < 3; i++) {
+    for (int64_t j = 0; j < counts[i] && j < s->n_cracks; j++) s->crack_state[(int64_t)order[2 * j + 1]] = CRACK_BROKEN;
+    double best = INFINITY;
+    for (int rep = 0; rep < 5; rep++) {
+      fdem_error err = {0};
+      double t0 = fdem_now();
+      if (contact_search(s, &err) != FDEM_OK) return fprintf(stderr, "%s\n", err.message), 1;
+      best = fmin(best, fdem_now() - t0);
+    }
+    /* A step's contact work without a search: moved-too-far check, narrow phase, work. */
+    double step = INFINITY;
+    for (int rep = 0; rep < 20; rep++) {
+      fdem_error err = {0};
+      double t0 = fdem_now();
+      if (contact_step(s, 0, &err) != FDEM_OK) return fprintf(stderr, "%s\n", err.message), 1;
+      step = fmin(step, fdem_now() - t0);
+    }
+    printf("%s,%lld,%lld,%lld,%lld,%lld,%.3f,%.3f\n", path, (long long)s->n_tets, (long long)s->n_nodes,
+           (long long)counts[i], (long long)s->contact.n_active, (long long)s->contact.n_pairs, 1e3 * best, 1e3 * step);
+  }
+  free(order);
+  free_world(&w);
+  return 0;
+}
+
+int main(int argc, char **argv)
+{
+  if (argc > 1) return scene_searches(argv[1]);
   const double sizes[] = {0.02, 0.0125, 0.008};
   double first_ns = 0;
   printf("size_far_m,tets,free_faces,contactors,pairs,search_ms,ns_per_face,ratio_to_first\n");

@@ -91,6 +91,13 @@ fdem_status boundary_init(fdem_sim *s, fdem_error *err)
       s->reaction_bc[s->n_reactions++] = i;
     }
   }
+  s->is_loaded = calloc((size_t)s->n_nodes + 1, 1);
+  s->loaded = malloc((size_t)(s->n_nodes + 1) * sizeof *s->loaded);
+  if (!s->is_loaded || !s->loaded) return fdem_fail(err, FDEM_ERR_NOMEM, "out of memory");
+  const double *g = sc->gravity;
+  int gravity = g[0] != 0 || g[1] != 0 || g[2] != 0;
+  for (int64_t n = 0; n < s->n_nodes; n++)
+    if (gravity || s->constrained[n]) boundary_mark_loaded(s, n); /* reactions are external forces */
   return select_traction_faces(s, err);
 }
 
@@ -101,6 +108,8 @@ void boundary_free(fdem_sim *s)
   free(s->reactions);
   free(s->reaction_bc);
   free(s->traction_faces);
+  free(s->is_loaded);
+  free(s->loaded);
 }
 
 /* Area vector (outward, magnitude = area) of face f from coordinate arrays. */
@@ -113,8 +122,24 @@ void face_area(const double *x, const double *y, const double *z, const int64_t 
   a[2] = 0.5 * (u[0] * v[1] - u[1] * v[0]);
 }
 
+void boundary_mark_loaded(fdem_sim *s, int64_t n)
+{
+  if (s->is_loaded[n]) return;
+  s->is_loaded[n] = 1;
+  s->loaded[s->n_loaded++] = n;
+  s->loaded_sorted = 0;
+}
+
+void boundary_sort_loaded(fdem_sim *s)
+{
+  if (s->loaded_sorted) return;
+  qsort(s->loaded, (size_t)s->n_loaded, sizeof *s->loaded, cmp_i64);
+  s->loaded_sorted = 1;
+}
+
 void add_face_force(fdem_sim *s, const int64_t nd[3], const double f[3])
 {
+  for (int k = 0; k < 3; k++) boundary_mark_loaded(s, nd[k]);
   for (int k = 0; k < 3; k++) {
     s->ext_x[nd[k]] += f[0] / 3;
     s->ext_y[nd[k]] += f[1] / 3;
@@ -126,9 +151,9 @@ void boundary_loads(fdem_sim *s, double t)
 {
   const fdem_model *m = s->model;
   const double *g = s->scene->gravity;
-  int64_t nn = s->n_nodes;
-#pragma omp parallel for schedule(static)
-  for (int64_t n = 0; n < nn; n++) {
+  /* Only loaded nodes can hold a force (every node, with gravity). */
+  for (int64_t i = 0; i < s->n_loaded; i++) {
+    int64_t n = s->loaded[i];
     s->ext_x[n] = s->mass[n] * g[0];
     s->ext_y[n] = s->mass[n] * g[1];
     s->ext_z[n] = s->mass[n] * g[2];

@@ -101,6 +101,9 @@ static void state(io *o, fdem_sim *s)
     return;
   }
   XFER_N(o, s->events, s->n_events);
+  /* A node that carried a load at the checkpoint carries one again. */
+  for (int64_t n = 0; !o->write && n < nn; n++)
+    if (s->prev_x[n] != 0 || s->prev_y[n] != 0 || s->prev_z[n] != 0) boundary_mark_loaded(s, n);
   fluid_state *f = &s->fluid;
   if (f->active) {
     XFER(o, f->mass);

@@ -145,7 +145,7 @@ static void update_velocities(fdem_sim *s)
 {
   const double dt = s->dt, decay = exp(-s->mass_damping_alpha * dt);
   const int64_t nn = s->n_nodes;
-  const int64_t *start = s->corner_start, *list = s->corner_list;
+  const int32_t *start = s->corner_start, *list = s->corner_list;
   const double *cf = s->corner_force;
   const int contact = s->contact.enabled;
 #pragma omp parallel for schedule(static)
@@ -155,7 +155,8 @@ static void update_velocities(fdem_sim *s)
     if (n + GATHER_AHEAD < nn)
       for (int64_t i = start[n + GATHER_AHEAD]; i < start[n + GATHER_AHEAD + 1]; i++)
         __builtin_prefetch(&cf[3 * (list[i] >> 1)]);
-    double f[3] = {s->ext_x[n], s->ext_y[n], s->ext_z[n]};
+    double f[3] = {0, 0, 0}; /* ext is exactly 0 away from loaded nodes: the same sum */
+    if (s->is_loaded[n]) f[0] = s->ext_x[n], f[1] = s->ext_y[n], f[2] = s->ext_z[n];
     for (int64_t i = start[n]; i < start[n + 1]; i++) {
       const double *c = &cf[3 * (list[i] >> 1)];
       double sign = 1.0 - (double)(2 * (list[i] & 1)); /* exact: the same bits as subtracting */
@@ -206,24 +207,31 @@ static void finish_step(fdem_sim *s)
   double dt_prev = s->step > 0 ? dt : 0.0; /* x_n - x_{n-1} = dt v_{n-1/2}; nothing before step 0 */
 #pragma omp parallel for schedule(static)
   for (int64_t blk = 0; blk < nb; blk++) {
-    double ke = 0, work = 0, loss = 0;
+    double ke = 0, loss = 0;
     int64_t end = (blk + 1) * SUM_BLOCK_NODES < nn ? (blk + 1) * SUM_BLOCK_NODES : nn;
     for (int64_t n = blk * SUM_BLOCK_NODES; n < end; n++) {
       double vo[3] = {s->vx[n], s->vy[n], s->vz[n]}, vn[3] = {s->wx[n], s->wy[n], s->wz[n]};
       double meff = 1.0 / s->inv_mass_eff[n];
       ke += 0.5 * meff * (vo[0] * vn[0] + vo[1] * vn[1] + vo[2] * vn[2]);
-      work += 0.5 * dt_prev *
-              ((s->prev_x[n] + s->ext_x[n]) * vo[0] + (s->prev_y[n] + s->ext_y[n]) * vo[1] +
-               (s->prev_z[n] + s->ext_z[n]) * vo[2]);
       double va[3] = {0.5 * (vo[0] + vn[0]), 0.5 * (vo[1] + vn[1]), 0.5 * (vo[2] + vn[2])};
       /* The decay acts on the velocity of the effective mass (m + dt d). */
       loss += dt * alpha * meff * (va[0] * va[0] + va[1] * va[1] + va[2] * va[2]);
       s->x[n] += dt * vn[0];
       s->y[n] += dt * vn[1];
       s->z[n] += dt * vn[2];
-      s->prev_x[n] = s->ext_x[n], s->prev_y[n] = s->ext_y[n], s->prev_z[n] = s->ext_z[n];
     }
-    bke[blk] = ke, bwork[blk] = work, bloss[blk] = loss;
+    bke[blk] = ke, bloss[blk] = loss;
+    bwork[blk] = 0;
+  }
+  /* The work of the loads, over the loaded nodes only (elsewhere ext = prev
+   * = 0), in node order into the same blocks: the sum of the dense loop. */
+  boundary_sort_loaded(s);
+  for (int64_t i = 0; i < s->n_loaded; i++) {
+    int64_t n = s->loaded[i];
+    bwork[n / SUM_BLOCK_NODES] += 0.5 * dt_prev *
+                                  ((s->prev_x[n] + s->ext_x[n]) * s->vx[n] + (s->prev_y[n] + s->ext_y[n]) * s->vy[n] +
+                                   (s->prev_z[n] + s->ext_z[n]) * s->vz[n]);
+    s->prev_x[n] = s->ext_x[n], s->prev_y[n] = s->ext_y[n], s->prev_z[n] = s->ext_z[n];
   }
   double ke = 0, work = 0, loss = 0;
   for (int64_t blk = 0; blk < nb; blk++) ke += bke[blk], work += bwork[blk], loss += bloss[blk];

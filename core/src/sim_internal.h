@@ -114,13 +114,21 @@ struct fdem_sim {
   double *ext_x, *ext_y, *ext_z; /* external force at the current step (reactions added) */
   double *prev_x, *prev_y, *prev_z; /* the same at the previous step, for the work integral */
   uint8_t *constrained;     /* bit k: component k prescribed */
+  /* Nodes that can carry an external force: the others' ext and prev stay
+   * exactly 0, so the node passes skip those arrays for them (most nodes of
+   * a scene without gravity carry none). A node joins when a load first
+   * touches it (add_face_force), a constrained node and, with gravity,
+   * every node at the start; it never leaves. */
+  uint8_t *is_loaded;
+  int64_t n_loaded, *loaded;
+  int loaded_sorted;        /* loaded is in increasing order (the work sum's order) */
 
   /* gather: node n sums the entries corner_list[corner_start[n] .. corner_start[n+1])
    * in order; an entry is slot << 1 | negate. Slots 0 .. 4T-1 are tet corners,
    * 4T + 3c + k is vertex k of crack element c: the force on side 0; side 1's
    * vertex k takes the same slot negated (the element's forces balance), which
    * halves what crack elements write and nodes read. */
-  int64_t *corner_start, *corner_list;
+  int32_t *corner_start, *corner_list; /* 32-bit: half the bytes the node pass reads */
 
   /* tets */
   tet_constants tc;
@@ -231,6 +239,10 @@ void boundary_free(fdem_sim *s);
 void face_area(const double *x, const double *y, const double *z, const int64_t nd[3], double a[3]);
 /* Adds a face force to the external forces, a third to each vertex. */
 void add_face_force(fdem_sim *s, const int64_t nd[3], const double f[3]);
+/* Puts node n in the loaded set (one thread). */
+void boundary_mark_loaded(fdem_sim *s, int64_t n);
+/* Sorts the loaded set when nodes joined it. */
+void boundary_sort_loaded(fdem_sim *s);
 
 /* stable_step.c */
 void stable_step_compute(fdem_sim *s);

@@ -107,6 +107,11 @@ static fdem_status build_gather(fdem_sim *s, fdem_error *err)
 {
   const fdem_model *m = s->model;
   int64_t nn = s->n_nodes, nt4 = 4 * s->n_tets, nc = nt4 + 6 * m->n_cracks;
+  /* 32-bit entries keep the node pass's reads small; the scene limits keep
+   * meshes far below this. */
+  if (nc >= (int64_t)1 << 30)
+    return fdem_fail(err, FDEM_ERR_INVALID_SCENE, "mesh too large: %lld tet corners and crack vertices (limit 2^30)",
+                     (long long)nc);
   s->corner_start = calloc((size_t)nn + 1, sizeof *s->corner_start);
   s->corner_list = malloc((size_t)(nc > 0 ? nc : 1) * sizeof *s->corner_list);
   if (!s->corner_start || !s->corner_list) return fdem_fail(err, FDEM_ERR_NOMEM, "out of memory (gather lists)");
@@ -114,10 +119,10 @@ static fdem_status build_gather(fdem_sim *s, fdem_error *err)
 #define CORNER_ENTRY(i) ((i) < nt4 ? (i) << 1 : (nt4 + 3 * (((i) - nt4) / 6) + ((i) - nt4) % 3) << 1 | ((i) - nt4) % 6 / 3)
   for (int64_t c = 0; c < nc; c++) s->corner_start[CORNER_NODE(c) + 1]++;
   for (int64_t n = 0; n < nn; n++) s->corner_start[n + 1] += s->corner_start[n];
-  int64_t *fill = malloc((size_t)(nn > 0 ? nn : 1) * sizeof *fill);
+  int32_t *fill = malloc((size_t)(nn > 0 ? nn : 1) * sizeof *fill);
   if (!fill) return fdem_fail(err, FDEM_ERR_NOMEM, "out of memory (gather lists)");
   memcpy(fill, s->corner_start, (size_t)nn * sizeof *fill);
-  for (int64_t c = 0; c < nc; c++) s->corner_list[fill[CORNER_NODE(c)]++] = CORNER_ENTRY(c);
+  for (int64_t c = 0; c < nc; c++) s->corner_list[fill[CORNER_NODE(c)]++] = (int32_t)CORNER_ENTRY(c);
 #undef CORNER_NODE
 #undef CORNER_ENTRY
   free(fill);

@@ -33,6 +33,7 @@ add_library(fdem STATIC
   src/stable_step.c
   src/reduce.c
   src/sim.c
+  src/sorted_list.c
   src/results_h5.c
   src/checkpoint.c
   src/run.c

@@ -133,7 +133,7 @@ void boundary_mark_loaded(fdem_sim *s, int64_t n)
 void boundary_sort_loaded(fdem_sim *s)
 {
   if (s->loaded_sorted) return;
-  qsort(s->loaded, (size_t)s->n_loaded, sizeof *s->loaded, cmp_i64);
+  sort_indices(s->loaded, s->n_loaded); /* in the step: no allocation */
   s->loaded_sorted = 1;
 }
 

@@ -92,7 +92,6 @@ static void state(io *o, fdem_sim *s)
     XFER(o, ct->need_search);
     XFER(o, ct->searches);
     XFER(o, ct->touching);
-    if (!o->write && !o->bad) contact_rebuild(s);
   }
   XFER(o, s->n_events);
   XFER(o, s->n_broken);
@@ -101,6 +100,8 @@ static void state(io *o, fdem_sim *s)
     return;
   }
   XFER_N(o, s->events, s->n_events);
+  /* The free faces come from the events (contact.c collect_active). */
+  if (ct->enabled && !o->write && !o->bad) contact_rebuild(s);
   /* A node that carried a load at the checkpoint carries one again. */
   for (int64_t n = 0; !o->write && n < nn; n++)
     if (s->prev_x[n] != 0 || s->prev_y[n] != 0 || s->prev_z[n] != 0) boundary_mark_loaded(s, n);

@@ -65,13 +65,14 @@ fdem_status contact_init(fdem_sim *s, fdem_error *err)
   c->is_contactor = calloc((size_t)s->n_nodes, 1);
   c->contactors = malloc((size_t)s->n_nodes * sizeof(int64_t));
   c->ref = malloc((size_t)s->n_nodes * 3 * sizeof(double));
-  c->gather_start = calloc((size_t)s->n_nodes + 1, sizeof(int64_t));
+  c->node_row = malloc((size_t)s->n_nodes * sizeof(int32_t));
+  c->face_free = calloc((size_t)c->n_faces, 1);
   c->node_ft = calloc((size_t)s->n_nodes * 3, sizeof(double));
   c->node_face = malloc((size_t)s->n_nodes * sizeof(int64_t));
-  if (c->node_face)
-    for (int64_t n = 0; n < s->n_nodes; n++) c->node_face[n] = -1;
+  if (c->node_face && c->node_row)
+    for (int64_t n = 0; n < s->n_nodes; n++) c->node_face[n] = -1, c->node_row[n] = -1;
   if (!c->face_node || !c->face_tet || !c->face_h || !c->active || !c->node_area || !c->is_contactor ||
-      !c->contactors || !c->ref || !c->gather_start || !c->node_ft || !c->node_face)
+      !c->contactors || !c->ref || !c->node_row || !c->face_free || !c->node_ft || !c->node_face)
     return fdem_fail(err, FDEM_ERR_NOMEM, "out of memory for %lld contact faces", (long long)c->n_faces);
   int64_t f = 0;
   for (int64_t i = 0; i < m->n_boundary_faces; i++) {
@@ -118,7 +119,7 @@ void contact_free(fdem_sim *s)
 {
   contact_state *c = &s->contact;
   void *p[] = {c->face_node, c->face_tet, c->face_h, c->active, c->node_area, c->is_contactor, c->contactors,
-               c->ref, c->gather_start, c->gather_list, c->pair_node, c->pair_face, c->pair_k, c->node_ft, c->node_face,
+               c->ref, c->node_row, c->face_free, c->row_nodes, c->row_start, c->gather_list, c->pair_node, c->pair_face, c->pair_k, c->node_ft, c->node_face,
                c->pair_force, c->pair_prev, c->old_node, c->old_face, c->run_start, c->old_prev, c->bucket_start,
                c->bucket_faces, c->face_box, c->entry_key, c->entry_face, c->pair_scratch, c->pair_blocks};
   for (size_t i = 0; i < sizeof p / sizeof *p; i++) free(p[i]);
@@ -139,37 +140,67 @@ static int reserve(void **p, int64_t *cap, int64_t n, size_t size)
   return 0;
 }
 
-static int face_is_free(const fdem_sim *s, int64_t f)
+/* Puts free face f in the set: its vertices' tributary areas grow, and a
+ * vertex seen for the first time becomes a contactor. */
+static void add_free_face(contact_state *c, const fdem_model *m, int64_t f)
 {
-  const contact_state *c = &s->contact;
-  return f < c->n_boundary || s->crack_state[(f - c->n_boundary) / 2] == CRACK_BROKEN;
+  if (c->face_free[f]) return;
+  c->face_free[f] = 1;
+  c->active[c->n_active++] = f;
+  double a[3]; /* reference areas: the same on a resumed run as on the first */
+  face_area(m->x0, m->y0, m->z0, &c->face_node[3 * f], a);
+  double third = sqrt(a[0] * a[0] + a[1] * a[1] + a[2] * a[2]) / 3;
+  for (int k = 0; k < 3; k++) {
+    int64_t n = c->face_node[3 * f + k];
+    c->node_area[n] += third;
+    if (!c->is_contactor[n]) {
+      c->is_contactor[n] = 1;
+      c->contactors[c->n_contactors++] = n;
+    }
+  }
 }
 
-/* Free faces, their contactor vertices and tributary areas. */
+/* The two faces of broken crack element k. */
+static void add_broken(contact_state *c, const fdem_model *m, int64_t k)
+{
+  add_free_face(c, m, c->n_boundary + 2 * k);
+  add_free_face(c, m, c->n_boundary + 2 * k + 1);
+}
+
+/* Free faces, their contactor vertices and tributary areas, from scratch:
+ * the boundary faces, then the broken elements in the order they broke,
+ * which is the order the step adds them in (contact_step), so that the
+ * areas' sums have the same bits on a resumed run. Elements broken without
+ * an event (set by a benchmark) come last, in index order. */
 static void collect_active(fdem_sim *s)
 {
   contact_state *c = &s->contact;
+  const fdem_model *m = s->model;
   for (int64_t i = 0; i < c->n_contactors; i++) {
     c->is_contactor[c->contactors[i]] = 0;
     c->node_area[c->contactors[i]] = 0;
   }
+  for (int64_t i = 0; i < c->n_active; i++) c->face_free[c->active[i]] = 0;
   c->n_active = 0;
   c->n_contactors = 0;
-  for (int64_t f = 0; f < c->n_faces; f++) {
-    if (!face_is_free(s, f)) continue;
-    c->active[c->n_active++] = f;
-    double a[3]; /* reference areas: the same on a resumed run as on the first */
-    face_area(s->model->x0, s->model->y0, s->model->z0, &c->face_node[3 * f], a);
-    double third = sqrt(a[0] * a[0] + a[1] * a[1] + a[2] * a[2]) / 3;
-    for (int k = 0; k < 3; k++) {
-      int64_t n = c->face_node[3 * f + k];
-      c->node_area[n] += third;
-      if (!c->is_contactor[n]) {
-        c->is_contactor[n] = 1;
-        c->contactors[c->n_contactors++] = n;
-      }
-    }
-  }
+  for (int64_t f = 0; f < c->n_boundary; f++) add_free_face(c, m, f);
+  for (int64_t e = 0; e < s->n_events; e++) add_broken(c, m, s->events[e].element);
+  for (int64_t k = 0; k < s->n_cracks; k++)
+    if (s->crack_state[k] == CRACK_BROKEN) add_broken(c, m, k);
+  c->events_seen = s->n_events;
+  sort_indices(c->active, c->n_active);
+  sort_indices(c->contactors, c->n_contactors);
+}
+
+/* The faces of the elements that broke since the last call. */
+static void add_new_breaks(fdem_sim *s)
+{
+  contact_state *c = &s->contact;
+  if (s->n_events <= c->events_seen) return;
+  for (int64_t e = c->events_seen; e < s->n_events; e++) add_broken(c, s->model, s->events[e].element);
+  c->events_seen = s->n_events;
+  sort_indices(c->active, c->n_active);
+  sort_indices(c->contactors, c->n_contactors);
 }
 
 /* Files the active faces in the hash grid (counting sort by bucket: faces in
@@ -290,8 +321,8 @@ static int find_pairs(fdem_sim *s)
   }
   /* Contactors in node order: the list comes out sorted. */
   int64_t np = 0;
-  for (int64_t n = 0; n < s->n_nodes; n++) {
-    if (!c->is_contactor[n]) continue;
+  for (int64_t ci = 0; ci < c->n_contactors; ci++) {
+    int64_t n = c->contactors[ci];
     int64_t key = cell_key(c, s->x[n], s->y[n], s->z[n]);
     for (int64_t e = c->bucket_start[key]; e < c->bucket_start[key + 1]; e++) {
       int64_t i = c->bucket_faces[e], f = c->active[i];
@@ -334,7 +365,7 @@ static int build_runs(contact_state *c)
 static void pair_stiffness(fdem_sim *s)
 {
   contact_state *c = &s->contact;
-  const int64_t *start = c->gather_start;
+  const int64_t *start = c->row_start;
   double inv_dt2 = 1.0 / (s->dt * s->dt);
   for (int64_t p = 0; p < c->n_pairs; p++) {
     int64_t n = c->pair_node[p], f = c->pair_face[p];
@@ -342,7 +373,7 @@ static void pair_stiffness(fdem_sim *s)
     int64_t who[4] = {n, nd[0], nd[1], nd[2]};
     double cap = INFINITY;
     for (int k = 0; k < 4; k++) {
-      int64_t cnt = start[who[k] + 1] - start[who[k]];
+      int64_t r = c->node_row[who[k]], cnt = start[r + 1] - start[r];
       cap = fmin(cap, CAP * s->mass[who[k]] / (double)(cnt > 0 ? cnt : 1) * inv_dt2);
     }
     double scale = c->node_area[n] / c->face_h[f];
@@ -351,32 +382,47 @@ static void pair_stiffness(fdem_sim *s)
   }
 }
 
-/* Gather lists: node n sums contact slots gather_list[gather_start[n] ..
- * gather_start[n+1]); slot 4p is pair p's node, 4p + 1 + k face vertex k. */
+/* Gather lists: the nodes with contact slots (rows) and
+ * each one's slots in increasing order; slot 4p is pair p's node, 4p + 1 + k
+ * face vertex k. Costs the pairs' size, not the mesh's. */
 static int build_gather(fdem_sim *s)
 {
   contact_state *c = &s->contact;
-  int64_t *start = c->gather_start, ns = 4 * c->n_pairs;
-  if (reserve((void **)&c->gather_list, &c->cap_gather, ns, sizeof(int64_t))) return -1;
-  memset(start, 0, (size_t)(s->n_nodes + 1) * sizeof(int64_t));
+  int64_t ns = 4 * c->n_pairs;
+  for (int64_t r = 0; r < c->n_rows; r++) c->node_row[c->row_nodes[r]] = -1;
+  if (reserve((void **)&c->gather_list, &c->cap_gather, ns > 0 ? ns : 1, sizeof(int64_t)) ||
+      reserve((void **)&c->row_nodes, &c->cap_rows, ns > 0 ? ns : 1, sizeof(int64_t)) ||
+      reserve((void **)&c->row_start, &c->cap_row_start, ns + 1, sizeof(int64_t)))
+    return -1;
+  /* Rows in order of first appearance: where a node's list lives does not
+   * matter, only the order inside it (increasing slots, from the fill). */
+  int64_t *rows = c->row_nodes, u = 0;
+  for (int64_t p = 0; p < c->n_pairs; p++)
+    for (int k = -1; k < 3; k++) {
+      int64_t n = k < 0 ? c->pair_node[p] : c->face_node[3 * c->pair_face[p] + k];
+      if (c->node_row[n] < 0) c->node_row[n] = (int32_t)u, rows[u++] = n;
+    }
+  c->n_rows = u;
+  int64_t *start = c->row_start;
+  memset(start, 0, (size_t)(u + 1) * sizeof(int64_t));
   for (int64_t p = 0; p < c->n_pairs; p++) {
-    start[c->pair_node[p] + 1]++;
-    for (int k = 0; k < 3; k++) start[c->face_node[3 * c->pair_face[p] + k] + 1]++;
+    start[c->node_row[c->pair_node[p]] + 1]++;
+    for (int k = 0; k < 3; k++) start[c->node_row[c->face_node[3 * c->pair_face[p] + k]] + 1]++;
   }
-  for (int64_t n = 0; n < s->n_nodes; n++) start[n + 1] += start[n];
+  for (int64_t r = 0; r < u; r++) start[r + 1] += start[r];
   for (int64_t p = 0; p < c->n_pairs; p++) {
-    c->gather_list[start[c->pair_node[p]]++] = 4 * p;
-    for (int k = 0; k < 3; k++) c->gather_list[start[c->face_node[3 * c->pair_face[p] + k]]++] = 4 * p + 1 + k;
+    c->gather_list[start[c->node_row[c->pair_node[p]]]++] = 4 * p;
+    for (int k = 0; k < 3; k++) c->gather_list[start[c->node_row[c->face_node[3 * c->pair_face[p] + k]]]++] = 4 * p + 1 + k;
   }
-  for (int64_t n = s->n_nodes; n > 0; n--) start[n] = start[n - 1];
+  for (int64_t r = u; r > 0; r--) start[r] = start[r - 1];
   start[0] = 0;
   return 0;
 }
 
-fdem_status contact_search(fdem_sim *s, fdem_error *err)
+/* Grid, pairs and gather lists of the current free set. */
+static fdem_status search_active(fdem_sim *s, fdem_error *err)
 {
   contact_state *c = &s->contact;
-  collect_active(s);
   if (build_grid(s) || find_pairs(s) || build_runs(c) || build_gather(s))
     return fdem_fail(err, FDEM_ERR_NOMEM, "out of memory for %lld contact pairs", (long long)c->n_pairs);
   pair_stiffness(s);
@@ -387,6 +433,12 @@ fdem_status contact_search(fdem_sim *s, fdem_error *err)
   c->need_search = 0;
   c->searches++;
   return FDEM_OK;
+}
+
+fdem_status contact_search(fdem_sim *s, fdem_error *err)
+{
+  collect_active(s);
+  return search_active(s, err);
 }
 
 fdem_status contact_reserve_pairs(fdem_sim *s, int64_t n, fdem_error *err)
@@ -545,10 +597,14 @@ fdem_status contact_step(fdem_sim *s, int broke, fdem_error *err)
 {
   contact_state *c = &s->contact;
   if (!c->enabled) return FDEM_OK;
-  if (broke) c->need_search = 1;
+  if (c->searches == 0) collect_active(s);
+  if (broke) {
+    add_new_breaks(s); /* the free set grows by the new faces only */
+    c->need_search = 1;
+  }
   if (!c->need_search && moved_too_far(s)) c->need_search = 1;
   if (c->need_search) {
-    fdem_status st = contact_search(s, err);
+    fdem_status st = search_active(s, err);
     if (st != FDEM_OK) return st;
   }
   const int64_t np = c->n_pairs;
@@ -589,7 +645,9 @@ void contact_gather(const fdem_sim *s, int64_t n, double f[3])
 {
   const contact_state *c = &s->contact;
   if (!c->enabled) return;
-  for (int64_t i = c->gather_start[n]; i < c->gather_start[n + 1]; i++) {
+  int32_t r = c->node_row[n];
+  if (r < 0) return;
+  for (int64_t i = c->row_start[r]; i < c->row_start[r + 1]; i++) {
     const double *F = &c->pair_force[3 * c->gather_list[i]];
     f[0] += F[0], f[1] += F[1], f[2] += F[2];
   }

@@ -162,7 +162,7 @@ static void update_velocities(fdem_sim *s)
       double sign = 1.0 - (double)(2 * (list[i] & 1)); /* exact: the same bits as subtracting */
       f[0] += sign * c[0], f[1] += sign * c[1], f[2] += sign * c[2];
     }
-    if (contact) contact_gather(s, n, f);
+    if (contact && s->contact.node_row[n] >= 0) contact_gather(s, n, f);
     double w = dt * s->inv_mass_eff[n];
     s->wx[n] = decay * (s->vx[n] + w * f[0]);
     s->wy[n] = decay * (s->vy[n] + w * f[1]);

@@ -58,7 +58,9 @@ typedef struct contact_state {
   double *face_h;               /* altitude of the face's tet over the face (m) */
   double p_n, p_t, mu, buffer;  /* Pa, Pa, tan(phi), m */
   int64_t n_active, *active;    /* free faces, in slot order */
-  int64_t n_contactors, *contactors;
+  uint8_t *face_free;           /* per face slot: in active */
+  int64_t events_seen;          /* fracture events whose faces are in active */
+  int64_t n_contactors, *contactors; /* vertices of free faces, in node order */
   uint8_t *is_contactor;
   double *node_area;            /* tributary free-face area per node (m^2) */
   double *ref;                  /* 3 per node: position at the last search */
@@ -81,7 +83,12 @@ typedef struct contact_state {
   int64_t n_runs, cap_runs, *run_start; /* pairs of one node: [run_start[r], run_start[r+1]) */
   double *node_ft;              /* 3 per node: friction force (N) of its contact, the spring's state */
   int64_t *node_face;           /* per node: the face it touches (-1: none), kept while it stays valid */
-  int64_t *gather_start, *gather_list, cap_gather;
+  /* gather: the nodes with contact slots (rows), row r's
+   * slots gather_list[row_start[r] .. row_start[r+1]); node_row[n] = -1 for
+   * the others, so that the node pass skips them at 4 bytes a node. */
+  int32_t *node_row;
+  int64_t n_rows, cap_rows, cap_row_start, *row_nodes, *row_start;
+  int64_t *gather_list, cap_gather;
   /* results */
   double work_on_nodes, stored;
   int64_t touching, searches;
@@ -225,6 +232,7 @@ fdem_status contact_search(fdem_sim *s, fdem_error *err);
  * pair forces and the contact energy terms. */
 fdem_status contact_step(fdem_sim *s, int broke, fdem_error *err);
 void contact_gather(const fdem_sim *s, int64_t n, double f[3]);
+
 /* Reading a checkpoint: room for n stored pairs, then (once they are read)
  * everything they imply: free faces, stiffnesses, gather lists. */
 fdem_status contact_reserve_pairs(fdem_sim *s, int64_t n, fdem_error *err);
@@ -246,6 +254,9 @@ void boundary_sort_loaded(fdem_sim *s);
 
 /* stable_step.c */
 void stable_step_compute(fdem_sim *s);
+
+/* sorted_list.c: sorts a list of indices in place (no allocation) */
+void sort_indices(int64_t *a, int64_t n);
 
 /* reduce.c: sums that give the same bits for any thread count */
 double det_sum(const double *v, int64_t n, double *block_sums);

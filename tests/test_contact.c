@@ -6,6 +6,8 @@
  *    not created, interpenetration below 5% of the element size;
  *  - a cube pre-split into 8 pieces dropped on a floor: comes to rest on it,
  *    nothing falls through, nothing flies;
+ *  - a cube with every crack element broken (48 pieces) dropped under tilted
+ *    gravity: rests when damped, creates no energy when not;
  *  - contact off where nothing can break, and the same bits on 1 and 2 threads.
  * Figures are printed for docs/contact.md. */
 #include <math.h>
@@ -286,6 +288,58 @@ static void test_presplit_cube(void)
   unmake(&w);
 }
 
+/* A 0.05 m cube of 48 tets with every crack element broken (48 free
+ * pieces, held only by contact and the broken elements' compression and
+ * friction), 0.5 mm above a fixed floor, under gravity tilted by 22 degrees
+ * so that the pieces slide on each other. Damped, it comes to rest on the
+ * floor; undamped, it rattles for 0.1 s and creates no energy. */
+static void test_shattered_cube(int damped)
+{
+  char json[4096], mat[2048];
+  snprintf(mat, sizeof mat, MAT, damped ? ", \"damping_ratio\": 0.2" : "");
+  snprintf(json, sizeof json,
+           "{\"geometry\": {\"type\": \"box\", \"size\": [0.1, 0.1, 0.1]}, \"mesh\": {\"size_far\": 0.05}, %s,"
+           " \"gravity\": [4, 0, -9.81], %s"
+           " \"boundary_conditions\": [{\"type\": \"fixed\", \"surface\": \"box_zmin\"}],"
+           " \"breakable\": {\"type\": \"all\"}, \"run\": {\"end_time\": 1, \"safety_factor\": 0.5}}",
+           mat, damped ? "\"damping\": {\"mass_proportional_ratio\": 0.25, \"mass_proportional_frequency\": 100}," : "");
+  double top = 0.1, gap = 0.0005, a = 0.05, h = a / 2;
+  block b[2] = {{{-0.025, -0.025, 0}, 0.1, 2}, {{0, 0, top + gap}, a, 2}};
+  world w;
+  if (!make(&w, json, b, 2)) return;
+  fdem_sim *s = w.sim;
+  const fdem_model *m = s->model;
+  int64_t broken = 0;
+  for (int64_t c = 0; c < s->n_cracks; c++)
+    if (m->tet_origin[m->cracks[c].tet[0]] >= 48) s->crack_state[c] = CRACK_BROKEN, broken++;
+  double worst = 0;
+  int ok = 1;
+  for (int i = 0; i < 50 && ok; i++) { /* 0.1 s */
+    ok = advance(s, (int64_t)ceil(0.002 / s->dt));
+    fdem_status_report r;
+    fdem_sim_report(s, &r);
+    worst = fmax(worst, r.energy.balance_error);
+  }
+  double zmin = INFINITY, vmax = 0;
+  for (int64_t n = 0; n < s->n_nodes; n++) {
+    if (m->z0[n] <= top) continue;
+    zmin = fmin(zmin, s->z[n]);
+    vmax = fmax(vmax, sqrt(s->vx[n] * s->vx[n] + s->vy[n] * s->vy[n] + s->vz[n] * s->vz[n]));
+  }
+  fdem_status_report r;
+  fdem_sim_report(s, &r);
+  printf("shattered cube (%lld broken elements, %s): lowest node %.6g m (floor at %.3g), fastest node %.3g m/s, "
+         "kinetic %.3g J, work %.3g J, worst energy balance error %.2e, %lld touching\n",
+         (long long)broken, damped ? "damped" : "undamped", zmin, top, vmax, r.energy.kinetic, r.energy.external_work, worst,
+         (long long)r.contacts);
+  CHECK(ok, "the shattered cube runs");
+  CHECK(broken == 72, "every internal face of the 48 tets is a broken element: %lld", (long long)broken);
+  CHECK(zmin > top - 0.05 * h, "no piece falls through the floor: lowest %.6g m", zmin);
+  CHECK(worst < 1e-3, "no energy created: worst balance error %.3g", worst);
+  if (damped) CHECK(vmax < 1e-3, "comes to rest: fastest node %.3g m/s", vmax);
+  unmake(&w);
+}
+
 /* Nothing breakable: no contact work at all; and the step is the same bits on 1 and 2 threads. */
 static void test_determinism(void)
 {
@@ -325,6 +379,8 @@ int main(int argc, char **argv)
   if (!quick) {
     test_inclined_block();
     test_presplit_cube();
+    test_shattered_cube(1);
+    test_shattered_cube(0);
   }
   test_determinism();
   return test_finish("test_contact");

@@ -8,7 +8,9 @@
  * face inflated by the search buffer b and filed in every cell its box
  * overlaps; each contactor node looks in its own cell only. Cost is linear
  * in the number of free faces. It is re-run when a contactor has moved more
- * than b/2 since the last search or when crack elements broke.
+ * than b/2 since the last search or when crack elements broke; the free set
+ * then grows by the new faces only, and nothing in a step's search walks
+ * the whole mesh.
  *
  * Narrow phase (contact_forces): node-to-face penalty. A node n at signed
  * distance d < 0 behind face f (outward normal N of the face's own tet),

@@ -383,11 +383,9 @@ void crack_collect_events(fdem_sim *s)
 
 double crack_dissipated(const fdem_sim *s)
 {
-  double *v = s->node_scratch; /* free outside the step */
-  const int64_t nc = s->n_cracks;
-#pragma omp parallel for schedule(static)
-  for (int64_t c = 0; c < nc; c++) v[c] = s->crack_work[c] - s->crack_energy[c];
-  return det_sum(v, s->n_cracks, s->block_sums);
+  double stored, dissipated;
+  det_sum2(s->crack_energy, s->crack_work, s->n_cracks, 1, s->block_sums, &stored, &dissipated);
+  return dissipated;
 }
 
 /* Per node, the crack stiffness it feels is bounded by the sum over its

@@ -76,7 +76,7 @@ fdem_status fdem_sim_create(const fdem_scene *scene, const fdem_model *model, fd
   int64_t most = nn > s->n_tets ? nn : s->n_tets;
   if (model->n_cracks > most) most = model->n_cracks;
   s->node_scratch = zeros(3 * most);
-  s->block_sums = zeros(most / SUM_BLOCK_NODES + 2);
+  s->block_sums = zeros(2 * (most / SUM_BLOCK_NODES + 2)); /* det_sum2 takes two */
   if (oom || !s->constrained || !s->node_scratch || !s->block_sums) {
     fdem_sim_destroy(s);
     return fdem_fail(err, FDEM_ERR_NOMEM, "out of memory for %lld nodes", (long long)nn);
@@ -238,9 +238,14 @@ static void finish_step(fdem_sim *s)
   fdem_energy *e = &s->energy;
   e->kinetic = ke;
   e->external_work += work;
-  e->damping += loss + dt * det_sum(s->tet_power, s->n_tets, s->block_sums);
-  e->strain = det_sum(s->tet_energy, s->n_tets, s->block_sums) + det_sum(s->crack_energy, s->n_cracks, s->block_sums);
-  e->fracture = s->n_cracks ? crack_dissipated(s) : 0;
+  /* Stored energies, viscous power and fracture dissipation (work done on a
+   * crack element less what it stores), two sums a pass. */
+  double tet_strain, tet_power, crack_strain, crack_dissipated;
+  det_sum2(s->tet_energy, s->tet_power, s->n_tets, 0, s->block_sums, &tet_strain, &tet_power);
+  det_sum2(s->crack_energy, s->crack_work, s->n_cracks, 1, s->block_sums, &crack_strain, &crack_dissipated);
+  e->damping += loss + dt * tet_power;
+  e->strain = tet_strain + crack_strain;
+  e->fracture = s->n_cracks ? crack_dissipated : 0;
   e->contact = s->contact_initial + contact_energy(s);
   double total = e->kinetic + e->strain + e->damping + e->fracture + e->contact;
   /* The scale is the size of the terms, not their sum: with an in-situ

@@ -211,10 +211,11 @@ int crack_block_intact(const fdem_sim *s, int64_t c0, int nl, double *restrict o
 fdem_status crack_init(fdem_sim *s, fdem_error *err);
 void crack_forces(fdem_sim *s);
 double crack_stable_step(const fdem_sim *s);
+/* Energy dissipated by the crack elements so far: work done on them less what they store. */
+double crack_dissipated(const fdem_sim *s);
 /* Records the elements that broke in the last crack_forces() as events. */
 void crack_collect_events(fdem_sim *s);
 /* Energy dissipated by fracture so far (work on the elements - energy they store). */
-double crack_dissipated(const fdem_sim *s);
 
 /* fluid.c */
 fdem_status fluid_init(fdem_sim *s, fdem_error *err);
@@ -260,6 +261,10 @@ void sort_indices(int64_t *a, int64_t n);
 
 /* reduce.c: sums that give the same bits for any thread count */
 double det_sum(const double *v, int64_t n, double *block_sums);
+/* Two such sums in one pass over two arrays: sum a, and sum b (or, with
+ * diff, sum b - a); block_sums holds two blocks' worth. The same bits as two
+ * det_sum calls (of b - a written out first, with diff). */
+void det_sum2(const double *a, const double *b, int64_t n, int diff, double *block_sums, double *sum_a, double *sum_b);
 
 double fdem_now(void);
 

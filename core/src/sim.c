@@ -138,7 +138,13 @@ void fdem_sim_destroy(fdem_sim *s)
   free(s);
 }
 
-#define GATHER_AHEAD 12 /* nodes */
+/* A node's slots lie far apart (its tets' and its crack elements'), so the
+ * gather would wait on memory: it asks for the slot GATHER_AHEAD entries on
+ * in the flattened lists, whichever node that is (a distance in entries
+ * rather than nodes keeps as many requests in flight for the shared nodes,
+ * ~20 slots each, as for the breakable region's, ~4). 64 measured best of
+ * 12..128 (nodes 6.8 -> 6.3-6.5 ms). */
+#define GATHER_AHEAD 64 /* entries */
 
 /* Free update of every node: gather its corner forces in slot order. */
 static void update_velocities(fdem_sim *s)
@@ -148,16 +154,13 @@ static void update_velocities(fdem_sim *s)
   const int32_t *start = s->corner_start, *list = s->corner_list;
   const double *cf = s->corner_force;
   const int contact = s->contact.enabled;
+  const int64_t total = start[nn];
 #pragma omp parallel for schedule(static)
   for (int64_t n = 0; n < nn; n++) {
-    /* A node's slots lie far apart (its tets' and its crack elements'), so
-     * the loop would wait on memory: ask now for those of a node further on. */
-    if (n + GATHER_AHEAD < nn)
-      for (int64_t i = start[n + GATHER_AHEAD]; i < start[n + GATHER_AHEAD + 1]; i++)
-        __builtin_prefetch(&cf[3 * (list[i] >> 1)]);
     double f[3] = {0, 0, 0}; /* ext is exactly 0 away from loaded nodes: the same sum */
     if (s->is_loaded[n]) f[0] = s->ext_x[n], f[1] = s->ext_y[n], f[2] = s->ext_z[n];
     for (int64_t i = start[n]; i < start[n + 1]; i++) {
+      if (i + GATHER_AHEAD < total) __builtin_prefetch(&cf[3 * (list[i + GATHER_AHEAD] >> 1)]);
       const double *c = &cf[3 * (list[i] >> 1)];
       double sign = 1.0 - (double)(2 * (list[i] & 1)); /* exact: the same bits as subtracting */
       f[0] += sign * c[0], f[1] += sign * c[1], f[2] += sign * c[2];

@@ -115,6 +115,48 @@ static void pure_mode(int normal, const char *label)
   free_world(&w);
 }
 
+/* Shear to failure under a held compression: the normal force carries on
+ * unchanged through the break (the bond's compression penalty stays: the
+ * hand-over to contact is continuous), and after it the shear force is
+ * Coulomb friction, at most tan(phi) N and close to it while sliding. */
+static void shear_break_under_compression(void)
+{
+  world w;
+  CHECK(two_tets(&w, 30), "compressed shear: two-tet world");
+  fdem_sim *s = w.sim;
+  const crack_params *cp = &s->crack_par[0];
+  int64_t apex = -1;
+  for (int k = 0; k < 4; k++)
+    if (w.model.z0[w.model.tet[4 * w.model.cracks[0].tet[1] + k]] != 0) apex = w.model.tet[4 * w.model.cracks[0].tet[1] + k];
+  double nz = w.model.z0[apex] > 0 ? 1 : -1, tan_phi = tan(30 * M_PI / 180);
+  double squeeze = -0.5 * 2 * f_t / cp->k; /* half the peak opening, closed */
+  double prev[3] = {0, 0, 0}, force[3], N_before = 0, N_after = 0, worst_ratio = 0, last_ratio = 0;
+  int broke_at = -1, steps = 4000;
+  for (int i = 1; i <= steps; i++) {
+    double slip = 20 * 2 * coh / cp->k * i / steps; /* well past the shear peak */
+    double sep[3] = {slip, 0, squeeze * nz};
+    separate(s, sep, prev, force);
+    memcpy(prev, sep, sizeof prev);
+    double N = force[2] * nz, T = -force[0]; /* compression pushes side 1 out; friction pulls it back */
+    if (broke_at < 0 && s->n_events == 1) broke_at = i, N_after = N;
+    if (broke_at < 0) N_before = N;
+    if (broke_at > 0 && i > broke_at + 10) {
+      worst_ratio = fmax(worst_ratio, T / (tan_phi * N));
+      last_ratio = T / (tan_phi * N);
+    }
+  }
+  printf("compressed shear: broke at step %d, normal force %.6g N before, %.6g N after (%+.2e), friction at the end "
+         "%.4f of tan(phi) N (largest %.4f)\n",
+         broke_at, N_before, N_after, N_after / N_before - 1, last_ratio, worst_ratio);
+  CHECK(broke_at > 0, "the compressed element breaks in shear");
+  if (s->n_events == 1) CHECK(s->events[0].mode == FDEM_MODE_II, "mode %s", fdem_fracture_mode_name(s->events[0].mode));
+  CHECK(N_before > 0 && fabs(N_after / N_before - 1) < 1e-6, "the normal force does not jump at the break: %.6g -> %.6g N",
+        N_before, N_after);
+  CHECK(worst_ratio < 1 + 1e-9, "friction at most tan(phi) N: %.6f", worst_ratio);
+  CHECK(last_ratio > 0.99, "sliding friction is tan(phi) N: %.4f", last_ratio);
+  free_world(&w);
+}
+
 static void unload_reload(void)
 {
   world w;
@@ -253,6 +295,7 @@ int main(void)
   pure_mode(1, "Mode I");
   pure_mode(0, "Mode II");
   unload_reload();
+  shear_break_under_compression();
   mixed_mode();
   threads_agree();
   return test_finish("test_crack");

@@ -243,12 +243,12 @@ static void finish_step(fdem_sim *s)
   e->external_work += work;
   /* Stored energies, viscous power and fracture dissipation (work done on a
    * crack element less what it stores), two sums a pass. */
-  double tet_strain, tet_power, crack_strain, crack_dissipated;
+  double tet_strain, tet_power, crack_strain, fracture_dissipated;
   det_sum2(s->tet_energy, s->tet_power, s->n_tets, 0, s->block_sums, &tet_strain, &tet_power);
-  det_sum2(s->crack_energy, s->crack_work, s->n_cracks, 1, s->block_sums, &crack_strain, &crack_dissipated);
+  det_sum2(s->crack_energy, s->crack_work, s->n_cracks, 1, s->block_sums, &crack_strain, &fracture_dissipated);
   e->damping += loss + dt * tet_power;
   e->strain = tet_strain + crack_strain;
-  e->fracture = s->n_cracks ? crack_dissipated : 0;
+  e->fracture = s->n_cracks ? fracture_dissipated : 0;
   e->contact = s->contact_initial + contact_energy(s);
   double total = e->kinetic + e->strain + e->damping + e->fracture + e->contact;
   /* The scale is the size of the terms, not their sum: with an in-situ

@@ -96,8 +96,12 @@ fdem_status boundary_init(fdem_sim *s, fdem_error *err)
   if (!s->is_loaded || !s->loaded) return fdem_fail(err, FDEM_ERR_NOMEM, "out of memory");
   const double *g = sc->gravity;
   int gravity = g[0] != 0 || g[1] != 0 || g[2] != 0;
-  for (int64_t n = 0; n < s->n_nodes; n++)
+  s->constrained_nodes = malloc((size_t)(s->n_nodes + 1) * sizeof *s->constrained_nodes);
+  if (!s->constrained_nodes) return fdem_fail(err, FDEM_ERR_NOMEM, "out of memory");
+  for (int64_t n = 0; n < s->n_nodes; n++) {
     if (gravity || s->constrained[n]) boundary_mark_loaded(s, n); /* reactions are external forces */
+    if (s->constrained[n]) s->constrained_nodes[s->n_constrained_nodes++] = n;
+  }
   return select_traction_faces(s, err);
 }
 
@@ -110,6 +114,7 @@ void boundary_free(fdem_sim *s)
   free(s->traction_faces);
   free(s->is_loaded);
   free(s->loaded);
+  free(s->constrained_nodes);
 }
 
 /* Area vector (outward, magnitude = area) of face f from coordinate arrays. */
@@ -127,14 +132,6 @@ void boundary_mark_loaded(fdem_sim *s, int64_t n)
   if (s->is_loaded[n]) return;
   s->is_loaded[n] = 1;
   s->loaded[s->n_loaded++] = n;
-  s->loaded_sorted = 0;
-}
-
-void boundary_sort_loaded(fdem_sim *s)
-{
-  if (s->loaded_sorted) return;
-  sort_indices(s->loaded, s->n_loaded); /* in the step: no allocation */
-  s->loaded_sorted = 1;
 }
 
 void add_face_force(fdem_sim *s, const int64_t nd[3], const double f[3])

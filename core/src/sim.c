@@ -146,30 +146,59 @@ void fdem_sim_destroy(fdem_sim *s)
  * 12..128 (nodes 6.8 -> 6.3-6.5 ms). */
 #define GATHER_AHEAD 64 /* entries */
 
-/* Free update of every node: gather its corner forces in slot order. */
-static void update_velocities(fdem_sim *s)
+/* The step of every free node in one pass: gather its corner forces in
+ * slot order, the half-step velocity, its share of the energies (summed per
+ * fixed block of SUM_BLOCK_NODES nodes: the same bits on any thread count),
+ * the new position, and the velocity stored in place. A constrained node
+ * only gets its free velocity (in w) here: constraints set it, and
+ * finish_step makes the rest of its step. */
+static void advance_free_nodes(fdem_sim *s)
 {
-  const double dt = s->dt, decay = exp(-s->mass_damping_alpha * dt);
-  const int64_t nn = s->n_nodes;
+  const double dt = s->dt, decay = exp(-s->mass_damping_alpha * dt), loss_rate = dt * s->mass_damping_alpha;
+  const double dt_prev = s->step > 0 ? dt : 0.0; /* x_n - x_{n-1} = dt v_{n-1/2}; nothing before step 0 */
+  const int64_t nn = s->n_nodes, nb = (nn + SUM_BLOCK_NODES - 1) / SUM_BLOCK_NODES;
   const int32_t *start = s->corner_start, *list = s->corner_list;
   const double *cf = s->corner_force;
   const int contact = s->contact.enabled;
   const int64_t total = start[nn];
+  double *bke = s->node_scratch, *bwork = bke + nb, *bloss = bwork + nb;
 #pragma omp parallel for schedule(static)
-  for (int64_t n = 0; n < nn; n++) {
-    double f[3] = {0, 0, 0}; /* ext is exactly 0 away from loaded nodes: the same sum */
-    if (s->is_loaded[n]) f[0] = s->ext_x[n], f[1] = s->ext_y[n], f[2] = s->ext_z[n];
-    for (int64_t i = start[n]; i < start[n + 1]; i++) {
-      if (i + GATHER_AHEAD < total) __builtin_prefetch(&cf[3 * (list[i + GATHER_AHEAD] >> 1)]);
-      const double *c = &cf[3 * (list[i] >> 1)];
-      double sign = 1.0 - (double)(2 * (list[i] & 1)); /* exact: the same bits as subtracting */
-      f[0] += sign * c[0], f[1] += sign * c[1], f[2] += sign * c[2];
+  for (int64_t blk = 0; blk < nb; blk++) {
+    double ke = 0, work = 0, loss = 0;
+    int64_t end = (blk + 1) * SUM_BLOCK_NODES < nn ? (blk + 1) * SUM_BLOCK_NODES : nn;
+    for (int64_t n = blk * SUM_BLOCK_NODES; n < end; n++) {
+      int loaded = s->is_loaded[n];
+      double f[3] = {0, 0, 0}; /* ext is exactly 0 away from loaded nodes: the same sum */
+      if (loaded) f[0] = s->ext_x[n], f[1] = s->ext_y[n], f[2] = s->ext_z[n];
+      for (int64_t i = start[n]; i < start[n + 1]; i++) {
+        if (i + GATHER_AHEAD < total) __builtin_prefetch(&cf[3 * (list[i + GATHER_AHEAD] >> 1)]);
+        const double *c = &cf[3 * (list[i] >> 1)];
+        double sign = 1.0 - (double)(2 * (list[i] & 1)); /* exact: the same bits as subtracting */
+        f[0] += sign * c[0], f[1] += sign * c[1], f[2] += sign * c[2];
+      }
+      if (contact && s->contact.node_row[n] >= 0) contact_gather(s, n, f);
+      double k = dt * s->inv_mass_eff[n];
+      double vo[3] = {s->vx[n], s->vy[n], s->vz[n]};
+      double vn[3] = {decay * (vo[0] + k * f[0]), decay * (vo[1] + k * f[1]), decay * (vo[2] + k * f[2])};
+      if (s->constrained[n]) {
+        s->wx[n] = vn[0], s->wy[n] = vn[1], s->wz[n] = vn[2];
+        continue;
+      }
+      double meff = 1.0 / s->inv_mass_eff[n];
+      ke += 0.5 * meff * (vo[0] * vn[0] + vo[1] * vn[1] + vo[2] * vn[2]);
+      double va[3] = {0.5 * (vo[0] + vn[0]), 0.5 * (vo[1] + vn[1]), 0.5 * (vo[2] + vn[2])};
+      /* The decay acts on the velocity of the effective mass (m + dt d). */
+      loss += loss_rate * meff * (va[0] * va[0] + va[1] * va[1] + va[2] * va[2]);
+      if (loaded) {
+        work += 0.5 * dt_prev *
+                ((s->prev_x[n] + s->ext_x[n]) * vo[0] + (s->prev_y[n] + s->ext_y[n]) * vo[1] +
+                 (s->prev_z[n] + s->ext_z[n]) * vo[2]);
+        s->prev_x[n] = s->ext_x[n], s->prev_y[n] = s->ext_y[n], s->prev_z[n] = s->ext_z[n];
+      }
+      s->x[n] += dt * vn[0], s->y[n] += dt * vn[1], s->z[n] += dt * vn[2];
+      s->vx[n] = vn[0], s->vy[n] = vn[1], s->vz[n] = vn[2];
     }
-    if (contact && s->contact.node_row[n] >= 0) contact_gather(s, n, f);
-    double w = dt * s->inv_mass_eff[n];
-    s->wx[n] = decay * (s->vx[n] + w * f[0]);
-    s->wy[n] = decay * (s->vy[n] + w * f[1]);
-    s->wz[n] = decay * (s->vz[n] + w * f[2]);
+    bke[blk] = ke, bwork[blk] = work, bloss[blk] = loss;
   }
 }
 
@@ -199,42 +228,28 @@ static void apply_constraints(fdem_sim *s)
   }
 }
 
-/* Energies of the step, positions moved, velocities swapped in. Node sums
- * are made per fixed block of SUM_BLOCK_NODES nodes inside the same pass and
- * the block sums added in order: the same bits on any thread count. */
+/* The rest of the constrained nodes' step, once their velocity is set (one
+ * thread, in node order, into the blocks of advance_free_nodes), then the
+ * step's energy balance. */
 static void finish_step(fdem_sim *s)
 {
-  const double dt = s->dt, alpha = s->mass_damping_alpha;
+  const double dt = s->dt, loss_rate = dt * s->mass_damping_alpha;
   const int64_t nn = s->n_nodes, nb = (nn + SUM_BLOCK_NODES - 1) / SUM_BLOCK_NODES;
   double *bke = s->node_scratch, *bwork = bke + nb, *bloss = bwork + nb;
-  double dt_prev = s->step > 0 ? dt : 0.0; /* x_n - x_{n-1} = dt v_{n-1/2}; nothing before step 0 */
-#pragma omp parallel for schedule(static)
-  for (int64_t blk = 0; blk < nb; blk++) {
-    double ke = 0, loss = 0;
-    int64_t end = (blk + 1) * SUM_BLOCK_NODES < nn ? (blk + 1) * SUM_BLOCK_NODES : nn;
-    for (int64_t n = blk * SUM_BLOCK_NODES; n < end; n++) {
-      double vo[3] = {s->vx[n], s->vy[n], s->vz[n]}, vn[3] = {s->wx[n], s->wy[n], s->wz[n]};
-      double meff = 1.0 / s->inv_mass_eff[n];
-      ke += 0.5 * meff * (vo[0] * vn[0] + vo[1] * vn[1] + vo[2] * vn[2]);
-      double va[3] = {0.5 * (vo[0] + vn[0]), 0.5 * (vo[1] + vn[1]), 0.5 * (vo[2] + vn[2])};
-      /* The decay acts on the velocity of the effective mass (m + dt d). */
-      loss += dt * alpha * meff * (va[0] * va[0] + va[1] * va[1] + va[2] * va[2]);
-      s->x[n] += dt * vn[0];
-      s->y[n] += dt * vn[1];
-      s->z[n] += dt * vn[2];
-    }
-    bke[blk] = ke, bloss[blk] = loss;
-    bwork[blk] = 0;
-  }
-  /* The work of the loads, over the loaded nodes only (elsewhere ext = prev
-   * = 0), in node order into the same blocks: the sum of the dense loop. */
-  boundary_sort_loaded(s);
-  for (int64_t i = 0; i < s->n_loaded; i++) {
-    int64_t n = s->loaded[i];
-    bwork[n / SUM_BLOCK_NODES] += 0.5 * dt_prev *
-                                  ((s->prev_x[n] + s->ext_x[n]) * s->vx[n] + (s->prev_y[n] + s->ext_y[n]) * s->vy[n] +
-                                   (s->prev_z[n] + s->ext_z[n]) * s->vz[n]);
+  double dt_prev = s->step > 0 ? dt : 0.0;
+  for (int64_t i = 0; i < s->n_constrained_nodes; i++) {
+    int64_t n = s->constrained_nodes[i], b = n / SUM_BLOCK_NODES;
+    double vo[3] = {s->vx[n], s->vy[n], s->vz[n]}, vn[3] = {s->wx[n], s->wy[n], s->wz[n]};
+    double meff = 1.0 / s->inv_mass_eff[n];
+    bke[b] += 0.5 * meff * (vo[0] * vn[0] + vo[1] * vn[1] + vo[2] * vn[2]);
+    double va[3] = {0.5 * (vo[0] + vn[0]), 0.5 * (vo[1] + vn[1]), 0.5 * (vo[2] + vn[2])};
+    bloss[b] += loss_rate * meff * (va[0] * va[0] + va[1] * va[1] + va[2] * va[2]);
+    bwork[b] += 0.5 * dt_prev *
+                ((s->prev_x[n] + s->ext_x[n]) * vo[0] + (s->prev_y[n] + s->ext_y[n]) * vo[1] +
+                 (s->prev_z[n] + s->ext_z[n]) * vo[2]);
     s->prev_x[n] = s->ext_x[n], s->prev_y[n] = s->ext_y[n], s->prev_z[n] = s->ext_z[n];
+    s->x[n] += dt * vn[0], s->y[n] += dt * vn[1], s->z[n] += dt * vn[2];
+    s->vx[n] = vn[0], s->vy[n] = vn[1], s->vz[n] = vn[2];
   }
   double ke = 0, work = 0, loss = 0;
   for (int64_t blk = 0; blk < nb; blk++) ke += bke[blk], work += bwork[blk], loss += bloss[blk];
@@ -258,10 +273,6 @@ static void finish_step(fdem_sim *s)
   double scale = fmax(fmax(fabs(e->external_work), fabs(e->initial)), size);
   scale = fmax(scale, s->energy_floor);
   e->balance_error = scale > 0 ? fabs(total - e->external_work - e->initial) / scale : 0.0;
-  double *t;
-  t = s->vx, s->vx = s->wx, s->wx = t;
-  t = s->vy, s->vy = s->wy, s->wy = t;
-  t = s->vz, s->vz = s->wz, s->wz = t;
 }
 
 static fdem_status step(fdem_sim *s, fdem_error *err)
@@ -285,7 +296,7 @@ static fdem_status step(fdem_sim *s, fdem_error *err)
   boundary_loads(s, s->time);
   fluid_loads(s, s->time);
   double t2 = fdem_now();
-  update_velocities(s);
+  advance_free_nodes(s);
   apply_constraints(s);
   double t3 = fdem_now();
   finish_step(s);

@@ -114,13 +114,14 @@ struct fdem_sim {
   /* node state */
   double *x, *y, *z;        /* current positions */
   double *vx, *vy, *vz;     /* velocities at t - dt/2 (half step) */
-  double *wx, *wy, *wz;     /* velocities at t + dt/2 while a step is being made */
+  double *wx, *wy, *wz;     /* a constrained node's free velocity at t + dt/2, for its constraint */
   double *mass;             /* lumped mass */
   double *damp_diag;        /* bound on the viscous operator's row (kg/s), for the semi-implicit update */
   double *inv_mass_eff;     /* 1 / (mass + dt damp_diag) */
   double *ext_x, *ext_y, *ext_z; /* external force at the current step (reactions added) */
   double *prev_x, *prev_y, *prev_z; /* the same at the previous step, for the work integral */
   uint8_t *constrained;     /* bit k: component k prescribed */
+  int64_t n_constrained_nodes, *constrained_nodes; /* those with a bit set, in node order */
   /* Nodes that can carry an external force: the others' ext and prev stay
    * exactly 0, so the node passes skip those arrays for them (most nodes of
    * a scene without gravity carry none). A node joins when a load first
@@ -128,7 +129,6 @@ struct fdem_sim {
    * every node at the start; it never leaves. */
   uint8_t *is_loaded;
   int64_t n_loaded, *loaded;
-  int loaded_sorted;        /* loaded is in increasing order (the work sum's order) */
 
   /* gather: node n sums the entries corner_list[corner_start[n] .. corner_start[n+1])
    * in order; an entry is slot << 1 | negate. Slots 0 .. 4T-1 are tet corners,
@@ -250,8 +250,6 @@ void face_area(const double *x, const double *y, const double *z, const int64_t 
 void add_face_force(fdem_sim *s, const int64_t nd[3], const double f[3]);
 /* Puts node n in the loaded set (one thread). */
 void boundary_mark_loaded(fdem_sim *s, int64_t n);
-/* Sorts the loaded set when nodes joined it. */
-void boundary_sort_loaded(fdem_sim *s);
 
 /* stable_step.c */
 void stable_step_compute(fdem_sim *s);

@@ -1,6 +1,6 @@
 /* Sorting of the index lists that grow a few items at a time inside the
- * step (loaded nodes, free faces, contactors). In place, because the step
- * allocates nothing and the library's qsort may allocate a buffer. */
+ * step (free faces, contactors). In place, because the step allocates
+ * nothing and the library's qsort may allocate a buffer. */
 #include "sim_internal.h"
 
 /* Shell sort with Ciura's gaps (extended by 2.25x): close to n log n on the

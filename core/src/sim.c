@@ -146,6 +146,27 @@ void fdem_sim_destroy(fdem_sim *s)
  * 12..128 (nodes 6.8 -> 6.3-6.5 ms). */
 #define GATHER_AHEAD 64 /* entries */
 
+/* The end of node n's step once its new velocity vn is known: its share of
+ * the kinetic energy, mass-proportional loss and (where a load can act)
+ * work of the loads, added to acc[0..2]; then its position and velocity. */
+static inline void finish_node(fdem_sim *s, int64_t n, const double vo[3], const double vn[3], double dt_prev,
+                               double loss_rate, int loaded, double acc[3])
+{
+  const double dt = s->dt, meff = 1.0 / s->inv_mass_eff[n];
+  acc[0] += 0.5 * meff * (vo[0] * vn[0] + vo[1] * vn[1] + vo[2] * vn[2]);
+  double va[3] = {0.5 * (vo[0] + vn[0]), 0.5 * (vo[1] + vn[1]), 0.5 * (vo[2] + vn[2])};
+  /* The decay acts on the velocity of the effective mass (m + dt d). */
+  acc[2] += loss_rate * meff * (va[0] * va[0] + va[1] * va[1] + va[2] * va[2]);
+  if (loaded) {
+    acc[1] += 0.5 * dt_prev *
+              ((s->prev_x[n] + s->ext_x[n]) * vo[0] + (s->prev_y[n] + s->ext_y[n]) * vo[1] +
+               (s->prev_z[n] + s->ext_z[n]) * vo[2]);
+    s->prev_x[n] = s->ext_x[n], s->prev_y[n] = s->ext_y[n], s->prev_z[n] = s->ext_z[n];
+  }
+  s->x[n] += dt * vn[0], s->y[n] += dt * vn[1], s->z[n] += dt * vn[2];
+  s->vx[n] = vn[0], s->vy[n] = vn[1], s->vz[n] = vn[2];
+}
+
 /* The step of every free node in one pass: gather its corner forces in
  * slot order, the half-step velocity, its share of the energies (summed per
  * fixed block of SUM_BLOCK_NODES nodes: the same bits on any thread count),
@@ -164,7 +185,7 @@ static void advance_free_nodes(fdem_sim *s)
   double *bke = s->node_scratch, *bwork = bke + nb, *bloss = bwork + nb;
 #pragma omp parallel for schedule(static)
   for (int64_t blk = 0; blk < nb; blk++) {
-    double ke = 0, work = 0, loss = 0;
+    double acc[3] = {0, 0, 0}; /* kinetic, work, loss */
     int64_t end = (blk + 1) * SUM_BLOCK_NODES < nn ? (blk + 1) * SUM_BLOCK_NODES : nn;
     for (int64_t n = blk * SUM_BLOCK_NODES; n < end; n++) {
       int loaded = s->is_loaded[n];
@@ -180,25 +201,10 @@ static void advance_free_nodes(fdem_sim *s)
       double k = dt * s->inv_mass_eff[n];
       double vo[3] = {s->vx[n], s->vy[n], s->vz[n]};
       double vn[3] = {decay * (vo[0] + k * f[0]), decay * (vo[1] + k * f[1]), decay * (vo[2] + k * f[2])};
-      if (s->constrained[n]) {
-        s->wx[n] = vn[0], s->wy[n] = vn[1], s->wz[n] = vn[2];
-        continue;
-      }
-      double meff = 1.0 / s->inv_mass_eff[n];
-      ke += 0.5 * meff * (vo[0] * vn[0] + vo[1] * vn[1] + vo[2] * vn[2]);
-      double va[3] = {0.5 * (vo[0] + vn[0]), 0.5 * (vo[1] + vn[1]), 0.5 * (vo[2] + vn[2])};
-      /* The decay acts on the velocity of the effective mass (m + dt d). */
-      loss += loss_rate * meff * (va[0] * va[0] + va[1] * va[1] + va[2] * va[2]);
-      if (loaded) {
-        work += 0.5 * dt_prev *
-                ((s->prev_x[n] + s->ext_x[n]) * vo[0] + (s->prev_y[n] + s->ext_y[n]) * vo[1] +
-                 (s->prev_z[n] + s->ext_z[n]) * vo[2]);
-        s->prev_x[n] = s->ext_x[n], s->prev_y[n] = s->ext_y[n], s->prev_z[n] = s->ext_z[n];
-      }
-      s->x[n] += dt * vn[0], s->y[n] += dt * vn[1], s->z[n] += dt * vn[2];
-      s->vx[n] = vn[0], s->vy[n] = vn[1], s->vz[n] = vn[2];
+      if (s->constrained[n]) s->wx[n] = vn[0], s->wy[n] = vn[1], s->wz[n] = vn[2];
+      else finish_node(s, n, vo, vn, dt_prev, loss_rate, loaded, acc);
     }
-    bke[blk] = ke, bwork[blk] = work, bloss[blk] = loss;
+    bke[blk] = acc[0], bwork[blk] = acc[1], bloss[blk] = acc[2];
   }
 }
 
@@ -240,16 +246,9 @@ static void finish_step(fdem_sim *s)
   for (int64_t i = 0; i < s->n_constrained_nodes; i++) {
     int64_t n = s->constrained_nodes[i], b = n / SUM_BLOCK_NODES;
     double vo[3] = {s->vx[n], s->vy[n], s->vz[n]}, vn[3] = {s->wx[n], s->wy[n], s->wz[n]};
-    double meff = 1.0 / s->inv_mass_eff[n];
-    bke[b] += 0.5 * meff * (vo[0] * vn[0] + vo[1] * vn[1] + vo[2] * vn[2]);
-    double va[3] = {0.5 * (vo[0] + vn[0]), 0.5 * (vo[1] + vn[1]), 0.5 * (vo[2] + vn[2])};
-    bloss[b] += loss_rate * meff * (va[0] * va[0] + va[1] * va[1] + va[2] * va[2]);
-    bwork[b] += 0.5 * dt_prev *
-                ((s->prev_x[n] + s->ext_x[n]) * vo[0] + (s->prev_y[n] + s->ext_y[n]) * vo[1] +
-                 (s->prev_z[n] + s->ext_z[n]) * vo[2]);
-    s->prev_x[n] = s->ext_x[n], s->prev_y[n] = s->ext_y[n], s->prev_z[n] = s->ext_z[n];
-    s->x[n] += dt * vn[0], s->y[n] += dt * vn[1], s->z[n] += dt * vn[2];
-    s->vx[n] = vn[0], s->vy[n] = vn[1], s->vz[n] = vn[2];
+    double acc[3] = {bke[b], bwork[b], bloss[b]};
+    finish_node(s, n, vo, vn, dt_prev, loss_rate, 1, acc); /* a constrained node is loaded (its reaction) */
+    bke[b] = acc[0], bwork[b] = acc[1], bloss[b] = acc[2];
   }
   double ke = 0, work = 0, loss = 0;
   for (int64_t blk = 0; blk < nb; blk++) ke += bke[blk], work += bwork[blk], loss += bloss[blk];

@@ -61,6 +61,7 @@ static const bad_case cases[] = {
     /* On a box face it is a symmetry model, which the fluid refuses (open cavity). */
     {"/geometry/cavity/center", "[0.15, 0, 0]", "/geometry/cavity", "is cut by a box face"},
     {"/geometry/cavity/length", "0.5", "/geometry/cavity", "is cut by a box face"},
+    {"/geometry/cavity/center", "[0, 0, 0.5]", "/geometry/cavity", "lies outside the box along its axis z"},
     {"/material/tensile_strength", NULL, "/material/tensile_strength", "is required when the scene has a breakable region"},
     {"/run/end_time", "1000", "/run/end_time", "time steps, over the limit"},
     {"/fluid/injection/rate", "{\"times\": [0, 1], \"values\": [0]}", "/fluid/injection/rate", "same length"},

@@ -259,8 +259,14 @@ static void read_geometry(loader *L, const cJSON *g, fdem_scene *s, const char *
     double lo = geo->center[k] - geo->size[k] / 2, hi = geo->center[k] + geo->size[k] / 2;
     /* A cylinder along a coordinate axis may also run out through the faces
      * across its axis: a hole through the block (a plane-strain slab). */
-    if (geo->cavity_shape == FDEM_CAVITY_CYLINDER && fabs(a) == 1.0) continue;
     double cc = geo->cavity_center[k], on_face = 1e-9 * geo->size[k];
+    if (geo->cavity_shape == FDEM_CAVITY_CYLINDER && fabs(a) == 1.0) {
+      if (cc - half < hi && cc + half > lo) continue; /* it reaches into the box */
+      fdem_diagnostics_add(L->diag, "/geometry/cavity",
+                           "cavity lies outside the box along its axis %c (spans [%.6g, %.6g] m, box [%.6g, %.6g] m)",
+                           "xyz"[k], cc - half, cc + half, lo, hi);
+      break;
+    }
     int cut_lo = fabs(cc - lo) <= on_face, cut_hi = fabs(cc - hi) <= on_face;
     if ((!cut_lo && cc - half <= lo) || (!cut_hi && cc + half >= hi) || (cut_lo && cut_hi)) {
       fdem_diagnostics_add(L->diag, "/geometry/cavity",

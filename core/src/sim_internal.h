@@ -211,11 +211,10 @@ int crack_block_intact(const fdem_sim *s, int64_t c0, int nl, double *restrict o
 fdem_status crack_init(fdem_sim *s, fdem_error *err);
 void crack_forces(fdem_sim *s);
 double crack_stable_step(const fdem_sim *s);
-/* Energy dissipated by the crack elements so far: work done on them less what they store. */
-double crack_dissipated(const fdem_sim *s);
 /* Records the elements that broke in the last crack_forces() as events. */
 void crack_collect_events(fdem_sim *s);
 /* Energy dissipated by fracture so far (work on the elements - energy they store). */
+double crack_dissipated(const fdem_sim *s);
 
 /* fluid.c */
 fdem_status fluid_init(fdem_sim *s, fdem_error *err);
@@ -233,7 +232,6 @@ fdem_status contact_search(fdem_sim *s, fdem_error *err);
  * pair forces and the contact energy terms. */
 fdem_status contact_step(fdem_sim *s, int broke, fdem_error *err);
 void contact_gather(const fdem_sim *s, int64_t n, double f[3]);
-
 /* Reading a checkpoint: room for n stored pairs, then (once they are read)
  * everything they imply: free faces, stiffnesses, gather lists. */
 fdem_status contact_reserve_pairs(fdem_sim *s, int64_t n, fdem_error *err);

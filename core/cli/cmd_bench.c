@@ -26,7 +26,9 @@ void usage_bench(FILE *out)
                "state: every crack point opens and slides on its pre-peak branch).\n"
                "Prints one CSV row per thread count:\n"
                "  threads,tets,nodes,steps,step_ms,tet_updates_per_s_per_core,node_updates_per_s_per_core,speedup\n"
-               "then a JSON object with the rows, the phase split and peak memory per tet.\n");
+               "then a JSON object with the rows, the phase split and peak memory per tet;\n"
+               "node_phase_split times the node phase's force gather alone: the rest\n"
+               "of the phase is the update (velocity, position, energies).\n");
 }
 
 static double peak_rss_bytes(void)
@@ -103,6 +105,14 @@ int cmd_bench(int argc, char **argv)
       }
       total = fmin(total, sum);
     }
+    /* The node phase split: its gather alone, timed the same way (fastest
+     * round), on the state the steps left. */
+    double gather = INFINITY, checksum = 0;
+    for (int64_t k = 0; k < rounds && st == FDEM_OK; k++) {
+      double t0 = fdem_now();
+      for (int64_t i = 0; i < per_round; i++) checksum += fdem_sim_gather_only(sim);
+      gather = fmin(gather, (fdem_now() - t0) / (double)per_round);
+    }
     if (st != FDEM_OK) {
       fprintf(stderr, "bench: %s\n", err.message);
       fdem_sim_destroy(sim);
@@ -122,6 +132,15 @@ int cmd_bench(int argc, char **argv)
     cJSON_AddNumberToObject(row, "node_updates_per_s_per_core", node_rate);
     cJSON_AddNumberToObject(row, "crack_updates_per_s_per_core", crack_rate);
     cJSON_AddNumberToObject(row, "speedup", base_ms / ms);
+    /* What the update (velocity, position, energies) adds to the pass. */
+    double update = phase[FDEM_PHASE_NODES] - gather;
+    cJSON *split = cJSON_AddObjectToObject(row, "node_phase_split");
+    cJSON_AddNumberToObject(split, "gather_ms", 1e3 * gather);
+    cJSON_AddNumberToObject(split, "update_ms", 1e3 * update);
+    cJSON_AddNumberToObject(split, "gather_nodes_per_s_per_core", (double)model.n_nodes / gather / threads);
+    cJSON_AddNumberToObject(split, "update_nodes_per_s_per_core",
+                            update > 0 ? (double)model.n_nodes / update / threads : 0);
+    cJSON_AddBoolToObject(split, "checksum_finite", isfinite(checksum));
     cJSON *ph = cJSON_AddObjectToObject(row, "phase_ms_per_step");
     for (int p = 0; p < FDEM_PHASE_COUNT; p++)
       cJSON_AddNumberToObject(ph, fdem_phase_name((fdem_phase)p), 1e3 * phase[p]);

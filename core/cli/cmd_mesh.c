@@ -1,9 +1,9 @@
 #include <stdio.h>
 #include <string.h>
-#include <time.h>
 
 #include "cli.h"
 #include "fdem/mesh.h"
+#include "fdem/sim.h"
 
 void usage_mesh(FILE *out)
 {
@@ -16,12 +16,6 @@ void usage_mesh(FILE *out)
                "to inspect in Gmsh or to edit and use as a msh_file geometry.\n");
 }
 
-static double now(void)
-{
-  struct timespec ts;
-  clock_gettime(CLOCK_MONOTONIC, &ts);
-  return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
-}
 
 int cmd_mesh(int argc, char **argv)
 {
@@ -55,12 +49,12 @@ int cmd_mesh(int argc, char **argv)
   fdem_mesh mesh = {0};
   fdem_model model = {0};
   fdem_status st = fdem_mesh_for_scene(&s, &mesh, &err);
-  double t0 = now();
+  double t0 = fdem_now();
   if (st == FDEM_OK) st = fdem_model_build(&mesh, &s, &model, &err);
   if (st == FDEM_OK) {
     fdem_mesh_stats stats;
     fdem_model_stats(&model, &mesh, &stats);
-    stats.topology_seconds = now() - t0;
+    stats.topology_seconds = fdem_now() - t0;
     fdem_model_stats_write_json(&model, &stats, stdout);
     fputc('\n', stdout);
   } else {

@@ -68,7 +68,7 @@ fdem_status fdem_sim_create(const fdem_scene *scene, const fdem_model *model, fd
   s->n_tets = model->n_tets;
   int64_t nn = s->n_nodes;
   double **arrays[] = {&s->x, &s->y, &s->z, &s->vx, &s->vy, &s->vz, &s->wx, &s->wy, &s->wz, &s->mass,
-                       &s->damp_diag, &s->inv_mass_eff, &s->ext_x, &s->ext_y, &s->ext_z, &s->prev_x, &s->prev_y,
+                       &s->damp_diag, &s->inv_mass_eff, &s->mass_eff, &s->ext_x, &s->ext_y, &s->ext_z, &s->prev_x, &s->prev_y,
                        &s->prev_z};
   int oom = 0;
   for (size_t i = 0; i < sizeof arrays / sizeof *arrays; i++) oom |= !(*arrays[i] = zeros(nn));
@@ -118,7 +118,7 @@ void fdem_sim_destroy(fdem_sim *s)
 {
   if (!s) return;
   double *arrays[] = {s->x, s->y, s->z, s->vx, s->vy, s->vz, s->wx, s->wy, s->wz, s->mass, s->damp_diag,
-                      s->inv_mass_eff, s->ext_x, s->ext_y, s->ext_z, s->prev_x, s->prev_y, s->prev_z,
+                      s->inv_mass_eff, s->mass_eff, s->ext_x, s->ext_y, s->ext_z, s->prev_x, s->prev_y, s->prev_z,
                       s->node_scratch, s->block_sums, s->corner_force, s->tet_energy, s->tet_power,
                       s->tc.dm_inv, s->tc.volume0, s->tc.mu, s->tc.lambda, s->tc.eta, s->tc.altitude,
                       s->tc.wave_speed, s->crack_area0, s->crack_stiffness, s->crack_energy,
@@ -146,13 +146,47 @@ void fdem_sim_destroy(fdem_sim *s)
  * 12..128 (nodes 6.8 -> 6.3-6.5 ms). */
 #define GATHER_AHEAD 64 /* entries */
 
+typedef double v4d __attribute__((vector_size(32)));
+typedef uint64_t v4u __attribute__((vector_size(32)));
+
+/* f += node n's slot forces, in slot order. A breakable node has 4 slots
+ * (its tet's corner and 3 crack elements: 95% of the seed mesh's nodes);
+ * those are summed as vectors of 4 doubles (a slot's 3 and the next one's
+ * first, ignored: the force buffer has a spare double at its end), the side
+ * sign applied by flipping the sign bit. Lane by lane these are the scalar
+ * loop's operations (x * -1 and -x are the same bits), so the sums are
+ * too. */
+static inline void gather_node_force(const int32_t *restrict list, int64_t i0, int64_t i1, int64_t total,
+                                     const double *restrict cf, double f[3])
+{
+  if (i1 - i0 == 4) {
+    if (i0 + GATHER_AHEAD + 4 <= total)
+      for (int k = 0; k < 4; k++) __builtin_prefetch(&cf[3 * (list[i0 + GATHER_AHEAD + k] >> 1)]);
+    v4d a = {f[0], f[1], f[2], 0};
+    for (int k = 0; k < 4; k++) {
+      int32_t e = list[i0 + k];
+      v4d c;
+      memcpy(&c, &cf[3 * (e >> 1)], sizeof c);
+      a += (v4d)((v4u)c ^ ((uint64_t)(e & 1) << 63));
+    }
+    f[0] = a[0], f[1] = a[1], f[2] = a[2];
+    return;
+  }
+  for (int64_t i = i0; i < i1; i++) {
+    if (i + GATHER_AHEAD < total) __builtin_prefetch(&cf[3 * (list[i + GATHER_AHEAD] >> 1)]);
+    const double *c = &cf[3 * (list[i] >> 1)];
+    double sign = 1.0 - (double)(2 * (list[i] & 1)); /* exact: the same bits as subtracting */
+    f[0] += sign * c[0], f[1] += sign * c[1], f[2] += sign * c[2];
+  }
+}
+
 /* The end of node n's step once its new velocity vn is known: its share of
  * the kinetic energy, mass-proportional loss and (where a load can act)
  * work of the loads, added to acc[0..2]; then its position and velocity. */
 static inline void finish_node(fdem_sim *s, int64_t n, const double vo[3], const double vn[3], double dt_prev,
                                double loss_rate, int loaded, double acc[3])
 {
-  const double dt = s->dt, meff = 1.0 / s->inv_mass_eff[n];
+  const double dt = s->dt, meff = s->mass_eff[n];
   acc[0] += 0.5 * meff * (vo[0] * vn[0] + vo[1] * vn[1] + vo[2] * vn[2]);
   double va[3] = {0.5 * (vo[0] + vn[0]), 0.5 * (vo[1] + vn[1]), 0.5 * (vo[2] + vn[2])};
   /* The decay acts on the velocity of the effective mass (m + dt d). */
@@ -191,12 +225,7 @@ static void advance_free_nodes(fdem_sim *s)
       int loaded = s->is_loaded[n];
       double f[3] = {0, 0, 0}; /* ext is exactly 0 away from loaded nodes: the same sum */
       if (loaded) f[0] = s->ext_x[n], f[1] = s->ext_y[n], f[2] = s->ext_z[n];
-      for (int64_t i = start[n]; i < start[n + 1]; i++) {
-        if (i + GATHER_AHEAD < total) __builtin_prefetch(&cf[3 * (list[i + GATHER_AHEAD] >> 1)]);
-        const double *c = &cf[3 * (list[i] >> 1)];
-        double sign = 1.0 - (double)(2 * (list[i] & 1)); /* exact: the same bits as subtracting */
-        f[0] += sign * c[0], f[1] += sign * c[1], f[2] += sign * c[2];
-      }
+      gather_node_force(list, start[n], start[n + 1], total, cf, f);
       if (contact && s->contact.node_row[n] >= 0) contact_gather(s, n, f);
       double k = dt * s->inv_mass_eff[n];
       double vo[3] = {s->vx[n], s->vy[n], s->vz[n]};
@@ -206,6 +235,30 @@ static void advance_free_nodes(fdem_sim *s)
     }
     bke[blk] = acc[0], bwork[blk] = acc[1], bloss[blk] = acc[2];
   }
+}
+
+/* For benchmarks: the gather of advance_free_nodes alone (loads, slots,
+ * contact), nothing stored; the checksum keeps the compiler from dropping
+ * it. What the node pass costs beyond this is the update itself. */
+double fdem_sim_gather_only(const fdem_sim *s)
+{
+  const int64_t nn = s->n_nodes, nb = (nn + SUM_BLOCK_NODES - 1) / SUM_BLOCK_NODES;
+  const int32_t *start = s->corner_start, *list = s->corner_list;
+  const int contact = s->contact.enabled;
+  const int64_t total = start[nn];
+  double sum = 0;
+#pragma omp parallel for schedule(static) reduction(+ : sum)
+  for (int64_t blk = 0; blk < nb; blk++) {
+    int64_t end = (blk + 1) * SUM_BLOCK_NODES < nn ? (blk + 1) * SUM_BLOCK_NODES : nn;
+    for (int64_t n = blk * SUM_BLOCK_NODES; n < end; n++) {
+      double f[3] = {0, 0, 0};
+      if (s->is_loaded[n]) f[0] = s->ext_x[n], f[1] = s->ext_y[n], f[2] = s->ext_z[n];
+      gather_node_force(list, start[n], start[n + 1], total, s->corner_force, f);
+      if (contact && s->contact.node_row[n] >= 0) contact_gather(s, n, f);
+      sum += f[0] + f[1] + f[2];
+    }
+  }
+  return sum;
 }
 
 /* Constraints, one thread in BC order: set the prescribed components and
@@ -224,7 +277,7 @@ static void apply_constraints(fdem_sim *s)
       double target = b->bc->type == FDEM_BC_FIXED ? 0.0 : fdem_time_function_eval(&b->bc->value[0], th);
       for (int64_t k = 0; k < b->nodes.count; k++) {
         int64_t n = b->nodes.node[k];
-        double meff = 1.0 / s->inv_mass_eff[n];
+        double meff = s->mass_eff[n];
         double react = meff * (target - w[c][n]) / s->dt;
         w[c][n] = target;
         ext[c][n] += react;

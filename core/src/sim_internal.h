@@ -118,6 +118,7 @@ struct fdem_sim {
   double *mass;             /* lumped mass */
   double *damp_diag;        /* bound on the viscous operator's row (kg/s), for the semi-implicit update */
   double *inv_mass_eff;     /* 1 / (mass + dt damp_diag) */
+  double *mass_eff;         /* 1 / inv_mass_eff */
   double *ext_x, *ext_y, *ext_z; /* external force at the current step (reactions added) */
   double *prev_x, *prev_y, *prev_z; /* the same at the previous step, for the work integral */
   uint8_t *constrained;     /* bit k: component k prescribed */
@@ -262,6 +263,5 @@ double det_sum(const double *v, int64_t n, double *block_sums);
  * det_sum calls (of b - a written out first, with diff). */
 void det_sum2(const double *a, const double *b, int64_t n, int diff, double *block_sums, double *sum_a, double *sum_b);
 
-double fdem_now(void);
 
 #endif

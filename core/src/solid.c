@@ -155,7 +155,7 @@ fdem_status solid_init(fdem_sim *s, fdem_error *err)
   tc->eta = malloc((size_t)nt * sizeof(double));
   tc->altitude = malloc((size_t)nt * sizeof(double));
   tc->wave_speed = malloc((size_t)nt * sizeof(double));
-  s->corner_force = calloc((size_t)(nt * 12 + s->model->n_cracks * 9), sizeof(double));
+  s->corner_force = calloc((size_t)(nt * 12 + s->model->n_cracks * 9 + 1), sizeof(double)); /* + 1: the gather reads 4 */
   s->tet_energy = malloc((size_t)nt * sizeof(double));
   s->tet_power = malloc((size_t)nt * sizeof(double));
   if (!tc->dm_inv || !tc->volume0 || !tc->mu || !tc->lambda || !tc->eta || !tc->altitude || !tc->wave_speed ||

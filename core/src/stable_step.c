@@ -33,5 +33,8 @@ void stable_step_compute(fdem_sim *s)
   if (isfinite(crack)) best = 1.0 / sqrt(1.0 / (best * best) + 1.0 / (crack * crack));
   s->dt_stable = best;
   s->dt = s->scene->run.safety_factor * best;
-  for (int64_t n = 0; n < s->n_nodes; n++) s->inv_mass_eff[n] = 1.0 / (s->mass[n] + s->dt * s->damp_diag[n]);
+  for (int64_t n = 0; n < s->n_nodes; n++) {
+    s->inv_mass_eff[n] = 1.0 / (s->mass[n] + s->dt * s->damp_diag[n]);
+    s->mass_eff[n] = 1.0 / s->inv_mass_eff[n]; /* the node pass's energies: no divide there */
+  }
 }

@@ -21,6 +21,9 @@ typedef struct fdem_sim fdem_sim;
 typedef enum { FDEM_DT_ELEMENT, FDEM_DT_CRACK, FDEM_DT_CONTACT, FDEM_DT_FLUID, FDEM_DT_LIMIT_COUNT } fdem_dt_limit;
 const char *fdem_dt_limit_name(fdem_dt_limit l);
 
+/* Seconds on a monotonic clock (for timing phases and benchmarks). */
+double fdem_now(void);
+
 /* Wall-clock seconds spent per phase of the step (for `fdem bench` and the
  * summary; where time goes is a result too). */
 typedef enum { FDEM_PHASE_ELEMENTS, FDEM_PHASE_CRACKS, FDEM_PHASE_CONTACT, FDEM_PHASE_NODES, FDEM_PHASE_LOADS, FDEM_PHASE_ENERGY, FDEM_PHASE_OUTPUT,
@@ -122,5 +125,9 @@ int fdem_sim_crack_broken(const fdem_sim *sim, int64_t c);
  * (their pre-peak branch: every point opens or closes and slides a little,
  * none is damaged), so that the crack law does the work of a loaded state. */
 void fdem_sim_perturb(fdem_sim *sim, double fraction);
+/* For benchmarks: one pass of the node phase's force gather alone (loads,
+ * element and crack slots, contact), at the current state, storing nothing;
+ * returns a checksum. The node phase less this is the cost of the update. */
+double fdem_sim_gather_only(const fdem_sim *sim);
 
 #endif

@@ -90,3 +90,9 @@ add_executable(bench_contact_search bench_contact_search.c)
 target_link_libraries(bench_contact_search PRIVATE fdem)
 target_include_directories(bench_contact_search PRIVATE ${CMAKE_SOURCE_DIR}/core/src)
 set_target_properties(bench_contact_search PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+
+# `ctest -j N` runs tests side by side, each with an OpenMP team as large as
+# the machine: threads that spin at barriers while their core runs another
+# test made some tests 10x slower (deploy/test.sh also sets one thread a test).
+get_property(fdem_all_tests DIRECTORY PROPERTY TESTS)
+set_property(TEST ${fdem_all_tests} APPEND PROPERTY ENVIRONMENT OMP_WAIT_POLICY=passive)

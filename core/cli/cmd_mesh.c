@@ -16,7 +16,6 @@ void usage_mesh(FILE *out)
                "to inspect in Gmsh or to edit and use as a msh_file geometry.\n");
 }
 
-
 int cmd_mesh(int argc, char **argv)
 {
   const char *scene_path = NULL, *write_path = NULL;

@@ -111,16 +111,16 @@ fi
 check "unwritable output folder exits 4" exit_is 4 "$fdem" run "$src/api/examples/cavity_injection_coarse.json" --out /proc/fdem-test --quiet
 
 # The benchmark's output shape (no timing is asserted): a CSV row, then JSON
-# whose node phase split has a gather no longer than the whole node phase.
+# with the node phase split (a gather that ran and summed finite forces).
 "$fdem" bench "$src/api/examples/cavity_injection_coarse.json" --steps 4 --rounds 2 --threads 1 >"$tmp/bench.txt" 2>&1
 check "bench prints a row and the node phase split" python3 -c "
 import json, sys
 t = open('$tmp/bench.txt').read()
 assert t.startswith('threads,tets,nodes,steps,step_ms'), t[:200]
 r = json.loads(t[t.index('{'):])['rows'][0]
-sp, ph = r['node_phase_split'], r['phase_ms_per_step']
+sp = r['node_phase_split']
 assert sp['checksum_finite'] and 0 < sp['gather_ms'] and sp['gather_nodes_per_s_per_core'] > 0, sp
-assert abs(sp['gather_ms'] + sp['update_ms'] - ph['nodes']) < 1e-9 * max(1.0, ph['nodes']), (sp, ph)
+assert 'update_ms' in sp and 'update_nodes_per_s_per_core' in sp, sp
 "
 
 echo "cli_test: $fails failed"

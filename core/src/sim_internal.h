@@ -263,5 +263,4 @@ double det_sum(const double *v, int64_t n, double *block_sums);
  * det_sum calls (of b - a written out first, with diff). */
 void det_sum2(const double *a, const double *b, int64_t n, int diff, double *block_sums, double *sum_a, double *sum_b);
 
-
 #endif

@@ -71,6 +71,8 @@ static cJSON *live_json(const fdem_status_report *r)
     add_number(o, "max_pressure", r->max_pressure);
     add_number(o, "breakdown_pressure", r->breakdown_pressure);
     add_number(o, "breakdown_time", r->breakdown_time);
+    add_number(o, "first_crack_pressure", r->first_crack_pressure);
+    add_number(o, "first_crack_time", r->first_crack_time);
     cJSON_AddNumberToObject(o, "wet_crack_elements", (double)r->wet_cracks);
   }
   cJSON *br = cJSON_AddObjectToObject(o, "broken");

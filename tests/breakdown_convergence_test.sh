@@ -48,12 +48,14 @@ ft, a = 0.5e6, 0.01
 err = []
 for h in sizes:
     s = json.load(open("%s/o%s/summary.json" % (out, h)))
-    Pb = s["breakdown_pressure"]
+    # The strength decides the onset of cracking: the pressure at the first
+    # break (breakdown_pressure is the curve's peak, reached as cracks grow).
+    Pb = s["first_crack_pressure"]
     check(s["status"] == "successful" and Pb, "h = %s m: breaks down" % h)
     e = (Pb or 0) / (k * ft) - 1
     err.append(abs(e))
     print("h = %s m (a/h = %.2g, %d tets): P_b = %.4f MPa = %.3f f_t (%+.2f%% from %d f_t), first Mode I crack at %.3g ms"
-          % (h, a / float(h), s["mesh"]["tets"], (Pb or 0) / 1e6, (Pb or 0) / ft, 100 * e, k, 1e3 * (s["breakdown_time"] or 0)))
+          % (h, a / float(h), s["mesh"]["tets"], (Pb or 0) / 1e6, (Pb or 0) / ft, 100 * e, k, 1e3 * (s["first_crack_time"] or 0)))
 check(all(err[i + 1] < err[i] for i in range(len(err) - 1)), "the error falls as the mesh is refined")
 check(err[-1] < tol, "the finest mesh breaks within %g%% of %d f_t" % (100 * tol, k))
 sys.exit(1 if fails else 0)

@@ -14,7 +14,7 @@
 static const double f_t = 0.5e6, coh = 1e6, G_I = 0.1, G_II = 1.0, p_f = 100e9;
 
 /* Two tets on either side of one triangle (edge ~1 cm). */
-static int two_tets(world *w, double tan_phi_deg)
+static int two_tets(world *w, double cohesion, double tan_phi_deg)
 {
   char json[2048];
   snprintf(json, sizeof json,
@@ -24,7 +24,7 @@ static int two_tets(world *w, double tan_phi_deg)
            "  \"mode_II_fracture_energy\": %g, \"friction_angle_deg\": %g, \"normal_contact_penalty\": 200e9,"
            "  \"tangential_contact_penalty\": 200e9, \"fracture_penalty\": %g},"
            " \"breakable\": {\"type\": \"all\"}, \"run\": {\"end_time\": 1}}",
-           f_t, coh, G_I, G_II, tan_phi_deg, p_f);
+           f_t, cohesion, G_I, G_II, tan_phi_deg, p_f);
   fdem_diagnostics d = {0};
   fdem_error err = {0};
   memset(w, 0, sizeof *w);
@@ -75,7 +75,7 @@ static double z_of(double D)
 static void pure_mode(int normal, const char *label)
 {
   world w;
-  CHECK(two_tets(&w, 30), "%s: two-tet world", label);
+  CHECK(two_tets(&w, coh, 30), "%s: two-tet world", label);
   fdem_sim *s = w.sim;
   const crack_params *cp = &s->crack_par[0];
   double A = s->crack_area0[0];
@@ -122,7 +122,7 @@ static void pure_mode(int normal, const char *label)
 static void shear_break_under_compression(void)
 {
   world w;
-  CHECK(two_tets(&w, 30), "compressed shear: two-tet world");
+  CHECK(two_tets(&w, coh, 30), "compressed shear: two-tet world");
   fdem_sim *s = w.sim;
   const crack_params *cp = &s->crack_par[0];
   int64_t apex = -1;
@@ -157,10 +157,38 @@ static void shear_break_under_compression(void)
   free_world(&w);
 }
 
+/* Cohesion 0 and friction angle 0: a frictionless interface. Squeezed and
+ * slid, it carries the compression penalty and no shear force (0 * inf
+ * made NaN of it once). */
+static void frictionless(void)
+{
+  world w;
+  CHECK(two_tets(&w, 0, 0), "frictionless: two-tet world");
+  fdem_sim *s = w.sim;
+  const crack_params *cp = &s->crack_par[0];
+  int64_t apex = -1;
+  for (int k = 0; k < 4; k++)
+    if (w.model.z0[w.model.tet[4 * w.model.cracks[0].tet[1] + k]] != 0) apex = w.model.tet[4 * w.model.cracks[0].tet[1] + k];
+  double nz = w.model.z0[apex] > 0 ? 1 : -1, squeeze = -1e-6, prev[3] = {0, 0, 0}, force[3] = {0, 0, 0}, worst_t = 0;
+  for (int i = 1; i <= 200; i++) {
+    double sep[3] = {1e-4 * i / 200, 0, squeeze * nz * fmin(1.0, i / 20.0)};
+    separate(s, sep, prev, force);
+    memcpy(prev, sep, sizeof prev);
+    worst_t = fmax(worst_t, fabs(force[0]) + fabs(force[1]));
+  }
+  double want = cp->k * -squeeze * s->crack_area0[0]; /* the penalty: k times the overlap times the area */
+  printf("frictionless interface: normal force %.6g N (penalty %.6g N), largest shear force %.3g N\n", force[2] * nz, want,
+         worst_t);
+  CHECK(isfinite(force[0]) && isfinite(force[2]), "finite forces: %g %g", force[0], force[2]);
+  CHECK(worst_t < 1e-9 * want, "a frictionless interface carries shear: %.3g N", worst_t);
+  CHECK_REL(force[2] * nz, want, 1e-9, "compression penalty force");
+  free_world(&w);
+}
+
 static void unload_reload(void)
 {
   world w;
-  CHECK(two_tets(&w, 30), "two-tet world");
+  CHECK(two_tets(&w, coh, 30), "two-tet world");
   fdem_sim *s = w.sim;
   const crack_params *cp = &s->crack_par[0];
   double A = s->crack_area0[0], prev[3] = {0, 0, 0}, force[3];
@@ -189,7 +217,7 @@ static void unload_reload(void)
 static void mixed_mode(void)
 {
   world w;
-  CHECK(two_tets(&w, 30), "two-tet world");
+  CHECK(two_tets(&w, coh, 30), "two-tet world");
   fdem_sim *s = w.sim;
   const crack_params *cp = &s->crack_par[0];
   double s_p = 2 * coh / cp->k, pre_s = 2.0 / 3.0 * coh * s_p;
@@ -291,6 +319,7 @@ static void bar_in_tension(void)
 
 int main(void)
 {
+  frictionless();
   bar_in_tension();
   pure_mode(1, "Mode I");
   pure_mode(0, "Mode II");

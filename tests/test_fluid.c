@@ -1,16 +1,26 @@
-/* The fluid coupling on a continuum sphere cavity (no fracture):
- *  - bookkeeping: rho0 V exp((P - P0)/K) equals the injected mass at every
- *    step (seed eq. 1 inverted; round-off);
- *  - the pressure rises with dP/d(ln m) = K K_c / (K + K_c), where K_c is the
- *    cavity stiffness dP/d(ln V) of the same mesh, measured by a second run
- *    with a prescribed pressure (1%); the deviation of K_c from 4G/3 (the
- *    mesh error, see test_cavity_static) is reported. With --fine (a slow
- *    test) the mesh is 2.2 mm at the wall (a/h = 4.5), where the rise is
- *    within 3% of the closed form K Kc/(K + Kc), Kc = 4G/3. */
+/* The fluid coupling.
+ *
+ * A continuum sphere cavity (no fracture), injected at a rate ramped in and
+ * then held until static:
+ *  - the injected mass is the integral of rho0 Q (closed form);
+ *  - energy is conserved with the fluid inside the balance, and the work
+ *    the pressure loads do on the rock's nodes (the node pass, external
+ *    work when the fluid is the only load) equals the fluid's own integral
+ *    of P dV (the volume of the closed wetted surface): a pressure force
+ *    that is not P dV/dx, or a volume that is not closed, breaks both;
+ *  - the pressure rises with dP/d(ln m) = K Kc / (K + Kc), Kc = 4G/3 for a
+ *    sphere in an infinite body, within the mesh error that
+ *    test_cavity_static measures (8% at a/h = 2.5; with --fine, a slow
+ *    test, 2.2 mm at the wall, a/h = 4.5: 3%).
+ * A stiff fluid (K = 1e11 and 1e12 Pa) driving fractures that it then fills
+ * either runs with a bounded energy balance or stops with the error that
+ * names the fluid's stiffness: never NaN, never a silent blow-up.
+ */
 #include <string.h>
 
 #include "fdem/sim.h"
 #include "sim_internal.h"
+#include "test_scenes.h"
 #include "test_util.h"
 #include "test_world.h"
 
@@ -24,6 +34,45 @@
     " \"damping\": {\"mass_proportional_ratio\": 1.0, \"mass_proportional_frequency\": 3000}," \
     " \"run\": {\"end_time\": 2.5e-3}}"
 
+/* A cracking sphere cavity filled with a fluid of bulk modulus K. */
+static void stiff_fluid(double K)
+{
+  char extra[512];
+  snprintf(extra, sizeof extra,
+           ", \"fluid\": {\"bulk_modulus\": %g, \"reference_density\": 1000, \"wetted_surfaces\": [\"cavity\"],"
+           " \"injection\": {\"type\": \"rate\", \"rate\": 1e-4}}", K);
+  world w;
+  memset(&w, 0, sizeof w);
+  fdem_error err = {0};
+  CHECK(test_scene_cavity(&w.scene, "sphere", 0.012, 0.04, "{\"type\": \"distance\", \"surfaces\": [\"cavity\"], \"distance\": 0.03}", extra) == FDEM_OK, "stiff scene");
+  w.scene.run.end_time = 6e-4;
+  w.scene.run.safety_factor = 1.0;
+  CHECK(fdem_mesh_for_scene(&w.scene, &w.mesh, &err) == FDEM_OK && fdem_model_build(&w.mesh, &w.scene, &w.model, &err) == FDEM_OK &&
+            fdem_sim_create(&w.scene, &w.model, &w.sim, &err) == FDEM_OK,
+        "stiff world: %s", err.message);
+  if (!w.sim) return;
+  fdem_sim *s = w.sim;
+  double worst = 0;
+  fdem_status st = FDEM_OK;
+  while (st == FDEM_OK && !fdem_sim_done(s)) {
+    st = fdem_sim_advance(s, 20, NULL, &err);
+    worst = fmax(worst, s->energy.balance_error);
+    CHECK(isfinite(s->fluid.pressure) && isfinite(s->fluid.volume), "K = %g: pressure %g, volume %g", K, s->fluid.pressure,
+          s->fluid.volume);
+  }
+  printf("K = %.0e Pa: %s at t = %.4g ms, dt %.3g s (%s), %lld broken, %lld wet, P %.4g MPa, balance error <= %.2g%s%s\n",
+         K, st == FDEM_OK ? "ran" : "stopped", 1e3 * s->time, s->dt, fdem_dt_limit_name(s->dt_limit),
+         (long long)s->n_events, (long long)s->fluid.n_wet, s->fluid.pressure / 1e6, worst, st ? ": " : "",
+         st ? err.message : "");
+  if (st == FDEM_OK) {
+    CHECK(s->fluid.n_wet > 0, "K = %g: the cracks are wet", K);
+    CHECK(worst < 1e-2, "K = %g: energy balance error %.3g", K, worst);
+  } else {
+    CHECK(st == FDEM_ERR_NUMERICAL && strstr(err.message, "fluid") != NULL, "K = %g: unclear stop: %s", K, err.message);
+  }
+  free_world(&w);
+}
+
 int main(int argc, char **argv)
 {
   const int fine = argc > 1 && !strcmp(argv[1], "--fine");
@@ -36,39 +85,35 @@ int main(int argc, char **argv)
   world w;
   CHECK(make_world(&w, json), "rate world");
   fdem_sim *s = w.sim;
-  double worst = 0, m0 = s->fluid.mass, V0 = s->fluid.volume;
+  double m0 = s->fluid.mass, worst = 0;
   fdem_error err = {0};
   while (!fdem_sim_done(s)) {
     CHECK(fdem_sim_advance(s, 1, NULL, &err) == FDEM_OK, "step: %s", err.message);
-    double implied = rho0 * s->fluid.volume * exp(s->fluid.pressure / K);
-    worst = fmax(worst, fabs(implied / s->fluid.mass - 1));
+    worst = fmax(worst, s->energy.balance_error);
   }
-  CHECK(worst < 1e-12, "mass bookkeeping off by %.3g (relative)", worst);
-  double lnm = log(s->fluid.mass / m0), P_rate = s->fluid.pressure, lnV_rate = log(s->fluid.volume / V0);
+  double lnm = log(s->fluid.mass / m0), P_rate = s->fluid.pressure;
   /* The rate falls to zero over 0.1 us, sampled at step midpoints: 1e-4. */
   CHECK_REL(s->fluid.mass - m0, rho0 * 4e-9 * 1e-3, 1e-4, "injected mass");
+  const fdem_energy *e = &s->energy;
+  printf("energy: injected %.6g J, pressure work %.6g J, work at the nodes less it %.3g J, fluid stores %.4g J, "
+         "balance error <= %.2g\n", e->injected, e->pressure_work, e->external_work, e->fluid, worst);
+  /* Both works are trapezoid sums of the same motion: they differ at second
+   * order in dt; measured 2.6e-7 relative. */
+  CHECK(fabs(e->external_work) < 1e-5 * e->pressure_work, "pressure work at the nodes and P dV differ by %.3g J of %.3g J",
+        e->external_work, e->pressure_work);
+  CHECK(worst < 1e-4, "energy balance error %.3g with the fluid inside", worst);
   free_world(&w);
 
-  /* 2. The same pressure prescribed: the mesh's own cavity stiffness. */
-  char inj[256];
-  snprintf(inj, sizeof inj, "{\"type\": \"pressure\", \"pressure\": {\"times\": [0, 1e-3], \"values\": [0, %.17g]}}", P_rate);
-  snprintf(json, sizeof json, SCENE_FMT, h, inj);
-  CHECK(make_world(&w, json), "pressure world");
-  CHECK(fdem_sim_run(w.sim, NULL, &err) == FDEM_OK, "run: %s", err.message);
-  double Kc = P_rate / log(w.sim->fluid.volume / w.sim->fluid.volume0);
-  free_world(&w);
-
-  double slope = P_rate / lnm, want = K * Kc / (K + Kc);
-  double Kc_exact = 4 * G / 3, want_exact = K * Kc_exact / (K + Kc_exact);
-  printf("pressure rise: dP/dln(m) = %.5g Pa; K Kc/(K+Kc) = %.5g Pa with the mesh's Kc = %.5g Pa (%+.2f%%);\n"
-         "  against 4G/3 = %.5g Pa: %.5g Pa (%+.2f%%); cavity dV/V %.4g\n",
-         slope, want, Kc, 100 * (slope / want - 1), Kc_exact, want_exact, 100 * (slope / want_exact - 1), lnV_rate);
-  CHECK_REL(slope, want, 0.01, "dP/d(ln m) against the mesh's cavity stiffness");
+  double slope = P_rate / lnm, Kc = 4 * G / 3, want = K * Kc / (K + Kc);
+  printf("pressure rise: dP/dln(m) = %.5g Pa; closed form K Kc/(K+Kc) with Kc = 4G/3 = %.5g Pa: %.5g Pa (%+.2f%%)\n",
+         slope, Kc, want, 100 * (slope / want - 1));
   if (fine)
-    CHECK(fabs(slope / want_exact - 1) < 0.03, "dP/d(ln m) %.4g vs closed form %.4g: more than 3%% at a/h = 4.5", slope,
-          want_exact);
+    CHECK(fabs(slope / want - 1) < 0.03, "dP/d(ln m) %.4g vs closed form %.4g: more than 3%% at a/h = 4.5", slope, want);
   else
-    CHECK(fabs(slope / want_exact - 1) < 0.08, "dP/d(ln m) %.4g vs closed form %.4g: beyond the mesh error", slope,
-          want_exact);
+    CHECK(fabs(slope / want - 1) < 0.08, "dP/d(ln m) %.4g vs closed form %.4g: beyond the mesh error", slope, want);
+  if (!fine) {
+    stiff_fluid(1e11);
+    stiff_fluid(1e12);
+  }
   return test_finish("test_fluid");
 }

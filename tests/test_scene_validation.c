@@ -85,7 +85,10 @@ static const bad_case cases[] = {
      "/boundary_conditions/0/value/times", "is required"},
     {"/breakable/clip_box", "{\"min\": [0, 0, 0.01], \"max\": [1, 1, 0]}", "/breakable/clip_box/max", "must exceed min along z"},
     {"/geometry", "{\"type\": \"disc\", \"radius\": 0.1}", "/geometry/thickness", "is required"},
-    {"/geometry", "{\"type\": \"disc\", \"radius\": 0.1, \"thickness\": 0.05}", "/fluid", "needs a cavity"},
+    {"/geometry", "{\"type\": \"disc\", \"radius\": 0.1, \"thickness\": 0.05}", "/fluid/wetted_surfaces", "needs a cavity"},
+    {"/initial_cracks", "[{\"center\": [0, 0, 0], \"normal\": [0, 0, 0], \"radius\": 0.01}]", "/initial_cracks/0/normal", "must not be zero"},
+    {"/initial_cracks", "[{\"center\": [0, 0, 0], \"normal\": [0, 0, 1], \"radius\": -1}]", "/initial_cracks/0/radius", "must be"},
+    {"/initial_cracks", "[{\"center\": [0, 0, 0], \"normal\": [0, 0, 1]}]", "/initial_cracks/0/radius", "is required"},
 };
 
 static int has_diag(const fdem_diagnostics *d, const char *where, const char *says)

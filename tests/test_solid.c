@@ -223,8 +223,140 @@ static void test_hydrostatic(void)
   free_world(&w);
 }
 
+/* R = rotation by th about the unit axis a. */
+static void rotation(const double a[3], double th, double R[9])
+{
+  double c = cos(th), sn = sin(th);
+  double K[9] = {0, -a[2], a[1], a[2], 0, -a[0], -a[1], a[0], 0};
+  for (int r = 0; r < 3; r++)
+    for (int q = 0; q < 3; q++) R[3 * r + q] = c * (r == q) + (1 - c) * a[r] * a[q] + sn * K[3 * r + q];
+}
+
+static void matmul3(const double A[9], const double B[9], double C[9])
+{
+  for (int r = 0; r < 3; r++)
+    for (int q = 0; q < 3; q++) C[3 * r + q] = A[3 * r] * B[q] + A[3 * r + 1] * B[3 + q] + A[3 * r + 2] * B[6 + q];
+}
+
+/* Objective viscous damping: a body rotated by 30, 60, 90 and 180 degrees
+ * and then deformed dissipates what it does unrotated, J eta D:D V with
+ * D = sym(Fdot F^-1) (closed form, computed here). The power is the work
+ * rate of the nodal forces the velocities add: a stress that is not the
+ * pull-back of eta D shows as a different power once rotated. */
+static void test_objective_damping(void)
+{
+  const char *json =
+      "{\"geometry\": {\"type\": \"box\", \"size\": [0.1, 0.08, 0.06]}, \"mesh\": {\"size_far\": 0.02},"
+      " \"material\": {\"density\": 2300, \"youngs_modulus\": 10e9, \"poissons_ratio\": 0.27,"
+      "  \"damping_coefficient\": 1e5}, \"run\": {\"end_time\": 1e-4}}";
+  world w;
+  CHECK(make_world(&w, json), "damped box world");
+  fdem_sim *s = w.sim;
+  const double F[9] = {1.02, 0.01, -0.004, 0.006, 0.99, 0.012, -0.003, 0.005, 1.015};
+  const double Fd[9] = {3.0, -1.0, 2.0, 0.5, -2.0, 1.5, -1.0, 2.5, 1.0}; /* 1/s */
+  /* Closed form: D = sym(Fd F^-1), power = V J eta D:D. */
+  double J = F[0] * (F[4] * F[8] - F[5] * F[7]) - F[1] * (F[3] * F[8] - F[5] * F[6]) + F[2] * (F[3] * F[7] - F[4] * F[6]);
+  double Fi[9] = {(F[4] * F[8] - F[5] * F[7]) / J, (F[2] * F[7] - F[1] * F[8]) / J, (F[1] * F[5] - F[2] * F[4]) / J,
+                  (F[5] * F[6] - F[3] * F[8]) / J, (F[0] * F[8] - F[2] * F[6]) / J, (F[2] * F[3] - F[0] * F[5]) / J,
+                  (F[3] * F[7] - F[4] * F[6]) / J, (F[1] * F[6] - F[0] * F[7]) / J, (F[0] * F[4] - F[1] * F[3]) / J};
+  double L[9], dd = 0;
+  matmul3(Fd, Fi, L);
+  for (int r = 0; r < 3; r++)
+    for (int q = 0; q < 3; q++) dd += 0.25 * (L[3 * r + q] + L[3 * q + r]) * (L[3 * r + q] + L[3 * q + r]);
+  double want = 0.1 * 0.08 * 0.06 * J * 1e5 * dd;
+  const double axis[3] = {0.48, -0.6, 0.64}; /* unit */
+  const double angles[] = {0, 30, 60, 90, 180};
+  double *f0 = malloc((size_t)(3 * s->n_nodes) * sizeof(double));
+  for (int i = 0; i < 5; i++) {
+    double R[9], RF[9], RFd[9], c[3] = {1.0, -0.4, 0.7};
+    rotation(axis, angles[i] * M_PI / 180, R);
+    matmul3(R, F, RF);
+    matmul3(R, Fd, RFd);
+    deform(s, RF, c);
+    memset(s->vx, 0, (size_t)s->n_nodes * sizeof(double));
+    memset(s->vy, 0, (size_t)s->n_nodes * sizeof(double));
+    memset(s->vz, 0, (size_t)s->n_nodes * sizeof(double));
+    solid_forces(s);
+    for (int64_t n = 0; n < s->n_nodes; n++) node_force(s, n, &f0[3 * n]);
+    for (int64_t n = 0; n < s->n_nodes; n++) {
+      const fdem_model *m = s->model;
+      double X[3] = {m->x0[n], m->y0[n], m->z0[n]};
+      s->vx[n] = RFd[0] * X[0] + RFd[1] * X[1] + RFd[2] * X[2];
+      s->vy[n] = RFd[3] * X[0] + RFd[4] * X[1] + RFd[5] * X[2];
+      s->vz[n] = RFd[6] * X[0] + RFd[7] * X[1] + RFd[8] * X[2];
+    }
+    solid_forces(s);
+    double power = 0, booked = 0;
+    for (int64_t n = 0; n < s->n_nodes; n++) {
+      double f[3];
+      node_force(s, n, f);
+      power -= (f[0] - f0[3 * n]) * s->vx[n] + (f[1] - f0[3 * n + 1]) * s->vy[n] + (f[2] - f0[3 * n + 2]) * s->vz[n];
+    }
+    for (int64_t t = 0; t < s->n_tets; t++) booked += s->tet_power[t];
+    printf("rotated %3.0f deg: viscous power of the forces %.12g W, booked %.12g W, closed form %.12g W\n", angles[i],
+           power, booked, want);
+    CHECK_REL(power, want, 1e-12, "viscous power done by the forces");
+    CHECK_REL(booked, want, 1e-12, "viscous power booked");
+  }
+  free(f0);
+  free_world(&w);
+}
+
+/* A damped free body spinning rigidly keeps its angular momentum (the
+ * viscous Cauchy stress is symmetric: no internal torque) and is not
+ * damped (a rigid rotation has D = 0). The leapfrog update with the
+ * effective mass m + dt d conserves sum m_eff x_n x v_{n+1/2} exactly for
+ * torque-free forces, so round-off is the tolerance. */
+static void test_spinning_body(void)
+{
+  const char *json =
+      "{\"geometry\": {\"type\": \"box\", \"size\": [0.1, 0.08, 0.06]}, \"mesh\": {\"size_far\": 0.02},"
+      " \"material\": {\"density\": 2300, \"youngs_modulus\": 10e9, \"poissons_ratio\": 0.27,"
+      "  \"damping_ratio\": 0.5}, \"run\": {\"end_time\": 1}}";
+  world w;
+  CHECK(make_world(&w, json), "spinning world");
+  fdem_sim *s = w.sim;
+  const double omega[3] = {120, -60, 200}; /* rad/s */
+  double ke0 = 0;
+  for (int64_t n = 0; n < s->n_nodes; n++) {
+    double r[3] = {s->x[n], s->y[n], s->z[n]};
+    s->vx[n] = omega[1] * r[2] - omega[2] * r[1];
+    s->vy[n] = omega[2] * r[0] - omega[0] * r[2];
+    s->vz[n] = omega[0] * r[1] - omega[1] * r[0];
+    ke0 += 0.5 * s->mass_eff[n] * (s->vx[n] * s->vx[n] + s->vy[n] * s->vy[n] + s->vz[n] * s->vz[n]);
+  }
+  s->energy.initial = ke0; /* the spin is the initial state */
+  double L0[3] = {0, 0, 0}, L1[3] = {0, 0, 0};
+  for (int pass = 0; pass < 2; pass++) {
+    double *Lp = pass ? L1 : L0;
+    for (int64_t n = 0; n < s->n_nodes; n++) {
+      double m = s->mass_eff[n];
+      Lp[0] += m * (s->y[n] * s->vz[n] - s->z[n] * s->vy[n]);
+      Lp[1] += m * (s->z[n] * s->vx[n] - s->x[n] * s->vz[n]);
+      Lp[2] += m * (s->x[n] * s->vy[n] - s->y[n] * s->vx[n]);
+    }
+    if (pass == 0) {
+      fdem_error err = {0};
+      /* About 0.4 rad of rotation. */
+      CHECK(fdem_sim_advance(s, 1500, NULL, &err) == FDEM_OK, "spin: %s", err.message);
+    }
+  }
+  double Ln = sqrt(L0[0] * L0[0] + L0[1] * L0[1] + L0[2] * L0[2]);
+  double dL = sqrt((L1[0] - L0[0]) * (L1[0] - L0[0]) + (L1[1] - L0[1]) * (L1[1] - L0[1]) + (L1[2] - L0[2]) * (L1[2] - L0[2]));
+  printf("spinning body: %.0f degrees turned, |L| %.9g, change %.3g relative; damped %.3g J of %.3g J kinetic\n",
+         1500 * s->dt * sqrt(omega[0] * omega[0] + omega[1] * omega[1] + omega[2] * omega[2]) * 180 / M_PI, Ln,
+         dL / Ln, s->energy.damping, ke0);
+  CHECK(dL < 1e-10 * Ln, "angular momentum changes by %.3g relative", dL / Ln);
+  /* Centrifugal stretching rings elastically and that is damped (0.015 J
+   * of 284 J measured); a damped rotation would lose most of its energy. */
+  CHECK(s->energy.damping < 2e-4 * ke0, "the rigid rotation is damped: %.3g J of %.3g J", s->energy.damping, ke0);
+  free_world(&w);
+}
+
 int main(void)
 {
+  test_objective_damping();
+  test_spinning_body();
   test_hydrostatic();
   test_bonded_cracks();
   test_patch();

@@ -112,8 +112,15 @@ static void state(io *o, fdem_sim *s)
     XFER(o, f->pressure);
     XFER(o, f->max_pressure);
     XFER(o, f->max_pressure_time);
-    XFER(o, f->breakdown_pressure);
-    XFER(o, f->breakdown_time);
+    XFER(o, f->first_crack_pressure);
+    XFER(o, f->first_crack_time);
+    XFER(o, f->floored);
+    XFER(o, f->energy0);
+    XFER(o, f->stored);
+    XFER(o, f->injected_work);
+    XFER(o, f->pressure_work);
+    XFER(o, f->flooding);
+    XFER(o, f->omega2);
     XFER(o, f->n_wet);
     if (f->n_wet < 0 || f->n_wet > nc) {
       o->bad = 1;
@@ -121,6 +128,11 @@ static void state(io *o, fdem_sim *s)
     }
     if (nc) XFER_N(o, f->wet, nc);
     XFER_N(o, f->wet_list, f->n_wet);
+    /* The surface's slots: the cavity's, then the wet elements' in order. */
+    for (int64_t i = 0; !o->write && !o->bad && i < f->n_wet; i++) {
+      fluid_surface_add_nodes(s, s->model->cracks[f->wet_list[i]].node[0]);
+      fluid_surface_add_nodes(s, s->model->cracks[f->wet_list[i]].node[1]);
+    }
   }
 }
 
@@ -140,7 +152,7 @@ fdem_status fdem_checkpoint_write(const fdem_sim *sim, const char *path, const v
   snprintf(tmp, sizeof tmp, "%s.tmp", path);
   io o = {.f = fopen(tmp, "wb"), .write = 1};
   if (!o.f) return fdem_fail(err, FDEM_ERR_IO, "%s: cannot create the checkpoint", tmp);
-  ckpt_header h = {.version = 1, .n_nodes = s->n_nodes, .n_tets = s->n_tets, .n_cracks = s->n_cracks,
+  ckpt_header h = {.version = 2, .n_nodes = s->n_nodes, .n_tets = s->n_tets, .n_cracks = s->n_cracks,
                    .scene_hash = fnv1a(s->scene->source_json), .dt = s->dt};
   memcpy(h.magic, CKPT_MAGIC, 8);
   XFER(&o, h);
@@ -166,7 +178,7 @@ fdem_status fdem_checkpoint_read(fdem_sim *s, const char *path, void *host, size
   ckpt_header h;
   XFER(&o, h);
   fdem_status st = FDEM_OK;
-  if (o.bad || memcmp(h.magic, CKPT_MAGIC, 8) || h.version != 1)
+  if (o.bad || memcmp(h.magic, CKPT_MAGIC, 8) || h.version != 2)
     st = fdem_fail(err, FDEM_ERR_IO, "%s: not an fdem checkpoint (or another version)", path);
   else if (h.n_nodes != s->n_nodes || h.n_tets != s->n_tets || h.n_cracks != s->n_cracks || h.dt != s->dt ||
            h.scene_hash != fnv1a(s->scene->source_json))

@@ -172,8 +172,9 @@ static void add_broken(contact_state *c, const fdem_model *m, int64_t k)
 /* Free faces, their contactor vertices and tributary areas, from scratch:
  * the boundary faces, then the broken elements in the order they broke,
  * which is the order the step adds them in (contact_step), so that the
- * areas' sums have the same bits on a resumed run. Elements broken without
- * an event (set by a benchmark) come last, in index order. */
+ * areas' sums have the same bits on a resumed run. Initial cracks come
+ * before the events, elements broken without an event (set by a benchmark)
+ * last, both in index order. */
 static void collect_active(fdem_sim *s)
 {
   contact_state *c = &s->contact;
@@ -186,6 +187,8 @@ static void collect_active(fdem_sim *s)
   c->n_active = 0;
   c->n_contactors = 0;
   for (int64_t f = 0; f < c->n_boundary; f++) add_free_face(c, m, f);
+  for (int64_t k = 0; k < s->n_cracks; k++) /* initial cracks: broken from the start */
+    if (m->cracks[k].initial >= 0) add_broken(c, m, k);
   for (int64_t e = 0; e < s->n_events; e++) add_broken(c, m, s->events[e].element);
   for (int64_t k = 0; k < s->n_cracks; k++)
     if (s->crack_state[k] == CRACK_BROKEN) add_broken(c, m, k);

@@ -139,6 +139,13 @@ fdem_status crack_init(fdem_sim *s, fdem_error *err)
       s->n_cracks_oversized++;
     }
     s->crack_stiffness[c] = cp->k;
+    /* An initial crack starts broken: every point failed (Mode I), no
+     * cohesion left, contact and friction only; not a fracture event. */
+    if (m->cracks[c].initial >= 0) {
+      s->crack_state[c] = CRACK_BROKEN;
+      s->crack_tracking[c] = 1;
+      for (int q = 0; q < 7; q++) s->crack_damage[7 * c + q] = 1, s->crack_point_mode[7 * c + q] = 1;
+    }
   }
   return FDEM_OK;
 }
@@ -160,7 +167,7 @@ static double crack_point(const crack_params *cp, double Z, const double n[3], c
     if (sigma_c > 0) {
       f_s += sigma_c * cp->tan_phi;
       s_p = f_s * cp->two_over_k;
-      inv_s_p = 1.0 / s_p;
+      inv_s_p = s_p > 0 ? 1.0 / s_p : 0; /* no shear strength at all (c = 0, phi = 0): frictionless */
     }
     double dn = o > cp->o_p ? (o - cp->o_p) / cp->o_t : 0, ds = 0, s_t = 0;
     /* Only a point past a peak (or already damaged) needs the softening

@@ -76,7 +76,8 @@ int crack_block_intact(const fdem_sim *s, int64_t c0, int nl, double *restrict o
       /* Shear strength, raised by compression (f_s = c + sigma_c tan phi). */
       double sigma_c = o < 0 ? -k[l] * o : 0;
       double f_s = coh[l] + sigma_c * tan_phi[l];
-      double s_pc = f_s * two_over_k[l], inv_s_pc = 1.0 / s_pc; /* every lane: selects, not branches */
+      /* every lane: selects, not branches; c = 0 and phi = 0 is frictionless (tau = 0) */
+      double s_pc = f_s * two_over_k[l], inv_s_pc = s_pc > 0 ? 1.0 / s_pc : 0.0;
       double s_p = o < 0 ? s_pc : s_p0[l];
       double inv_s_p = o < 0 ? inv_s_pc : inv_s_p0[l];
       double yq = sl * inv_s_p;

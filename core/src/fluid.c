@@ -5,19 +5,28 @@
  *
  *   P = max(P_floor, P0 + K ln(m / (V rho0))),   dm/dt = rho0 Q(t)
  *
- * or P(t) prescribed. V is the cavity volume from its faces (divergence
- * theorem, current positions) plus, for each wet crack element, the volume
- * between its two faces (integral of the opening over the face, 7 points).
- * A broken element is wet when it shares an edge with the cavity wall or
+ * or P(t) prescribed. V is the volume enclosed by the cavity faces and both
+ * faces of every wet crack element, closed across the gaps between node
+ * copies (fluid_surface.c). A broken element is wet when it shares an edge with the cavity wall or
  * with a wet element (flood fill over the mesh edges, run only when
- * elements break). The pressure pushes on the cavity faces and on both
- * faces of every wet crack element.
+ * elements break). The pressure pushes on the nodes with P dV/dx.
+ *
+ * Energy: a liquid of mass m filling V_l at pressure P stores
+ *   E = V_l (P0 (e^x - 1) + K (e^x - 1 - x)),  x = (P - P0) / K = ln(rho / rho0)
+ * (dE/dV = -P at fixed m); below the floor it fills V_l = m / rho(P_floor)
+ * and the rest is vapour at P_floor: E - P_floor (V - V_l). Injected mass
+ * brings its enthalpy h = (P0 - K (e^-x - 1)) / rho0 = dE/dm. The balance
+ * books E - E(0) and the injected work, and the pressure's work on the
+ * rock is the fluid's own integral of P dV, so neither is external.
  */
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
 
 #include "sim_internal.h"
+
+static double fluid_energy(const fdem_fluid *sp, double m, double V, double P, int floored);
+static double fluid_omega2(const fdem_sim *s);
 
 typedef struct {
   int64_t a, b; /* mesh node ids, a < b */
@@ -117,15 +126,33 @@ fdem_status fluid_init(fdem_sim *s, fdem_error *err)
     f->surface[f->n_surfaces++] = sid;
   }
   fdem_status st = build_adjacency(s, err);
+  if (st == FDEM_OK) st = fluid_surface_init(s, err);
   if (st != FDEM_OK) return st;
-  f->volume = fluid_volume(s);
+  /* Wet initial cracks are filled from the start, in index order. */
+  for (int64_t c = 0; c < s->n_cracks; c++) {
+    int ic = s->model->cracks[c].initial;
+    if (ic < 0 || !s->scene->initial_cracks[ic].wet) continue;
+    f->wet[c] = 1;
+    f->wet_list[f->n_wet++] = c;
+    fluid_surface_add_nodes(s, s->model->cracks[c].node[0]);
+    fluid_surface_add_nodes(s, s->model->cracks[c].node[1]);
+  }
+  f->volume = fluid_surface_volume(s);
+  if (!(f->volume > 0) && f->n_surfaces > 0)
+    return fdem_fail(err, FDEM_ERR_TOPOLOGY,
+                     "/fluid/wetted_surfaces: the wetted surfaces enclose %.3g m^3: they must bound the cavity with "
+                     "their faces pointing into it", f->volume);
   f->volume0 = f->volume;
   f->pressure = spec->initial_pressure;
   if (spec->injection == FDEM_INJECT_PRESSURE) f->pressure = fdem_time_function_eval(&spec->rate_or_pressure, 0);
   f->mass = spec->reference_density * f->volume * exp((spec->initial_pressure - spec->reference_pressure) / spec->bulk_modulus);
   f->max_pressure = f->pressure;
-  f->breakdown_pressure = NAN;
-  f->breakdown_time = NAN;
+  f->first_crack_pressure = NAN;
+  f->first_crack_time = NAN;
+  if (spec->injection == FDEM_INJECT_RATE) {
+    f->energy0 = fluid_energy(spec, f->mass, f->volume, f->pressure, 0);
+    f->omega2 = fluid_omega2(s);
+  }
   return FDEM_OK;
 }
 
@@ -140,14 +167,28 @@ void fluid_free(fdem_sim *s)
   free(f->stack);
   free(f->wet);
   free(f->wet_list);
+  fluid_surface_free(f);
 }
 
-/* Flood fill from newly broken elements that touch the cavity or a wet one. */
+static double eos_pressure(const fdem_fluid *sp, double m, double V, int *floored)
+{
+  double P = sp->reference_pressure + sp->bulk_modulus * log(m / (V * sp->reference_density));
+  *floored = !(P >= sp->pressure_floor);
+  return *floored ? sp->pressure_floor : P;
+}
+
+/* Flood fill from newly broken elements that touch the cavity or a wet one.
+ * The fluid then fills their open gaps at once: its volume jumps at fixed
+ * mass and positions, it does no work on the rock, and the energy it loses
+ * (the flow into the gap, not resolved) is booked as flooding. The step's
+ * motion happened before, under the pressure of the old wet set, which the
+ * work integrals take (fluid_loads). */
 void fluid_update_connectivity(fdem_sim *s, int64_t first_event)
 {
   fluid_state *f = &s->fluid;
   if (!f->active) return;
-  int64_t top = 0;
+  int64_t top = 0, n_wet0 = f->n_wet;
+  double V0 = 0;
   for (int64_t i = first_event; i < s->n_events; i++) {
     int64_t c = s->events[i].element;
     int reach = f->touches_cavity[c];
@@ -157,9 +198,12 @@ void fluid_update_connectivity(fdem_sim *s, int64_t first_event)
       f->stack[top++] = c;
     }
   }
+  if (top > 0) V0 = fluid_surface_volume(s);
   while (top > 0) {
     int64_t c = f->stack[--top];
     f->wet_list[f->n_wet++] = c;
+    fluid_surface_add_nodes(s, s->model->cracks[c].node[0]);
+    fluid_surface_add_nodes(s, s->model->cracks[c].node[1]);
     for (int64_t j = f->adj_start[c]; j < f->adj_start[c + 1]; j++) {
       int64_t d = f->adj[j];
       if (!f->wet[d] && s->crack_state[d] == CRACK_BROKEN) {
@@ -168,81 +212,105 @@ void fluid_update_connectivity(fdem_sim *s, int64_t first_event)
       }
     }
   }
+  if (f->n_wet == n_wet0) return;
+  double V1 = fluid_surface_volume(s);
+  f->step_flood_volume += V1 - V0;
+  const fdem_fluid *sp = &s->scene->fluid;
+  if (sp->injection != FDEM_INJECT_RATE || !(V0 > 0) || !(V1 > 0)) return; /* fluid_loads reports V <= 0 */
+  int fl0, fl1;
+  double P0 = eos_pressure(sp, f->mass, V0, &fl0), P1 = eos_pressure(sp, f->mass, V1, &fl1);
+  f->flooding += fluid_energy(sp, f->mass, V0, P0, fl0) - fluid_energy(sp, f->mass, V1, P1, fl1);
+  f->step_flooded = 1;
+  f->step_pressure_before_flood = P0;
 }
 
-/* Volume between the two faces of crack c: opening (side 1 - side 0 along
- * the side-0 area vector) averaged over the vertices (exact for a linear
- * opening), times the area. */
-static double crack_gap_volume(const fdem_sim *s, int64_t c)
+/* The stored energy of the fluid (see the top of this file). */
+static double fluid_energy(const fdem_fluid *sp, double m, double V, double P, int floored)
 {
-  const fdem_crack_element *ce = &s->model->cracks[c];
-  double a[3], v = 0;
-  face_area(s->x, s->y, s->z, ce->node[0], a);
-  for (int k = 0; k < 3; k++) {
-    int64_t p = ce->node[0][k], q = ce->node[1][k];
-    v += ((s->x[q] - s->x[p]) * a[0] + (s->y[q] - s->y[p]) * a[1] + (s->z[q] - s->z[p]) * a[2]) / 3;
-  }
-  return v;
+  double K = sp->bulk_modulus, P0 = sp->reference_pressure, x = (P - P0) / K, em1 = expm1(x);
+  double Vl = floored ? m / (sp->reference_density * exp(x)) : V;
+  return Vl * (P0 * em1 + K * (em1 - x)) - P * (V - Vl);
 }
 
-double fluid_volume(const fdem_sim *s)
+/* Energy per kilogram that injected liquid brings at pressure P. */
+static double injection_enthalpy(const fdem_fluid *sp, double P)
+{
+  double K = sp->bulk_modulus, P0 = sp->reference_pressure;
+  return (P0 - K * expm1(-(P - P0) / K)) / sp->reference_density;
+}
+
+/* The fluid's stiffness is K / V g g^T (g = dV/dx): its frequency is at most
+ * sqrt(K / V sum |g_n|^2 / m_n), over the nodes that can move. */
+static double fluid_omega2(const fdem_sim *s)
 {
   const fluid_state *f = &s->fluid;
-  const fdem_model *m = s->model;
-  double v = 0;
-  for (int i = 0; i < f->n_surfaces; i++)
-    for (int64_t fc = m->surface_offset[f->surface[i]]; fc < m->surface_offset[f->surface[i] + 1]; fc++) {
-      const int64_t *nd = m->faces[fc].node;
-      double a[3], c[3] = {0, 0, 0};
-      face_area(s->x, s->y, s->z, nd, a);
-      for (int k = 0; k < 3; k++) c[0] += s->x[nd[k]] / 3, c[1] += s->y[nd[k]] / 3, c[2] += s->z[nd[k]] / 3;
-      v -= (c[0] * a[0] + c[1] * a[1] + c[2] * a[2]) / 3; /* faces point into the cavity */
-    }
-  for (int64_t i = 0; i < f->n_wet; i++) v += crack_gap_volume(s, f->wet_list[i]);
-  return v;
+  if (f->floored) return 0; /* vapour: no stiffness */
+  double sum = 0;
+  for (int64_t i = 0; i < f->n_slots; i++) {
+    int64_t n = f->slot_node[i];
+    if (s->constrained[n] == 7) continue;
+    const double *g = &f->slot_grad[3 * i];
+    sum += (g[0] * g[0] + g[1] * g[1] + g[2] * g[2]) / s->mass[n]; /* m <= m + dt d: safe */
+  }
+  return s->scene->fluid.bulk_modulus / f->volume * sum;
 }
 
-/* Mass, volume and pressure at time t, then the pressure loads (added to the
- * external forces, one thread in a fixed order). */
-void fluid_loads(fdem_sim *s, double t)
+/* Mass, volume and pressure at time t, then the pressure loads P dV/dx
+ * (added to the external forces, one thread in a fixed order). */
+fdem_status fluid_loads(fdem_sim *s, double t, fdem_error *err)
 {
   fluid_state *f = &s->fluid;
-  if (!f->active) return;
+  if (!f->active) return FDEM_OK;
   const fdem_fluid *spec = &s->scene->fluid;
-  const fdem_model *m = s->model;
-  f->volume = fluid_volume(s);
+  double V = fluid_surface_volume(s), P_old = f->pressure, V_old = f->volume;
+  /* Closed wet initial cracks alone (no cavity, a prescribed pressure) may
+   * hold nothing yet; a cavity always holds some fluid. */
+  if (!(V > 0) && (f->n_surfaces > 0 || spec->injection == FDEM_INJECT_RATE))
+    return fdem_fail(err, FDEM_ERR_NUMERICAL,
+                     "the wetted volume is %.3g m^3 at step %lld, t = %.6g s: the cavity wall has collapsed or "
+                     "turned inside out (crushed rock, or a time step too large for the loading)",
+                     V, (long long)s->step, t);
+  f->volume = V;
+  f->step_pressure_work = 0;
+  double flood = f->step_flood_volume;
+  f->step_flood_volume = 0;
   if (spec->injection == FDEM_INJECT_RATE) {
-    if (s->step > 0) f->mass += s->dt * spec->reference_density * fdem_time_function_eval(&spec->rate_or_pressure, t - 0.5 * s->dt);
-    double P = f->volume > 0 ? spec->reference_pressure + spec->bulk_modulus * log(f->mass / (f->volume * spec->reference_density))
-                             : spec->reference_pressure;
-    f->pressure = fmax(P, spec->pressure_floor);
+    double dm = s->step > 0 ? s->dt * spec->reference_density * fdem_time_function_eval(&spec->rate_or_pressure, t - 0.5 * s->dt) : 0;
+    double h_old = injection_enthalpy(spec, P_old);
+    f->mass += dm;
+    f->pressure = eos_pressure(spec, f->mass, V, &f->floored);
+    if (s->step > 0) {
+      f->injected_work += dm * 0.5 * (h_old + injection_enthalpy(spec, f->pressure));
+      /* The rock's motion changed V by V - V_old less what flooding added,
+       * under the pressure before the flood. */
+      double P_end = f->step_flooded ? f->step_pressure_before_flood : f->pressure;
+      double work = 0.5 * (P_old + P_end) * (V - V_old - flood);
+      f->pressure_work += work;
+      /* The node pass's trapezoid ends this step at the force after the
+       * flood (P g of the new wet set), and so does the kinetic energy's
+       * product form: that share, 0.5 (P g_new - P_end g_old) . dx, stays
+       * in the external work, where the balance finds it in both. */
+      f->step_pressure_work = work;
+    }
+    f->step_flooded = 0;
+    f->stored = fluid_energy(spec, f->mass, V, f->pressure, f->floored) - f->energy0;
+    f->omega2 = fluid_omega2(s);
   } else {
     f->pressure = fmax(fdem_time_function_eval(&spec->rate_or_pressure, t), spec->pressure_floor);
   }
   double P = f->pressure;
-  for (int i = 0; i < f->n_surfaces; i++)
-    for (int64_t fc = m->surface_offset[f->surface[i]]; fc < m->surface_offset[f->surface[i] + 1]; fc++) {
-      double a[3], force[3];
-      face_area(s->x, s->y, s->z, m->faces[fc].node, a);
-      for (int d = 0; d < 3; d++) force[d] = -P * a[d];
-      add_face_force(s, m->faces[fc].node, force);
-    }
-  for (int64_t i = 0; i < f->n_wet; i++) {
-    const fdem_crack_element *ce = &m->cracks[f->wet_list[i]];
-    double a[3], force[3];
-    face_area(s->x, s->y, s->z, ce->node[0], a); /* points from side 0 into side 1 */
-    for (int d = 0; d < 3; d++) force[d] = -P * a[d];
-    add_face_force(s, ce->node[0], force);
-    for (int d = 0; d < 3; d++) force[d] = P * a[d];
-    add_face_force(s, ce->node[1], force);
+  for (int64_t i = 0; i < f->n_slots; i++) {
+    int64_t n = f->slot_node[i];
+    const double *g = &f->slot_grad[3 * i];
+    s->ext_x[n] += P * g[0], s->ext_y[n] += P * g[1], s->ext_z[n] += P * g[2];
   }
-  /* Breakdown: the pressure peak that comes with the first Mode I crack. */
   if (P > f->max_pressure) {
     f->max_pressure = P;
     f->max_pressure_time = t;
   }
-  if (isnan(f->breakdown_pressure) && s->n_broken[FDEM_MODE_I] > 0) {
-    f->breakdown_pressure = f->max_pressure;
-    f->breakdown_time = f->max_pressure_time;
+  if (isnan(f->first_crack_pressure) && s->n_events > 0) {
+    f->first_crack_pressure = P;
+    f->first_crack_time = t;
   }
+  return FDEM_OK;
 }

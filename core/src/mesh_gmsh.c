@@ -94,7 +94,14 @@ static fdem_status volumes_and_boundary(int vol_tags[64], size_t *nvt, int **bnd
 
 /* Sorts the boundary surfaces of the cut box into the named groups by where
  * their bounding boxes and centres of mass lie. */
-static fdem_status name_surfaces(const fdem_geometry *g, fdem_error *err)
+static int in_list(int tag, const int *list, size_t n)
+{
+  for (size_t i = 0; i < n; i++)
+    if (list[i] == tag) return 1;
+  return 0;
+}
+
+static fdem_status name_surfaces(const fdem_geometry *g, const int *skip, size_t n_skip, fdem_error *err)
 {
   int ierr = 0, *bnd = NULL, vol_tags[64];
   size_t nb = 0, nvt = 0;
@@ -107,6 +114,7 @@ static fdem_status name_surfaces(const fdem_geometry *g, fdem_error *err)
   double tol = 1e-5 * fmax(g->size[0], fmax(g->size[1], g->size[2]));
   for (size_t i = 0; i + 1 < nb; i += 2) {
     int tag = abs(bnd[i + 1]);
+    if (in_list(tag, skip, n_skip)) continue; /* an embedded initial crack */
     double lo[3], hi[3];
     gmshModelGetBoundingBox(2, tag, &lo[0], &lo[1], &lo[2], &hi[0], &hi[1], &hi[2], &ierr);
     int placed = 0;
@@ -143,7 +151,8 @@ static fdem_status name_surfaces(const fdem_geometry *g, fdem_error *err)
   return st;
 }
 
-static fdem_status set_sizes(const fdem_scene *s, fdem_error *err)
+/* Sizes graded from the cavity and the initial cracks (size_near there). */
+static fdem_status set_sizes(const fdem_scene *s, const int *disc_tags, size_t n_disc, fdem_error *err)
 {
   int ierr = 0;
   const fdem_mesh_params *m = &s->mesh;
@@ -160,7 +169,7 @@ static fdem_status set_sizes(const fdem_scene *s, fdem_error *err)
   /* Optimize every tet of quality below 0.5 (Gmsh default 0.3 leaves slivers). */
   gmshOptionSetNumber("Mesh.OptimizeThreshold", 0.5, &ierr);
   if (ierr) return gmsh_failure(err, "setting mesh options");
-  if (s->geometry.type != FDEM_GEOM_BOX_WITH_CAVITY || m->size_near == m->size_far) return FDEM_OK;
+  if ((s->geometry.type != FDEM_GEOM_BOX_WITH_CAVITY && n_disc == 0) || m->size_near == m->size_far) return FDEM_OK;
 
   int *cav = NULL;
   size_t ncav = 0;
@@ -180,6 +189,7 @@ static fdem_status set_sizes(const fdem_scene *s, fdem_error *err)
     gmshFree(name);
   }
   gmshFree(groups);
+  for (size_t j = 0; j < n_disc && nsurf < 128; j++) surf[nsurf++] = disc_tags[j];
   int dist = gmshModelMeshFieldAdd("Distance", -1, &ierr);
   gmshModelMeshFieldSetNumbers(dist, "SurfacesList", surf, nsurf, &ierr);
   /* Enough samples on the cavity faces that the distance is smooth at the
@@ -238,7 +248,7 @@ static fdem_status build_disc(const fdem_geometry *g, fdem_error *err)
 
 /* Names the disc's boundary surfaces: flat faces, the two strips (curved,
  * beyond the cut planes), and the rest of the rim. */
-static fdem_status name_disc_surfaces(const fdem_geometry *g, fdem_error *err)
+static fdem_status name_disc_surfaces(const fdem_geometry *g, const int *skip, size_t n_skip, fdem_error *err)
 {
   int ierr = 0, *bnd = NULL, vol_tags[64];
   size_t nb = 0, nvt = 0;
@@ -248,6 +258,7 @@ static fdem_status name_disc_surfaces(const fdem_geometry *g, fdem_error *err)
   double tol = 1e-5 * g->disc_radius, yc = g->disc_radius * cos(g->disc_strip_half_angle);
   for (size_t i = 0; i + 1 < nb; i += 2) {
     int tag = abs(bnd[i + 1]);
+    if (in_list(tag, skip, n_skip)) continue;
     double lo[3], hi[3];
     gmshModelGetBoundingBox(2, tag, &lo[0], &lo[1], &lo[2], &hi[0], &hi[1], &hi[2], &ierr);
     if (nouter < 48) outer[nouter++] = tag;
@@ -308,15 +319,69 @@ static fdem_status build_geometry(const fdem_geometry *g, fdem_error *err)
   return FDEM_OK;
 }
 
+/* Embeds each initial crack's disc in the rock (fragment: one conforming
+ * mesh whose faces lie on the disc) and names its surfaces
+ * "initial_crack_<i>"; their tags go to disc_tags for the size field and
+ * to keep them out of the boundary's names. */
+static fdem_status embed_initial_cracks(const fdem_scene *s, int *disc_tags, size_t *n_disc, fdem_error *err)
+{
+  *n_disc = 0;
+  if (s->initial_crack_count == 0) return FDEM_OK;
+  int ierr = 0, tools[2 * FDEM_MAX_INITIAL_CRACKS];
+  for (int i = 0; i < s->initial_crack_count; i++) {
+    const fdem_initial_crack *ic = &s->initial_cracks[i];
+    const double *c = ic->center, *n = ic->normal;
+    int disk = gmshModelOccAddDisk(c[0], c[1], c[2], ic->radius, ic->radius, -1, &ierr);
+    /* From the xy-plane to the disc's plane: about z x n by acos(n_z). */
+    double ax[3] = {-n[1], n[0], 0}, len = hypot(n[0], n[1]);
+    int dt[2] = {2, disk};
+    if (len > 1e-12) gmshModelOccRotate(dt, 2, c[0], c[1], c[2], ax[0], ax[1], ax[2], atan2(len, n[2]), &ierr);
+    if (ierr) return gmsh_failure(err, "adding an initial crack's disc");
+    tools[2 * i] = 2, tools[2 * i + 1] = disk;
+  }
+  int *vols = NULL, *out = NULL, **map = NULL;
+  size_t nv = 0, nout = 0, *map_n = NULL, map_nn = 0;
+  gmshModelOccSynchronize(&ierr);
+  gmshModelGetEntities(&vols, &nv, 3, &ierr);
+  gmshModelOccFragment(vols, nv, tools, 2 * (size_t)s->initial_crack_count, &out, &nout, &map, &map_n, &map_nn, -1, 1, 1,
+                       &ierr);
+  fdem_status st = ierr ? gmsh_failure(err, "embedding the initial cracks") : FDEM_OK;
+  /* map[k] lists what input k became: the volumes first, then the discs. */
+  size_t nvol = nv / 2;
+  for (int i = 0; st == FDEM_OK && i < s->initial_crack_count && nvol + i < map_nn; i++) {
+    int tags[64];
+    size_t nt = 0;
+    for (size_t j = 0; j + 1 < map_n[nvol + i] && nt < 64; j += 2)
+      if (map[nvol + i][j] == 2) tags[nt++] = map[nvol + i][j + 1];
+    gmshModelOccSynchronize(&ierr);
+    char name[32];
+    snprintf(name, sizeof name, "initial_crack_%d", i);
+    if (nt == 0) st = fdem_fail(err, FDEM_ERR_MESH, "/initial_cracks/%d: the disc does not meet the rock", i);
+    else st = add_group(2, tags, nt, name, err);
+    for (size_t j = 0; j < nt && *n_disc < 256; j++) disc_tags[(*n_disc)++] = tags[j];
+  }
+  for (size_t i = 0; i < map_nn; i++) gmshFree(map[i]);
+  gmshFree(map);
+  gmshFree(map_n);
+  gmshFree(out);
+  gmshFree(vols);
+  gmshModelOccSynchronize(&ierr);
+  return st;
+}
+
 /* Builds and meshes the scene's geometry in the current Gmsh session. */
 static fdem_status generate_in_session(const fdem_scene *s, fdem_error *err)
 {
   if (s->geometry.type == FDEM_GEOM_MSH_FILE)
     return fdem_fail(err, FDEM_ERR_INTERNAL, "a msh_file geometry is read, not generated");
+  int disc_tags[256];
+  size_t n_disc = 0;
   fdem_status st = build_geometry(&s->geometry, err);
+  if (st == FDEM_OK) st = embed_initial_cracks(s, disc_tags, &n_disc, err);
   if (st == FDEM_OK)
-    st = s->geometry.type == FDEM_GEOM_DISC ? name_disc_surfaces(&s->geometry, err) : name_surfaces(&s->geometry, err);
-  if (st == FDEM_OK) st = set_sizes(s, err);
+    st = s->geometry.type == FDEM_GEOM_DISC ? name_disc_surfaces(&s->geometry, disc_tags, n_disc, err)
+                                            : name_surfaces(&s->geometry, disc_tags, n_disc, err);
+  if (st == FDEM_OK) st = set_sizes(s, disc_tags, n_disc, err);
   if (st == FDEM_OK) {
     int ierr = 0;
     gmshModelMeshGenerate(3, &ierr);

@@ -60,7 +60,7 @@ static void write_history_row(FILE *f, const fdem_status_report *r)
   fprintf(f, "%lld,%.9g,%.6g,%.9g,%.9g,%.9g,%.9g,%.9g,%.3g,%lld,%lld,%lld", (long long)r->step, r->time, r->dt,
           e->kinetic, e->strain, e->external_work, e->damping, e->fracture, e->balance_error, (long long)r->broken[0],
           (long long)r->broken[1], (long long)r->broken[2]);
-  fprintf(f, ",%.9g,%.9g,%.9g,%lld,%.9g,%lld", r->pressure, r->volume, r->mass, (long long)r->wet_cracks,
+  fprintf(f, ",%.12g,%.12g,%.12g,%lld,%.9g,%lld", r->pressure, r->volume, r->mass, (long long)r->wet_cracks,
           r->energy.contact, (long long)r->contacts);
   for (int i = 0; i < r->n_reactions; i++)
     fprintf(f, ",%.9g,%.9g,%.9g", r->reactions[i].force[0], r->reactions[i].force[1], r->reactions[i].force[2]);
@@ -79,7 +79,7 @@ static int on_history(const fdem_sim *sim, const fdem_status_report *r, void *us
   int64_t first_event = c->events_written;
   for (; c->events_written < r->n_events; c->events_written++) {
     const fdem_fracture_event *ev = &r->events[c->events_written];
-    fprintf(c->events, "%.9g,%lld,%lld,%.9g,%.9g,%.9g,%.6g,%s,%.6g\n", ev->time, (long long)ev->step,
+    fprintf(c->events, "%.12g,%lld,%lld,%.12g,%.12g,%.12g,%.6g,%s,%.6g\n", ev->time, (long long)ev->step,
             (long long)ev->element, ev->centroid[0], ev->centroid[1], ev->centroid[2], ev->area,
             fdem_fracture_mode_name(ev->mode), ev->energy);
   }

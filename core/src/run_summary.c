@@ -48,11 +48,17 @@ static void add_report(cJSON *sum, const fdem_status_report *r, const fdem_mesh_
   cJSON_AddNumberToObject(en, "damping", r->energy.damping);
   cJSON_AddNumberToObject(en, "fracture", r->energy.fracture);
   cJSON_AddNumberToObject(en, "contact", r->energy.contact);
+  cJSON_AddNumberToObject(en, "fluid", r->energy.fluid);
+  cJSON_AddNumberToObject(en, "injected", r->energy.injected);
+  cJSON_AddNumberToObject(en, "pressure_work", r->energy.pressure_work);
+  cJSON_AddNumberToObject(en, "flooding", r->energy.flooding);
   cJSON_AddNumberToObject(en, "initial", r->energy.initial);
   cJSON_AddNumberToObject(sum, "crack_elements_oversized", (double)r->cracks_oversized);
   if (r->fluid_active) {
     add_number_or_null(sum, "breakdown_pressure", r->breakdown_pressure);
     add_number_or_null(sum, "breakdown_time", r->breakdown_time);
+    add_number_or_null(sum, "first_crack_pressure", r->first_crack_pressure);
+    add_number_or_null(sum, "first_crack_time", r->first_crack_time);
     cJSON_AddNumberToObject(sum, "max_pressure", r->max_pressure);
     cJSON_AddNumberToObject(sum, "final_pressure", r->pressure);
     cJSON_AddNumberToObject(sum, "final_volume", r->volume);

@@ -368,6 +368,8 @@ static int read_fluid(loader *L, const cJSON *f, fdem_scene *s)
   if (w) {
     fl->wetted_count = names_from(w, &fl->wetted);
     if (fl->wetted_count < 0) return -1;
+  } else if (s->geometry.type != FDEM_GEOM_BOX_WITH_CAVITY && s->geometry.type != FDEM_GEOM_MSH_FILE) {
+    fl->wetted_count = 0; /* no cavity: the wet initial cracks only */
   } else {
     fl->wetted_count = s->geometry.cavity_shape == FDEM_CAVITY_SPHERE ? 1 : 2;
     fl->wetted = calloc(2, FDEM_NAME_MAX);
@@ -378,9 +380,42 @@ static int read_fluid(loader *L, const cJSON *f, fdem_scene *s)
   if (fl->initial_pressure < fl->pressure_floor)
     fdem_diagnostics_add(L->diag, "/fluid/initial_pressure", "must be >= pressure_floor (%.6g), got %.6g",
                          fl->pressure_floor, fl->initial_pressure);
-  if (s->geometry.type == FDEM_GEOM_BOX || s->geometry.type == FDEM_GEOM_DISC)
-    fdem_diagnostics_add(L->diag, "/fluid", "needs a cavity: use box_with_cavity or a msh_file geometry");
+  int wet_cracks = 0;
+  for (int i = 0; i < s->initial_crack_count; i++) wet_cracks += s->initial_cracks[i].wet;
+  if (fl->wetted_count == 0 && !wet_cracks)
+    fdem_diagnostics_add(L->diag, "/fluid/wetted_surfaces",
+                         "the fluid needs a cavity (box_with_cavity or a msh_file geometry with wetted surfaces) or "
+                         "wet initial_cracks to fill");
+  else if (fl->wetted_count == 0 && rate)
+    fdem_diagnostics_add(L->diag, "/fluid/injection/type",
+                         "must be \"pressure\" without a cavity: closed initial cracks hold no volume to inject into");
+  else if (fl->wetted_count > 0 && (s->geometry.type == FDEM_GEOM_BOX || s->geometry.type == FDEM_GEOM_DISC))
+    fdem_diagnostics_add(L->diag, "/fluid/wetted_surfaces", "a %s geometry has no cavity to wet",
+                         s->geometry.type == FDEM_GEOM_BOX ? "box" : "disc");
   return 0;
+}
+
+static void read_initial_cracks(loader *L, const cJSON *list, fdem_scene *s)
+{
+  const cJSON *c;
+  cJSON_ArrayForEach(c, list) {
+    if (s->initial_crack_count >= FDEM_MAX_INITIAL_CRACKS) break;
+    int i = s->initial_crack_count++;
+    fdem_initial_crack *ic = &s->initial_cracks[i];
+    vec3(c, "center", ic->center, 0, 0, 0);
+    vec3(c, "normal", ic->normal, 0, 0, 0);
+    ic->radius = cJSON_GetObjectItemCaseSensitive(c, "radius")->valuedouble;
+    const cJSON *wet = cJSON_GetObjectItemCaseSensitive(c, "wet");
+    ic->wet = wet ? cJSON_IsTrue(wet) : 1;
+    double n = sqrt(ic->normal[0] * ic->normal[0] + ic->normal[1] * ic->normal[1] + ic->normal[2] * ic->normal[2]);
+    if (!(n > 0)) {
+      char w[64];
+      snprintf(w, sizeof w, "/initial_cracks/%d/normal", i);
+      fdem_diagnostics_add(L->diag, w, "must not be zero");
+      continue;
+    }
+    for (int k = 0; k < 3; k++) ic->normal[k] /= n;
+  }
 }
 
 static int read_breakable(loader *L, const cJSON *b, fdem_scene *s)
@@ -512,7 +547,8 @@ fdem_status fdem_scene_load(fdem_scene *s, const char *json, size_t len, const c
   read_geometry(&L, cJSON_GetObjectItemCaseSensitive(doc, "geometry"), s, base_dir);
   read_mesh_params(&L, doc, s);
   int oom = read_breakable(&L, cJSON_GetObjectItemCaseSensitive(doc, "breakable"), s);
-  int breakable = s->breakable.type != FDEM_BREAK_NONE;
+  /* Crack elements (a breakable region, or initial cracks) need the fracture parameters. */
+  int breakable = s->breakable.type != FDEM_BREAK_NONE || cJSON_GetArraySize(cJSON_GetObjectItemCaseSensitive(doc, "initial_cracks")) > 0;
   const cJSON *mat = cJSON_GetObjectItemCaseSensitive(doc, "material");
   read_material(&L, mat, "", &s->material);
   check_material(&L, mat, &s->material, "/material", breakable);
@@ -532,6 +568,7 @@ fdem_status fdem_scene_load(fdem_scene *s, const char *json, size_t len, const c
       check_material(&L, vm, &s->volume_materials[i - 1], where, breakable);
     }
   }
+  read_initial_cracks(&L, cJSON_GetObjectItemCaseSensitive(doc, "initial_cracks"), s);
   const cJSON *fl = cJSON_GetObjectItemCaseSensitive(doc, "fluid");
   if (fl) oom |= read_fluid(&L, fl, s);
   const cJSON *bcs = cJSON_GetObjectItemCaseSensitive(doc, "boundary_conditions");

@@ -105,7 +105,10 @@ fdem_status fdem_sim_create(const fdem_scene *scene, const fdem_model *model, fd
     return err->status;
   }
   boundary_loads(s, 0.0);
-  fluid_loads(s, 0.0);
+  if (fluid_loads(s, 0.0, err) != FDEM_OK) {
+    fdem_sim_destroy(s);
+    return err->status;
+  }
   memcpy(s->prev_x, s->ext_x, (size_t)nn * sizeof(double));
   memcpy(s->prev_y, s->ext_y, (size_t)nn * sizeof(double));
   memcpy(s->prev_z, s->ext_z, (size_t)nn * sizeof(double));
@@ -120,8 +123,8 @@ void fdem_sim_destroy(fdem_sim *s)
   double *arrays[] = {s->x, s->y, s->z, s->vx, s->vy, s->vz, s->wx, s->wy, s->wz, s->mass, s->damp_diag,
                       s->inv_mass_eff, s->mass_eff, s->ext_x, s->ext_y, s->ext_z, s->prev_x, s->prev_y, s->prev_z,
                       s->node_scratch, s->block_sums, s->corner_force, s->tet_energy, s->tet_power,
-                      s->tc.dm_inv, s->tc.volume0, s->tc.mu, s->tc.lambda, s->tc.eta, s->tc.altitude,
-                      s->tc.wave_speed, s->crack_area0, s->crack_stiffness, s->crack_energy,
+                      s->tc.dm_inv, s->tc.volume0, s->tc.mu, s->tc.lambda, s->tc.eta, s->tc.dt_element,
+                      s->crack_area0, s->crack_stiffness, s->crack_energy,
                       s->crack_damage, s->crack_prev_force, s->crack_work, s->crack_friction};
   for (size_t i = 0; i < sizeof arrays / sizeof *arrays; i++) free(arrays[i]);
   free(s->constrained);
@@ -307,7 +310,11 @@ static void finish_step(fdem_sim *s)
   for (int64_t blk = 0; blk < nb; blk++) ke += bke[blk], work += bwork[blk], loss += bloss[blk];
   fdem_energy *e = &s->energy;
   e->kinetic = ke;
-  e->external_work += work;
+  e->external_work += work - s->fluid.step_pressure_work; /* the fluid is inside the balance */
+  e->fluid = s->fluid.stored;
+  e->injected = s->fluid.injected_work;
+  e->pressure_work = s->fluid.pressure_work;
+  e->flooding = s->fluid.flooding;
   /* Stored energies, viscous power and fracture dissipation (work done on a
    * crack element less what it stores), two sums a pass. */
   double tet_strain, tet_power, crack_strain, fracture_dissipated;
@@ -317,14 +324,14 @@ static void finish_step(fdem_sim *s)
   e->strain = tet_strain + crack_strain;
   e->fracture = s->n_cracks ? fracture_dissipated : 0;
   e->contact = s->contact_initial + contact_energy(s);
-  double total = e->kinetic + e->strain + e->damping + e->fracture + e->contact;
+  double total = e->kinetic + e->strain + e->damping + e->fracture + e->contact + e->fluid + e->flooding;
   /* The scale is the size of the terms, not their sum: with an in-situ
    * prestress the strain energy S0 : E goes negative as the rock relaxes
    * (a cavity drilled in stressed rock), and the sum can be near zero. */
-  double size = e->kinetic + fabs(e->strain) + e->damping + fabs(e->fracture) + fabs(e->contact);
-  double scale = fmax(fmax(fabs(e->external_work), fabs(e->initial)), size);
+  double size = e->kinetic + fabs(e->strain) + e->damping + fabs(e->fracture) + fabs(e->contact) + fabs(e->fluid) + e->flooding;
+  double scale = fmax(fmax(fabs(e->external_work) + e->injected, fabs(e->initial)), size);
   scale = fmax(scale, s->energy_floor);
-  e->balance_error = scale > 0 ? fabs(total - e->external_work - e->initial) / scale : 0.0;
+  e->balance_error = scale > 0 ? fabs(total - e->external_work - e->injected - e->initial) / scale : 0.0;
 }
 
 static fdem_status step(fdem_sim *s, fdem_error *err)
@@ -346,7 +353,14 @@ static fdem_status step(fdem_sim *s, fdem_error *err)
                      "for the loading, or the mesh has slivers",
                      (long long)bad, (long long)s->step, s->time);
   boundary_loads(s, s->time);
-  fluid_loads(s, s->time);
+  fdem_status fst = fluid_loads(s, s->time, err);
+  if (fst != FDEM_OK) return fst;
+  if (s->fluid.omega2 > 0 && s->dt * s->dt * (s->omega2_mech + s->fluid.omega2) > 4)
+    return fdem_fail(err, FDEM_ERR_NUMERICAL,
+                     "the fluid has become too stiff for the time step at step %lld, t = %.6g s: K / V |dV/dx|^2 / m "
+                     "needs dt <= %.3g s, the step is %.3g s (a stiff fluid in a small volume with thin wet cracks: "
+                     "lower fluid/bulk_modulus or run/safety_factor)",
+                     (long long)s->step, s->time, 2 / sqrt(s->omega2_mech + s->fluid.omega2), s->dt);
   double t2 = fdem_now();
   advance_free_nodes(s);
   apply_constraints(s);
@@ -366,7 +380,7 @@ static fdem_status step(fdem_sim *s, fdem_error *err)
     return fdem_fail(err, FDEM_ERR_NUMERICAL, "energy is not finite at step %lld, t = %.6g s", (long long)s->step,
                      s->time);
   /* A blow-up: energy far above everything put in. */
-  double budget = fabs(e->external_work) + fabs(e->initial);
+  double budget = fabs(e->external_work) + fabs(e->injected) + fabs(e->initial);
   if (e->kinetic > 10 * budget + 1e-6 && e->balance_error > 0.5)
     return fdem_fail(err, FDEM_ERR_NUMERICAL,
                      "energy grows without work at step %lld, t = %.6g s (kinetic %.3g J, work in %.3g J): unstable "
@@ -405,8 +419,11 @@ void fdem_sim_report(const fdem_sim *s, fdem_status_report *r)
   r->contact_pairs = s->contact.n_pairs;
   r->contact_searches = s->contact.searches;
   r->max_pressure = s->fluid.max_pressure;
-  r->breakdown_pressure = s->fluid.breakdown_pressure;
-  r->breakdown_time = s->fluid.breakdown_time;
+  r->max_pressure_time = s->fluid.max_pressure_time;
+  r->breakdown_pressure = s->n_events > 0 ? s->fluid.max_pressure : NAN;
+  r->breakdown_time = s->n_events > 0 ? s->fluid.max_pressure_time : NAN;
+  r->first_crack_pressure = s->fluid.first_crack_pressure;
+  r->first_crack_time = s->fluid.first_crack_time;
   r->events = s->events;
   r->wall_seconds = fdem_now() - s->wall_start;
   memcpy(r->phase_seconds, s->phase_seconds, sizeof r->phase_seconds);

@@ -16,8 +16,7 @@ typedef struct tet_constants {
   double *dm_inv;      /* 9 per tet: inverse of [X1-X0, X2-X0, X3-X0], row-major */
   double *volume0;     /* reference volume */
   double *mu, *lambda, *eta; /* Lame constants and viscosity (Pa, Pa, Pa s) */
-  double *altitude;    /* smallest altitude (m), for the stable step */
-  double *wave_speed;  /* P-wave speed of its material (m/s) */
+  double *dt_element;  /* stable step of the tet alone (s), solid.c tet_stable_step */
   double prestress[6]; /* in-situ second Piola-Kirchhoff stress (xx yy zz yz xz xy), uniform */
   int has_prestress;
 } tet_constants;
@@ -34,19 +33,41 @@ typedef struct crack_params {
 
 enum { CRACK_INTACT = 0, CRACK_BREAKING = 1, CRACK_BROKEN = 2 };
 
-/* The fluid in the cavity and the cracks connected to it (fluid.c). */
+/* The fluid in the cavity and the cracks connected to it (fluid.c), and the
+ * closed surface that bounds it (fluid_surface.c). */
 typedef struct fluid_state {
   int active;
   int n_surfaces;
   int *surface;            /* model surfaces bounding the cavity */
   double mass, volume, volume0, pressure;
-  double max_pressure, max_pressure_time, breakdown_pressure, breakdown_time;
+  int floored;             /* the pressure is held at the floor (the liquid does not fill V) */
+  double max_pressure, max_pressure_time, first_crack_pressure, first_crack_time;
   uint8_t *touches_cavity; /* per crack element: shares an edge with the cavity */
   int64_t *adj_start, *adj, *fill; /* crack elements sharing an edge (CSR) */
   int64_t *stack;
   uint8_t *wet;
   int64_t n_wet;
   int64_t *wet_list;       /* wet crack elements, in the order they got wet */
+  /* The surface's nodes ("slots", in the order they joined) and their
+   * representatives (one per mesh node: the mean of its copies). */
+  int32_t *node_slot;      /* per model node: its slot, -1 off the surface */
+  int64_t n_slots, *slot_node;
+  int32_t *slot_rep;
+  double *slot_grad;       /* 3 per slot: dV/dx of its node */
+  int32_t *mesh_rep;       /* per mesh node: its representative, -1 */
+  int64_t n_reps;
+  int32_t *rep_count;      /* copies on the surface */
+  double *rep_pos, *rep_grad; /* 3 per representative */
+  double omega2;           /* bound on the squared frequency the fluid adds, 1/s^2 */
+  /* energy (rate injection; a prescribed pressure is an external load) */
+  double energy0, stored;  /* J: stored at t = 0, and stored now less that */
+  double injected_work;    /* J: enthalpy brought by the injected mass */
+  double pressure_work;    /* J: integral of P dV, the work the fluid did on the rock */
+  double step_pressure_work; /* J: this step's share of it */
+  double step_flood_volume; /* m^3: added this step by newly wet elements' open gaps */
+  int step_flooded;        /* elements got wet this step: */
+  double step_pressure_before_flood; /* P of the old wet set at the new positions */
+  double flooding;         /* J: lost by the fluid filling those gaps at once */
 } fluid_state;
 
 /* Contact between free faces (contact.c). Arrays named cap_* grow only
@@ -178,6 +199,7 @@ struct fdem_sim {
   /* time */
   int64_t step;
   double time, dt, dt_stable;
+  double omega2_mech;       /* (2 / dt_stable)^2 of the solid and cracks alone; the fluid's omega2 adds */
   fdem_dt_limit dt_limit;
   int64_t dt_limit_element;
   double mass_damping_alpha;
@@ -221,8 +243,15 @@ double crack_dissipated(const fdem_sim *s);
 fdem_status fluid_init(fdem_sim *s, fdem_error *err);
 void fluid_free(fdem_sim *s);
 void fluid_update_connectivity(fdem_sim *s, int64_t first_event);
-double fluid_volume(const fdem_sim *s);
-void fluid_loads(fdem_sim *s, double t);
+/* Pressure loads at time t; fails when the wetted volume is not positive. */
+fdem_status fluid_loads(fdem_sim *s, double t, fdem_error *err);
+
+/* fluid_surface.c */
+fdem_status fluid_surface_init(fdem_sim *s, fdem_error *err);
+void fluid_surface_free(fluid_state *f);
+void fluid_surface_add_nodes(fdem_sim *s, const int64_t nd[3]);
+/* The wetted volume (m^3) at the current positions; dV/dx into slot_grad. */
+double fluid_surface_volume(fdem_sim *s);
 
 /* contact.c */
 fdem_status contact_init(fdem_sim *s, fdem_error *err);

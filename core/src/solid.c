@@ -49,6 +49,43 @@ static void shape_gradients(const double dm_inv[9], double g[4][3])
 
 static double norm3(const double v[3]) { return sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]); }
 
+/* Largest eigenvalue of a symmetric positive semi-definite 3x3 matrix
+ * (xx yy zz yz xz xy), from the trigonometric solution of its cubic. */
+static double sym3_max_eigenvalue(const double a[6])
+{
+  double q = (a[0] + a[1] + a[2]) / 3;
+  double p1 = a[3] * a[3] + a[4] * a[4] + a[5] * a[5];
+  double b0 = a[0] - q, b1 = a[1] - q, b2 = a[2] - q;
+  double p2 = b0 * b0 + b1 * b1 + b2 * b2 + 2 * p1;
+  if (p2 <= 1e-30 * q * q) return q; /* a multiple of I */
+  double p = sqrt(p2 / 6);
+  /* det(B) / 2 with B = (A - q I) / p */
+  double d = (b0 * (b1 * b2 - a[3] * a[3]) - a[5] * (a[5] * b2 - a[3] * a[4]) + a[4] * (a[5] * a[3] - b1 * a[4])) /
+             (2 * p * p * p);
+  double phi = acos(fmax(-1.0, fmin(1.0, d))) / 3;
+  return q + 2 * p * cos(phi);
+}
+
+/* Stable step of one tet with lumped corner masses rho V / 4, from a bound
+ * on its largest frequency that holds for any shape: for a displacement u
+ * of the corners, G = sum_a u_a g_a^T and
+ *   u^T K u = V (lambda (tr G)^2 + 2 mu |sym G|^2) <= V (3 lambda + 2 mu) |G|^2
+ *          <= V (3 lambda + 2 mu) lambda_max(sum_a g_a g_a^T) |u|^2,
+ * so omega^2 <= 4 (3 lambda + 2 mu) lambda_max(sum g_a g_a^T) / rho and
+ * dt = 2 / omega. The bound is attained by the regular tet's breathing mode
+ * (0.658 altitude / c_p at nu = 0.27, 0.5 as nu -> 0.5), and an assembled
+ * mesh's frequencies are below its elements' (docs/formulation.md). */
+static double tet_stable_step(const double g[4][3], double lambda, double mu, double rho)
+{
+  double a[6] = {0, 0, 0, 0, 0, 0};
+  for (int k = 0; k < 4; k++) {
+    a[0] += g[k][0] * g[k][0], a[1] += g[k][1] * g[k][1], a[2] += g[k][2] * g[k][2];
+    a[3] += g[k][1] * g[k][2], a[4] += g[k][0] * g[k][2], a[5] += g[k][0] * g[k][1];
+  }
+  double omega2 = 4 * (3 * lambda + 2 * mu) * sym3_max_eigenvalue(a) / rho;
+  return 2 / sqrt(omega2);
+}
+
 static fdem_status tet_setup(fdem_sim *s, int64_t t, fdem_error *err)
 {
   const fdem_model *m = s->model;
@@ -69,17 +106,11 @@ static fdem_status tet_setup(fdem_sim *s, int64_t t, fdem_error *err)
   double E = mat->youngs_modulus, nu = mat->poissons_ratio, rho = mat->density;
   s->tc.mu[t] = E / (2 * (1 + nu));
   s->tc.lambda[t] = E * nu / ((1 + nu) * (1 - 2 * nu));
-  s->tc.wave_speed[t] = sqrt((s->tc.lambda[t] + 2 * s->tc.mu[t]) / rho);
 
-  double g[4][3], gsum = 0, gmax = 0, edge = 0;
+  double g[4][3], gsum = 0, edge = 0;
   shape_gradients(inv, g);
-  for (int k = 0; k < 4; k++) {
-    double l = norm3(g[k]);
-    gsum += l;
-    if (l > gmax) gmax = l;
-  }
-  /* |grad N_k| = 1 / (altitude from corner k): the largest gradient is the smallest altitude. */
-  s->tc.altitude[t] = 1.0 / gmax;
+  for (int k = 0; k < 4; k++) gsum += norm3(g[k]);
+  s->tc.dt_element[t] = tet_stable_step(g, s->tc.lambda[t], s->tc.mu[t], rho);
   for (int a = 0; a < 4; a++)
     for (int b = a + 1; b < 4; b++) {
       double e[3] = {X[a][0] - X[b][0], X[a][1] - X[b][1], X[a][2] - X[b][2]};
@@ -153,12 +184,11 @@ fdem_status solid_init(fdem_sim *s, fdem_error *err)
   tc->mu = malloc((size_t)nt * sizeof(double));
   tc->lambda = malloc((size_t)nt * sizeof(double));
   tc->eta = malloc((size_t)nt * sizeof(double));
-  tc->altitude = malloc((size_t)nt * sizeof(double));
-  tc->wave_speed = malloc((size_t)nt * sizeof(double));
+  tc->dt_element = malloc((size_t)nt * sizeof(double));
   s->corner_force = calloc((size_t)(nt * 12 + s->model->n_cracks * 9 + 1), sizeof(double)); /* + 1: the gather reads 4 */
   s->tet_energy = malloc((size_t)nt * sizeof(double));
   s->tet_power = malloc((size_t)nt * sizeof(double));
-  if (!tc->dm_inv || !tc->volume0 || !tc->mu || !tc->lambda || !tc->eta || !tc->altitude || !tc->wave_speed ||
+  if (!tc->dm_inv || !tc->volume0 || !tc->mu || !tc->lambda || !tc->eta || !tc->dt_element ||
       !s->corner_force || !s->tet_energy || !s->tet_power)
     return fdem_fail(err, FDEM_ERR_NOMEM, "out of memory for %lld tetrahedra", (long long)nt);
   for (int64_t t = 0; t < nt; t++) {
@@ -201,10 +231,10 @@ stress_stage(const double F[9][TET_LANES], const double Fd[9][TET_LANES], const 
         L[3 * r + c] = Fd[3 * r][l] * Fi[c][l] + Fd[3 * r + 1][l] * Fi[3 + c][l] + Fd[3 * r + 2][l] * Fi[6 + c][l];
     for (int r = 0; r < 3; r++)
       for (int c = 0; c < 3; c++) D[3 * r + c] = 0.5 * (L[3 * r + c] + L[3 * c + r]);
-    double je = J[l] * eta[l];
+    double je = J[l] * eta[l]; /* J eta D F^-T: the Cauchy stress eta D pulled back (objective) */
     for (int r = 0; r < 3; r++)
       for (int c = 0; c < 3; c++)
-        P[3 * r + c] += je * (D[3 * r] * Fi[c][l] + D[3 * r + 1] * Fi[3 + c][l] + D[3 * r + 2] * Fi[6 + c][l]);
+        P[3 * r + c] += je * (D[3 * r] * Fi[3 * c][l] + D[3 * r + 1] * Fi[3 * c + 1][l] + D[3 * r + 2] * Fi[3 * c + 2][l]);
     for (int i = 0; i < 9; i++) dd += D[i] * D[i];
     double W = mu[l] * (trH[l] + 0.5 * HH[l] - lnJ[l]) + 0.5 * lam[l] * lnJ[l] * lnJ[l];
     if (pre) {

@@ -1,11 +1,11 @@
 /* The stable time step: the smallest of the limits of every stiffness in the
  * model, times the scene's safety factor; the governing limit is recorded.
  *
- * Element: smallest altitude over the P-wave speed (the transit time of a
- * wave across the tet). The viscous term needs no limit of its own: it is
+ * Element: 2 / omega with omega a bound on the tet's largest frequency
+ * under its lumped masses (solid.c tet_stable_step). The viscous term needs no limit of its own: it is
  * integrated semi-implicitly (solid.c, docs/formulation.md), and
- * mass-proportional damping exactly. Crack elements: crack.c. Contact and
- * fluid limits join here as those parts arrive.
+ * mass-proportional damping exactly. Crack elements: crack.c. The fluid:
+ * fluid.c (fluid_omega2). Contact caps its penalties instead (contact.c).
  */
 #include <math.h>
 
@@ -16,7 +16,7 @@ void stable_step_compute(fdem_sim *s)
   double best = INFINITY;
   int64_t arg = -1;
   for (int64_t t = 0; t < s->n_tets; t++) {
-    double dt = s->tc.altitude[t] / s->tc.wave_speed[t];
+    double dt = s->tc.dt_element[t];
     if (dt < best) {
       best = dt;
       arg = t;
@@ -31,6 +31,16 @@ void stable_step_compute(fdem_sim *s)
     s->dt_limit_element = -1;
   }
   if (isfinite(crack)) best = 1.0 / sqrt(1.0 / (best * best) + 1.0 / (crack * crack));
+  s->omega2_mech = 4 / (best * best);
+  /* The fluid's stiffness K / V g g^T (fluid.c) adds its frequency in
+   * squares too, counted twice over here: room for it to grow fourfold as
+   * wet cracks join before the step's own check stops the run. */
+  double fluid = s->fluid.omega2 > 0 ? 1 / sqrt(s->fluid.omega2) : INFINITY;
+  if (fluid < best && fluid < crack) {
+    s->dt_limit = FDEM_DT_FLUID;
+    s->dt_limit_element = -1;
+  }
+  if (isfinite(fluid)) best = 1.0 / sqrt(1.0 / (best * best) + 1.0 / (fluid * fluid));
   s->dt_stable = best;
   s->dt = s->scene->run.safety_factor * best;
   for (int64_t n = 0; n < s->n_nodes; n++) {

@@ -8,7 +8,9 @@
  * "none" gives the input mesh back, and a mixed region splits exactly where
  * rock may break, with crack elements nowhere else. At the edge of the
  * breakable region a crack element may share one or two of its vertex pairs
- * with the continuum (see make_cracks).
+ * with the continuum (see make_cracks). A face on one of the scene's
+ * initial cracks is a crack element too, breakable region or not: the nodes
+ * split across the disc and merge around its rim (the crack front).
  *
  * Tetrahedra are first renumbered along a Z-order (Morton) curve of their
  * centroids and nodes are numbered in order of first use, so that elements
@@ -257,12 +259,35 @@ static double signed_volume6(const double *a, const double *b, const double *c, 
   return u[0] * (v[1] * w[2] - v[2] * w[1]) - u[1] * (v[0] * w[2] - v[2] * w[0]) + u[2] * (v[0] * w[1] - v[1] * w[0]);
 }
 
+/* The scene's initial crack that face v (mesh nodes) lies on, or -1: its
+ * three vertices in the disc's plane (1e-6 of the face's size) and within
+ * its radius. */
+static int initial_crack_of(const fdem_mesh *m, const fdem_scene *s, const int64_t v[3])
+{
+  for (int i = 0; i < s->initial_crack_count; i++) {
+    const fdem_initial_crack *ic = &s->initial_cracks[i];
+    double size = 0;
+    for (int a = 0; a < 3; a++)
+      for (int d = 0; d < 3; d++) size = fmax(size, fabs(m->xyz[3 * v[a] + d] - m->xyz[3 * v[(a + 1) % 3] + d]));
+    int on = 1;
+    for (int a = 0; a < 3 && on; a++) {
+      double r[3], h = 0, rr = 0;
+      for (int d = 0; d < 3; d++) r[d] = m->xyz[3 * v[a] + d] - ic->center[d], h += r[d] * ic->normal[d];
+      for (int d = 0; d < 3; d++) rr += (r[d] - h * ic->normal[d]) * (r[d] - h * ic->normal[d]);
+      on = fabs(h) <= 1e-6 * size && sqrt(rr) <= ic->radius + 1e-6 * size;
+    }
+    if (on) return i;
+  }
+  return -1;
+}
+
 typedef struct {
   keyed *order;
   int64_t *corner;   /* 4 per (renumbered) tet: mesh node ids, positively oriented */
   int64_t *parent;   /* union-find over corners */
   face_key *faces;
   uint8_t *brk;      /* breakable flag per renumbered tet */
+  int8_t *pair_crack;/* per sorted face that starts a pair: 1 + its initial crack, 1 breakable, 0 glued */
   int64_t *node_of_root;
 } build_scratch;
 
@@ -273,6 +298,7 @@ static void scratch_free(build_scratch *b)
   free(b->parent);
   free(b->faces);
   free(b->brk);
+  free(b->pair_crack);
   free(b->node_of_root);
 }
 
@@ -322,7 +348,8 @@ static fdem_status renumber_and_orient(const fdem_mesh *m, const uint8_t *flags,
 }
 
 /* Sorted faces; glue corners across faces that are not crack elements. */
-static fdem_status match_faces(const fdem_mesh *m, build_scratch *b, int64_t *n_cracks, fdem_error *err)
+static fdem_status match_faces(const fdem_mesh *m, const fdem_scene *s, build_scratch *b, int64_t *n_cracks,
+                               fdem_error *err)
 {
   int64_t nt = m->n_tets, nf = 4 * nt;
   for (int64_t i = 0; i < nf; i++) {
@@ -342,7 +369,9 @@ static fdem_status match_faces(const fdem_mesh *m, build_scratch *b, int64_t *n_
       return fdem_fail(err, FDEM_ERR_TOPOLOGY, "face (nodes %lld %lld %lld) is shared by more than two tetrahedra",
                        (long long)b->faces[i].v[0], (long long)b->faces[i].v[1], (long long)b->faces[i].v[2]);
     int64_t ta = b->faces[i].corner_face / 4, tb = b->faces[i + 1].corner_face / 4;
-    if (b->brk[ta] && b->brk[tb]) {
+    int ic = initial_crack_of(m, s, b->faces[i].v);
+    b->pair_crack[i] = (int8_t)(ic >= 0 ? 2 + ic : b->brk[ta] && b->brk[tb]);
+    if (b->pair_crack[i]) {
       (*n_cracks)++;
     } else {
       for (int j = 0; j < 3; j++) {
@@ -388,9 +417,11 @@ static fdem_status make_cracks(const fdem_mesh *m, build_scratch *b, fdem_model 
     if (memcmp(b->faces[i].v, b->faces[i + 1].v, sizeof b->faces[i].v)) continue;
     int64_t fa = b->faces[i].corner_face, fb = b->faces[i + 1].corner_face;
     int64_t ta = fa / 4, tb = fb / 4;
+    int kind = b->pair_crack[i];
     i++;
-    if (!(b->brk[ta] && b->brk[tb])) continue;
+    if (!kind) continue;
     fdem_crack_element *ce = &out->cracks[n];
+    ce->initial = (int8_t)(kind - 2);
     ce->tet[0] = ta;
     ce->tet[1] = tb;
     ce->local[0] = (int8_t)(fa % 4);
@@ -499,6 +530,7 @@ fdem_status fdem_model_build(const fdem_mesh *m, const fdem_scene *s, fdem_model
   b.parent = malloc((size_t)(4 * nt) * sizeof *b.parent);
   b.faces = malloc((size_t)(4 * nt) * sizeof *b.faces);
   b.brk = malloc((size_t)nt);
+  b.pair_crack = calloc((size_t)(4 * nt), 1);
   b.node_of_root = malloc((size_t)(4 * nt) * sizeof *b.node_of_root);
   out->n_tets = nt;
   out->tet = malloc((size_t)(4 * nt) * sizeof *out->tet);
@@ -506,13 +538,13 @@ fdem_status fdem_model_build(const fdem_mesh *m, const fdem_scene *s, fdem_model
   out->tet_volume = malloc((size_t)nt * sizeof *out->tet_volume);
   out->tet_breakable = malloc((size_t)nt);
   fdem_status st = FDEM_OK;
-  if (!flags || !b.order || !b.corner || !b.parent || !b.faces || !b.brk || !b.node_of_root || !out->tet ||
+  if (!flags || !b.order || !b.corner || !b.parent || !b.faces || !b.brk || !b.pair_crack || !b.node_of_root || !out->tet ||
       !out->tet_origin || !out->tet_volume || !out->tet_breakable)
     st = fdem_fail(err, FDEM_ERR_NOMEM, "out of memory building the topology of %lld tetrahedra", (long long)nt);
   if (st == FDEM_OK) st = fdem_breakable_flags(m, s, flags, err);
   if (st == FDEM_OK) st = renumber_and_orient(m, flags, &b, out, err);
   int64_t n_cracks = 0;
-  if (st == FDEM_OK) st = match_faces(m, &b, &n_cracks, err);
+  if (st == FDEM_OK) st = match_faces(m, s, &b, &n_cracks, err);
   if (st == FDEM_OK) st = number_nodes(m, &b, out, err);
   if (st == FDEM_OK) {
     out->cracks = malloc((size_t)(n_cracks + 1) * sizeof *out->cracks);
@@ -520,6 +552,14 @@ fdem_status fdem_model_build(const fdem_mesh *m, const fdem_scene *s, fdem_model
   }
   if (st == FDEM_OK) st = make_cracks(m, &b, out);
   if (st == FDEM_OK) qsort(out->cracks, (size_t)out->n_cracks, sizeof *out->cracks, cmp_crack);
+  for (int i = 0; st == FDEM_OK && i < s->initial_crack_count; i++) {
+    int64_t on = 0;
+    for (int64_t c = 0; c < out->n_cracks; c++) on += out->cracks[c].initial == i;
+    if (on == 0)
+      st = fdem_fail(err, FDEM_ERR_INVALID_SCENE,
+                     "/initial_cracks/%d: no element faces lie on this disc (a generated mesh embeds it; an imported "
+                     "mesh needs faces on it)", i);
+  }
   if (st == FDEM_OK) st = make_surfaces(m, &b, out, err);
   if (st == FDEM_OK) {
     out->n_volumes = m->n_volumes;

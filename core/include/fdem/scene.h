@@ -87,6 +87,14 @@ typedef struct fdem_fluid {
   char (*wetted)[FDEM_NAME_MAX];
 } fdem_fluid;
 
+/* A pre-existing open crack: a disc of crack elements that start broken. */
+typedef struct fdem_initial_crack {
+  double center[3], normal[3]; /* normal: unit */
+  double radius;
+  int wet;
+} fdem_initial_crack;
+#define FDEM_MAX_INITIAL_CRACKS 16
+
 typedef struct fdem_run_params {
   double end_time, safety_factor, history_interval, output_interval;
   int64_t max_steps; /* 0: unlimited */
@@ -106,6 +114,8 @@ typedef struct fdem_scene {
   double in_situ_principal[3], in_situ_directions[3][3];
   double gravity[3];
   fdem_breakable breakable;
+  int initial_crack_count;
+  fdem_initial_crack initial_cracks[FDEM_MAX_INITIAL_CRACKS];
   double mass_damping_alpha; /* 1/s, from damping.mass_proportional_* */
   fdem_run_params run;
   char *source_json;         /* the document as given, for results files */

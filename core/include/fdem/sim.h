@@ -33,12 +33,17 @@ const char *fdem_phase_name(fdem_phase p);
 typedef struct fdem_energy {
   double kinetic;       /* J, at the current step (mean of the half-step velocities) */
   double strain;        /* J, stored elastic energy of the tets and the crack elements */
-  double external_work; /* J, work of loads (gravity, tractions, pressure) and prescribed velocities */
+  double external_work; /* J, work of loads (gravity, tractions, a prescribed pressure) and prescribed velocities */
   double damping;       /* J, dissipated by viscous and mass-proportional damping */
   double fracture;      /* J, dissipated by crack elements (softening, breaking, friction of their failed faces) */
   double contact;       /* J, taken by contact between free faces: penalty energy stored now + friction dissipated */
+  double fluid;         /* J, stored in the injected fluid, less what it stored at t = 0 */
+  double injected;      /* J, brought in by the injected fluid (its enthalpy) */
+  double pressure_work; /* J, done by the fluid on the rock (integral of P dV; inside the balance, not a load) */
+  double flooding;      /* J, lost by the fluid as it fills the open gap of a newly wet crack element at once */
   double initial;       /* J, kinetic + strain at t = 0 */
-  double balance_error; /* |kinetic + strain + damping + fracture + contact - external_work - initial| / scale */
+  double balance_error; /* |kinetic + strain + damping + fracture + contact + fluid + flooding - external_work - injected
+                           - initial| / scale */
 } fdem_energy;
 
 typedef enum { FDEM_MODE_I, FDEM_MODE_II, FDEM_MODE_MIXED } fdem_fracture_mode;
@@ -76,7 +81,10 @@ typedef struct fdem_status_report {
   int64_t wet_cracks;   /* broken crack elements connected to the cavity */
   int64_t contacts;     /* node-face pairs in contact */
   int64_t contact_pairs, contact_searches; /* candidate pairs of the last search; searches so far */
-  double max_pressure, breakdown_pressure, breakdown_time; /* NaN until the first Mode I break */
+  double max_pressure, max_pressure_time; /* the maximum of the pressure curve so far */
+  double breakdown_pressure, breakdown_time; /* that maximum once a crack element has broken (the seed's
+                                                breakdown: the peak of the curve); NaN before */
+  double first_crack_pressure, first_crack_time; /* at the first break; NaN before */
   int64_t n_events;     /* fracture events so far; the first n_events of `events` */
   const fdem_fracture_event *events;
   double wall_seconds;

@@ -285,11 +285,13 @@ components:
         dt: {type: number, description: time step (s)}
         dt_limit: {type: string}
         pressure: {type: number, description: fluid pressure (Pa)}
-        volume: {type: number, description: "wet volume: cavity and connected cracks (m^3)"}
+        volume: {type: number, description: "wet volume: enclosed by the cavity and the connected cracks' faces, closed across node copies (m^3)"}
         mass: {type: number, description: fluid mass (kg)}
         max_pressure: {type: number}
-        breakdown_pressure: {type: number, nullable: true, description: pressure at the first Mode I break (Pa)}
+        breakdown_pressure: {type: number, nullable: true, description: "the maximum of the pressure curve once a crack element has broken (Pa; the seed's breakdown); null before"}
         breakdown_time: {type: number, nullable: true}
+        first_crack_pressure: {type: number, nullable: true, description: "pressure when the first crack element broke (Pa); null before"}
+        first_crack_time: {type: number, nullable: true}
         wet_crack_elements: {type: integer}
         broken:
           type: object

@@ -22,6 +22,13 @@ def check(ok, what):
     if not ok: fails.append(what)
 check(s["status"] == "successful", "run finished")
 check(s["energy_balance_error_max"] < 0.005, "energy balance error %.2g < 0.5%%" % s["energy_balance_error_max"])
+# Contact between the split halves: a penalty the stability cap lowered is said, with its size.
+c = s["contact"]
+if c["penalty_capped_pairs"] > 0:
+    check(c["penalty_capped_fraction"] < 1 and any("contact penalties" in w and "%.3g" % c["penalty_capped_fraction"] in w for w in s["warnings"]),
+          "the lowered contact penalty (%d pairs, down to %.3g) is in the warnings" % (c["penalty_capped_pairs"], c["penalty_capped_fraction"]))
+else:
+    check(not any("contact penalties" in w for w in s["warnings"]), "no contact warning without a lowered penalty")
 F = [float(r["reaction_disc_strip_ymin_y"]) for r in h]  # the fixed strip pushes up (+y) on the disc
 i = max(range(len(F)), key=lambda k: F[k])
 print("peak load %.1f N at %.3g ms; closed form %.1f N; ratio %.3f" % (F[i], 1e3 * float(h[i]["time"]), P_c, F[i] / P_c))

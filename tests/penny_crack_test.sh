@@ -5,14 +5,14 @@
 # prescribed 1 MPa; at rest its volume (the closed wetted surface: both faces
 # of every wet crack element, closed at the crack front) is
 #   V = 16 (1 - nu^2) P a^3 / (3 E).
-# Run at three mesh sizes at the disc: the error must fall with h. Linear
-# tetrahedra resolve the sqrt(a - r) opening at the front slowly (measured
-# order about 0.5-0.8 in h), so the finest CI mesh (a/h = 10) is 22% low and
-# the tolerance is 25%; the Richardson estimate is printed. The full
-# convergence study (a/h up to 20) is in docs/verification.md.
+# Run at three mesh sizes at the disc (a/h = 5, 7, 10): the error must fall
+# with h. Linear tetrahedra at the front and a far field that is not
+# refined converge slowly (-22.6%, -17.1%, -13.6% measured), so the
+# tolerance on the finest CI mesh is 16%; the observed order and
+# Richardson's estimate are printed (docs/verification.md).
 # usage: penny_crack_test.sh FDEM_BINARY SOURCE_DIR [SIZES (m, coarse first)] [TOL]
 set -eu
-fdem=$1 src=$2 sizes=${3:-"0.01 0.007 0.005"} tol=${4:-0.25}
+fdem=$1 src=$2 sizes=${3:-"0.01 0.007 0.005"} tol=${4:-0.16}
 out=$(mktemp -d) && trap 'rm -rf "$out"' EXIT
 for h in $sizes; do
   python3 - "$out/p$h.json" "$h" <<'PY'
@@ -21,7 +21,8 @@ h = float(sys.argv[2])
 scene = {
     "name": "penny_crack",
     "geometry": {"type": "box", "size": [0.4, 0.4, 0.4]},
-    "mesh": {"size_near": h, "size_far": 0.08, "grading_start": 0.0, "grading_end": 0.15},
+    # size h within 5 h of the disc (the opening varies through the thickness too), graded beyond
+    "mesh": {"size_near": h, "size_far": 0.08, "grading_start": 5 * h, "grading_end": 0.15},
     "material": {"density": 2300, "youngs_modulus": 10e9, "poissons_ratio": 0.25,
                  "tensile_strength": 0.5e6, "cohesion": 10e6, "mode_I_fracture_energy": 0.1,
                  "mode_II_fracture_energy": 10, "friction_angle_deg": 30, "normal_contact_penalty": 200e9,

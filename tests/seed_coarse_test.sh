@@ -1,6 +1,11 @@
 #!/usr/bin/env bash
 # The coarse seed case end to end (fdem run on api/examples/cavity_injection_coarse.json):
-# the qualitative behaviour of the seed paper's Figure 2b and 3, asserted.
+# the qualitative behaviour of the seed paper's Figure 2b and 3, asserted, and stored reference
+# values. The run is deterministic (the same bits on any thread count), so the references move only
+# when the physics or the numerics change; the tolerances are how far such a change may move them
+# before it must be looked at and the reference updated with the reason (docs/seed-case.md): 1% for
+# what happens before breakdown (below the mesh's own error: a 1% shift is a change of model, not
+# noise), 5% for the late-time pressure and 10% for the broken count, which follow the crack paths.
 # usage: seed_coarse_test.sh FDEM_BINARY SOURCE_DIR
 set -eu
 fdem=$1 src=$2
@@ -38,6 +43,15 @@ rs = [math.hypot(float(e["x"]), float(e["y"])) for e in ev]
 k = max(1, len(rs) // 5)
 check(sum(rs[-k:]) / k > 1.1 * sum(rs[:k]) / k and max(rs) > 0.025,
       "cracks grow outward: mean radius %.1f mm -> %.1f mm, farthest %.1f mm" % (1e3 * sum(rs[:k]) / k, 1e3 * sum(rs[-k:]) / k, 1e3 * max(rs)))
+# Stored references (2026-12-17, docs/seed-case.md "Coarse mesh").
+ref = {"breakdown_pressure": (767692.6, 0.01), "breakdown_time": (7.3967e-4, 0.01),
+       "first_crack_pressure": (764769.5, 0.01), "final_pressure": (315306.2, 0.05)}
+for k, (want, tol) in ref.items():
+    got = s[k] or 0
+    check(abs(got / want - 1) <= tol, "%s %.6g within %g%% of the reference %.6g (%+.2f%%)" % (k, got, 100 * tol, want, 100 * (got / want - 1)))
+nb = b["mode_I"] + b["mode_II"] + b["mixed"]
+check(abs(nb / 123 - 1) <= 0.1, "broken elements %d within 10%% of the reference 123" % nb)
+check(s["energy_balance_error_max"] < 1e-3, "energy balance error %.2g below 1e-3 (reference 3.2e-4)" % s["energy_balance_error_max"])
 print("breakdown %.3f MPa at %.3f ms, final %.3f MPa, %d cracks" % (Pb / 1e6, tb * 1e3, s["final_pressure"] / 1e6, len(ev)))
 sys.exit(1 if fails else 0)
 PY

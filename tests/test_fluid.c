@@ -102,6 +102,15 @@ int main(int argc, char **argv)
   CHECK(fabs(e->external_work) < 1e-5 * e->pressure_work, "pressure work at the nodes and P dV differ by %.3g J of %.3g J",
         e->external_work, e->pressure_work);
   CHECK(worst < 1e-4, "energy balance error %.3g with the fluid inside", worst);
+  /* A cavity turned inside out (its wall's nodes mirrored through the
+   * centre) holds a negative volume: a numerical failure that says so,
+   * not a pressure silently held at P0. */
+  for (int64_t i = 0; i < s->fluid.n_slots; i++) {
+    int64_t n = s->fluid.slot_node[i];
+    s->x[n] = -s->x[n], s->y[n] = -s->y[n], s->z[n] = -s->z[n];
+  }
+  fdem_status inside_out = fluid_loads(s, s->time, &err);
+  CHECK(inside_out == FDEM_ERR_NUMERICAL && strstr(err.message, "wetted volume is -"), "inverted cavity: %s", err.message);
   free_world(&w);
 
   double slope = P_rate / lnm, Kc = 4 * G / 3, want = K * Kc / (K + Kc);

@@ -71,7 +71,7 @@ static const bad_case cases[] = {
     {"/geometry/cavity/length", NULL, "/geometry/cavity/length", "is required for a cylinder"},
     {"/run/max_steps", "2.5", "/run/max_steps", "must be an integer, got 2.5"},
     {"/gravity", "[0, 0]", "/gravity", "must have at least 3 items, got 2"},
-    {"/material/damping_ratio", "0.1", "/material/damping_ratio", "not both"},
+    {"/material/damping_coefficient", "4.3e6", "/material/damping_ratio", "not both"},
     {"/in_situ_stress", "{\"principal_stresses\": [-1e6, -2e6, -3e6], \"directions\": [[1,0,0],[1,0,0],[0,0,1]]}",
      "/in_situ_stress/directions", "orthonormal"},
     {"/geometry/type", "\"sphere\"", "/geometry/type", "must be \"box_with_cavity\""},
@@ -121,7 +121,7 @@ int main(void)
     if (st == FDEM_OK) {
       /* Table 1 values arrive by name, defaults come from the schema. */
       CHECK_REL(s.material.youngs_modulus, 10e9, 0, "E");
-      CHECK_REL(s.material.damping_coefficient, 4.3e6, 0, "mu");
+      CHECK_REL(s.material.damping_ratio, 1.0, 0, "damping ratio (docs/formulation.md: how the seed's mu is read)");
       CHECK_REL(s.material.fracture_penalty, 100e9, 0, "p_f");
       CHECK(s.breakable.type == FDEM_BREAK_DISTANCE && s.breakable.count == 1, "breakable region");
       CHECK(s.fluid.present && s.fluid.wetted_count == 2, "default wetted surfaces");

@@ -92,6 +92,8 @@ static void state(io *o, fdem_sim *s)
     XFER(o, ct->need_search);
     XFER(o, ct->searches);
     XFER(o, ct->touching);
+    XFER(o, ct->capped_pairs);
+    XFER(o, ct->capped_min_fraction);
   }
   XFER(o, s->n_events);
   XFER(o, s->n_broken);

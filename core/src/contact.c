@@ -110,6 +110,7 @@ fdem_status contact_init(fdem_sim *s, fdem_error *err)
   c->buffer = BUFFER_FRACTION * hmin;
   const fdem_material *mat = &s->scene->material;
   c->p_n = mat->normal_contact_penalty;
+  c->capped_min_fraction = 1;
   c->p_t = mat->tangential_contact_penalty;
   c->mu = tan(mat->friction_angle_deg * M_PI / 180);
   c->need_search = 1;
@@ -384,6 +385,12 @@ static void pair_stiffness(fdem_sim *s)
     double scale = c->node_area[n] / c->face_h[f];
     c->pair_k[2 * p] = fmin(c->p_n * scale, cap);
     c->pair_k[2 * p + 1] = fmin(c->p_t * scale, cap);
+    /* A lowered penalty is the user's to know: softer contact, more overlap. */
+    double want = fmax(c->p_n, c->p_t) * scale;
+    if (want > cap) {
+      c->capped_pairs++;
+      c->capped_min_fraction = fmin(c->capped_min_fraction, cap / want);
+    }
   }
 }
 

@@ -332,16 +332,23 @@ fdem_status fdem_results_snapshot(fdem_results *r, const fdem_sim *sim, fdem_err
   bad |= write_2d(g, "velocity", H5T_NATIVE_DOUBLE, r->n_nodes, 3, r->buf);
   for (int64_t c = 0; c < r->n_cracks; c++) r->buf[c] = fdem_sim_crack_damage(sim, c);
   bad |= write_2d(g, "crack_damage", H5T_NATIVE_DOUBLE, r->n_cracks, 1, r->buf);
-  /* Broken faces as their own triangle set, with the mode of each break. */
+  /* Broken faces as their own triangle set, with the mode of each break:
+   * the initial cracks first (mode 3, time 0), then the breaks in order. */
   int64_t nb = 0;
+  for (int64_t c = 0; c < r->n_cracks; c++) {
+    if (m->cracks[c].initial < 0) continue;
+    for (int k = 0; k < 3; k++) r->ibuf[3 * nb + k] = m->cracks[c].node[0][k];
+    r->buf[nb] = 0;
+    r->bbuf[nb++] = 3;
+  }
   for (int64_t i = 0; i < rep.n_events; i++) {
     int64_t c = rep.events[i].element;
     for (int k = 0; k < 3; k++) r->ibuf[3 * nb + k] = m->cracks[c].node[0][k];
+    r->buf[nb] = rep.events[i].time;
     r->bbuf[nb++] = (uint8_t)rep.events[i].mode;
   }
   bad |= write_2d(g, "broken_faces", H5T_NATIVE_INT64, nb, 3, r->ibuf);
   bad |= write_2d(g, "broken_mode", H5T_NATIVE_UINT8, nb, 1, r->bbuf);
-  for (int64_t i = 0; i < nb; i++) r->buf[i] = rep.events[i].time;
   bad |= write_2d(g, "broken_time", H5T_NATIVE_DOUBLE, nb, 1, r->buf);
   H5Gclose(g);
   bad |= H5Fflush(r->file, H5F_SCOPE_GLOBAL) < 0;

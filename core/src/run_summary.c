@@ -31,6 +31,27 @@ static void add_number_or_null(cJSON *o, const char *name, double v)
   else cJSON_AddNumberToObject(o, name, v);
 }
 
+/* What a user should know about how far to trust the run, in words. */
+static void add_warnings(cJSON *sum, const fdem_status_report *r)
+{
+  cJSON *w = cJSON_AddArrayToObject(sum, "warnings");
+  char text[512];
+  if (r->cracks_oversized) {
+    snprintf(text, sizeof text,
+             "%lld crack elements are larger than 3 G_Ic p_f / (4 f_t^2): they break brittly and dissipate more "
+             "than G_Ic; refine the mesh where they are", (long long)r->cracks_oversized);
+    cJSON_AddItemToArray(w, cJSON_CreateString(text));
+  }
+  if (r->contact_capped) {
+    snprintf(text, sizeof text,
+             "the stability cap lowered the contact penalties of %lld pairs (over all searches), down to %.3g of "
+             "normal_contact_penalty / tangential_contact_penalty: contact is softer than asked (more overlap); "
+             "a smaller run/safety_factor or larger elements at the contacts keep more of it",
+             (long long)r->contact_capped, r->contact_capped_fraction);
+    cJSON_AddItemToArray(w, cJSON_CreateString(text));
+  }
+}
+
 static void add_report(cJSON *sum, const fdem_status_report *r, const fdem_mesh_stats *stats, double max_balance_error)
 {
   cJSON_AddNumberToObject(sum, "steps", (double)r->step);
@@ -68,6 +89,9 @@ static void add_report(cJSON *sum, const fdem_status_report *r, const fdem_mesh_
   cJSON_AddNumberToObject(ct, "touching", (double)r->contacts);
   cJSON_AddNumberToObject(ct, "pairs", (double)r->contact_pairs);
   cJSON_AddNumberToObject(ct, "searches", (double)r->contact_searches);
+  cJSON_AddNumberToObject(ct, "penalty_capped_pairs", (double)r->contact_capped);
+  cJSON_AddNumberToObject(ct, "penalty_capped_fraction", r->contact_capped_fraction);
+  add_warnings(sum, r);
   cJSON *br = cJSON_AddObjectToObject(sum, "broken");
   cJSON_AddNumberToObject(br, "mode_I", (double)r->broken[0]);
   cJSON_AddNumberToObject(br, "mode_II", (double)r->broken[1]);

@@ -418,6 +418,8 @@ void fdem_sim_report(const fdem_sim *s, fdem_status_report *r)
   r->contacts = s->contact.touching;
   r->contact_pairs = s->contact.n_pairs;
   r->contact_searches = s->contact.searches;
+  r->contact_capped = s->contact.capped_pairs;
+  r->contact_capped_fraction = s->contact.enabled ? s->contact.capped_min_fraction : 1;
   r->max_pressure = s->fluid.max_pressure;
   r->max_pressure_time = s->fluid.max_pressure_time;
   r->breakdown_pressure = s->n_events > 0 ? s->fluid.max_pressure : NAN;

@@ -111,6 +111,8 @@ typedef struct contact_state {
   int64_t n_rows, cap_rows, cap_row_start, *row_nodes, *row_start;
   int64_t *gather_list, cap_gather;
   /* results */
+  int64_t capped_pairs;         /* pair stiffnesses lowered by the stability cap, over all searches */
+  double capped_min_fraction;   /* the lowest fraction of the asked penalty any pair got */
   double work_on_nodes, stored;
   int64_t touching, searches;
 } contact_state;

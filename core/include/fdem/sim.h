@@ -81,6 +81,8 @@ typedef struct fdem_status_report {
   int64_t wet_cracks;   /* broken crack elements connected to the cavity */
   int64_t contacts;     /* node-face pairs in contact */
   int64_t contact_pairs, contact_searches; /* candidate pairs of the last search; searches so far */
+  int64_t contact_capped;  /* pair penalties lowered by the stability cap (summed over searches) */
+  double contact_capped_fraction; /* the lowest fraction of p_n, p_t a pair got (1: none lowered) */
   double max_pressure, max_pressure_time; /* the maximum of the pressure curve so far */
   double breakdown_pressure, breakdown_time; /* that maximum once a crack element has broken (the seed's
                                                 breakdown: the peak of the curve); NaN before */

@@ -18,6 +18,12 @@ s = json.load(open(sys.argv[1]))
 h, shape = float(sys.argv[3]), sys.argv[4]
 s["mesh"] = {"size_near": h, "size_far": 0.02, "grading_start": 0.012, "grading_end": 0.05}
 s["material"]["mode_I_fracture_energy"] = 0.01
+# The seed's mu read literally, as this test was set up with (the example now uses damping_ratio 1):
+# with it the viscous stress stiffens the rock at this rate. Quasi-static (damping_ratio 1) the
+# sphere breaks at 1.59 f_t and the cylinder at 0.96-0.99 f_t (docs/verification.md), an open
+# discrepancy that the accuracy work is to explain.
+s["material"].pop("damping_ratio", None)
+s["material"]["damping_coefficient"] = 4.3e6
 s["breakable"] = {"type": "distance", "surfaces": ["cavity"], "distance": 0.012}
 if shape == "sphere":
     s["geometry"] = {"type": "box_with_cavity", "size": [0.12, 0.12, 0.12], "cavity": {"shape": "sphere", "radius": 0.01}}

@@ -12,6 +12,10 @@ python3 - "$src/api/examples/cavity_injection_coarse.json" "$out" "$size_near" <
 import json, sys
 s = json.load(open(sys.argv[1]))
 s["mesh"].update(size_near=float(sys.argv[3]), grading_start=0.005, size_far=0.03)
+# The seed's mu read literally, as this test was set up with (the example now uses damping_ratio 1;
+# with that, T = 0.725 MPa and the states +21.1% and +15.5%: docs/verification.md).
+s["material"].pop("damping_ratio", None)
+s["material"]["damping_coefficient"] = 4.3e6
 # Breakdown comes by ~1 ms without in-situ stress, by ~2.5 ms with it (a rate of ~1.2 MPa/ms).
 states = {"free": (None, 1.4e-3), "x_max": ([-2e6, -1e6, -1.5e6], 2.8e-3), "y_max": ([-1e6, -2e6, -1.5e6], 2.8e-3)}
 for name, (p, end) in states.items():

@@ -5,14 +5,16 @@
 # prescribed 1 MPa; at rest its volume (the closed wetted surface: both faces
 # of every wet crack element, closed at the crack front) is
 #   V = 16 (1 - nu^2) P a^3 / (3 E).
-# Run at three mesh sizes at the disc (a/h = 5, 7, 10): the error must fall
-# with h. Linear tetrahedra at the front and a far field that is not
-# refined converge slowly (-22.6%, -17.1%, -13.6% measured), so the
-# tolerance on the finest CI mesh is 16%; the observed order and
-# Richardson's estimate are printed (docs/verification.md).
+# Run at three mesh sizes (a/h = 5, 7, 10, the whole mesh scaled with h):
+# the error must fall with h at an order between 0.5 and 2, and Richardson's
+# extrapolation from the three must lie within 5% of Sneddon (measured:
+# -22.6%, -16.2%, -11.7%, order 1.02, extrapolated -1.6%; the rest is the
+# finite cube). Linear tetrahedra converge at first order here, so the finest
+# CI mesh itself is 11.7% low (tolerance 13%); 5% needs a/h ~ 30, about a
+# million tets (docs/verification.md).
 # usage: penny_crack_test.sh FDEM_BINARY SOURCE_DIR [SIZES (m, coarse first)] [TOL]
 set -eu
-fdem=$1 src=$2 sizes=${3:-"0.01 0.007 0.005"} tol=${4:-0.16}
+fdem=$1 src=$2 sizes=${3:-"0.01 0.007 0.005"} tol=${4:-0.13}
 out=$(mktemp -d) && trap 'rm -rf "$out"' EXIT
 for h in $sizes; do
   python3 - "$out/p$h.json" "$h" <<'PY'
@@ -21,8 +23,9 @@ h = float(sys.argv[2])
 scene = {
     "name": "penny_crack",
     "geometry": {"type": "box", "size": [0.4, 0.4, 0.4]},
-    # size h within 5 h of the disc (the opening varies through the thickness too), graded beyond
-    "mesh": {"size_near": h, "size_far": 0.08, "grading_start": 5 * h, "grading_end": 0.15},
+    # size h within 5 h of the disc (the opening varies through the thickness too), graded to 8 h:
+    # the whole mesh refines with h, so the family converges to the body's answer
+    "mesh": {"size_near": h, "size_far": 8 * h, "grading_start": 5 * h, "grading_end": 0.15},
     "material": {"density": 2300, "youngs_modulus": 10e9, "poissons_ratio": 0.25,
                  "tensile_strength": 0.5e6, "cohesion": 10e6, "mode_I_fracture_energy": 0.1,
                  "mode_II_fracture_energy": 10, "friction_angle_deg": 30, "normal_contact_penalty": 200e9,
@@ -65,6 +68,11 @@ if len(err) >= 3:
     r = h[0] / h[1]
     if (e[0] - e[1]) * (e[1] - e[2]) > 0 and abs(h[0] / h[1] - h[1] / h[2]) < 0.2 * r:
         p = math.log(abs((e[0] - e[1]) / (e[1] - e[2]))) / math.log(r)
-        print("observed order %.2f, Richardson estimate of the limit %+.1f%%" % (p, 100 * (e[2] + (e[2] - e[1]) / (r ** p - 1))))
+        limit = e[2] + (e[2] - e[1]) / ((h[1] / h[2]) ** p - 1)
+        print("observed order %.2f, Richardson estimate of the limit %+.1f%%" % (p, 100 * limit))
+        check(0.5 < p < 2, "the observed order %.2f lies between 0.5 and 2" % p)
+        check(abs(limit) < 0.05, "the extrapolated volume is within 5%% of Sneddon's (%+.1f%%)" % (100 * limit))
+    else:
+        check(False, "the errors converge monotonically with a constant refinement ratio")
 sys.exit(1 if fails else 0)
 PY

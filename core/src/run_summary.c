@@ -42,6 +42,15 @@ static void add_warnings(cJSON *sum, const fdem_status_report *r)
              "than G_Ic; refine the mesh where they are", (long long)r->cracks_oversized);
     cJSON_AddItemToArray(w, cJSON_CreateString(text));
   }
+  if (r->first_edge_event >= 0) {
+    const fdem_fracture_event *e = &r->events[r->first_edge_event];
+    snprintf(text, sizeof text,
+             "cracks reached the edge of the breakable region (%lld elements broke there, the first at t = %.4g s, "
+             "at (%.4g, %.4g, %.4g) m): the rock beyond cannot break, so what follows is shaped by the region's "
+             "extent; enlarge it to see how far the cracks would run",
+             (long long)r->edge_breaks, e->time, e->centroid[0], e->centroid[1], e->centroid[2]);
+    cJSON_AddItemToArray(w, cJSON_CreateString(text));
+  }
   if (r->contact_capped) {
     snprintf(text, sizeof text,
              "the stability cap lowered the contact penalties of %lld pairs (over all searches), down to %.3g of "
@@ -92,6 +101,9 @@ static void add_report(cJSON *sum, const fdem_status_report *r, const fdem_mesh_
   cJSON_AddNumberToObject(ct, "penalty_capped_pairs", (double)r->contact_capped);
   cJSON_AddNumberToObject(ct, "penalty_capped_fraction", r->contact_capped_fraction);
   add_warnings(sum, r);
+  cJSON *edge = cJSON_AddObjectToObject(sum, "breakable_edge");
+  cJSON_AddNumberToObject(edge, "broken", (double)r->edge_breaks);
+  add_number_or_null(edge, "first_time", r->first_edge_event >= 0 ? r->events[r->first_edge_event].time : NAN);
   cJSON *br = cJSON_AddObjectToObject(sum, "broken");
   cJSON_AddNumberToObject(br, "mode_I", (double)r->broken[0]);
   cJSON_AddNumberToObject(br, "mode_II", (double)r->broken[1]);

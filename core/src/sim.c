@@ -427,6 +427,16 @@ void fdem_sim_report(const fdem_sim *s, fdem_status_report *r)
   r->first_crack_pressure = s->fluid.first_crack_pressure;
   r->first_crack_time = s->fluid.first_crack_time;
   r->events = s->events;
+  r->edge_breaks = 0;
+  r->first_edge_event = -1;
+  for (int64_t i = 0; i < s->n_events; i++) {
+    const fdem_crack_element *ce = &s->model->cracks[s->events[i].element];
+    int pinned = 0;
+    for (int k = 0; k < 3; k++) pinned |= ce->node[0][k] == ce->node[1][k];
+    if (!pinned) continue;
+    if (r->first_edge_event < 0) r->first_edge_event = i;
+    r->edge_breaks++;
+  }
   r->wall_seconds = fdem_now() - s->wall_start;
   memcpy(r->phase_seconds, s->phase_seconds, sizeof r->phase_seconds);
 }

@@ -88,6 +88,10 @@ typedef struct fdem_status_report {
                                                 breakdown: the peak of the curve); NaN before */
   double first_crack_pressure, first_crack_time; /* at the first break; NaN before */
   int64_t n_events;     /* fracture events so far; the first n_events of `events` */
+  /* Breaks at the edge of the breakable region (an element with a vertex it
+   * shares with the unbreakable rock, where a crack cannot run on): how
+   * many, and the first one's event index (-1: none). */
+  int64_t edge_breaks, first_edge_event;
   const fdem_fracture_event *events;
   double wall_seconds;
   double phase_seconds[FDEM_PHASE_COUNT];

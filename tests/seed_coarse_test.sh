@@ -51,12 +51,16 @@ for k, (want, tol) in ref.items():
     check(abs(got / want - 1) <= tol, "%s %.6g within %g%% of the reference %.6g (%+.2f%%)" % (k, got, 100 * tol, want, 100 * (got / want - 1)))
 nb = b["mode_I"] + b["mode_II"] + b["mixed"]
 check(abs(nb / 123 - 1) <= 0.1, "broken elements %d within 10%% of the reference 123" % nb)
-# Breaks at the edge of the breakable region (60 mm from the wall) are counted and said: the cracks
-# reach no farther than a centroid of 60 mm plus an element from the wall.
+# Breaks at the edge of the breakable region (tets within 60 mm of the cavity wall): the first one
+# counted must lie, by its own position, near that edge, less than an element (<= 40 mm) inside it.
 edge = s["breakable_edge"]
-check((edge["broken"] > 0) == any("edge of the breakable region" in w for w in s["warnings"]),
-      "the breakable edge (%d breaks, first at %s s) is in the warnings exactly when reached" % (edge["broken"], edge["first_time"]))
-check(edge["broken"] == 0 or edge["first_time"] > tb, "the edge is reached after breakdown")
+if edge["broken"] > 0:
+    e0 = min(ev, key=lambda e: abs(float(e["time"]) - edge["first_time"]))
+    x, y, z = (float(e0[k]) for k in "xyz")
+    dr, dz = math.hypot(x, y) - 0.01, abs(z) - 0.025
+    d = math.hypot(max(dr, 0), max(dz, 0))
+    check(0.02 < d < 0.07, "the first break counted at the breakable edge lies %.1f mm from the cavity wall" % (1e3 * d))
+    check(edge["first_time"] > tb, "the edge is reached after breakdown")
 check(s["energy_balance_error_max"] < 1e-3, "energy balance error %.2g below 1e-3 (reference 3.2e-4)" % s["energy_balance_error_max"])
 print("breakdown %.3f MPa at %.3f ms, final %.3f MPa, %d cracks" % (Pb / 1e6, tb * 1e3, s["final_pressure"] / 1e6, len(ev)))
 sys.exit(1 if fails else 0)

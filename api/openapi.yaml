@@ -302,6 +302,56 @@ components:
         energy_balance_error: {type: number}
         wall_seconds: {type: number}
         eta_seconds: {type: number, nullable: true}
+        quality: {$ref: "#/components/schemas/quality"}
+        warnings:
+          type: array
+          description: what to know about how far to trust the run so far, one sentence each (docs/results.md); in the job's status, not in the stream's progress events
+          items: {type: string}
+    quality:
+      type: object
+      description: >-
+        How far to trust the run (docs/results.md, "Quality figures"): the same block as summary.json's. Lengths in
+        m, times in s; null where a figure does not apply (no cavity, no crack elements) or is not known yet.
+      properties:
+        energy_balance_error_max: {type: number, description: largest energy-balance error of the history rows so far (the fluid included)}
+        time_step:
+          type: object
+          properties:
+            dt: {type: number}
+            limit: {type: string, enum: [element, crack_penalty, contact, fluid]}
+            element: {type: integer, nullable: true, description: the tet that sets the step (element limit)}
+            position: {type: array, nullable: true, items: {type: number}, description: its reference centroid}
+        cavity:
+          type: object
+          properties:
+            radius: {type: number, nullable: true}
+            element_size: {type: number, nullable: true, description: mean edge of the cavity's faces}
+            a_over_h: {type: number, nullable: true}
+        cohesive_zone:
+          type: object
+          properties:
+            l_ch: {type: number, nullable: true, description: "E' G_Ic / f_t^2"}
+            l_cz: {type: number, nullable: true, description: "9 pi / 32 l_ch (Rice)"}
+            cavity_elements_per_zone: {type: number, nullable: true}
+            crack_elements_beyond_zone: {type: integer}
+            share_beyond_zone: {type: number}
+            crack_elements_oversized: {type: integer}
+        crack_compliance:
+          type: object
+          properties:
+            fracture_penalty_over_E: {type: number, nullable: true}
+            compliance_factor: {type: number, description: "E_eff / E of the breakable rock (dilute estimate; 1 without crack elements)"}
+        breakable_edge:
+          type: object
+          properties:
+            broken: {type: integer}
+            first_time: {type: number, nullable: true}
+            first_position: {type: array, nullable: true, items: {type: number}}
+        contact_penalty:
+          type: object
+          properties:
+            capped_pairs: {type: integer}
+            lowest_fraction: {type: number}
     jobList:
       type: object
       required: [jobs, links]

@@ -39,6 +39,8 @@ add_library(fdem STATIC
   src/checkpoint.c
   src/run.c
   src/run_summary.c
+  src/quality.c
+  src/quality_json.c
   ${SCHEMA_C})
 target_include_directories(fdem PUBLIC include PRIVATE src)
 target_include_directories(fdem SYSTEM PRIVATE ${GMSH_INCLUDE_DIR})
@@ -55,6 +57,15 @@ add_executable(fdem_cli
   cli/cmd_run.c
   cli/cmd_bench.c
   cli/cmd_inspect.c
+  cli/cmd_verify.c
+  cli/verify_cases.c
+  cli/verify_cases_solid.c
+  cli/verify_cases_fracture.c
+  cli/verify_report.c
+  cli/verify_world.c
   cli/cli_util.c)
 set_target_properties(fdem_cli PROPERTIES OUTPUT_NAME fdem)
 target_link_libraries(fdem_cli PRIVATE fdem)
+# verify_cases_fracture.c drives one crack element by hand (its forces and
+# state): the verification tool may see the core's internals, nothing else.
+set_source_files_properties(cli/verify_cases_fracture.c PROPERTIES INCLUDE_DIRECTORIES ${CMAKE_CURRENT_SOURCE_DIR}/src)

@@ -82,6 +82,15 @@ static cJSON *live_json(const fdem_status_report *r)
   add_number(o, "energy_balance_error", r->energy.balance_error);
   add_number(o, "wall_seconds", r->wall_seconds);
   add_number(o, "eta_seconds", frac >= 1 ? 0 : frac > 0 ? r->wall_seconds * (1 - frac) / frac : NAN);
+  /* How far to trust it so far: the core's own quality block and warnings. */
+  char *text = fdem_report_quality_json(r);
+  cJSON *q = text ? cJSON_Parse(text) : NULL;
+  free(text);
+  for (const char *name = "quality"; q && name; name = name[0] == 'q' ? "warnings" : NULL) {
+    cJSON *item = cJSON_DetachItemFromObject(q, name);
+    if (item) cJSON_AddItemToObject(o, name, item);
+  }
+  cJSON_Delete(q);
   return o;
 }
 
@@ -142,6 +151,9 @@ static int flush(job_run *c)
     if (!bad) {
       cJSON *p = cJSON_CreateObject();
       cJSON_AddNumberToObject(p, "progress", progress_percent(&c->live));
+      /* The warnings' sentences stay in the status (GET /jobs/ID), out of
+       * the stream, which stores every progress event. */
+      cJSON_DeleteItemFromObject(live, "warnings");
       cJSON_AddItemToObject(p, "fdem", live);
       live = NULL;
       bad = publish_json(c, "progress", p);

@@ -27,6 +27,7 @@ fdem_test(test_cavity_static LABEL slow TIMEOUT 900)
 fdem_test(test_solid LABEL quick)
 fdem_test(test_wave LABEL quick)
 fdem_test(test_stable_step LABEL quick)
+fdem_test(test_quality LABEL quick TIMEOUT 300)
 add_test(NAME docs_scene_up_to_date COMMAND python3 ${CMAKE_SOURCE_DIR}/docs/gen_scene_doc.py --check)
 set_tests_properties(docs_scene_up_to_date PROPERTIES LABELS quick)
 fdem_test(test_crack LABEL quick)
@@ -52,6 +53,10 @@ add_test(NAME frame_invariance_test COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/frame_in
 set_tests_properties(frame_invariance_test PROPERTIES LABELS slow TIMEOUT 300)
 add_test(NAME penny_crack_test COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/penny_crack_test.sh $<TARGET_FILE:fdem_cli> ${CMAKE_SOURCE_DIR})
 set_tests_properties(penny_crack_test PROPERTIES LABELS slow TIMEOUT 600)
+# The verification cases' coarse levels against their stated tolerances
+# (core/cli/verify_cases.c); the full run is `fdem verify --report docs`.
+add_test(NAME verify_quick COMMAND fdem_cli verify --quick)
+set_tests_properties(verify_quick PROPERTIES LABELS slow TIMEOUT 600)
 add_test(NAME resume_test COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/resume_test.sh $<TARGET_FILE:fdem_cli> ${CMAKE_SOURCE_DIR})
 set_tests_properties(resume_test PROPERTIES LABELS slow TIMEOUT 300)
 

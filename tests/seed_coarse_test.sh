@@ -53,7 +53,7 @@ nb = b["mode_I"] + b["mode_II"] + b["mixed"]
 check(abs(nb / 123 - 1) <= 0.1, "broken elements %d within 10%% of the reference 123" % nb)
 # Breaks at the edge of the breakable region (tets within 60 mm of the cavity wall): the first one
 # counted must lie, by its own position, near that edge, less than an element (<= 40 mm) inside it.
-edge = s["breakable_edge"]
+edge = s["quality"]["breakable_edge"]
 if edge["broken"] > 0:
     e0 = min(ev, key=lambda e: abs(float(e["time"]) - edge["first_time"]))
     x, y, z = (float(e0[k]) for k in "xyz")

@@ -23,6 +23,8 @@ int cmd_inspect(int argc, char **argv);
 void usage_inspect(FILE *out);
 int cmd_bench(int argc, char **argv);
 void usage_bench(FILE *out);
+int cmd_verify(int argc, char **argv);
+void usage_verify(FILE *out);
 
 /* True when argv holds -h or --help. */
 int cli_wants_help(int argc, char **argv);

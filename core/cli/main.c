@@ -10,6 +10,7 @@ static const cli_command commands[] = {
     {"run", "run a scene; write history.csv and summary.json", cmd_run, usage_run},
     {"inspect", "list what a run's output folder holds", cmd_inspect, usage_inspect},
     {"bench", "time the step on a scene's mesh for 1 and 2 threads", cmd_bench, usage_bench},
+    {"verify", "run the verification cases: error against cost, docs/accuracy.md", cmd_verify, usage_verify},
 };
 static const int n_commands = sizeof commands / sizeof *commands;
 

@@ -18,7 +18,7 @@
 #include "fdem/checkpoint.h"
 #include "sim_internal.h"
 
-#define CKPT_MAGIC "FDEMCKP2" /* 2: friction of crack elements, contact pairs */
+#define CKPT_MAGIC "FDEMCKP3" /* 2: friction of crack elements, contact pairs; 3: the balance error maximum */
 #define CKPT_TRAILER "FDEMEND1"
 
 /* Hash of the scene text, trailing white space ignored (a copy saved to a
@@ -57,6 +57,7 @@ static void state(io *o, fdem_sim *s)
   XFER(o, s->next_history);
   XFER(o, s->next_output);
   XFER(o, s->energy);
+  XFER(o, s->balance_error_max);
   double *node_arrays[] = {s->x, s->y, s->z, s->vx, s->vy, s->vz, s->prev_x, s->prev_y, s->prev_z};
   for (size_t i = 0; i < sizeof node_arrays / sizeof *node_arrays; i++) XFER_N(o, node_arrays[i], nn);
   for (int r = 0; r < s->n_reactions; r++) XFER(o, s->reactions[r].force);

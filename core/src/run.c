@@ -75,7 +75,6 @@ static int on_history(const fdem_sim *sim, const fdem_status_report *r, void *us
   if (!c->header_done) write_history_header(c, r);
   write_history_row(c->history, r);
   fflush(c->history); /* a killed run keeps every row it wrote */
-  if (r->step > 0 && r->energy.balance_error > c->max_balance_error) c->max_balance_error = r->energy.balance_error;
   int64_t first_event = c->events_written;
   for (; c->events_written < r->n_events; c->events_written++) {
     const fdem_fracture_event *ev = &r->events[c->events_written];
@@ -103,8 +102,7 @@ static int write_checkpoint(run_state *c)
     return 1;
   }
   run_marks mk = {.history_bytes = ftell(c->history), .events_bytes = ftell(c->events),
-                  .events_written = c->events_written, .history_rows = c->history_rows,
-                  .max_balance_error = c->max_balance_error};
+                  .events_written = c->events_written, .history_rows = c->history_rows};
   fdem_results_get_counts(c->results, &mk.results);
   return fdem_checkpoint_write(c->sim, c->checkpoint_path, &mk, sizeof mk, &c->output_err) != FDEM_OK;
 }
@@ -165,7 +163,6 @@ static fdem_status open_resumed(run_state *c, fdem_error *err)
   c->events_written = mk.events_written;
   c->history_rows = mk.history_rows;
   c->header_done = 1;
-  c->max_balance_error = mk.max_balance_error;
   return fdem_results_reopen(c->dir, c->sim, &mk.results, &c->results, err);
 }
 

@@ -12,7 +12,6 @@
 typedef struct run_marks {
   int64_t history_bytes, events_bytes, events_written, history_rows;
   fdem_results_counts results;
-  double max_balance_error;
 } run_marks;
 
 typedef struct run_state {
@@ -29,8 +28,12 @@ typedef struct run_state {
   int64_t events_written, history_rows;
   int header_done;
   int threads;
-  double max_balance_error;
 } run_state;
+
+/* quality_json.c: the quality block and the warnings of a report */
+struct cJSON;
+struct cJSON *quality_json(const fdem_status_report *r);
+struct cJSON *quality_warnings(const fdem_status_report *r);
 
 char *run_summary_json(const run_state *rs, fdem_status st, const fdem_error *err);
 

@@ -31,37 +31,7 @@ static void add_number_or_null(cJSON *o, const char *name, double v)
   else cJSON_AddNumberToObject(o, name, v);
 }
 
-/* What a user should know about how far to trust the run, in words. */
-static void add_warnings(cJSON *sum, const fdem_status_report *r)
-{
-  cJSON *w = cJSON_AddArrayToObject(sum, "warnings");
-  char text[512];
-  if (r->cracks_oversized) {
-    snprintf(text, sizeof text,
-             "%lld crack elements are larger than 3 G_Ic p_f / (4 f_t^2): they break brittly and dissipate more "
-             "than G_Ic; refine the mesh where they are", (long long)r->cracks_oversized);
-    cJSON_AddItemToArray(w, cJSON_CreateString(text));
-  }
-  if (r->first_edge_event >= 0) {
-    const fdem_fracture_event *e = &r->events[r->first_edge_event];
-    snprintf(text, sizeof text,
-             "cracks reached the edge of the breakable region (%lld elements broke there, the first at t = %.4g s, "
-             "at (%.4g, %.4g, %.4g) m): the rock beyond cannot break, so what follows is shaped by the region's "
-             "extent; enlarge it to see how far the cracks would run",
-             (long long)r->edge_breaks, e->time, e->centroid[0], e->centroid[1], e->centroid[2]);
-    cJSON_AddItemToArray(w, cJSON_CreateString(text));
-  }
-  if (r->contact_capped) {
-    snprintf(text, sizeof text,
-             "the stability cap lowered the contact penalties of %lld pairs (over all searches), down to %.3g of "
-             "normal_contact_penalty / tangential_contact_penalty: contact is softer than asked (more overlap); "
-             "a smaller run/safety_factor or larger elements at the contacts keep more of it",
-             (long long)r->contact_capped, r->contact_capped_fraction);
-    cJSON_AddItemToArray(w, cJSON_CreateString(text));
-  }
-}
-
-static void add_report(cJSON *sum, const fdem_status_report *r, const fdem_mesh_stats *stats, double max_balance_error)
+static void add_report(cJSON *sum, const fdem_status_report *r, const fdem_mesh_stats *stats)
 {
   cJSON_AddNumberToObject(sum, "steps", (double)r->step);
   cJSON_AddNumberToObject(sum, "sim_time", r->time);
@@ -70,7 +40,7 @@ static void add_report(cJSON *sum, const fdem_status_report *r, const fdem_mesh_
   cJSON_AddStringToObject(sum, "dt_limit", fdem_dt_limit_name(r->dt_limit));
   cJSON_AddNumberToObject(sum, "dt_limit_element", (double)r->dt_limit_element);
   cJSON_AddNumberToObject(sum, "energy_balance_error", r->energy.balance_error);
-  cJSON_AddNumberToObject(sum, "energy_balance_error_max", max_balance_error);
+  cJSON_AddNumberToObject(sum, "energy_balance_error_max", r->balance_error_max);
   cJSON *en = cJSON_AddObjectToObject(sum, "energy");
   cJSON_AddNumberToObject(en, "kinetic", r->energy.kinetic);
   cJSON_AddNumberToObject(en, "strain", r->energy.strain);
@@ -100,10 +70,8 @@ static void add_report(cJSON *sum, const fdem_status_report *r, const fdem_mesh_
   cJSON_AddNumberToObject(ct, "searches", (double)r->contact_searches);
   cJSON_AddNumberToObject(ct, "penalty_capped_pairs", (double)r->contact_capped);
   cJSON_AddNumberToObject(ct, "penalty_capped_fraction", r->contact_capped_fraction);
-  add_warnings(sum, r);
-  cJSON *edge = cJSON_AddObjectToObject(sum, "breakable_edge");
-  cJSON_AddNumberToObject(edge, "broken", (double)r->edge_breaks);
-  add_number_or_null(edge, "first_time", r->first_edge_event >= 0 ? r->events[r->first_edge_event].time : NAN);
+  cJSON_AddItemToObject(sum, "quality", quality_json(r));
+  cJSON_AddItemToObject(sum, "warnings", quality_warnings(r));
   cJSON *br = cJSON_AddObjectToObject(sum, "broken");
   cJSON_AddNumberToObject(br, "mode_I", (double)r->broken[0]);
   cJSON_AddNumberToObject(br, "mode_II", (double)r->broken[1]);
@@ -125,7 +93,7 @@ char *run_summary_json(const run_state *rs, fdem_status st, const fdem_error *er
   if (rs->sim) {
     fdem_status_report r;
     fdem_sim_report(rs->sim, &r);
-    add_report(sum, &r, &rs->stats, rs->max_balance_error);
+    add_report(sum, &r, &rs->stats);
   }
   cJSON_AddNumberToObject(sum, "threads", rs->threads);
   if (rs->model.n_tets) cJSON_AddItemToObject(sum, "mesh", mesh_json(&rs->model, &rs->stats));

@@ -89,6 +89,7 @@ fdem_status fdem_sim_create(const fdem_scene *scene, const fdem_model *model, fd
   if (st == FDEM_OK) st = boundary_init(s, err);
   if (st == FDEM_OK) st = fluid_init(s, err);
   if (st == FDEM_OK) st = contact_init(s, err);
+  if (st == FDEM_OK) quality_init(s);
   if (st != FDEM_OK) {
     fdem_sim_destroy(s);
     return st;
@@ -395,6 +396,23 @@ int fdem_sim_done(const fdem_sim *s)
   return s->time >= r->end_time * (1 - 1e-12) || (r->max_steps > 0 && s->step >= r->max_steps);
 }
 
+/* Where the element that sets the step is (its reference centroid). */
+static void dt_limit_position(const fdem_sim *s, double p[3])
+{
+  const fdem_model *m = s->model;
+  int64_t e = s->dt_limit_element, nd[4];
+  int n = 0;
+  if (s->dt_limit == FDEM_DT_ELEMENT && e >= 0 && e < m->n_tets) {
+    for (int k = 0; k < 4; k++) nd[k] = m->tet[4 * e + k];
+    n = 4;
+  } else if (s->dt_limit == FDEM_DT_CRACK && e >= 0 && e < m->n_cracks) {
+    for (int k = 0; k < 3; k++) nd[k] = m->cracks[e].node[0][k];
+    n = 3;
+  }
+  for (int d = 0; d < 3; d++) p[d] = n ? 0 : NAN;
+  for (int k = 0; k < n; k++) p[0] += m->x0[nd[k]] / n, p[1] += m->y0[nd[k]] / n, p[2] += m->z0[nd[k]] / n;
+}
+
 void fdem_sim_report(const fdem_sim *s, fdem_status_report *r)
 {
   memset(r, 0, sizeof *r);
@@ -405,6 +423,9 @@ void fdem_sim_report(const fdem_sim *s, fdem_status_report *r)
   r->dt_limit = s->dt_limit;
   r->dt_limit_element = s->dt_limit_element;
   r->energy = s->energy;
+  r->balance_error_max = s->balance_error_max;
+  r->quality = s->quality;
+  dt_limit_position(s, r->dt_limit_position);
   r->n_reactions = s->n_reactions;
   r->reactions = s->reactions;
   memcpy(r->broken, s->n_broken, sizeof r->broken);
@@ -437,6 +458,9 @@ void fdem_sim_report(const fdem_sim *s, fdem_status_report *r)
     if (r->first_edge_event < 0) r->first_edge_event = i;
     r->edge_breaks++;
   }
+  const fdem_fracture_event *first = r->first_edge_event >= 0 ? &s->events[r->first_edge_event] : NULL;
+  r->first_edge_time = first ? first->time : NAN;
+  for (int d = 0; d < 3; d++) r->first_edge_position[d] = first ? first->centroid[d] : NAN;
   r->wall_seconds = fdem_now() - s->wall_start;
   memcpy(r->phase_seconds, s->phase_seconds, sizeof r->phase_seconds);
 }
@@ -450,6 +474,7 @@ static fdem_status emit(fdem_sim *s, const fdem_hooks *h, int snapshot, fdem_err
   int due = s->step == 0 ? *next == 0 : s->time >= *next * (1 - 1e-12) || fdem_sim_done(s);
   if (!due) return FDEM_OK;
   while (*next <= s->time * (1 + 1e-12)) *next += interval;
+  if (!snapshot && s->step > 0) s->balance_error_max = fmax(s->balance_error_max, s->energy.balance_error);
   if (!hook) return FDEM_OK;
   double t0 = fdem_now();
   fdem_status_report r;

@@ -187,6 +187,7 @@ struct fdem_sim {
 
   fluid_state fluid;
   contact_state contact;
+  fdem_quality quality;     /* quality.c: fixed once built */
   double contact_initial;   /* J stored in contact penalties at t = 0 */
 
   /* boundary conditions */
@@ -208,6 +209,7 @@ struct fdem_sim {
 
   /* energy */
   fdem_energy energy;
+  double balance_error_max; /* largest balance error of the history rows so far (step > 0) */
   double energy_floor;      /* J: below this, energies are round-off */
   double *node_scratch;     /* per-node values for deterministic sums */
   double *block_sums;       /* partial sums of fixed blocks */
@@ -280,6 +282,9 @@ void face_area(const double *x, const double *y, const double *z, const int64_t 
 void add_face_force(fdem_sim *s, const int64_t nd[3], const double f[3]);
 /* Puts node n in the loaded set (one thread). */
 void boundary_mark_loaded(fdem_sim *s, int64_t n);
+
+/* quality.c: the fixed quality figures (needs the crack, fluid and tet constants) */
+void quality_init(fdem_sim *s);
 
 /* stable_step.c */
 void stable_step_compute(fdem_sim *s);

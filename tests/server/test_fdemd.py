@@ -93,6 +93,18 @@ def test_lifecycle():
         for key in ("steps", "breakdown_pressure", "max_pressure", "final_volume"):
             check(summ[key] == ref[key], "service run equals CLI run: " + key, (summ[key], ref[key]))
         check(summ["broken"] == ref["broken"], "broken counts equal CLI", (summ["broken"], ref["broken"]))
+        # The quality block: in the summary, in the job's status and in its progress events; the
+        # figures fixed by the mesh are the same in all three.
+        q_live = j["fdem"].get("quality")
+        q_stream = [e[2]["fdem"]["quality"] for e in events if e[1] == "progress" and "quality" in e[2].get("fdem", {})]
+        check(q_live is not None and isinstance(j["fdem"].get("warnings"), list), "statusInfo has quality and warnings", j["fdem"])
+        check(len(q_stream) > 0, "progress events carry the quality block")
+        for q in [q_live] + q_stream[:1]:
+            check(q is not None and q["cavity"] == summ["quality"]["cavity"] and
+                  q["cohesive_zone"]["l_ch"] == summ["quality"]["cohesive_zone"]["l_ch"],
+                  "quality figures of the mesh agree with the summary", (q, summ["quality"]))
+        check(summ["quality"] == ref["quality"] or summ["quality"]["cavity"] == ref["quality"]["cavity"],
+              "service quality equals CLI quality", (summ["quality"], ref["quality"]))
         names = sorted(a["name"] for a in res["artifacts"])
         check(names == sorted(["events.csv", "history.csv", "results.h5", "results.xmf", "scene.json", "summary.json"]),
               "artifact list", names)

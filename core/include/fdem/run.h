@@ -65,6 +65,11 @@ typedef struct fdem_run_options {
 fdem_status fdem_run(const fdem_scene *scene, const fdem_run_options *opt, const fdem_run_observer *obs,
                      char **summary_json, fdem_error *err);
 
+/* The report's quality figures and warnings as one JSON object, text to
+ * free with free(): {"quality": {...}, "warnings": ["...", ...]} (the same
+ * as summary.json's; docs/results.md). */
+char *fdem_report_quality_json(const fdem_status_report *r);
+
 /* Creates a folder and its parents (mode 0755); 0 or -1 with errno. */
 int fdem_make_dirs(const char *path);
 

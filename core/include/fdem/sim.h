@@ -13,6 +13,7 @@
 
 #include "fdem/error.h"
 #include "fdem/mesh.h"
+#include "fdem/quality.h"
 #include "fdem/scene.h"
 
 typedef struct fdem_sim fdem_sim;
@@ -71,7 +72,9 @@ typedef struct fdem_status_report {
   double time, end_time, dt;
   fdem_dt_limit dt_limit;
   int64_t dt_limit_element; /* the tet (or other element) that sets dt */
+  double dt_limit_position[3]; /* m, reference centroid of that element (NaN: not an element) */
   fdem_energy energy;
+  double balance_error_max; /* the largest energy.balance_error of the history rows so far */
   int n_reactions;
   const fdem_reaction *reactions;
   int64_t broken[3];    /* broken crack elements by mode (I, II, mixed) */
@@ -92,7 +95,9 @@ typedef struct fdem_status_report {
    * shares with the unbreakable rock, where a crack cannot run on): how
    * many, and the first one's event index (-1: none). */
   int64_t edge_breaks, first_edge_event;
+  double first_edge_time, first_edge_position[3]; /* s, m: that event's (NaN: none) */
   const fdem_fracture_event *events;
+  fdem_quality quality; /* fixed once the simulation is built */
   double wall_seconds;
   double phase_seconds[FDEM_PHASE_COUNT];
 } fdem_status_report;

@@ -1,0 +1,30 @@
+/* How far to trust a run: figures that say whether the mesh resolves what
+ * the scene asks (the cavity, the cohesive zone) and how much the crack
+ * elements soften the rock. Fixed once the model is built (quality.c);
+ * what the run meets on the way (energy balance, the governing step limit,
+ * the breakable region's edge, lowered penalties) is in the status report.
+ * docs/results.md defines each figure; docs/accuracy.md measures what they
+ * mean for the answers.
+ */
+#ifndef FDEM_QUALITY_H
+#define FDEM_QUALITY_H
+
+#include <stdint.h>
+
+typedef struct fdem_quality {
+  double cavity_radius;       /* m (box_with_cavity); NaN otherwise */
+  double cavity_element_size; /* m, mean edge of the cavity's faces (the wetted surfaces); NaN: none */
+  double cavity_a_over_h;     /* NaN unless both are known */
+  double cohesive_length;     /* m, l_ch = E' G_Ic / f_t^2, E' = E / (1 - nu^2), default material; NaN: no cracks */
+  double cohesive_zone;       /* m, l_cz = 9 pi / 32 l_ch (Rice's Mode I process zone) */
+  double cavity_elements_per_zone; /* l_cz / cavity_element_size */
+  int64_t cracks_beyond_zone; /* crack elements whose mean edge exceeds l_cz of their material */
+  double cracks_beyond_zone_share;
+  double fracture_penalty_ratio; /* p_f / E, default material */
+  /* E_eff / E of the breakable rock: the crack elements' initial stiffness
+   * p_f / h in series with the tets, as a dilute set of isotropically
+   * oriented interfaces (1 / E_eff = 1 / E + sum(A h / p_f) / (3 V)). */
+  double compliance_factor;
+} fdem_quality;
+
+#endif

@@ -1,0 +1,83 @@
+/* The run's fixed quality figures (fdem/quality.h), from the model once the
+ * simulation is built. One pass over the cavity's faces and one over the
+ * crack elements, in index order (deterministic). */
+#include <math.h>
+#include <stdlib.h>
+
+#include "sim_internal.h"
+
+static double distance(const fdem_model *m, int64_t a, int64_t b)
+{
+  double dx = m->x0[a] - m->x0[b], dy = m->y0[a] - m->y0[b], dz = m->z0[a] - m->z0[b];
+  return sqrt(dx * dx + dy * dy + dz * dz);
+}
+
+static double mean_face_edge(const fdem_model *m, const fdem_face *f)
+{
+  return (distance(m, f->node[0], f->node[1]) + distance(m, f->node[1], f->node[2]) +
+          distance(m, f->node[2], f->node[0])) / 3;
+}
+
+/* Mean edge of the faces that bound the cavity: the fluid's wetted surfaces,
+ * or without a fluid a surface named "cavity". NaN when there is none. */
+static double cavity_element_size(const fdem_sim *s)
+{
+  const fdem_model *m = s->model;
+  int one = fdem_model_find_surface(m, "cavity");
+  const int *surf = s->fluid.active ? s->fluid.surface : &one;
+  int n = s->fluid.active ? s->fluid.n_surfaces : one >= 0;
+  double sum = 0;
+  int64_t count = 0;
+  for (int i = 0; i < n; i++)
+    for (int64_t f = m->surface_offset[surf[i]]; f < m->surface_offset[surf[i] + 1]; f++, count++)
+      sum += mean_face_edge(m, &m->faces[f]);
+  return count ? sum / (double)count : NAN;
+}
+
+static double cohesive_length(const fdem_material *mat)
+{
+  double E_plane = mat->youngs_modulus / (1 - mat->poissons_ratio * mat->poissons_ratio);
+  return E_plane * mat->mode_I_fracture_energy / (mat->tensile_strength * mat->tensile_strength);
+}
+
+#define RICE_ZONE_FACTOR (9 * M_PI / 32)
+
+void quality_init(fdem_sim *s)
+{
+  const fdem_model *m = s->model;
+  const fdem_scene *sc = s->scene;
+  const fdem_material *def = &sc->material;
+  fdem_quality *q = &s->quality;
+  q->cavity_radius = sc->geometry.type == FDEM_GEOM_BOX_WITH_CAVITY ? sc->geometry.cavity_radius : NAN;
+  q->cavity_element_size = cavity_element_size(s);
+  q->cavity_a_over_h = q->cavity_radius / q->cavity_element_size; /* NaN propagates */
+  int cracks = s->n_cracks > 0 && def->has_fracture_parameters;
+  q->cohesive_length = cracks ? cohesive_length(def) : NAN;
+  q->cohesive_zone = RICE_ZONE_FACTOR * q->cohesive_length;
+  q->cavity_elements_per_zone = q->cohesive_zone / q->cavity_element_size;
+  q->fracture_penalty_ratio = cracks ? def->fracture_penalty / def->youngs_modulus : NAN;
+  q->cracks_beyond_zone = 0;
+  q->cracks_beyond_zone_share = 0;
+  q->compliance_factor = 1;
+  if (!cracks) return;
+  /* The breakable rock's volume: the tets on either side of an intact crack
+   * element, each counted once (node_scratch is free before the first step). */
+  double *counted = s->node_scratch;
+  for (int64_t t = 0; t < s->n_tets; t++) counted[t] = 0;
+  double compliance = 0, volume = 0; /* sum A h / p_f, m^3/Pa */
+  for (int64_t c = 0; c < s->n_cracks; c++) {
+    const fdem_crack_element *ce = &m->cracks[c];
+    if (ce->initial >= 0) continue; /* open from the start: not rock */
+    int v0 = m->tet_volume[ce->tet[0]];
+    const fdem_material *mat = v0 >= 0 && v0 < m->n_volumes ? fdem_scene_material_for(sc, m->volume_names[v0]) : def;
+    double h = mat->fracture_penalty / s->crack_par[c].k; /* the element's mean edge (crack.c) */
+    if (h > RICE_ZONE_FACTOR * cohesive_length(mat)) q->cracks_beyond_zone++;
+    compliance += s->crack_area0[c] * h / mat->fracture_penalty;
+    for (int k = 0; k < 2; k++) {
+      int64_t t = ce->tet[k];
+      if (t >= 0 && !counted[t]) counted[t] = 1, volume += s->tc.volume0[t];
+    }
+  }
+  q->cracks_beyond_zone_share = (double)q->cracks_beyond_zone / (double)s->n_cracks;
+  if (volume > 0) q->compliance_factor = 1 / (1 + def->youngs_modulus * compliance / (3 * volume));
+}

@@ -347,6 +347,12 @@ components:
             broken: {type: integer}
             first_time: {type: number, nullable: true}
             first_position: {type: array, nullable: true, items: {type: number}}
+        fluid_at_outer_boundary:
+          type: object
+          description: wet crack elements with an edge on the outer boundary (the fluid would escape there; the model keeps it in)
+          properties:
+            wet_crack_elements: {type: integer}
+            first_time: {type: number, nullable: true}
         contact_penalty:
           type: object
           properties:

@@ -57,6 +57,9 @@ set_tests_properties(penny_crack_test PROPERTIES LABELS slow TIMEOUT 600)
 # (core/cli/verify_cases.c); the full run is `fdem verify --report docs`.
 add_test(NAME verify_quick COMMAND fdem_cli verify --quick)
 set_tests_properties(verify_quick PROPERTIES LABELS slow TIMEOUT 600)
+# The hard cases: each ends bounded or stops with an error naming its cause.
+add_test(NAME verify_hard COMMAND fdem_cli verify --hard --examples ${CMAKE_SOURCE_DIR}/api/examples)
+set_tests_properties(verify_hard PROPERTIES LABELS slow TIMEOUT 600)
 add_test(NAME resume_test COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/resume_test.sh $<TARGET_FILE:fdem_cli> ${CMAKE_SOURCE_DIR})
 set_tests_properties(resume_test PROPERTIES LABELS slow TIMEOUT 300)
 

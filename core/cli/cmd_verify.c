@@ -13,16 +13,20 @@
 
 void usage_verify(FILE *out)
 {
-  fprintf(out, "usage: fdem verify [--quick] [--case NAME]... [--out DIR] [--report DIR] [--list]\n\n"
+  fprintf(out, "usage: fdem verify [--quick | --hard] [--case NAME]... [--out DIR] [--report DIR] [--list]\n"
+               "                   [--examples DIR]\n\n"
                "Runs each verification case (a scene generator and an answer the code does not\n"
                "compute) at every level of refinement and, where time integration matters, at two\n"
                "safety factors, printing one CSV row per run:\n"
-               "  case,level,safety,tets,crack_elements,steps,wall_s,cpu_s,value,expected,error,note\n"
+               "  case,level,safety,tets,crack_elements,steps,dt_s,wall_s,cpu_s,value,expected,error,note\n"
                "then per case the observed order, Richardson's extrapolation, the grid convergence\n"
                "index and the wall time for 5%% and 1%% error.\n"
                "  --quick       the coarse levels and the first safety factor only, each case checked\n"
                "                against its stated tolerance (exit 1 when one fails); ctest runs this\n"
+               "  --hard        only the hard cases: each must end bounded or stop with an error that\n"
+               "                names its cause (exit 1 when one does not); a full run does both\n"
                "  --case NAME   only this case (repeatable); --list names them\n"
+               "  --examples DIR  the shipped scenes the hard cases start from (api/examples)\n"
                "  --out DIR     also write DIR/verify.csv\n"
                "  --report DIR  write DIR/accuracy.md and DIR/figures/accuracy_error_cost.svg\n"
                "exit codes: 0 ok, 1 a tolerance failed or usage, 3 a run failed.\n");
@@ -38,8 +42,8 @@ static int selected(const char *name, char **names, int n)
 
 static void print_row(FILE *f, const verify_row *r)
 {
-  fprintf(f, "%s,%.6g,%.3g,%lld,%lld,%lld,%.4g,%.4g,%.10g,%.10g,%.6g,\"%s\"\n", r->case_name, r->level, r->safety,
-          (long long)r->tets, (long long)r->cracks, (long long)r->steps, r->wall, r->cpu, r->value, r->expected,
+  fprintf(f, "%s,%.6g,%.3g,%lld,%lld,%lld,%.4g,%.4g,%.4g,%.10g,%.10g,%.6g,\"%s\"\n", r->case_name, r->level,
+          r->safety, (long long)r->tets, (long long)r->cracks, (long long)r->steps, r->dt, r->wall, r->cpu, r->value, r->expected,
           r->failed ? NAN : r->error, r->note);
   fflush(f);
 }
@@ -75,6 +79,11 @@ static void print_fit(const verify_case *vc, const verify_row *rows, int n)
 {
   verify_fit fit;
   verify_fit_case(vc, rows, n, &fit);
+  if (!vc->converges) {
+    printf("# %s safety %.2g: a model error that refinement does not remove (no order, no extrapolation)\n",
+           vc->name, rows[0].safety);
+    return;
+  }
   printf("# %s safety %.2g: order %.3g, extrapolated error %+.3g%%, GCI %.3g%%, wall for 5%% %.3g s%s, 1%% %.3g s%s\n",
          vc->name, rows[0].safety, fit.order,
          isfinite(fit.extrapolated) ? 100 * (fit.extrapolated / rows[n - 1].expected - 1) : NAN, 100 * fit.gci,
@@ -83,12 +92,14 @@ static void print_fit(const verify_case *vc, const verify_row *rows, int n)
 
 int cmd_verify(int argc, char **argv)
 {
-  int quick = 0, list = 0, n_names = 0;
-  const char *out = NULL, *report = NULL;
+  int quick = 0, hard = 0, list = 0, n_names = 0;
+  const char *out = NULL, *report = NULL, *examples = "api/examples";
   char **names = calloc((size_t)argc + 1, sizeof *names);
   for (int i = 0; i < argc; i++) {
     if (!strcmp(argv[i], "--quick")) quick = 1;
     else if (!strcmp(argv[i], "--list")) list = 1;
+    else if (!strcmp(argv[i], "--hard")) hard = 1;
+    else if (!strcmp(argv[i], "--examples") && i + 1 < argc) examples = argv[++i];
     else if (!strcmp(argv[i], "--case") && i + 1 < argc) names[n_names++] = argv[++i];
     else if (!strcmp(argv[i], "--out") && i + 1 < argc) out = argv[++i];
     else if (!strcmp(argv[i], "--report") && i + 1 < argc) report = argv[++i];
@@ -101,6 +112,7 @@ int cmd_verify(int argc, char **argv)
   for (int i = 0; i < n_names; i++) {
     int known = 0;
     for (int c = 0; c < verify_case_count; c++) known |= !strcmp(verify_cases[c].name, names[i]);
+    known |= verify_is_hard_case(names[i]);
     if (!known) {
       fprintf(stderr, "fdem verify: unknown case '%s' (fdem verify --list names them)\n", names[i]);
       free(names);
@@ -110,13 +122,14 @@ int cmd_verify(int argc, char **argv)
   if (list) {
     for (int c = 0; c < verify_case_count; c++)
       printf("%-16s %s; expected: %s\n", verify_cases[c].name, verify_cases[c].quantity, verify_cases[c].reference);
+    verify_list_hard(stdout);
     free(names);
     return 0;
   }
   static verify_row rows[MAX_ROWS];
   int n_rows = 0, failed_runs = 0, failed_checks = 0;
-  printf("case,level,safety,tets,crack_elements,steps,wall_s,cpu_s,value,expected,error,note\n");
-  for (int c = 0; c < verify_case_count; c++) {
+  if (!hard) printf("case,level,safety,tets,crack_elements,steps,dt_s,wall_s,cpu_s,value,expected,error,note\n");
+  for (int c = 0; c < verify_case_count && !hard; c++) {
     const verify_case *vc = &verify_cases[c];
     if (!selected(vc->name, names, n_names)) continue;
     int levels = 0;
@@ -145,7 +158,26 @@ int cmd_verify(int argc, char **argv)
       if (quick && !quick_check(vc, rows + first, n_rows - first)) failed_checks++;
     }
   }
-  if (out) {
+  /* The hard cases: with --hard, in a full run, or when named. */
+  char *hard_md = NULL;
+  int hard_failed = 0, named_hard = 0;
+  for (int i = 0; i < n_names; i++) named_hard |= verify_is_hard_case(names[i]);
+  if (hard || (!quick && (n_names == 0 || named_hard))) {
+    char **only = names;
+    int n_only = 0;
+    for (int i = 0; i < n_names; i++)
+      if (verify_is_hard_case(names[i])) only[n_only++] = names[i];
+    if (n_names && !n_only) only = NULL;
+    FILE *csv = NULL;
+    if (out) {
+      char path[1200];
+      snprintf(path, sizeof path, "%s/hard.csv", out);
+      csv = fdem_make_dirs(out) == 0 ? fopen(path, "w") : NULL;
+    }
+    hard_failed = verify_run_hard(examples, only, n_only, csv, report ? &hard_md : NULL);
+    if (csv) fclose(csv);
+  }
+  if (out && n_rows) {
     char path[1200];
     snprintf(path, sizeof path, "%s/verify.csv", out);
     FILE *f = fdem_make_dirs(out) == 0 ? fopen(path, "w") : NULL;
@@ -154,7 +186,7 @@ int cmd_verify(int argc, char **argv)
       free(names);
       return 4;
     }
-    fprintf(f, "case,level,safety,tets,crack_elements,steps,wall_s,cpu_s,value,expected,error,note\n");
+    fprintf(f, "case,level,safety,tets,crack_elements,steps,dt_s,wall_s,cpu_s,value,expected,error,note\n");
     for (int i = 0; i < n_rows; i++) print_row(f, &rows[i]);
     fclose(f);
   }
@@ -162,13 +194,14 @@ int cmd_verify(int argc, char **argv)
     char command[512] = "fdem verify";
     for (int i = 0; i < argc; i++)
       if (strlen(command) + strlen(argv[i]) + 2 < sizeof command) strcat(strcat(command, " "), argv[i]);
-    if (verify_write_report(report, rows, n_rows, command)) {
+    if (verify_write_report(report, rows, n_rows, command, hard_md)) {
       fprintf(stderr, "fdem verify: cannot write the report in %s\n", report);
       free(names);
       return 4;
     }
   }
+  free(hard_md);
   free(names);
   if (failed_runs) return 3;
-  return failed_checks ? 1 : 0;
+  return failed_checks || hard_failed ? 1 : 0;
 }

@@ -25,6 +25,7 @@ typedef struct verify_row {
   double level;      /* the varied parameter: mesh size h (m) or, for one element, load increments */
   double safety;     /* run/safety_factor */
   int64_t tets, cracks, steps;
+  double dt;         /* s, the run's time step (a sliver shows here) */
   double wall, cpu;  /* s: wall clock and process CPU time of the run */
   double value, expected, error; /* error = value / expected - 1 */
   int failed;        /* the run itself failed (message in note) */
@@ -74,6 +75,9 @@ typedef struct verify_world {
 
 /* 0 on success; on failure the reason is in row->note and row->failed is set. */
 int verify_world_make(verify_world *w, const char *json, verify_row *row);
+/* The same, with `edit` applied to the mesh before the model is built
+ * (nonzero from it fails). */
+int verify_world_make_edited(verify_world *w, const char *json, verify_row *row, int (*edit)(fdem_mesh *mesh));
 void verify_world_free(verify_world *w);
 /* Fills the cost columns of the row from the world and the clocks started
  * with verify_clock_start(). */
@@ -82,8 +86,16 @@ void verify_row_cost(verify_row *row, const verify_world *w, const double clocks
 /* Runs the world to its end time; 0 or -1 with the reason in the row. */
 int verify_world_run(verify_world *w, verify_row *row);
 
-/* The report: docs/accuracy.md and its SVG figures in dir. */
-int verify_write_report(const char *dir, const verify_row *rows, int n_rows, const char *command);
+/* The report: docs/accuracy.md and its SVG figures in dir; `extra`
+ * (markdown, may be NULL) is appended. */
+int verify_write_report(const char *dir, const verify_row *rows, int n_rows, const char *command, const char *extra);
+
+/* verify_hard.c: the hard cases (or those named), one CSV row each on
+ * stdout and in csv (may be NULL), their markdown section in *markdown
+ * (malloc'd; may be NULL). Returns how many did not end as required. */
+int verify_run_hard(const char *examples, char **names, int n_names, FILE *csv, char **markdown);
+int verify_is_hard_case(const char *name);
+void verify_list_hard(FILE *out);
 
 /* Statistics of one case's rows at one safety factor (coarse to fine). */
 typedef struct verify_fit {

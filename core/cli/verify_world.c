@@ -8,6 +8,11 @@
 
 int verify_world_make(verify_world *w, const char *json, verify_row *row)
 {
+  return verify_world_make_edited(w, json, row, NULL);
+}
+
+int verify_world_make_edited(verify_world *w, const char *json, verify_row *row, int (*edit)(fdem_mesh *mesh))
+{
   fdem_diagnostics d = {0};
   fdem_error err = {0};
   memset(w, 0, sizeof *w);
@@ -17,6 +22,7 @@ int verify_world_make(verify_world *w, const char *json, verify_row *row)
     snprintf(row->note, sizeof row->note, "scene: %.150s", why);
   } else {
     st = fdem_mesh_for_scene(&w->scene, &w->mesh, &err);
+    if (st == FDEM_OK && edit && edit(&w->mesh)) st = fdem_fail(&err, FDEM_ERR_TOPOLOGY, "the mesh edit failed");
     if (st == FDEM_OK) st = fdem_model_build(&w->mesh, &w->scene, &w->model, &err);
     if (st == FDEM_OK) st = fdem_sim_create(&w->scene, &w->model, &w->sim, &err);
     if (st != FDEM_OK) snprintf(row->note, sizeof row->note, "%.150s", err.message);
@@ -57,6 +63,7 @@ void verify_row_cost(verify_row *row, const verify_world *w, const double clocks
   row->tets = w->model.n_tets;
   row->cracks = w->model.n_cracks;
   row->steps = r.step;
+  row->dt = r.dt;
 }
 
 int verify_world_run(verify_world *w, verify_row *row)

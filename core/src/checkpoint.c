@@ -18,7 +18,7 @@
 #include "fdem/checkpoint.h"
 #include "sim_internal.h"
 
-#define CKPT_MAGIC "FDEMCKP3" /* 2: friction of crack elements, contact pairs; 3: the balance error maximum */
+#define CKPT_MAGIC "FDEMCKP3" /* 2: friction of crack elements, contact pairs; 3: the balance error maximum, wet cracks at the outer boundary */
 #define CKPT_TRAILER "FDEMEND1"
 
 /* Hash of the scene text, trailing white space ignored (a copy saved to a
@@ -124,6 +124,8 @@ static void state(io *o, fdem_sim *s)
     XFER(o, f->pressure_work);
     XFER(o, f->flooding);
     XFER(o, f->omega2);
+    XFER(o, f->n_wet_outside);
+    XFER(o, f->outside_time);
     XFER(o, f->n_wet);
     if (f->n_wet < 0 || f->n_wet > nc) {
       o->bad = 1;

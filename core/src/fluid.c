@@ -54,12 +54,15 @@ static fdem_status build_adjacency(fdem_sim *s, fdem_error *err)
   fluid_state *f = &s->fluid;
   int64_t n_cav = 0;
   for (int i = 0; i < f->n_surfaces; i++) n_cav += m->surface_offset[f->surface[i] + 1] - m->surface_offset[f->surface[i]];
-  int64_t ne = 3 * (s->n_cracks + n_cav);
+  int64_t ne = 3 * (s->n_cracks + n_cav + m->n_boundary_faces);
   edge_key *e = malloc((size_t)(ne + 1) * sizeof *e);
+  uint8_t *wetted_face = calloc((size_t)s->n_tets + 1, 1); /* per tet: bit k, its face k bounds the cavity */
   f->touches_cavity = calloc((size_t)s->n_cracks + 1, 1);
+  f->touches_outside = calloc((size_t)s->n_cracks + 1, 1);
   f->adj_start = calloc((size_t)s->n_cracks + 1, sizeof(int64_t));
-  if (!e || !f->touches_cavity || !f->adj_start) {
+  if (!e || !wetted_face || !f->touches_cavity || !f->touches_outside || !f->adj_start) {
     free(e);
+    free(wetted_face);
     return fdem_fail(err, FDEM_ERR_NOMEM, "out of memory (fluid connectivity)");
   }
   int64_t k = 0;
@@ -72,6 +75,18 @@ static fdem_status build_adjacency(fdem_sim *s, fdem_error *err)
     for (int64_t fc = m->surface_offset[f->surface[i]]; fc < m->surface_offset[f->surface[i] + 1]; fc++)
       for (int j = 0; j < 3; j++)
         e[k++] = make_edge(m->node_origin[m->faces[fc].node[j]], m->node_origin[m->faces[fc].node[(j + 1) % 3]], -1);
+  /* The outer boundary: faces with one tet that do not bound the cavity
+   * (owner -2). A wet crack element with an edge there opens to the outside. */
+  for (int i = 0; i < f->n_surfaces; i++)
+    for (int64_t fc = m->surface_offset[f->surface[i]]; fc < m->surface_offset[f->surface[i] + 1]; fc++)
+      wetted_face[m->faces[fc].tet] |= (uint8_t)(1u << m->faces[fc].local);
+  for (int64_t fc = 0; fc < m->n_boundary_faces; fc++) {
+    const fdem_face *b = &m->boundary[fc];
+    if (wetted_face[b->tet] & (1u << b->local)) continue;
+    for (int j = 0; j < 3; j++)
+      e[k++] = make_edge(m->node_origin[b->node[j]], m->node_origin[b->node[(j + 1) % 3]], -2);
+  }
+  free(wetted_face);
   qsort(e, (size_t)k, sizeof *e, cmp_edge);
   /* Runs of equal edges: cavity members mark their cracks; crack pairs are neighbours. */
   int64_t pairs = 0;
@@ -79,10 +94,12 @@ static fdem_status build_adjacency(fdem_sim *s, fdem_error *err)
     for (int64_t i = 0; i < k;) {
       int64_t j = i;
       while (j < k && e[j].a == e[i].a && e[j].b == e[i].b) j++;
-      int cavity = e[i].owner < 0; /* sorted: -1 owners first */
+      int cavity = 0, outside = 0; /* sorted: -2, then -1 owners first */
+      for (int64_t p = i; p < j && e[p].owner < 0; p++) cavity |= e[p].owner == -1, outside |= e[p].owner == -2;
       for (int64_t p = i; p < j; p++) {
         if (e[p].owner < 0) continue;
         if (cavity && pass == 0) f->touches_cavity[e[p].owner] = 1;
+        if (outside && pass == 0) f->touches_outside[e[p].owner] = 1;
         for (int64_t q = i; q < j; q++)
           if (q != p && e[q].owner >= 0) {
             if (pass == 0) f->adj_start[e[p].owner + 1]++;
@@ -149,6 +166,9 @@ fdem_status fluid_init(fdem_sim *s, fdem_error *err)
   f->max_pressure = f->pressure;
   f->first_crack_pressure = NAN;
   f->first_crack_time = NAN;
+  f->outside_time = NAN;
+  for (int64_t i = 0; i < f->n_wet; i++) /* wet initial cracks */
+    if (f->touches_outside[f->wet_list[i]] && f->n_wet_outside++ == 0) f->outside_time = 0;
   if (spec->injection == FDEM_INJECT_RATE) {
     f->energy0 = fluid_energy(spec, f->mass, f->volume, f->pressure, 0);
     f->omega2 = fluid_omega2(s);
@@ -161,6 +181,7 @@ void fluid_free(fdem_sim *s)
   fluid_state *f = &s->fluid;
   free(f->surface);
   free(f->touches_cavity);
+  free(f->touches_outside);
   free(f->adj_start);
   free(f->adj);
   free(f->fill);
@@ -202,6 +223,9 @@ void fluid_update_connectivity(fdem_sim *s, int64_t first_event)
   while (top > 0) {
     int64_t c = f->stack[--top];
     f->wet_list[f->n_wet++] = c;
+    if (f->touches_outside[c]) {
+      if (f->n_wet_outside++ == 0) f->outside_time = s->time;
+    }
     fluid_surface_add_nodes(s, s->model->cracks[c].node[0]);
     fluid_surface_add_nodes(s, s->model->cracks[c].node[1]);
     for (int64_t j = f->adj_start[c]; j < f->adj_start[c + 1]; j++) {

@@ -59,6 +59,9 @@ cJSON *quality_json(const fdem_status_report *r)
   cJSON_AddNumberToObject(edge, "broken", (double)r->edge_breaks);
   number_or_null(edge, "first_time", r->first_edge_time);
   point_or_null(edge, "first_position", r->first_edge_position);
+  cJSON *out = cJSON_AddObjectToObject(o, "fluid_at_outer_boundary");
+  cJSON_AddNumberToObject(out, "wet_crack_elements", (double)r->wet_outside);
+  number_or_null(out, "first_time", r->wet_outside_time);
   cJSON *cp = cJSON_AddObjectToObject(o, "contact_penalty");
   cJSON_AddNumberToObject(cp, "capped_pairs", (double)r->contact_capped);
   cJSON_AddNumberToObject(cp, "lowest_fraction", r->contact_capped_fraction);
@@ -118,6 +121,14 @@ cJSON *quality_warnings(const fdem_status_report *r)
              "at (%.4g, %.4g, %.4g) m): the rock beyond cannot break, so what follows is shaped by the region's "
              "extent; enlarge it to see how far the cracks would run",
              (long long)r->edge_breaks, r->first_edge_time, p[0], p[1], p[2]);
+    warn(w, text);
+  }
+  if (r->wet_outside > 0) {
+    snprintf(text, sizeof text,
+             "wet cracks reached the outer boundary (%lld elements, the first at t = %.4g s): the fluid would "
+             "escape there, but the model keeps it inside one closed volume (no leak-off), so the pressure after "
+             "that time is not physical; a larger block, or a breakable region that stops short of the faces, "
+             "keeps the fracture inside", (long long)r->wet_outside, r->wet_outside_time);
     warn(w, text);
   }
   if (r->contact_capped) {

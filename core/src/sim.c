@@ -350,8 +350,9 @@ static fdem_status step(fdem_sim *s, fdem_error *err)
   double t1 = fdem_now();
   if (bad >= 0)
     return fdem_fail(err, FDEM_ERR_NUMERICAL,
-                     "tetrahedron %lld inverted (J <= 0) at step %lld, t = %.6g s: the time step is too large "
-                     "for the loading, or the mesh has slivers",
+                     "tetrahedron %lld inverted (J <= 0) at step %lld, t = %.6g s: the rock there is crushed "
+                     "beyond what a linear tetrahedron can take (a load that drives it faster or farther than "
+                     "the rock can carry), the time step is too large for the loading, or the mesh has slivers",
                      (long long)bad, (long long)s->step, s->time);
   boundary_loads(s, s->time);
   fdem_status fst = fluid_loads(s, s->time, err);
@@ -436,6 +437,8 @@ void fdem_sim_report(const fdem_sim *s, fdem_status_report *r)
   r->volume = s->fluid.volume;
   r->mass = s->fluid.mass;
   r->wet_cracks = s->fluid.n_wet;
+  r->wet_outside = s->fluid.n_wet_outside;
+  r->wet_outside_time = s->fluid.active ? s->fluid.outside_time : NAN;
   r->contacts = s->contact.touching;
   r->contact_pairs = s->contact.n_pairs;
   r->contact_searches = s->contact.searches;

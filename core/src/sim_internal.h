@@ -43,6 +43,9 @@ typedef struct fluid_state {
   int floored;             /* the pressure is held at the floor (the liquid does not fill V) */
   double max_pressure, max_pressure_time, first_crack_pressure, first_crack_time;
   uint8_t *touches_cavity; /* per crack element: shares an edge with the cavity */
+  uint8_t *touches_outside; /* per crack element: shares an edge with the outer boundary */
+  int64_t n_wet_outside;   /* wet elements that do: the fluid would escape there (not modelled) */
+  double outside_time;     /* s, when the first got wet; NaN before */
   int64_t *adj_start, *adj, *fill; /* crack elements sharing an edge (CSR) */
   int64_t *stack;
   uint8_t *wet;

@@ -82,6 +82,9 @@ typedef struct fdem_status_report {
   int fluid_active;
   double pressure, volume, mass; /* Pa, m^3, kg of the injected fluid */
   int64_t wet_cracks;   /* broken crack elements connected to the cavity */
+  int64_t wet_outside;  /* of those, elements with an edge on the outer boundary: the fluid would escape
+                           there, but the model keeps it in (a closed fluid volume) */
+  double wet_outside_time; /* s, when the first of them got wet; NaN: none */
   int64_t contacts;     /* node-face pairs in contact */
   int64_t contact_pairs, contact_searches; /* candidate pairs of the last search; searches so far */
   int64_t contact_capped;  /* pair penalties lowered by the stability cap (summed over searches) */

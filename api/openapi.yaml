@@ -318,7 +318,7 @@ components:
           type: object
           properties:
             dt: {type: number}
-            limit: {type: string, enum: [element, crack_penalty, contact, fluid]}
+            limit: {type: string, enum: [element, crack_penalty, contact_penalty, fluid]}
             element: {type: integer, nullable: true, description: the tet that sets the step (element limit)}
             position: {type: array, nullable: true, items: {type: number}, description: its reference centroid}
         cavity:
@@ -332,6 +332,7 @@ components:
           properties:
             l_ch: {type: number, nullable: true, description: "E' G_Ic / f_t^2"}
             l_cz: {type: number, nullable: true, description: "9 pi / 32 l_ch (Rice)"}
+            cavity_elements_per_l_ch: {type: number, nullable: true}
             cavity_elements_per_zone: {type: number, nullable: true}
             crack_elements_beyond_zone: {type: integer}
             share_beyond_zone: {type: number}

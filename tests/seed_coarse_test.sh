@@ -61,6 +61,13 @@ if edge["broken"] > 0:
     d = math.hypot(max(dr, 0), max(dz, 0))
     check(0.02 < d < 0.07, "the first break counted at the breakable edge lies %.1f mm from the cavity wall" % (1e3 * d))
     check(edge["first_time"] > tb, "the edge is reached after breakdown")
+# The quality block: the cavity (radius 10 mm) meshed at size_near 8 mm, the cohesive zone of Table 1's
+# rock (l_ch = E' G_Ic / f_t^2 = 4.3 mm) smaller than the elements: the run must say both.
+q = s["quality"]
+check(1.0 < q["cavity"]["a_over_h"] < 1.6, "cavity a/h %.2f near 10 mm / 8 mm" % q["cavity"]["a_over_h"])
+check(any("a/h" in w for w in s["warnings"]) and any("cohesive zone" in w for w in s["warnings"]),
+      "the warnings name the coarse cavity and the unresolved cohesive zone")
+check(0.5 < q["crack_compliance"]["compliance_factor"] < 1, "compliance factor %.3f" % q["crack_compliance"]["compliance_factor"])
 check(s["energy_balance_error_max"] < 1e-3, "energy balance error %.2g below 1e-3 (reference 3.2e-4)" % s["energy_balance_error_max"])
 print("breakdown %.3f MPa at %.3f ms, final %.3f MPa, %d cracks" % (Pb / 1e6, tb * 1e3, s["final_pressure"] / 1e6, len(ev)))
 sys.exit(1 if fails else 0)

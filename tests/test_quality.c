@@ -58,7 +58,7 @@ static void check_compliance(void)
   double E_none = bar_modulus("none", 10, &f_none);
   CHECK(fabs(E_none / E - 1) < 0.005, "the continuum bar has E: %.5g GPa", E_none / 1e9);
   CHECK(f_none == 1, "no crack elements: compliance_factor 1 (got %.4g)", f_none);
-  /* Measured on this mesh: 0.770 against 0.781 (p_f = 10 E). The estimate
+  /* Measured on this mesh: 0.774 against 0.782 (p_f = 10 E). The estimate
    * ignores how the interfaces interact and their orientation on this mesh;
    * 3% holds it to what it is for. */
   for (int i = 0; i < 2; i++) {

@@ -162,12 +162,11 @@ int cmd_verify(int argc, char **argv)
   char *hard_md = NULL;
   int hard_failed = 0, named_hard = 0;
   for (int i = 0; i < n_names; i++) named_hard |= verify_is_hard_case(names[i]);
-  if (hard || (!quick && (n_names == 0 || named_hard))) {
+  if ((hard && (n_names == 0 || named_hard)) || (!quick && (n_names == 0 || named_hard))) {
     char **only = names;
     int n_only = 0;
     for (int i = 0; i < n_names; i++)
       if (verify_is_hard_case(names[i])) only[n_only++] = names[i];
-    if (n_names && !n_only) only = NULL;
     FILE *csv = NULL;
     if (out) {
       char path[1200];

@@ -63,6 +63,7 @@ int verify_crack_mode_I(const verify_case *vc, double level, double safety, veri
 int verify_crack_mode_II(const verify_case *vc, double level, double safety, verify_row *row);
 int verify_penny(const verify_case *vc, double h, double safety, verify_row *row);
 int verify_pressure_slope(const verify_case *vc, double h, double safety, verify_row *row);
+int verify_radial_hf(const verify_case *vc, double h, double safety, verify_row *row);
 
 
 /* A scene, its mesh, model and simulation, from JSON text. */

@@ -5,10 +5,10 @@
 #include "verify.h"
 
 const verify_case verify_cases[] = {
-    {"lame_sphere", "cavity dV/V (-)", "Lame: thick sphere, a = 10 mm, b = 100 mm (octant)", "h (m)", 1,
+    {"lame_sphere", "cavity dV/V (-)", "Lame: thick sphere, a = 10 mm, b = 100 mm (octant of a cube: within 0.1%)", "h (m)", 1,
      {0.004, 0.00283, 0.002, 0.00141, 0.001}, 3, {0.5, 0}, 0.06, 1, "-5.1% at a/h 5", verify_lame_sphere},
-    {"lame_cylinder", "wall displacement u(a) (m)", "Lame: thick cylinder in plane strain, a = 10 mm, b = 100 mm",
-     "h (m)", 1, {0.004, 0.00283, 0.002, 0.00141, 0.001}, 3, {0.5, 0}, 0.035, 1, "-2.8% at a/h 5",
+    {"lame_cylinder", "wall displacement u(a) (m)", "Lame: thick cylinder in plane strain, a = 10 mm, b = 200 mm (a square: within 0.2%)",
+     "h (m)", 1, {0.004, 0.00283, 0.002, 0.00141, 0.001}, 3, {0.5, 0}, 0.03, 1, "-2.3% at a/h 5",
      verify_lame_cylinder},
     {"pressure_slope", "dP / d ln m (Pa)", "K Kc / (K + Kc), Kc = 4G/3 (sphere cavity, a = 10 mm)", "h (m)", 1,
      {0.005, 0.004, 0.0032, 0.0025, 0.002}, 3, {0.5, 0}, 0.05, 1, "+4.0% at h = 3.2 mm (a/h 3.2)", verify_pressure_slope},
@@ -26,5 +26,8 @@ const verify_case verify_cases[] = {
      {50, 200, 800, 3200}, 4, {0.5, 0}, 1e-5, 1, "4.6e-7 at 3200 increments (second order)", verify_crack_mode_II},
     {"penny_sneddon", "wet crack volume (m^3)", "Sneddon (1946): 16 (1 - nu^2) P a^3 / (3 E), a = 50 mm", "h (m)", 1,
      {0.01, 0.007, 0.005}, 0, {0.5, 0}, 0.13, 1, "-11.7% at a/h 10 (penny_crack_test)", verify_penny},
+    {"radial_hf", "fracture radius at 1 ms (m), the front",
+     "Savitski and Detournay (2002), toughness-dominated: 0.8546 (E' Q t / K')^(2/5), Q = 1e-5 m^3/s", "h (m)", 1,
+     {0.006, 0.005, 0.004}, 0, {0.5, 0}, 0.15, 1, "", verify_radial_hf},
 };
 const int verify_case_count = sizeof verify_cases / sizeof *verify_cases;

@@ -179,3 +179,50 @@ int verify_pressure_slope(const verify_case *vc, double h, double safety, verify
   verify_world_free(&w);
   return rc;
 }
+
+/* A toughness-dominated radial hydraulic fracture (Savitski and Detournay
+ * 2002; the fluid here has no viscosity, which is that regime's limit):
+ * R(t) = 0.8546 (E' Q t / K')^(2/5), p = 0.3004 (K'^6 / (E' Q t))^(1/5),
+ * K' = 4 sqrt(2/pi) K_Ic, K_Ic = sqrt(E' G_Ic). Fluid injected at Q into a
+ * small sphere cavity (5 mm) whose breakdown starts the crack; crack
+ * elements only in a slab |z| < h about the plane z = 0, so that it grows
+ * radially (its path zigzags through the slab's tets). Brittle: l_ch =
+ * 4.3 mm against R ~ 50 mm. The radius measured is the front's, the
+ * farthest broken element from the axis, at t = 1 ms. */
+int verify_radial_hf(const verify_case *vc, double h, double safety, verify_row *row)
+{
+  (void)vc;
+  const double nu = 0.25, G_I = 0.1, Q = 1e-5, t_end = 1e-3;
+  char text[4096];
+  snprintf(text, sizeof text,
+           "{\"geometry\": {\"type\": \"box_with_cavity\", \"size\": [0.3, 0.3, 0.3],"
+           "  \"cavity\": {\"shape\": \"sphere\", \"radius\": 0.005}},"
+           " \"mesh\": {\"size_near\": %g, \"size_far\": 0.03, \"grading_start\": 0.06, \"grading_end\": 0.14},"
+           " \"material\": {\"density\": 2300, \"youngs_modulus\": %g, \"poissons_ratio\": %g, \"damping_ratio\": 1.0,"
+           "  \"tensile_strength\": 0.5e6, \"cohesion\": 10e6, \"mode_I_fracture_energy\": %g,"
+           "  \"mode_II_fracture_energy\": 10, \"friction_angle_deg\": 30, \"normal_contact_penalty\": 100e9,"
+           "  \"tangential_contact_penalty\": 100e9, \"fracture_penalty\": 100e9},"
+           " \"fluid\": {\"bulk_modulus\": 2.2e9, \"reference_density\": 1000, \"injection\": {\"type\": \"rate\", \"rate\": %g}},"
+           " \"breakable\": {\"type\": \"distance\", \"surfaces\": [\"cavity\"], \"distance\": 0.2,"
+           "   \"clip_box\": {\"min\": [-0.2, -0.2, %g], \"max\": [0.2, 0.2, %g]}},"
+           " \"run\": {\"end_time\": %g, \"safety_factor\": %g}}",
+           h, E, nu, G_I, Q, -h, h, t_end, safety);
+  verify_world w;
+  double clocks[2];
+  verify_clock_start(clocks);
+  if (verify_world_make(&w, text, row)) return -1;
+  int rc = verify_world_run(&w, row);
+  fdem_status_report r;
+  fdem_sim_report(w.sim, &r);
+  double front = 0;
+  for (int64_t i = 0; i < r.n_events; i++) front = fmax(front, hypot(r.events[i].centroid[0], r.events[i].centroid[1]));
+  double Ep = E / (1 - nu * nu), K_Ic = sqrt(Ep * G_I), Kp = 4 * sqrt(2 / M_PI) * K_Ic, V = Q * t_end;
+  row->value = front;
+  row->expected = 0.8546 * pow(Ep * V / Kp, 0.4);
+  double p_sd = 0.3004 * pow(pow(Kp, 6) / (Ep * V), 0.2);
+  snprintf(row->note, sizeof row->note, "p %.3g MPa (S-D %.3g MPa), %lld broken", r.pressure / 1e6, p_sd / 1e6,
+           (long long)r.n_events);
+  verify_row_cost(row, &w, clocks);
+  verify_world_free(&w);
+  return rc;
+}

@@ -14,12 +14,17 @@ static const double E = 10e9, nu = 0.27, rho = 2300;
  * dynamic response. */
 static int lame(double h, double safety, verify_row *row, int sphere)
 {
-  const double p = 1e6, a = 0.01, b = 0.1;
+  /* b: the half-width of the full box. The cylinder's box is a square, not
+   * a circle: its corners make the body slightly stiffer than the closed
+   * form's circle of radius b; at b = 0.2 m that is at most 0.2% (the
+   * finite-b term of u(a) is 0.37%, a circle through the corners would
+   * halve it). The sphere's term is (a/b)^3: 0.1% at b = 0.1 m. */
+  const double p = 1e6, a = 0.01, b = sphere ? 0.1 : 0.2;
   char text[4096];
   snprintf(text, sizeof text,
-           "{\"geometry\": {\"type\": \"box_with_cavity\", \"size\": [0.1, 0.1, %g], \"center\": [0.05, 0.05, %g],"
+           "{\"geometry\": {\"type\": \"box_with_cavity\", \"size\": [%g, %g, %g], \"center\": [%g, %g, %g],"
            "  \"cavity\": {\"shape\": \"%s\", \"radius\": %g%s, \"center\": [0, 0, 0]}},"
-           " \"mesh\": {\"size_near\": %g, \"size_far\": %g, \"grading_start\": %g, \"grading_end\": 0.07},"
+           " \"mesh\": {\"size_near\": %g, \"size_far\": %g, \"grading_start\": %g, \"grading_end\": %g},"
            " \"material\": {\"density\": %g, \"youngs_modulus\": %g, \"poissons_ratio\": %g},"
            " \"boundary_conditions\": [{\"type\": \"pressure\", \"surface\": \"%s\","
            "   \"value\": {\"times\": [0, 5e-4], \"values\": [0, %g]}},"
@@ -28,8 +33,8 @@ static int lame(double h, double safety, verify_row *row, int sphere)
            "  {\"type\": \"fixed\", \"surface\": \"box_zmin\", \"components\": [\"z\"]} %s],"
            " \"damping\": {\"mass_proportional_ratio\": 1.0, \"mass_proportional_frequency\": 3000},"
            " \"run\": {\"end_time\": 2.5e-3, \"safety_factor\": %g}}",
-           sphere ? 0.1 : 0.01, sphere ? 0.05 : 0.005, sphere ? "sphere" : "cylinder", a, sphere ? "" : ", \"length\": 0.05", h, sphere ? 0.03 : 0.01,
-           sphere ? 0.01 : 0.0, rho, E, nu, sphere ? "cavity" : "cavity_wall", p,
+           b, b, sphere ? b : 0.01, b / 2, b / 2, sphere ? b / 2 : 0.005, sphere ? "sphere" : "cylinder", a, sphere ? "" : ", \"length\": 0.05", h, sphere ? 0.03 : 0.01,
+           sphere ? 0.01 : 0.0, sphere ? 0.07 : 0.14, rho, E, nu, sphere ? "cavity" : "cavity_wall", p,
            sphere ? "" : ", {\"type\": \"fixed\", \"surface\": \"box_zmax\", \"components\": [\"z\"]}", safety);
   verify_world w;
   double clocks[2];
@@ -58,7 +63,7 @@ static int lame(double h, double safety, verify_row *row, int sphere)
     row->value = sum / (double)count;
     row->expected = p * a * (1 + nu) * (b * b + (1 - 2 * nu) * a * a) / (E * (b * b - a * a));
   }
-  snprintf(row->note, sizeof row->note, "a/h = %.3g", a / h);
+  if (rc == 0) snprintf(row->note, sizeof row->note, "a/h = %.3g", a / h);
   verify_row_cost(row, &w, clocks);
   verify_world_free(&w);
   return rc;
@@ -193,8 +198,9 @@ int verify_tension_bar(const verify_case *vc, double h, double safety, verify_ro
   row->expected = f_t * W * W;
   fdem_status_report r;
   fdem_sim_report(w.sim, &r);
-  snprintf(row->note, sizeof row->note, "%lld broken (I %lld, II %lld, mixed %lld)", (long long)r.n_events,
-           (long long)r.broken[0], (long long)r.broken[1], (long long)r.broken[2]);
+  if (rc == 0)
+    snprintf(row->note, sizeof row->note, "%lld broken (I %lld, II %lld, mixed %lld)", (long long)r.n_events,
+             (long long)r.broken[0], (long long)r.broken[1], (long long)r.broken[2]);
   verify_row_cost(row, &w, clocks);
   verify_world_free(&w);
   return rc;

@@ -82,7 +82,7 @@ static void edit_fluid_stiff(cJSON *doc)
 
 static void edit_strips_crush(cJSON *doc)
 {
-  /* the upper strip driven 100 times faster, to 5 mm of travel */
+  /* the upper strip driven 100 times faster (5 m/s, ramped over 20 us), for 0.2 ms: about 1 mm */
   cJSON *bcs = member(doc, "boundary_conditions", NULL), *bc;
   cJSON_ArrayForEach(bc, bcs)
   {
@@ -279,7 +279,7 @@ static const hard_case hard_cases[] = {
     {"rate_1000x", "the coarse seed case injected 1000 times faster (1e-2 m^3/s)", case_rate_1000, 20, 0, NULL},
     {"safety_1", "the coarse seed case at safety factor 1", case_safety_1, 1, 0, NULL},
     {"table1_damping", "the coarse seed case with the seed's mu = 4.3e6 Pa s read literally", case_table1_damping, 1, 0, NULL},
-    {"strips_crushing", "a Brazilian disc, the upper strip driven at 5 m/s to 0.1 mm", case_strips_crush, 5, 0, NULL},
+    {"strips_crushing", "a Brazilian disc, the upper strip driven at 5 m/s for 0.2 ms (about 1 mm)", case_strips_crush, 5, 0, NULL},
 };
 static const int hard_case_count = sizeof hard_cases / sizeof *hard_cases;
 
@@ -319,7 +319,8 @@ static int run_hard(const hard_case *hc, const char *examples, char *line, size_
   int finite = 1;
   while (st == FDEM_OK && !fdem_sim_done(w.sim)) {
     st = fdem_sim_advance(w.sim, 50, NULL, &err);
-    vmax = fmax(vmax, max_speed(&w));
+    double v = max_speed(&w);
+    if (!(v <= vmax)) vmax = v; /* not fmax: a NaN must stay seen */
     fdem_status_report r;
     fdem_sim_report(w.sim, &r);
     finite &= isfinite(vmax) && isfinite(r.energy.kinetic) && isfinite(r.energy.strain) && isfinite(r.pressure);

@@ -242,8 +242,7 @@ int verify_write_report(const char *dir, const verify_row *rows, int n_rows, con
              "(tests/hubbert_willis_test.sh), breakdown convergence of sphere and cylinder cavities "
              "(tests/breakdown_convergence_test.sh), a block sliding on an incline and the collision of two bodies, "
              "both meshed together (tests/test_contact.c; separately meshed bodies are issue 17), frame invariance "
-             "of the seed case (tests/frame_invariance_test.sh). Not yet anywhere: the toughness-dominated radial "
-             "hydraulic fracture of Savitski and Detournay (2002). See docs/verification.md.\n");
+             "of the seed case (tests/frame_invariance_test.sh). See docs/verification.md.\n");
   fprintf(f, "\n## Cases\n");
   for (int c = 0; c < verify_case_count; c++) {
     const verify_case *vc = &verify_cases[c];

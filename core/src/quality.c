@@ -65,9 +65,11 @@ void quality_init(fdem_sim *s)
   double *counted = s->node_scratch;
   for (int64_t t = 0; t < s->n_tets; t++) counted[t] = 0;
   double compliance = 0, volume = 0; /* sum A h / p_f, m^3/Pa */
+  int64_t intact = 0;
   for (int64_t c = 0; c < s->n_cracks; c++) {
     const fdem_crack_element *ce = &m->cracks[c];
     if (ce->initial >= 0) continue; /* open from the start: not rock */
+    intact++;
     int v0 = m->tet_volume[ce->tet[0]];
     const fdem_material *mat = v0 >= 0 && v0 < m->n_volumes ? fdem_scene_material_for(sc, m->volume_names[v0]) : def;
     double h = mat->fracture_penalty / s->crack_par[c].k; /* the element's mean edge (crack.c) */
@@ -78,6 +80,6 @@ void quality_init(fdem_sim *s)
       if (t >= 0 && !counted[t]) counted[t] = 1, volume += s->tc.volume0[t];
     }
   }
-  q->cracks_beyond_zone_share = (double)q->cracks_beyond_zone / (double)s->n_cracks;
+  q->cracks_beyond_zone_share = intact ? (double)q->cracks_beyond_zone / (double)intact : 0;
   if (volume > 0) q->compliance_factor = 1 / (1 + def->youngs_modulus * compliance / (3 * volume));
 }

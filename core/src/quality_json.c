@@ -48,6 +48,7 @@ cJSON *quality_json(const fdem_status_report *r)
   cJSON *coh = cJSON_AddObjectToObject(o, "cohesive_zone");
   number_or_null(coh, "l_ch", q->cohesive_length);
   number_or_null(coh, "l_cz", q->cohesive_zone);
+  number_or_null(coh, "cavity_elements_per_l_ch", q->cohesive_length / q->cavity_element_size);
   number_or_null(coh, "cavity_elements_per_zone", q->cavity_elements_per_zone);
   cJSON_AddNumberToObject(coh, "crack_elements_beyond_zone", (double)q->cracks_beyond_zone);
   cJSON_AddNumberToObject(coh, "share_beyond_zone", q->cracks_beyond_zone_share);
@@ -78,8 +79,8 @@ cJSON *quality_warnings(const fdem_status_report *r)
   if (q->cavity_a_over_h < CAVITY_A_OVER_H_MIN) {
     snprintf(text, sizeof text,
              "the cavity is resolved by a/h = %.3g (radius %.4g m, elements %.3g m): linear tetrahedra make it "
-             "about %s stiffer than the rock (5%% at a/h 5, 14%% at 2.5); refine mesh/size_near",
-             q->cavity_a_over_h, q->cavity_radius, q->cavity_element_size, q->cavity_a_over_h < 3 ? "10% or more" : "5-10%");
+             "about %s stiffer than the rock (sphere: 5%% at a/h 5, 9%% at 3.5, 14%% at 2.5); refine mesh/size_near",
+             q->cavity_a_over_h, q->cavity_radius, q->cavity_element_size, q->cavity_a_over_h < 3.5 ? "10% or more" : "5% or more");
     warn(w, text);
   }
   if (q->cracks_beyond_zone > 0) {

@@ -72,6 +72,10 @@ static void add_report(cJSON *sum, const fdem_status_report *r, const fdem_mesh_
   cJSON_AddNumberToObject(ct, "penalty_capped_fraction", r->contact_capped_fraction);
   cJSON_AddItemToObject(sum, "quality", quality_json(r));
   cJSON_AddItemToObject(sum, "warnings", quality_warnings(r));
+  /* also in quality.breakable_edge; kept here for clients of the earlier summary */
+  cJSON *edge = cJSON_AddObjectToObject(sum, "breakable_edge");
+  cJSON_AddNumberToObject(edge, "broken", (double)r->edge_breaks);
+  add_number_or_null(edge, "first_time", r->first_edge_time);
   cJSON *br = cJSON_AddObjectToObject(sum, "broken");
   cJSON_AddNumberToObject(br, "mode_I", (double)r->broken[0]);
   cJSON_AddNumberToObject(br, "mode_II", (double)r->broken[1]);

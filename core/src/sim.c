@@ -477,7 +477,9 @@ static fdem_status emit(fdem_sim *s, const fdem_hooks *h, int snapshot, fdem_err
   int due = s->step == 0 ? *next == 0 : s->time >= *next * (1 - 1e-12) || fdem_sim_done(s);
   if (!due) return FDEM_OK;
   while (*next <= s->time * (1 + 1e-12)) *next += interval;
-  if (!snapshot && s->step > 0) s->balance_error_max = fmax(s->balance_error_max, s->energy.balance_error);
+  /* not fmax: a NaN error must reach the maximum, not vanish in it */
+  if (!snapshot && s->step > 0 && !(s->energy.balance_error <= s->balance_error_max))
+    s->balance_error_max = s->energy.balance_error;
   if (!hook) return FDEM_OK;
   double t0 = fdem_now();
   fdem_status_report r;

@@ -103,8 +103,9 @@ def test_lifecycle():
             check(q is not None and q["cavity"] == summ["quality"]["cavity"] and
                   q["cohesive_zone"]["l_ch"] == summ["quality"]["cohesive_zone"]["l_ch"],
                   "quality figures of the mesh agree with the summary", (q, summ["quality"]))
-        check(summ["quality"] == ref["quality"] or summ["quality"]["cavity"] == ref["quality"]["cavity"],
-              "service quality equals CLI quality", (summ["quality"], ref["quality"]))
+        for part in ("cavity", "cohesive_zone", "crack_compliance", "breakable_edge"):
+            check(summ["quality"][part] == ref["quality"][part], "service quality equals CLI quality: " + part,
+                  (summ["quality"][part], ref["quality"][part]))
         names = sorted(a["name"] for a in res["artifacts"])
         check(names == sorted(["events.csv", "history.csv", "results.h5", "results.xmf", "scene.json", "summary.json"]),
               "artifact list", names)

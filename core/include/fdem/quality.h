@@ -19,7 +19,7 @@ typedef struct fdem_quality {
   double cohesive_zone;       /* m, l_cz = 9 pi / 32 l_ch (Rice's Mode I process zone) */
   double cavity_elements_per_zone; /* l_cz / cavity_element_size */
   int64_t cracks_beyond_zone; /* crack elements whose mean edge exceeds l_cz of their material */
-  double cracks_beyond_zone_share;
+  double cracks_beyond_zone_share; /* of the crack elements that start intact */
   double fracture_penalty_ratio; /* p_f / E, default material */
   /* E_eff / E of the breakable rock: the crack elements' initial stiffness
    * p_f / h in series with the tets, as a dilute set of isotropically

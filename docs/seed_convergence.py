@@ -3,7 +3,7 @@
 to, and what modelling only the breakable region near the cavity buys.
 
 usage: docs/seed_convergence.py FDEM_BINARY OUT_DIR [--sizes 0.008,0.005] [--extents 0.06,0.1,all]
-                                [--threads N]
+                                [--threads N] [--reuse 1]
 
 Mesh family (the shipped full seed scene, api/examples/cavity_injection.json, with size_near = h,
 size_far = 4 h, grading from 20 mm to 120 mm off the cavity wall): h = 8, 5 and 3 mm (3 mm is the
@@ -12,8 +12,10 @@ extents (at the coarsest h): tets within 60 mm, 100 mm of the cavity wall, and t
 Every run to 5 ms with the examples' damping (damping_ratio 1). Prints a markdown table per study:
 breakdown pressure (the curve's maximum once a crack broke), first-crack pressure, pressure at 2, 3
 and 5 ms, broken count, crack extent (the farthest broken element's distance from the cavity wall),
-steps, wall time, step time and peak memory; and for the mesh family the observed order and
-Richardson's extrapolation of P_b where three sizes are monotone.
+steps, wall time, step time and peak memory; then where each run's step time goes (the phases:
+tets, crack elements, contact, node update, loads with the fluid); and for the mesh family the
+observed order and Richardson's extrapolation of P_b where three sizes are monotone. --reuse 1
+reads runs already in OUT_DIR instead of running them again (peak memory is then not known).
 """
 import csv
 import json
@@ -24,6 +26,7 @@ import sys
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 MARKS = [2e-3, 3e-3, 5e-3]
+REUSE = False
 
 
 def scene(h, extent):
@@ -50,9 +53,12 @@ def run(fdem, out, h, extent, threads):
     os.makedirs(d, exist_ok=True)
     path = os.path.join(d, "scene.json")
     json.dump(scene(h, extent), open(path, "w"), indent=1)
-    p = subprocess.Popen([fdem, "run", path, "--out", d, "--quiet", "--threads", str(threads)],
-                         stdout=subprocess.DEVNULL)
-    _, status, usage = os.wait4(p.pid, 0)
+    rss = float("nan")
+    if not (REUSE and os.path.exists(os.path.join(d, "summary.json"))):
+        p = subprocess.Popen([fdem, "run", path, "--out", d, "--quiet", "--threads", str(threads)],
+                             stdout=subprocess.DEVNULL)
+        _, status, usage = os.wait4(p.pid, 0)
+        rss = usage.ru_maxrss / 1024.0
     s = json.load(open(os.path.join(d, "summary.json")))
     hist = list(csv.DictReader(open(os.path.join(d, "history.csv"))))
     ev = list(csv.DictReader(open(os.path.join(d, "events.csv"))))
@@ -67,7 +73,7 @@ def run(fdem, out, h, extent, threads):
             "cracks": s["mesh"]["crack_elements"], "Pb": s.get("breakdown_pressure") or float("nan"),
             "first": s.get("first_crack_pressure") or float("nan"), "at": at,
             "broken": sum(s["broken"].values()), "reach": extent_m, "steps": s["steps"], "wall": s["wall_time"],
-            "rss": usage.ru_maxrss / 1024.0, "edge": s["quality"]["breakable_edge"]["broken"],
+            "rss": rss, "edge": s["quality"]["breakable_edge"]["broken"], "phases": s["phase_seconds"],
             "balance": s["energy_balance_error_max"]}
 
 
@@ -82,6 +88,16 @@ def table(rows, title):
             1e3 * r["h"], ext, r["tets"], r["cracks"], r["Pb"] / 1e6, r["first"] / 1e6, r["at"][0] / 1e6,
             r["at"][1] / 1e6, r["at"][2] / 1e6, r["broken"], r["edge"], 1e3 * r["reach"], r["steps"], r["wall"],
             1e3 * r["wall"] / max(r["steps"], 1), r["rss"]))
+
+
+def phases(rows, title):
+    print("\n### %s: where the step time goes (share of the run's wall time)\n" % title)
+    names = ["elements", "cracks", "contact", "nodes", "loads", "energy", "output"]
+    print("| h (mm) | breakable | " + " | ".join(names) + " |")
+    print("|" + "---|" * (len(names) + 2))
+    for r in rows:
+        ext = "whole block" if r["extent"] == "all" else "%g mm" % (1e3 * float(r["extent"]))
+        print("| %g | %s | " % (1e3 * r["h"], ext) + " | ".join("%.1f%%" % (100 * r["phases"][n] / r["wall"]) for n in names) + " |")
 
 
 def richardson(rows):
@@ -112,6 +128,8 @@ def main():
     sizes = [float(x) for x in opts.get("--sizes", "0.008,0.005").split(",")]
     extents = opts.get("--extents", "0.06,0.1,all").split(",")
     threads = int(opts.get("--threads", "2"))
+    global REUSE
+    REUSE = opts.get("--reuse", "0") == "1"
     sizes.sort(reverse=True)
     mesh_rows = [run(fdem, out, h, "0.06", threads) for h in sizes]
     table(mesh_rows, "Mesh family (breakable within 60 mm of the cavity wall)")
@@ -119,6 +137,7 @@ def main():
     ext_rows = [r for r in mesh_rows if r["h"] == sizes[0] and r["extent"] == "0.06"]
     ext_rows += [run(fdem, out, sizes[0], e, threads) for e in extents if e != "0.06"]
     table(ext_rows, "Breakable extent (h = %g mm)" % (1e3 * sizes[0]))
+    phases(mesh_rows + ext_rows[1:], "All runs")
 
 
 if __name__ == "__main__":

@@ -57,6 +57,11 @@ set_tests_properties(penny_crack_test PROPERTIES LABELS slow TIMEOUT 600)
 # (core/cli/verify_cases.c); the full run is `fdem verify --report docs`.
 add_test(NAME verify_quick COMMAND fdem_cli verify --quick)
 set_tests_properties(verify_quick PROPERTIES LABELS slow TIMEOUT 600)
+# A small run of the harness itself, report included (quick, so that the
+# sanitizer build sees its code too).
+add_test(NAME verify_smoke
+         COMMAND sh -c "$<TARGET_FILE:fdem_cli> verify --quick --case crack_mode_I --case tension_bar --out verify_smoke --report verify_smoke && test -s verify_smoke/accuracy.md && test -s verify_smoke/figures/accuracy_error_cost.svg && $<TARGET_FILE:fdem_cli> verify --hard --case sliver_mesh --case pressure_floor")
+set_tests_properties(verify_smoke PROPERTIES LABELS quick TIMEOUT 300)
 # The hard cases: each ends bounded or stops with an error naming its cause.
 add_test(NAME verify_hard COMMAND fdem_cli verify --hard --examples ${CMAKE_SOURCE_DIR}/api/examples)
 set_tests_properties(verify_hard PROPERTIES LABELS slow TIMEOUT 600)

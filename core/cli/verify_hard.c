@@ -342,12 +342,15 @@ static int run_hard(const hard_case *hc, const char *examples, char *line, size_
       snprintf(outside, sizeof outside, "; wet cracks at the outer boundary from t = %.3g s (warned)", r.wet_outside_time);
     else if (hc->reaches_outside)
       ok = 0, snprintf(outside, sizeof outside, "; NO wet crack reached the outer boundary");
-    char breakdown[64] = "";
-    if (r.fluid_active && isfinite(r.breakdown_pressure)) snprintf(breakdown, sizeof breakdown, ", P_b %.4g Pa", r.breakdown_pressure);
+    char fluid[96] = "";
+    if (r.fluid_active && isfinite(r.breakdown_pressure))
+      snprintf(fluid, sizeof fluid, ", P %.4g Pa, P_b %.4g Pa", r.pressure, r.breakdown_pressure);
+    else if (r.fluid_active)
+      snprintf(fluid, sizeof fluid, ", P %.4g Pa (no breakdown)", r.pressure);
     snprintf(why, sizeof why,
-             "%s; %lld broken, P %.4g Pa%s, balance <= %.2g, v_max %.3g m/s (limit %.3g), dt %.3g s (%s), "
+             "%s; %lld broken%s, balance <= %.2g, v_max %.3g m/s (limit %.3g), dt %.3g s (%s), "
              "min dihedral %.3g deg%s",
-             ok ? "bounded" : "NOT BOUNDED", (long long)r.n_events, r.pressure, breakdown, r.balance_error_max, vmax,
+             ok ? "bounded" : "NOT BOUNDED", (long long)r.n_events, fluid, r.balance_error_max, vmax,
              limit, r.dt, fdem_dt_limit_name(r.dt_limit), ms.min_dihedral_deg, outside);
   } else {
     outcome = "stopped";
@@ -394,6 +397,8 @@ int verify_run_hard(const char *examples, char **names, int n_names, FILE *csv, 
         f[k] = c ? (*c = 0, c + 1) : (char *)"";
       }
       f[7][strcspn(f[7], "\n")] = 0;
+      size_t len = strlen(f[7]); /* the verdict without its CSV quotes */
+      if (len >= 2 && f[7][0] == '"' && f[7][len - 1] == '"') f[7][len - 1] = 0, f[7]++;
       fprintf(md, "| %s | %s | %s | %s | %s | %s | %s | %s | %s |\n", f[0], hard_cases[i].what, f[1], f[2], f[3], f[4],
               f[5], f[6], f[7]);
     }

@@ -71,7 +71,8 @@ void verify_fit_case(const verify_case *vc, const verify_row *rows, int n, verif
         sx += x, sy += y, sxx += x * x, sxy += x * y;
       }
       double slope = (n * sxy - sx * sy) / (n * sxx - sx * sx), icept = (sy - slope * sx) / n;
-      if (p > 0 && isfinite(p) && slope < 0) {
+      /* a trend only where the two finest errors shrink on the same side */
+      if (p > 0 && isfinite(p) && slope < 0 && a->error * b->error > 0) {
         double h = hb * pow(target / fabs(b->error), 1 / p);
         best = exp(icept + slope * log(h));
       }
@@ -89,7 +90,7 @@ static void cost_text(char *buf, size_t size, double cost, int measured)
 
 static void percent_or_dash(char *buf, size_t size, double v)
 {
-  if (isfinite(v)) snprintf(buf, size, "%+.2f%%", 100 * v);
+  if (isfinite(v)) snprintf(buf, size, fabs(v) < 1e-4 ? "%+.2g%%" : "%+.2f%%", 100 * v);
   else snprintf(buf, size, "-");
 }
 

@@ -321,6 +321,8 @@ components:
             limit: {type: string, enum: [element, crack_penalty, contact_penalty, fluid]}
             element: {type: integer, nullable: true, description: the tet that sets the step (element limit)}
             position: {type: array, nullable: true, items: {type: number}, description: its reference centroid}
+            element_dt_min: {type: number, nullable: true, description: the smallest of the tets' own stable steps (s)}
+            element_dt_p01: {type: number, nullable: true, description: their 1st percentile (s); far above the smallest, a few bad tets set the step}
         cavity:
           type: object
           properties:

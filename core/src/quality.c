@@ -42,6 +42,23 @@ static double cohesive_length(const fdem_material *mat)
 
 #define RICE_ZONE_FACTOR (9 * M_PI / 32)
 
+static int cmp_double(const void *a, const void *b)
+{
+  double x = *(const double *)a, y = *(const double *)b;
+  return (x > y) - (x < y);
+}
+
+/* Smallest and 1st-percentile element step (sorted copy in node_scratch,
+ * free before the first step). */
+static void element_steps(fdem_sim *s, fdem_quality *q)
+{
+  double *v = s->node_scratch;
+  for (int64_t t = 0; t < s->n_tets; t++) v[t] = s->tc.dt_element[t];
+  qsort(v, (size_t)s->n_tets, sizeof *v, cmp_double);
+  q->element_dt_min = s->n_tets ? v[0] : NAN;
+  q->element_dt_p01 = s->n_tets ? v[(s->n_tets - 1) / 100] : NAN;
+}
+
 void quality_init(fdem_sim *s)
 {
   const fdem_model *m = s->model;
@@ -56,6 +73,7 @@ void quality_init(fdem_sim *s)
   q->cohesive_zone = RICE_ZONE_FACTOR * q->cohesive_length;
   q->cavity_elements_per_zone = q->cohesive_zone / q->cavity_element_size;
   q->fracture_penalty_ratio = cracks ? def->fracture_penalty / def->youngs_modulus : NAN;
+  element_steps(s, q);
   q->cracks_beyond_zone = 0;
   q->cracks_beyond_zone_share = 0;
   q->compliance_factor = 1;

@@ -15,6 +15,10 @@
 #define CAVITY_A_OVER_H_MIN 5.0
 /* Crack elements soften the rock by more than this: warn. */
 #define COMPLIANCE_FACTOR_MIN 0.95
+/* The smallest element step below this fraction of the 1st percentile: a
+ * few bad tets set the step (a Gmsh mesh of the pressure-slope case at
+ * 2.5 mm: 0.07, twelve times the steps of its neighbours). */
+#define ELEMENT_DT_OUTLIER 0.5
 /* Energy balance error (of the energy scale) worth a word. */
 #define BALANCE_ERROR_WARN 0.01
 
@@ -41,6 +45,8 @@ cJSON *quality_json(const fdem_status_report *r)
   if (r->dt_limit_element >= 0) cJSON_AddNumberToObject(ts, "element", (double)r->dt_limit_element);
   else cJSON_AddNullToObject(ts, "element");
   point_or_null(ts, "position", r->dt_limit_position);
+  number_or_null(ts, "element_dt_min", q->element_dt_min);
+  number_or_null(ts, "element_dt_p01", q->element_dt_p01);
   cJSON *cav = cJSON_AddObjectToObject(o, "cavity");
   number_or_null(cav, "radius", q->cavity_radius);
   number_or_null(cav, "element_size", q->cavity_element_size);
@@ -106,6 +112,19 @@ cJSON *quality_warnings(const fdem_status_report *r)
              "E_eff / E = %.3f (dilute estimate), so waves are slower and the cavity more compliant there; a larger "
              "fracture_penalty stiffens it (the time step shrinks as 1/sqrt of it)",
              q->fracture_penalty_ratio, q->compliance_factor);
+    warn(w, text);
+  }
+  if (q->element_dt_min < ELEMENT_DT_OUTLIER * q->element_dt_p01) {
+    char where[96] = "";
+    if (r->dt_limit == FDEM_DT_ELEMENT && isfinite(r->dt_limit_position[0]))
+      snprintf(where, sizeof where, ", the worst at (%.4g, %.4g, %.4g) m", r->dt_limit_position[0],
+               r->dt_limit_position[1], r->dt_limit_position[2]);
+    snprintf(text, sizeof text,
+             "a few badly shaped tetrahedra set the time step: the smallest element step is %.2g of the 1st "
+             "percentile's (%.3g s against %.3g s%s), so the run takes up to %.2g times the steps its mesh "
+             "otherwise needs; a slightly different mesh (another mesh/size_near, or a mesh from another tool) usually removes them",
+             q->element_dt_min / q->element_dt_p01, q->element_dt_min, q->element_dt_p01, where,
+             q->element_dt_p01 / q->element_dt_min);
     warn(w, text);
   }
   if (r->balance_error_max > BALANCE_ERROR_WARN) {

@@ -25,6 +25,10 @@ typedef struct fdem_quality {
    * p_f / h in series with the tets, as a dilute set of isotropically
    * oriented interfaces (1 / E_eff = 1 / E + sum(A h / p_f) / (3 V)). */
   double compliance_factor;
+  /* The tets' own stable steps: the smallest and the 1st percentile. When
+   * the smallest is far below the rest, a few badly shaped tets set the
+   * step of the whole run. */
+  double element_dt_min, element_dt_p01;
 } fdem_quality;
 
 #endif

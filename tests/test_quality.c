@@ -17,6 +17,7 @@
 #include "test_scenes.h"
 #include "test_util.h"
 #include "test_world.h"
+#include "verify.h" /* core/cli: the mesh edit the hard cases use */
 
 static const double E = 10e9, sigma = 1e6, L = 0.1, W = 0.025;
 
@@ -112,46 +113,6 @@ static void check_cavity(double near, int expect_warning)
   fdem_scene_free(&sc);
 }
 
-static double volume6(const double *xyz, const int64_t *t)
-{
-  const double *a = xyz + 3 * t[0], *b = xyz + 3 * t[1], *c = xyz + 3 * t[2], *d = xyz + 3 * t[3];
-  double u[3], v[3], w[3];
-  for (int k = 0; k < 3; k++) u[k] = b[k] - a[k], v[k] = c[k] - a[k], w[k] = d[k] - a[k];
-  return u[0] * (v[1] * w[2] - v[2] * w[1]) - u[1] * (v[0] * w[2] - v[2] * w[0]) + u[2] * (v[0] * w[1] - v[1] * w[0]);
-}
-
-/* Moves one interior node 99% of the way to the opposite face plane of one
- * of its tets (the first way that inverts nothing): that tet flattens. */
-static int flatten_one_tet(fdem_mesh *m)
-{
-  int64_t node = -1;
-  double best = INFINITY;
-  for (int64_t i = 0; i < m->n_nodes; i++) {
-    const double *x = m->xyz + 3 * i;
-    double d = x[0] * x[0] + x[1] * x[1] + x[2] * x[2];
-    if (d < best) best = d, node = i;
-  }
-  for (int64_t t = 0; t < m->n_tets; t++)
-    for (int k = 0; k < 4; k++) {
-      if (m->tets[4 * t + k] != node) continue;
-      const double *p[3];
-      for (int j = 0, n = 0; j < 4; j++)
-        if (j != k) p[n++] = m->xyz + 3 * m->tets[4 * t + j];
-      double u[3], v[3], nrm[3], dist = 0;
-      for (int d = 0; d < 3; d++) u[d] = p[1][d] - p[0][d], v[d] = p[2][d] - p[0][d];
-      nrm[0] = u[1] * v[2] - u[2] * v[1], nrm[1] = u[2] * v[0] - u[0] * v[2], nrm[2] = u[0] * v[1] - u[1] * v[0];
-      double len = sqrt(nrm[0] * nrm[0] + nrm[1] * nrm[1] + nrm[2] * nrm[2]);
-      double *x = m->xyz + 3 * node, save[3] = {x[0], x[1], x[2]};
-      for (int d = 0; d < 3; d++) dist += (x[d] - p[0][d]) * nrm[d] / len;
-      for (int d = 0; d < 3; d++) x[d] -= 0.99 * dist * nrm[d] / len;
-      int inverted = 0;
-      for (int64_t q = 0; q < m->n_tets; q++) inverted |= volume6(m->xyz, m->tets + 4 * q) <= 0;
-      if (!inverted) return 1;
-      for (int d = 0; d < 3; d++) x[d] = save[d];
-    }
-  return 0;
-}
-
 /* One flattened tet among good ones: the step is its, and the run says so;
  * the same mesh untouched says nothing. */
 static void check_step_outlier(int flatten)
@@ -166,7 +127,7 @@ static void check_step_outlier(int flatten)
   fdem_diagnostics_free(&d);
   fdem_mesh mesh;
   CHECK(fdem_mesh_for_scene(&sc, &mesh, &err) == FDEM_OK, "mesh: %s", err.message);
-  if (flatten) CHECK(flatten_one_tet(&mesh), "a tet flattened without inverting another");
+  if (flatten) CHECK(verify_flatten_one_tet(&mesh) == 0, "a tet flattened without inverting another");
   world w;
   CHECK(make_world_with_mesh(&w, json, &mesh), "world");
   fdem_status_report r;

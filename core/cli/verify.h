@@ -80,6 +80,11 @@ int verify_world_make(verify_world *w, const char *json, verify_row *row);
  * (nonzero from it fails). */
 int verify_world_make_edited(verify_world *w, const char *json, verify_row *row, int (*edit)(fdem_mesh *mesh));
 void verify_world_free(verify_world *w);
+/* Makes slivers: the mesh node nearest the origin moved 99% of the way to
+ * the opposite face plane of one of its tets, the first way that inverts
+ * no tet (that one and its neighbours flatten). 0, or -1 when no way is
+ * found. A mesh edit for verify_world_make_edited(). */
+int verify_flatten_one_tet(fdem_mesh *mesh);
 /* Fills the cost columns of the row from the world and the clocks started
  * with verify_clock_start(). */
 void verify_clock_start(double clocks[2]);

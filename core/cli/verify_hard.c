@@ -211,45 +211,6 @@ static char *case_slivers(const char *ex)
   return text;
 }
 
-static double tet_volume6(const double *xyz, const int64_t *t)
-{
-  const double *a = xyz + 3 * t[0], *b = xyz + 3 * t[1], *c = xyz + 3 * t[2], *d = xyz + 3 * t[3];
-  double u[3], v[3], w[3];
-  for (int k = 0; k < 3; k++) u[k] = b[k] - a[k], v[k] = c[k] - a[k], w[k] = d[k] - a[k];
-  return u[0] * (v[1] * w[2] - v[2] * w[1]) - u[1] * (v[0] * w[2] - v[2] * w[0]) + u[2] * (v[0] * w[1] - v[1] * w[0]);
-}
-
-static int make_slivers(fdem_mesh *m)
-{
-  /* the node nearest the centre, and its first tet */
-  double best = INFINITY, c[3] = {0, 0, 0};
-  int64_t node = -1;
-  for (int64_t i = 0; i < m->n_nodes; i++) {
-    double d = 0;
-    for (int k = 0; k < 3; k++) d += (m->xyz[3 * i + k] - c[k]) * (m->xyz[3 * i + k] - c[k]);
-    if (d < best) best = d, node = i;
-  }
-  for (int64_t t = 0; t < m->n_tets; t++)
-    for (int k = 0; k < 4; k++) {
-      if (m->tets[4 * t + k] != node) continue;
-      const double *p[3];
-      for (int j = 0, n = 0; j < 4; j++)
-        if (j != k) p[n++] = m->xyz + 3 * m->tets[4 * t + j];
-      double u[3], v[3], nrm[3];
-      for (int d = 0; d < 3; d++) u[d] = p[1][d] - p[0][d], v[d] = p[2][d] - p[0][d];
-      nrm[0] = u[1] * v[2] - u[2] * v[1], nrm[1] = u[2] * v[0] - u[0] * v[2], nrm[2] = u[0] * v[1] - u[1] * v[0];
-      double len = sqrt(nrm[0] * nrm[0] + nrm[1] * nrm[1] + nrm[2] * nrm[2]), dist = 0;
-      double *x = m->xyz + 3 * node, save[3] = {x[0], x[1], x[2]};
-      for (int d = 0; d < 3; d++) dist += (x[d] - p[0][d]) * nrm[d] / len;
-      for (int d = 0; d < 3; d++) x[d] -= 0.99 * dist * nrm[d] / len;
-      int inverted = 0;
-      for (int64_t q = 0; q < m->n_tets; q++) inverted |= tet_volume6(m->xyz, m->tets + 4 * q) <= 0;
-      if (!inverted) return 0;
-      for (int d = 0; d < 3; d++) x[d] = save[d]; /* that way inverts a neighbour: try the next tet */
-    }
-  return -1;
-}
-
 #define SEED_CASE(fn, edit) \
   static char *fn(const char *ex) { return example_with(ex, "cavity_injection_coarse", edit); }
 SEED_CASE(case_rate_1000, edit_rate_1000)
@@ -272,7 +233,7 @@ static const hard_case hard_cases[] = {
     {"fluid_K_1e11", "a fluid of K = 1e11 Pa filling the seed's thin wet cracks (coarse seed)", case_fluid_stiff, 1, 0, NULL},
     {"nu_0.49", "nu = 0.49 around a pressurized cavity", case_nu_049, 1, 0, NULL},
     {"sliver_mesh", "a compressed breakable block whose mesh has slivers (one node moved 99% onto a face plane)",
-     case_slivers, 1, 0, make_slivers},
+     case_slivers, 1, 0, verify_flatten_one_tet},
     {"impact_50ms", "a breakable bar hit at 50 m/s: fragmentation, many new contacts", case_impact_50, 50, 0, NULL},
     {"pressure_floor", "a cavity pulled open faster than its mass grows: P at the floor", case_pressure_floor, 1, 0, NULL},
     {"crack_to_boundary", "injection cracks reaching the outer faces of a small box", case_crack_to_boundary, 1, 1, NULL},

@@ -1,5 +1,6 @@
 /* What every verification case does the same way: build a world from scene
  * text, run it, and charge the run's cost to its row. */
+#include <math.h>
 #include <stdlib.h>
 #include <string.h>
 #include <time.h>
@@ -72,5 +73,44 @@ int verify_world_run(verify_world *w, verify_row *row)
   if (fdem_sim_run(w->sim, NULL, &err) == FDEM_OK) return 0;
   snprintf(row->note, sizeof row->note, "%.150s", err.message);
   row->failed = 1;
+  return -1;
+}
+
+static double tet_volume6(const double *xyz, const int64_t *t)
+{
+  const double *a = xyz + 3 * t[0], *b = xyz + 3 * t[1], *c = xyz + 3 * t[2], *d = xyz + 3 * t[3];
+  double u[3], v[3], w[3];
+  for (int k = 0; k < 3; k++) u[k] = b[k] - a[k], v[k] = c[k] - a[k], w[k] = d[k] - a[k];
+  return u[0] * (v[1] * w[2] - v[2] * w[1]) - u[1] * (v[0] * w[2] - v[2] * w[0]) + u[2] * (v[0] * w[1] - v[1] * w[0]);
+}
+
+int verify_flatten_one_tet(fdem_mesh *m)
+{
+  /* the node nearest the origin, and the first of its tets that flattens without inverting another */
+  double best = INFINITY;
+  int64_t node = -1;
+  for (int64_t i = 0; i < m->n_nodes; i++) {
+    const double *x = m->xyz + 3 * i;
+    double d = x[0] * x[0] + x[1] * x[1] + x[2] * x[2];
+    if (d < best) best = d, node = i;
+  }
+  for (int64_t t = 0; t < m->n_tets; t++)
+    for (int k = 0; k < 4; k++) {
+      if (m->tets[4 * t + k] != node) continue;
+      const double *p[3];
+      for (int j = 0, n = 0; j < 4; j++)
+        if (j != k) p[n++] = m->xyz + 3 * m->tets[4 * t + j];
+      double u[3], v[3], nrm[3], dist = 0;
+      for (int d = 0; d < 3; d++) u[d] = p[1][d] - p[0][d], v[d] = p[2][d] - p[0][d];
+      nrm[0] = u[1] * v[2] - u[2] * v[1], nrm[1] = u[2] * v[0] - u[0] * v[2], nrm[2] = u[0] * v[1] - u[1] * v[0];
+      double len = sqrt(nrm[0] * nrm[0] + nrm[1] * nrm[1] + nrm[2] * nrm[2]);
+      double *x = m->xyz + 3 * node, save[3] = {x[0], x[1], x[2]};
+      for (int d = 0; d < 3; d++) dist += (x[d] - p[0][d]) * nrm[d] / len;
+      for (int d = 0; d < 3; d++) x[d] -= 0.99 * dist * nrm[d] / len;
+      int inverted = 0;
+      for (int64_t q = 0; q < m->n_tets; q++) inverted |= tet_volume6(m->xyz, m->tets + 4 * q) <= 0;
+      if (!inverted) return 0;
+      for (int d = 0; d < 3; d++) x[d] = save[d]; /* that way inverts a neighbour: try the next tet */
+    }
   return -1;
 }

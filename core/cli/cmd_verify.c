@@ -162,7 +162,7 @@ int cmd_verify(int argc, char **argv)
   char *hard_md = NULL;
   int hard_failed = 0, named_hard = 0;
   for (int i = 0; i < n_names; i++) named_hard |= verify_is_hard_case(names[i]);
-  if ((hard && (n_names == 0 || named_hard)) || (!quick && (n_names == 0 || named_hard))) {
+  if ((hard || !quick) && (n_names == 0 || named_hard)) {
     char **only = names;
     int n_only = 0;
     for (int i = 0; i < n_names; i++)

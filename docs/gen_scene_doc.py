@@ -96,10 +96,12 @@ def main():
     for name in ("bc_fixed", "bc_velocity", "bc_pressure", "bc_traction"):
         section(f"boundary condition: `{DEFS[name]['properties']['type']['const']}`", DEFS[name],
                 "/boundary_conditions/N", out)
-    for alt in SCHEMA["properties"]["breakable"]["oneOf"]:
-        t = alt["properties"]["type"]
-        label = " / ".join(f"`{e}`" for e in t.get("enum", [t.get("const")]))
-        section(f"breakable: {label}", alt, "/breakable", out)
+    section("joint (each entry of joints)", DEFS["joint"], "/joints/N", out)
+    for key in ("breakable", "contact"):
+        for alt in SCHEMA["properties"][key]["oneOf"]:
+            t = alt["properties"]["type"]
+            label = " / ".join(f"`{e}`" for e in t.get("enum", [t.get("const")]))
+            section(f"{key}: {label}", alt, f"/{key}", out)
     out.append("\n## Time functions\n")
     out.append(DEFS["time_function"]["description"] + " Example: `{\"times\": [0, 1e-3], \"values\": [0, 2e6]}`"
                " ramps from 0 to 2e6 over the first millisecond and then holds 2e6.")

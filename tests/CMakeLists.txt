@@ -39,6 +39,8 @@ add_test(NAME seed_coarse_test COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/seed_coarse_t
 set_tests_properties(seed_coarse_test PROPERTIES LABELS slow TIMEOUT 600)
 fdem_test(test_results LABEL quick)
 fdem_test(test_contact LABEL slow TIMEOUT 900)
+fdem_test(test_contact_msh LABEL slow TIMEOUT 600)
+fdem_test(test_joints LABEL slow TIMEOUT 600)
 add_test(NAME brazilian_disc_test COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/brazilian_disc_test.sh $<TARGET_FILE:fdem_cli> ${CMAKE_SOURCE_DIR})
 set_tests_properties(brazilian_disc_test PROPERTIES LABELS slow TIMEOUT 900)
 add_test(NAME hubbert_willis_test COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/hubbert_willis_test.sh $<TARGET_FILE:fdem_cli> ${CMAKE_SOURCE_DIR})

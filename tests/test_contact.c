@@ -31,6 +31,8 @@
 typedef struct block {
   double origin[3], size;
   int n;
+  double turn_deg; /* rotation about the vertical through the block's centre */
+  int turn_about_x;  /* ... or about the x axis through it */
 } block;
 
 /* Appends the blocks' tets and nodes; faces on z = zmin of block 0 form the
@@ -57,7 +59,14 @@ static void build_mesh(fdem_mesh *m, const block *b, int nb)
       for (int j = 0; j <= n; j++)
         for (int q = 0; q <= n; q++) {
           double *p = &m->xyz[3 * m->n_nodes++];
-          p[0] = b[i].origin[0] + q * h, p[1] = b[i].origin[1] + j * h, p[2] = b[i].origin[2] + k * h;
+          /* (u, v) turned in the plane across the turn axis, about the block's centre. */
+          int ax = b[i].turn_about_x, iu = ax ? 1 : 0, iv = ax ? 2 : 1, iw = ax ? 0 : 2;
+          int c[3] = {q, j, k};
+          double ca = cos(b[i].turn_deg * M_PI / 180), sa = sin(b[i].turn_deg * M_PI / 180);
+          double u = (c[iu] - 0.5 * n) * h, v = (c[iv] - 0.5 * n) * h, half = 0.5 * b[i].size;
+          p[iu] = b[i].origin[iu] + half + ca * u - sa * v;
+          p[iv] = b[i].origin[iv] + half + sa * u + ca * v;
+          p[iw] = b[i].origin[iw] + c[iw] * h;
         }
 #define NODE(q, j, k) (base + (q) + (int64_t)(n + 1) * ((j) + (int64_t)(n + 1) * (k)))
     for (int k = 0; k < n; k++)
@@ -140,65 +149,148 @@ static int advance(fdem_sim *s, int64_t steps)
   return 0;
 }
 
-/* Block (0.05 m, 2^3 cells) on a floor (0.1 m, fixed bottom), gravity tilted by angle_deg about y. */
-static double slide(double angle_deg, double *v_end, double *x_shift)
+/* The nodes of block `which` (its tets are a contiguous range of the mesh,
+ * in block order); returns their count, the list in *out (malloc'd). */
+static int64_t block_nodes(const fdem_sim *s, const block *b, int which, int64_t **out)
 {
+  const fdem_model *m = s->model;
+  int64_t first = 0, count = 0;
+  for (int i = 0; i < which; i++) first += 6LL * b[i].n * b[i].n * b[i].n;
+  int64_t last = first + 6LL * b[which].n * b[which].n * b[which].n;
+  uint8_t *seen = calloc((size_t)m->n_nodes, 1);
+  *out = malloc((size_t)m->n_nodes * sizeof(int64_t));
+  for (int64_t t = 0; t < m->n_tets; t++) {
+    if (m->tet_origin[t] < first || m->tet_origin[t] >= last) continue;
+    for (int k = 0; k < 4; k++) {
+      int64_t n = m->tet[4 * t + k];
+      if (!seen[n]) seen[n] = 1, (*out)[count++] = n;
+    }
+  }
+  free(seen);
+  return count;
+}
+
+/* The sum of the contact forces (axis) on the listed nodes. */
+static double contact_force_on(const fdem_sim *s, const int64_t *nodes, int64_t count, int axis)
+{
+  double F = 0;
+  for (int64_t i = 0; i < count; i++) {
+    double f[3] = {0, 0, 0};
+    contact_gather(s, nodes[i], f);
+    F += f[axis];
+  }
+  return F;
+}
+
+typedef struct slide_result {
+  double acc, v_end, x_shift; /* block's mean acceleration along x over the window, its end speed and shift */
+  double normal_ratio;        /* mean contact force on the block along z / (M g cos a) */
+  double wobble;              /* largest departure of v(t) from the fitted line, m/s */
+  double balance_error;
+} slide_result;
+
+/* Block b[1] on a floor b[0] (fixed bottom), gravity tilted by angle_deg
+ * about y: settles for 10 ms, then its velocity is sampled over 30 ms and
+ * fitted with a line (the acceleration; departures from it are snagging). */
+static slide_result slide(double angle_deg, const block b[2])
+{
+  slide_result out = {NAN, NAN, NAN, NAN, NAN, NAN};
   char json[4096], mat[2048];
   double a = angle_deg * M_PI / 180, g = 9.81;
   snprintf(mat, sizeof mat, MAT, "");
   snprintf(json, sizeof json,
            "{\"geometry\": {\"type\": \"box\", \"size\": [0.1, 0.1, 0.1]}, \"mesh\": {\"size_far\": 0.05}, %s, \"gravity\": [%.17g, 0, %.17g],"
            " \"boundary_conditions\": [{\"type\": \"fixed\", \"surface\": \"box_zmin\"}],"
-           " \"breakable\": {\"type\": \"all\"}, \"run\": {\"end_time\": 1, \"safety_factor\": 0.5}}",
+           " \"contact\": {\"type\": \"all\"}, \"run\": {\"end_time\": 1, \"safety_factor\": 0.5}}",
            mat, g * sin(a), -g * cos(a));
-  block b[2] = {{{0, 0, 0}, 0.1, 2}, {{0.025, 0.025, 0.1}, 0.05, 2}};
   world w;
-  if (!make(&w, json, b, 2)) return NAN;
+  if (!make(&w, json, b, 2)) return out;
   fdem_sim *s = w.sim;
-  /* Settle the normal contact first, then measure over [T1, T2]. */
-  double T1 = 0.01, T2 = 0.04, x1, v1, x2, v2;
+  double T1 = 0.01, T2 = 0.04, x0 = 0;
   advance(s, (int64_t)ceil(T1 / s->dt));
-  double t1 = s->time;
-  block_motion(s, b, 1, 0, &x1, &v1);
-  advance(s, (int64_t)ceil((T2 - T1) / s->dt));
-  block_motion(s, b, 1, 0, &x2, &v2);
-  double acc = (v2 - v1) / (s->time - t1);
-  *v_end = v2;
-  *x_shift = x2 - (b[1].origin[0] + 0.5 * b[1].size);
+  /* The normal force is summed every step: the block rings on its
+   * contact springs (it starts at zero overlap and nothing damps a rigid
+   * bounce), and only the mean over many periods is the weight. */
+  enum { SAMPLES = 60 };
+  int64_t *nodes, count = block_nodes(s, b, 1, &nodes), chunk = (int64_t)ceil((T2 - T1) / SAMPLES / s->dt);
+  double ts[SAMPLES], vs[SAMPLES], fz = 0, mass = s->scene->material.density * pow(b[1].size, 3);
+  for (int i = 0; i < SAMPLES; i++) {
+    for (int64_t j = 0; j < chunk; j++) {
+      advance(s, 1);
+      fz += contact_force_on(s, nodes, count, 2) / (double)(SAMPLES * chunk);
+    }
+    ts[i] = s->time;
+    block_motion(s, b, 1, 0, &x0, &vs[i]);
+  }
+  free(nodes);
+  /* Least-squares line through v(t). */
+  double st = 0, sv = 0, stt = 0, stv = 0;
+  for (int i = 0; i < SAMPLES; i++) st += ts[i], sv += vs[i], stt += ts[i] * ts[i], stv += ts[i] * vs[i];
+  out.acc = (SAMPLES * stv - st * sv) / (SAMPLES * stt - st * st);
+  double c0 = (sv - out.acc * st) / SAMPLES;
+  out.wobble = 0;
+  for (int i = 0; i < SAMPLES; i++) out.wobble = fmax(out.wobble, fabs(vs[i] - c0 - out.acc * ts[i]));
+  out.v_end = vs[SAMPLES - 1];
+  out.x_shift = x0 - (b[1].origin[0] + 0.5 * b[1].size);
+  out.normal_ratio = fz / (mass * g * cos(a));
   fdem_status_report r;
   fdem_sim_report(s, &r);
-  printf("slide %.0f deg: a = %.5g m/s^2 (dt %.3g s, %lld steps, %lld pairs touching, energy error %.2e)\n", angle_deg,
-         acc, s->dt, (long long)r.step, (long long)r.contacts, r.energy.balance_error);
+  out.balance_error = r.energy.balance_error;
+  printf("slide %.0f deg (floor %d cells, block %d cells turned %.0f deg): a = %.5g m/s^2, normal force / weight %.5f, "
+         "v departs from a line by %.2g m/s, dt %.3g s, %lld pairs touching, energy error %.2e\n",
+         angle_deg, b[0].n, b[1].n, b[1].turn_deg, out.acc, out.normal_ratio, out.wobble, s->dt, (long long)r.contacts,
+         r.energy.balance_error);
   unmake(&w);
-  return acc;
+  return out;
 }
 
 static void test_inclined_block(void)
 {
-  double g = 9.81, phi = 23 * M_PI / 180, v, dx;
-  double a_stick = slide(15, &v, &dx);
-  CHECK(fabs(v) < 1e-3 && fabs(dx) < 1e-4, "block stays at 15 deg < phi = 23 deg: v = %.3g m/s, shift %.3g m (a = %.3g)", v, dx,
-        a_stick);
-  for (int k = 0; k < 2; k++) {
-    double ang = k ? 40 : 30, a = ang * M_PI / 180;
-    double want = g * (sin(a) - cos(a) * tan(phi)), got = slide(ang, &v, &dx);
-    printf("inclined block %.0f deg: a = %.5g, g (sin a - cos a tan phi) = %.5g m/s^2 (%+.2f%%)\n", ang, got, want,
-           100 * (got / want - 1));
-    CHECK(fabs(got / want - 1) < 0.02, "sliding acceleration at %.0f deg within 2%%: %.5g vs %.5g", ang, got, want);
+  double g = 9.81, phi = 23 * M_PI / 180;
+  /* The matching pair of earlier rounds, and separately meshed ones: other
+   * cell sizes, the block turned about the normal against the floor. */
+  const block setups[][2] = {
+      {{{0, 0, 0}, 0.1, 2, 0, 0}, {{0.025, 0.025, 0.1}, 0.05, 2, 0, 0}},
+      {{{0, 0, 0}, 0.1, 5, 0, 0}, {{0.02, 0.025, 0.1}, 0.05, 3, 17, 0}},
+      {{{0, 0, 0}, 0.1, 3, 0, 0}, {{0.02, 0.025, 0.1}, 0.05, 4, 40, 0}},
+  };
+  for (size_t k = 0; k < sizeof setups / sizeof *setups; k++) {
+    slide_result st = slide(15, setups[k]);
+    CHECK(fabs(st.v_end) < 1e-3 && fabs(st.x_shift) < 1e-4, "block stays at 15 deg < phi = 23 deg: v = %.3g m/s, shift %.3g m",
+          st.v_end, st.x_shift);
+    for (int j = 0; j < 2; j++) {
+      double ang = j ? 40 : 30, a = ang * M_PI / 180;
+      double want = g * (sin(a) - cos(a) * tan(phi));
+      slide_result sr = slide(ang, setups[k]);
+      printf("inclined block %.0f deg: a = %.5g, g (sin a - cos a tan phi) = %.5g m/s^2 (%+.2f%%)\n", ang, sr.acc, want,
+             100 * (sr.acc / want - 1));
+      CHECK(fabs(sr.acc / want - 1) < 0.02, "sliding acceleration at %.0f deg within 2%%: %.5g vs %.5g", ang, sr.acc, want);
+      CHECK(fabs(sr.normal_ratio - 1) < 0.01, "normal force equals the weight's normal part within 1%%: %.5f", sr.normal_ratio);
+      /* A snag at a face edge shows as a dip in v(t); the ringing of the
+       * contact springs stays below 5% of the speed gained (measured). */
+      CHECK(sr.wobble < 0.1 * want * 0.03, "no snagging: v departs from a line by %.3g m/s, %.1f%% of the speed gained",
+            sr.wobble, 100 * sr.wobble / (want * 0.03));
+    }
   }
 }
 
-static void test_collision(void)
+/* Two blocks meet head-on at 0.5 m/s each. Breakable (their contact faces
+ * exist because they may break), or separately meshed bodies in contact
+ * without fracture: block B then has other cells and is turned 30 degrees
+ * about the axis of impact (its faces meet A's across their edges). */
+static void test_collision(int separate_bodies)
 {
   char json[4096], mat[2048];
   snprintf(mat, sizeof mat, MAT, "");
   snprintf(json, sizeof json,
            "{\"geometry\": {\"type\": \"box\", \"size\": [0.1, 0.1, 0.1]}, \"mesh\": {\"size_far\": 0.05}, %s,"
-           " \"breakable\": {\"type\": \"all\"}, \"run\": {\"end_time\": 1, \"safety_factor\": 0.5}}", mat);
+           " \"%s\": {\"type\": \"all\"}, \"run\": {\"end_time\": 1, \"safety_factor\": 0.5}}", mat,
+           separate_bodies ? "contact" : "breakable");
   /* 0.5 m/s each: below the speed that spalls this rock (f_t / (rho c_p) ~ 0.9 m/s).
    * Block B is offset sideways by 0.28 of a cell, so that no edge of one lies on a face of the other. */
   double L = 0.05, gap = 0.0005, v0 = 0.5;
-  block b[2] = {{{-L - gap / 2, 0, 0}, L, 2}, {{gap / 2, 0.007, 0.007}, L, 2}};
+  block b[2] = {{{-L - gap / 2, 0, 0}, L, 2, 0, 0}, {{gap / 2, 0.007, 0.007}, L, 2, 0, 0}};
+  if (separate_bodies) b[1].n = 3, b[1].turn_deg = 30, b[1].turn_about_x = 1;
   world w;
   if (!make(&w, json, b, 2)) return;
   fdem_sim *s = w.sim;
@@ -227,9 +319,9 @@ static void test_collision(void)
   double va, vb, xa, xb;
   block_motion(s, b, 0, 0, &xa, &va);
   block_motion(s, b, 1, 0, &xb, &vb);
-  printf("collision: momentum drift %.2e kg m/s (of %.3g), max overlap %.3g m = %.3f%% of h, kinetic %.4g -> %.4g J, "
+  printf("collision (%s): momentum drift %.2e kg m/s (of %.3g), max overlap %.3g m = %.3f%% of h, kinetic %.4g -> %.4g J, "
          "block velocities %+.4f %+.4f m/s, energy error %.2e, %lld contact searches\n",
-         p_err, m_total * v0 / 2, overlap_max, 100 * overlap_max / h, ke0, r.energy.kinetic, va, vb,
+         separate_bodies ? "separately meshed, turned 30 deg" : "breakable", p_err, m_total * v0 / 2, overlap_max, 100 * overlap_max / h, ke0, r.energy.kinetic, va, vb,
          r.energy.balance_error, (long long)r.contact_searches);
   CHECK(p_err < 1e-12 * m_total * v0, "momentum conserved to round-off: drift %.3g", p_err);
   CHECK(r.energy.kinetic + r.energy.strain <= (ke0 + r.energy.initial - ke0) * (1 + 1e-3) + 1e-12,
@@ -253,7 +345,7 @@ static void test_presplit_cube(void)
            " \"boundary_conditions\": [{\"type\": \"fixed\", \"surface\": \"box_zmin\"}],"
            " \"breakable\": {\"type\": \"all\"}, \"run\": {\"end_time\": 1, \"safety_factor\": 0.5}}", mat);
   double top = 0.1, gap = 0.0005, a = 0.025;
-  block b[9] = {{{-0.025, -0.025, 0}, 0.1, 2}};
+  block b[9] = {{{-0.025, -0.025, 0}, 0.1, 2, 0, 0}};
   for (int k = 0; k < 8; k++) {
     block *p = &b[k + 1];
     p->origin[0] = (k & 1) * a, p->origin[1] = (k >> 1 & 1) * a, p->origin[2] = top + gap + (k >> 2 & 1) * a;
@@ -304,7 +396,7 @@ static void test_shattered_cube(int damped)
            " \"breakable\": {\"type\": \"all\"}, \"run\": {\"end_time\": 1, \"safety_factor\": 0.5}}",
            mat, damped ? "\"damping\": {\"mass_proportional_ratio\": 0.25, \"mass_proportional_frequency\": 100}," : "");
   double top = 0.1, gap = 0.0005, a = 0.05, h = a / 2;
-  block b[2] = {{{-0.025, -0.025, 0}, 0.1, 2}, {{0, 0, top + gap}, a, 2}};
+  block b[2] = {{{-0.025, -0.025, 0}, 0.1, 2, 0, 0}, {{0, 0, top + gap}, a, 2, 0, 0}};
   world w;
   if (!make(&w, json, b, 2)) return;
   fdem_sim *s = w.sim;
@@ -350,7 +442,7 @@ static void test_determinism(void)
            "{\"geometry\": {\"type\": \"box\", \"size\": [0.1, 0.1, 0.1]}, \"mesh\": {\"size_far\": 0.05}, %s, \"gravity\": [3, 0, -9.81],"
            " \"boundary_conditions\": [{\"type\": \"fixed\", \"surface\": \"box_zmin\"}],"
            " \"breakable\": {\"type\": \"all\"}, \"run\": {\"end_time\": 1}}", mat);
-  block b[2] = {{{0, 0, 0}, 0.1, 2}, {{0.025, 0.025, 0.1}, 0.05, 2}};
+  block b[2] = {{{0, 0, 0}, 0.1, 2, 0, 0}, {{0.025, 0.025, 0.1}, 0.05, 2, 0, 0}};
   double *x[2] = {NULL, NULL};
   int threads = omp_get_max_threads();
   for (int k = 0; k < 2; k++) {
@@ -375,7 +467,8 @@ static void test_determinism(void)
 int main(int argc, char **argv)
 {
   int quick = argc > 1 && !strcmp(argv[1], "--quick");
-  test_collision();
+  test_collision(0);
+  test_collision(1);
   if (!quick) {
     test_inclined_block();
     test_presplit_cube();

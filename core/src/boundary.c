@@ -36,6 +36,32 @@ static fdem_status surface_nodes(const fdem_model *m, int sid, node_set *out, fd
   return FDEM_OK;
 }
 
+/* Every node of the tets of volume vid: a body held or moved whole. */
+static fdem_status volume_nodes(const fdem_model *m, int vid, node_set *out, fdem_error *err)
+{
+  uint8_t *in = calloc((size_t)m->n_nodes + 1, 1);
+  out->node = malloc((size_t)(m->n_nodes + 1) * sizeof *out->node);
+  if (!in || !out->node) {
+    free(in);
+    return fdem_fail(err, FDEM_ERR_NOMEM, "out of memory");
+  }
+  for (int64_t t = 0; t < m->n_tets; t++)
+    if (m->tet_volume[t] == vid)
+      for (int k = 0; k < 4; k++) in[m->tet[4 * t + k]] = 1;
+  out->count = 0;
+  for (int64_t n = 0; n < m->n_nodes; n++)
+    if (in[n]) out->node[out->count++] = n;
+  free(in);
+  return FDEM_OK;
+}
+
+static int find_volume(const fdem_model *m, const char *name)
+{
+  for (int i = 0; i < m->n_volumes; i++)
+    if (!strcmp(m->volume_names[i], name)) return i;
+  return -1;
+}
+
 static int face_in_surface_named(const fdem_model *m, const char *name, const fdem_face *f)
 {
   int sid = fdem_model_find_surface(m, name);
@@ -75,11 +101,21 @@ fdem_status boundary_init(fdem_sim *s, fdem_error *err)
   for (int i = 0; i < sc->bc_count; i++) {
     bc_runtime *b = &s->bcs[i];
     b->bc = &sc->bcs[i];
-    b->surface = fdem_model_find_surface(s->model, b->bc->surface);
-    if (b->surface < 0)
-      return fdem_fail(err, FDEM_ERR_INVALID_SCENE, "/boundary_conditions/%d/surface: no surface named \"%s\"", i,
-                       b->bc->surface);
-    fdem_status st = surface_nodes(s->model, b->surface, &b->nodes, err);
+    fdem_status st;
+    if (b->bc->volume[0]) {
+      b->surface = -1;
+      int vid = find_volume(s->model, b->bc->volume);
+      if (vid < 0)
+        return fdem_fail(err, FDEM_ERR_INVALID_SCENE, "/boundary_conditions/%d/volume: no volume named \"%s\"", i,
+                         b->bc->volume);
+      st = volume_nodes(s->model, vid, &b->nodes, err);
+    } else {
+      b->surface = fdem_model_find_surface(s->model, b->bc->surface);
+      if (b->surface < 0)
+        return fdem_fail(err, FDEM_ERR_INVALID_SCENE, "/boundary_conditions/%d/surface: no surface named \"%s\"", i,
+                         b->bc->surface);
+      st = surface_nodes(s->model, b->surface, &b->nodes, err);
+    }
     if (st != FDEM_OK) return st;
     if (b->bc->type == FDEM_BC_FIXED || b->bc->type == FDEM_BC_VELOCITY) {
       for (int64_t k = 0; k < b->nodes.count; k++)
@@ -87,7 +123,7 @@ fdem_status boundary_init(fdem_sim *s, fdem_error *err)
           if (b->bc->type == FDEM_BC_FIXED ? b->bc->fixed[c] : b->bc->component == c)
             s->constrained[b->nodes.node[k]] |= (uint8_t)(1u << c);
       fdem_reaction *r = &s->reactions[s->n_reactions];
-      snprintf(r->surface, sizeof r->surface, "%s", b->bc->surface);
+      snprintf(r->surface, sizeof r->surface, "%s", b->bc->volume[0] ? b->bc->volume : b->bc->surface);
       s->reaction_bc[s->n_reactions++] = i;
     }
   }

@@ -39,6 +39,15 @@
 #define BUFFER_FRACTION 0.3 /* search buffer, of the smallest free-face tet altitude */
 #define DEPTH_FRACTION 0.3  /* deepest penetration taken as contact, of h_f */
 #define EDGE_FADE 0.01 /* barycentric distance beyond a face's edge over which its force fades out */
+#define ON_PLANE 1e-9   /* of h_f: a node this close to a face's plane is on it (round-off) */
+/* A face presses on a node only if its outward normal and the node's own
+ * (the area-weighted normal of its free faces) point against each other:
+ * n_f . n_node < -FACING (cos 78 degrees). A cube's corner meets a face at
+ * -0.58, an edge at -0.71; a node of a slab lying under a block's side face
+ * is at 0 and is not pushed out sideways through it (without this rule such
+ * a node, on the block's bottom plane just inside its footprint, took a
+ * force of k_n times its distance to the side face: a snag at every edge). */
+#define FACING 0.2
 #define CAP 0.25           /* of m / dt^2: the most stiffness contact may add to a node */
 
 static int64_t cell_key(const contact_state *c, double x, double y, double z)
@@ -48,15 +57,71 @@ static int64_t cell_key(const contact_state *c, double x, double y, double z)
   return (int64_t)(h & (uint64_t)(c->n_buckets - 1));
 }
 
+/* Which boundary faces are contact faces: those of breakable tets, and those
+ * the scene's contact region names (every outer face, the outer faces of
+ * named volumes, or named surfaces). One flag per boundary face in *out. */
+static fdem_status contact_faces_of_scene(const fdem_sim *s, uint8_t **out, fdem_error *err)
+{
+  const fdem_model *m = s->model;
+  const fdem_contact_region *cr = &s->scene->contact;
+  uint8_t *flag = calloc((size_t)m->n_boundary_faces + 1, 1), *chosen = NULL;
+  if (!flag) return fdem_fail(err, FDEM_ERR_NOMEM, "out of memory");
+  if (cr->type == FDEM_CONTACT_VOLUMES) {
+    chosen = calloc((size_t)m->n_volumes + 1, 1);
+    for (int i = 0; chosen && i < cr->count; i++) {
+      int v = -1;
+      for (int k = 0; k < m->n_volumes; k++)
+        if (!strcmp(m->volume_names[k], cr->names[i])) v = k;
+      if (v < 0) {
+        free(flag);
+        free(chosen);
+        return fdem_fail(err, FDEM_ERR_INVALID_SCENE, "/contact/volumes/%d: no volume named \"%s\"", i, cr->names[i]);
+      }
+      chosen[v] = 1;
+    }
+  } else if (cr->type == FDEM_CONTACT_SURFACES) {
+    chosen = calloc((size_t)m->n_tets * 4 + 1, 1); /* per tet face: on a named surface */
+    for (int i = 0; chosen && i < cr->count; i++) {
+      int sid = fdem_model_find_surface(m, cr->names[i]);
+      if (sid < 0) {
+        free(flag);
+        free(chosen);
+        return fdem_fail(err, FDEM_ERR_INVALID_SCENE, "/contact/surfaces/%d: no surface named \"%s\"", i, cr->names[i]);
+      }
+      for (int64_t k = m->surface_offset[sid]; k < m->surface_offset[sid + 1]; k++) chosen[4 * m->faces[k].tet + m->faces[k].local] = 1;
+    }
+  }
+  if (cr->type >= FDEM_CONTACT_VOLUMES && !chosen) {
+    free(flag);
+    return fdem_fail(err, FDEM_ERR_NOMEM, "out of memory");
+  }
+  for (int64_t i = 0; i < m->n_boundary_faces; i++) {
+    const fdem_face *b = &m->boundary[i];
+    int vol = m->tet_volume[b->tet];
+    flag[i] = m->tet_breakable[b->tet] || cr->type == FDEM_CONTACT_ALL ||
+              (cr->type == FDEM_CONTACT_VOLUMES && vol >= 0 && chosen[vol]) ||
+              (cr->type == FDEM_CONTACT_SURFACES && chosen[4 * b->tet + b->local]);
+  }
+  free(chosen);
+  *out = flag;
+  return FDEM_OK;
+}
+
 fdem_status contact_init(fdem_sim *s, fdem_error *err)
 {
   contact_state *c = &s->contact;
   const fdem_model *m = s->model;
   memset(c, 0, sizeof *c);
-  if (s->n_cracks == 0) return FDEM_OK; /* nothing can break: no free faces inside a breakable region */
-  /* Face slots: boundary faces of breakable tets, then 2 per crack element. */
+  uint8_t *takes_part = NULL; /* per boundary face: a contact face */
+  fdem_status st = contact_faces_of_scene(s, &takes_part, err);
+  if (st != FDEM_OK) return st;
   int64_t nb = 0;
-  for (int64_t i = 0; i < m->n_boundary_faces; i++) nb += m->tet_breakable[m->boundary[i].tet] != 0;
+  for (int64_t i = 0; i < m->n_boundary_faces; i++) nb += takes_part[i];
+  if (nb == 0 && s->n_cracks == 0) { /* nothing can break or touch: no contact at all */
+    free(takes_part);
+    return FDEM_OK;
+  }
+  /* Face slots: the boundary faces that take part, then 2 per crack element. */
   c->n_faces = nb + 2 * s->n_cracks;
   c->n_boundary = nb;
   c->face_node = malloc((size_t)c->n_faces * 3 * sizeof(int64_t));
@@ -71,14 +136,17 @@ fdem_status contact_init(fdem_sim *s, fdem_error *err)
   c->face_free = calloc((size_t)c->n_faces, 1);
   c->node_ft = calloc((size_t)s->n_nodes * 3, sizeof(double));
   c->node_face = malloc((size_t)s->n_nodes * sizeof(int64_t));
+  c->node_normal = calloc((size_t)s->n_nodes * 3, sizeof(double));
   if (c->node_face && c->node_row)
     for (int64_t n = 0; n < s->n_nodes; n++) c->node_face[n] = -1, c->node_row[n] = -1;
   if (!c->face_node || !c->face_tet || !c->face_h || !c->active || !c->node_area || !c->is_contactor ||
-      !c->contactors || !c->ref || !c->node_row || !c->face_free || !c->node_ft || !c->node_face)
+      !c->contactors || !c->ref || !c->node_row || !c->face_free || !c->node_ft || !c->node_face || !c->node_normal) {
+    free(takes_part);
     return fdem_fail(err, FDEM_ERR_NOMEM, "out of memory for %lld contact faces", (long long)c->n_faces);
+  }
   int64_t f = 0;
   for (int64_t i = 0; i < m->n_boundary_faces; i++) {
-    if (!m->tet_breakable[m->boundary[i].tet]) continue;
+    if (!takes_part[i]) continue;
     memcpy(&c->face_node[3 * f], m->boundary[i].node, 3 * sizeof(int64_t));
     c->face_tet[f++] = m->boundary[i].tet;
   }
@@ -93,6 +161,7 @@ fdem_status contact_init(fdem_sim *s, fdem_error *err)
       nd[2] = ce->node[side][side ? 1 : 2];
       c->face_tet[f] = ce->tet[side];
     }
+  free(takes_part);
   double hmin = INFINITY;
   for (f = 0; f < c->n_faces; f++) {
     const int64_t *tet = &m->tet[4 * c->face_tet[f]], *nd = &c->face_node[3 * f];
@@ -112,6 +181,7 @@ fdem_status contact_init(fdem_sim *s, fdem_error *err)
   c->p_n = mat->normal_contact_penalty;
   c->capped_min_fraction = 1;
   c->p_t = mat->tangential_contact_penalty;
+  c->damping_ratio = mat->contact_damping_ratio;
   c->mu = tan(mat->friction_angle_deg * M_PI / 180);
   c->need_search = 1;
   c->enabled = 1;
@@ -122,7 +192,7 @@ void contact_free(fdem_sim *s)
 {
   contact_state *c = &s->contact;
   void *p[] = {c->face_node, c->face_tet, c->face_h, c->active, c->node_area, c->is_contactor, c->contactors,
-               c->ref, c->node_row, c->face_free, c->row_nodes, c->row_start, c->gather_list, c->pair_node, c->pair_face, c->pair_k, c->node_ft, c->node_face,
+               c->ref, c->node_row, c->face_free, c->row_nodes, c->row_start, c->gather_list, c->pair_node, c->pair_face, c->pair_k, c->node_ft, c->node_face, c->node_normal,
                c->pair_force, c->pair_prev, c->old_node, c->old_face, c->run_start, c->old_prev, c->bucket_start,
                c->bucket_faces, c->face_box, c->entry_key, c->entry_face, c->pair_scratch, c->pair_blocks};
   for (size_t i = 0; i < sizeof p / sizeof *p; i++) free(p[i]);
@@ -189,7 +259,7 @@ static void collect_active(fdem_sim *s)
   c->n_contactors = 0;
   for (int64_t f = 0; f < c->n_boundary; f++) add_free_face(c, m, f);
   for (int64_t k = 0; k < s->n_cracks; k++) /* initial cracks: broken from the start */
-    if (m->cracks[k].initial >= 0) add_broken(c, m, k);
+    if (m->cracks[k].open) add_broken(c, m, k);
   for (int64_t e = 0; e < s->n_events; e++) add_broken(c, m, s->events[e].element);
   for (int64_t k = 0; k < s->n_cracks; k++)
     if (s->crack_state[k] == CRACK_BROKEN) add_broken(c, m, k);
@@ -431,6 +501,30 @@ static int build_gather(fdem_sim *s)
   return 0;
 }
 
+/* Each contactor's own outward normal: the sum of its free faces' area
+ * vectors at the positions of the last search (ref), unit length. Faces in
+ * active order, one thread: the same bits on a resumed run. */
+static void node_normals(fdem_sim *s)
+{
+  contact_state *c = &s->contact;
+  for (int64_t i = 0; i < c->n_contactors; i++) {
+    double *v = &c->node_normal[3 * c->contactors[i]];
+    v[0] = v[1] = v[2] = 0;
+  }
+  for (int64_t i = 0; i < c->n_active; i++) {
+    const int64_t *nd = &c->face_node[3 * c->active[i]];
+    const double *a = &c->ref[3 * nd[0]], *b = &c->ref[3 * nd[1]], *q = &c->ref[3 * nd[2]];
+    double e1[3] = {b[0] - a[0], b[1] - a[1], b[2] - a[2]}, e2[3] = {q[0] - a[0], q[1] - a[1], q[2] - a[2]};
+    double N[3] = {e1[1] * e2[2] - e1[2] * e2[1], e1[2] * e2[0] - e1[0] * e2[2], e1[0] * e2[1] - e1[1] * e2[0]};
+    for (int k = 0; k < 3; k++)
+      for (int dim = 0; dim < 3; dim++) c->node_normal[3 * nd[k] + dim] += N[dim];
+  }
+  for (int64_t i = 0; i < c->n_contactors; i++) {
+    double *v = &c->node_normal[3 * c->contactors[i]], len = sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
+    for (int dim = 0; dim < 3; dim++) v[dim] = len > 0 ? v[dim] / len : 0;
+  }
+}
+
 /* Grid, pairs and gather lists of the current free set. */
 static fdem_status search_active(fdem_sim *s, fdem_error *err)
 {
@@ -442,6 +536,7 @@ static fdem_status search_active(fdem_sim *s, fdem_error *err)
     int64_t n = c->contactors[i];
     c->ref[3 * n] = s->x[n], c->ref[3 * n + 1] = s->y[n], c->ref[3 * n + 2] = s->z[n];
   }
+  node_normals(s);
   c->need_search = 0;
   c->searches++;
   return FDEM_OK;
@@ -465,6 +560,7 @@ fdem_status contact_reserve_pairs(fdem_sim *s, int64_t n, fdem_error *err)
 void contact_rebuild(fdem_sim *s)
 {
   collect_active(s);
+  node_normals(s);
   if (build_runs(&s->contact) == 0 && build_gather(s) == 0) pair_stiffness(s);
   else s->contact.need_search = 1;
 }
@@ -540,29 +636,34 @@ static double inside_face_tet(const fdem_sim *s, int64_t n, int64_t f)
  * touches at most one face, so that a node on an edge or a vertex shared by
  * several faces is pushed once: the face it touched last step while that
  * stays valid (it keeps the face it came in through, not a side face it
- * reaches later), else the nearest valid face (smallest penetration; ties
- * to the one its projection is most inside of). Valid: behind the face, not
- * deeper than DEPTH_FRACTION h_f, inside the face's tet (inside_face_tet)
- * or within EDGE_FADE of barycentric distance beyond the tet's side faces,
- * where the force fades to zero so that it never switches on at depth. Forces go to the winning pair's 4 slots; returns the energy
- * stored. */
+ * reaches later, which would push a deep node out the wrong way), else the
+ * one it is least deep behind (ties to the one its projection is most
+ * inside of). Valid: behind the face, not deeper than DEPTH_FRACTION h_f,
+ * inside the face's tet or within EDGE_FADE of barycentric distance beyond
+ * its side planes (where the force fades to zero, so that it never switches
+ * on at depth), and facing the node: a face can only press on a node whose
+ * own surface looks the other way (FACING, above).
+ * Forces go to the winning pair's 4 slots; returns the energy stored. */
 static double node_forces(fdem_sim *s, int64_t r, int *touching)
 {
   contact_state *c = &s->contact;
   int64_t p0 = c->run_start[r], p1 = c->run_start[r + 1], n = c->pair_node[p0], best = -1;
   double best_lmin = -EDGE_FADE, d = 0, un[3] = {0, 0, 0}, lam[3] = {0, 0, 0};
+  const double *nn = &c->node_normal[3 * n];
   int kept = 0;
   for (int64_t p = p0; p < p1; p++) {
     double dp, up[3], lp[3];
     memset(&c->pair_force[12 * p], 0, 12 * sizeof(double));
     if (kept) continue;
     node_face_geometry(s, n, c->pair_face[p], &dp, up, lp);
-    double lmin = inside_face_tet(s, n, c->pair_face[p]);
-    /* Round-off is not contact: faces left coplanar by a break sit at |d| ~ 1e-18 h. */
     double hf = c->face_h[c->pair_face[p]];
-    if (dp >= -1e-9 * hf || dp < -DEPTH_FRACTION * hf || lmin <= -EDGE_FADE) continue;
+    /* Round-off is not contact: faces left coplanar by a break sit at |d| ~ 1e-18 h. */
+    if (dp >= -ON_PLANE * hf || dp < -DEPTH_FRACTION * hf) continue;
+    if (up[0] * nn[0] + up[1] * nn[1] + up[2] * nn[2] > -FACING) continue;
+    double lmin = inside_face_tet(s, n, c->pair_face[p]);
+    if (lmin <= -EDGE_FADE) continue;
     int previous = c->pair_face[p] == c->node_face[n];
-    double tie = 1e-3 * c->face_h[c->pair_face[p]];
+    double tie = 1e-3 * hf;
     int nearer = best < 0 || dp > d + tie || (dp > d - tie && lmin > best_lmin);
     if (!previous && !nearer) continue;
     best = p, best_lmin = lmin, d = dp, kept = previous;
@@ -586,6 +687,9 @@ static double node_forces(fdem_sim *s, int64_t r, int *touching)
   double vr[3] = {s->vx[n], s->vy[n], s->vz[n]};
   for (int k = 0; k < 3; k++) vr[0] -= lam[k] * s->vx[nd[k]], vr[1] -= lam[k] * s->vy[nd[k]], vr[2] -= lam[k] * s->vz[nd[k]];
   double vn = vr[0] * un[0] + vr[1] * un[1] + vr[2] * un[2], fo = ft[0] * un[0] + ft[1] * un[1] + ft[2] * un[2];
+  /* Normal dashpot, a fraction of the spring's critical damping with the
+   * node's mass; it only pushes (no pull as the faces part). */
+  if (c->damping_ratio > 0) fn = fmax(fn - 2 * c->damping_ratio * sqrt(kn * s->mass[n]) * vn, 0);
   double cap = c->mu * fn, m2 = 0;
   for (int dim = 0; dim < 3; dim++) {
     ft[dim] = (ft[dim] - fo * un[dim]) - kt * s->dt * (vr[dim] - vn * un[dim]);

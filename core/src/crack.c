@@ -115,12 +115,23 @@ fdem_status crack_init(fdem_sim *s, fdem_error *err)
     cp->k = mat->fracture_penalty / edge;
     cp->f_t = mat->tensile_strength;
     cp->c = mat->cohesion;
-    cp->tan_phi = tan(mat->friction_angle_deg * M_PI / 180);
+    double phi = mat->friction_angle_deg;
     /* Friction spring of failed points: p_t / h, not stiffer than the bond's
      * own penalty, for which the time step is sized (stable_step.c). */
     cp->k_t = fmin(mat->tangential_contact_penalty, mat->fracture_penalty) / edge;
     cp->G_I = mat->mode_I_fracture_energy;
     cp->G_II = mat->mode_II_fracture_energy;
+    /* On a joint plane: the joint's own strength where it gives one. */
+    int plane = m->cracks[c].initial, j = plane >= 0 ? s->scene->initial_cracks[plane].joint : -1;
+    if (j >= 0) {
+      const fdem_joint *jt = &s->scene->joints[j];
+      if (!isnan(jt->tensile_strength)) cp->f_t = jt->tensile_strength;
+      if (!isnan(jt->cohesion)) cp->c = jt->cohesion;
+      if (!isnan(jt->mode_I_fracture_energy)) cp->G_I = jt->mode_I_fracture_energy;
+      if (!isnan(jt->mode_II_fracture_energy)) cp->G_II = jt->mode_II_fracture_energy;
+      if (!isnan(jt->friction_angle_deg)) phi = jt->friction_angle_deg;
+    }
+    cp->tan_phi = tan(phi * M_PI / 180);
     cp->two_over_k = 2 / cp->k;
     cp->o_p = 2 * cp->f_t / cp->k;
     cp->inv_o_p = 1 / cp->o_p;
@@ -139,9 +150,10 @@ fdem_status crack_init(fdem_sim *s, fdem_error *err)
       s->n_cracks_oversized++;
     }
     s->crack_stiffness[c] = cp->k;
-    /* An initial crack starts broken: every point failed (Mode I), no
-     * cohesion left, contact and friction only; not a fracture event. */
-    if (m->cracks[c].initial >= 0) {
+    /* An initial crack or an open joint starts broken: every point failed
+     * (Mode I), no cohesion left, contact and friction only; not a fracture
+     * event. */
+    if (m->cracks[c].open) {
       s->crack_state[c] = CRACK_BROKEN;
       s->crack_tracking[c] = 1;
       for (int q = 0; q < 7; q++) s->crack_damage[7 * c + q] = 1, s->crack_point_mode[7 * c + q] = 1;

@@ -38,10 +38,19 @@ static double now_seconds(void)
 /* Names the scene uses must exist in a mesh read from a file. */
 static fdem_status check_scene_names(const fdem_scene *s, const fdem_mesh *m, fdem_error *err)
 {
-  for (int i = 0; i < s->bc_count; i++)
-    if (fdem_mesh_find_surface(m, s->bcs[i].surface) < 0)
-      return fdem_fail(err, FDEM_ERR_INVALID_SCENE,
-                       "/boundary_conditions/%d/surface: the mesh has no surface named \"%s\"", i, s->bcs[i].surface);
+  for (int i = 0; i < s->bc_count; i++) {
+    const char *vol = s->bcs[i].volume;
+    if (vol[0] ? fdem_mesh_find_volume(m, vol) < 0 : fdem_mesh_find_surface(m, s->bcs[i].surface) < 0)
+      return fdem_fail(err, FDEM_ERR_INVALID_SCENE, "/boundary_conditions/%d/%s: the mesh has no %s named \"%s\"", i,
+                       vol[0] ? "volume" : "surface", vol[0] ? "volume" : "surface", vol[0] ? vol : s->bcs[i].surface);
+  }
+  const fdem_contact_region *c = &s->contact;
+  for (int i = 0; i < c->count; i++) {
+    int vol = c->type == FDEM_CONTACT_VOLUMES;
+    if ((vol ? fdem_mesh_find_volume(m, c->names[i]) : fdem_mesh_find_surface(m, c->names[i])) < 0)
+      return fdem_fail(err, FDEM_ERR_INVALID_SCENE, "/contact/%s/%d: the mesh has no %s named \"%s\"",
+                       vol ? "volumes" : "surfaces", i, vol ? "volume" : "surface", c->names[i]);
+  }
   for (int i = 0; s->fluid.present && i < s->fluid.wetted_count; i++)
     if (fdem_mesh_find_surface(m, s->fluid.wetted[i]) < 0)
       return fdem_fail(err, FDEM_ERR_INVALID_SCENE,

@@ -319,24 +319,34 @@ static fdem_status build_geometry(const fdem_geometry *g, fdem_error *err)
   return FDEM_OK;
 }
 
-/* Embeds each initial crack's disc in the rock (fragment: one conforming
- * mesh whose faces lie on the disc) and names its surfaces
- * "initial_crack_<i>"; their tags go to disc_tags for the size field and
- * to keep them out of the boundary's names. */
+/* Embeds each plane of the initial cracks and joints in the rock (fragment:
+ * one conforming mesh whose faces lie on it) and names its surfaces
+ * "initial_crack_<i>" (the scene's plane i); their tags go to disc_tags for
+ * the size field and to keep them out of the boundary's names. An unbounded
+ * plane is a disc larger than the model, and the parts of it left outside
+ * the rock by the fragment (bounding no volume) are removed; a plane that
+ * cuts the rock through splits it into volumes that share its faces. */
 static fdem_status embed_initial_cracks(const fdem_scene *s, int *disc_tags, size_t *n_disc, fdem_error *err)
 {
   *n_disc = 0;
   if (s->initial_crack_count == 0) return FDEM_OK;
   int ierr = 0, tools[2 * FDEM_MAX_INITIAL_CRACKS];
+  const fdem_geometry *g = &s->geometry;
+  double diag = sqrt(g->size[0] * g->size[0] + g->size[1] * g->size[1] + g->size[2] * g->size[2]);
   for (int i = 0; i < s->initial_crack_count; i++) {
     const fdem_initial_crack *ic = &s->initial_cracks[i];
     const double *c = ic->center, *n = ic->normal;
-    int disk = gmshModelOccAddDisk(c[0], c[1], c[2], ic->radius, ic->radius, -1, &ierr);
+    double r = ic->radius;
+    if (!isfinite(r)) { /* large enough to cut the whole box from any centre */
+      double dc[3] = {c[0] - g->center[0], c[1] - g->center[1], c[2] - g->center[2]};
+      r = sqrt(dc[0] * dc[0] + dc[1] * dc[1] + dc[2] * dc[2]) + diag;
+    }
+    int disk = gmshModelOccAddDisk(c[0], c[1], c[2], r, r, -1, &ierr);
     /* From the xy-plane to the disc's plane: about z x n by acos(n_z). */
     double ax[3] = {-n[1], n[0], 0}, len = hypot(n[0], n[1]);
     int dt[2] = {2, disk};
     if (len > 1e-12) gmshModelOccRotate(dt, 2, c[0], c[1], c[2], ax[0], ax[1], ax[2], atan2(len, n[2]), &ierr);
-    if (ierr) return gmsh_failure(err, "adding an initial crack's disc");
+    if (ierr) return gmsh_failure(err, "adding an initial crack's or a joint's plane");
     tools[2 * i] = 2, tools[2 * i + 1] = disk;
   }
   int *vols = NULL, *out = NULL, **map = NULL;
@@ -345,20 +355,59 @@ static fdem_status embed_initial_cracks(const fdem_scene *s, int *disc_tags, siz
   gmshModelGetEntities(&vols, &nv, 3, &ierr);
   gmshModelOccFragment(vols, nv, tools, 2 * (size_t)s->initial_crack_count, &out, &nout, &map, &map_n, &map_nn, -1, 1, 1,
                        &ierr);
-  fdem_status st = ierr ? gmsh_failure(err, "embedding the initial cracks") : FDEM_OK;
-  /* map[k] lists what input k became: the volumes first, then the discs. */
+  fdem_status st = ierr ? gmsh_failure(err, "embedding the initial cracks and joints") : FDEM_OK;
+  gmshModelOccSynchronize(&ierr);
+  /* map[k] lists what input k became: the volumes first, then the planes.
+   * A piece in the rock bounds volumes (a plane that cuts the rock through)
+   * or is embedded in one (a disc inside it); the others lie outside the
+   * rock or in the cavity. */
   size_t nvol = nv / 2;
+  int inner[512];
+  size_t n_inner = 0;
+  {
+    int *vl = NULL;
+    size_t nvl = 0;
+    gmshModelGetEntities(&vl, &nvl, 3, &ierr);
+    for (size_t k = 0; k + 1 < nvl; k += 2) {
+      int *em = NULL;
+      size_t nem = 0;
+      gmshModelMeshGetEmbedded(3, vl[k + 1], &em, &nem, &ierr);
+      for (size_t q = 0; q + 1 < nem; q += 2)
+        if (em[q] == 2 && n_inner < 512) inner[n_inner++] = em[q + 1];
+      gmshFree(em);
+    }
+    gmshFree(vl);
+  }
+  int outside[2 * 256];
+  size_t n_outside = 0;
   for (int i = 0; st == FDEM_OK && i < s->initial_crack_count && nvol + i < map_nn; i++) {
     int tags[64];
     size_t nt = 0;
-    for (size_t j = 0; j + 1 < map_n[nvol + i] && nt < 64; j += 2)
-      if (map[nvol + i][j] == 2) tags[nt++] = map[nvol + i][j + 1];
-    gmshModelOccSynchronize(&ierr);
+    for (size_t j = 0; j + 1 < map_n[nvol + i]; j += 2) {
+      if (map[nvol + i][j] != 2) continue;
+      int tag = map[nvol + i][j + 1], *up = NULL, *down = NULL;
+      size_t nup = 0, ndown = 0;
+      gmshModelGetAdjacencies(2, tag, &up, &nup, &down, &ndown, &ierr);
+      gmshFree(up);
+      gmshFree(down);
+      if (nup == 0 && !in_list(tag, inner, n_inner)) {
+        int seen = 0;
+        for (size_t k = 0; k < n_outside; k++) seen |= outside[2 * k + 1] == tag;
+        if (!seen && n_outside < 256) outside[2 * n_outside] = 2, outside[2 * n_outside++ + 1] = tag;
+      } else if (nt < 64 && !in_list(tag, tags, nt)) {
+        tags[nt++] = tag;
+      }
+    }
     char name[32];
     snprintf(name, sizeof name, "initial_crack_%d", i);
-    if (nt == 0) st = fdem_fail(err, FDEM_ERR_MESH, "/initial_cracks/%d: the disc does not meet the rock", i);
+    if (nt == 0) st = fdem_fail(err, FDEM_ERR_MESH, "%s: the plane does not meet the rock", s->initial_cracks[i].where);
     else st = add_group(2, tags, nt, name, err);
     for (size_t j = 0; j < nt && *n_disc < 256; j++) disc_tags[(*n_disc)++] = tags[j];
+  }
+  if (st == FDEM_OK && n_outside > 0) {
+    gmshModelOccRemove(outside, 2 * n_outside, 1, &ierr);
+    gmshModelOccSynchronize(&ierr);
+    if (ierr) st = gmsh_failure(err, "removing the parts of unbounded planes outside the rock");
   }
   for (size_t i = 0; i < map_nn; i++) gmshFree(map[i]);
   gmshFree(map);

@@ -336,7 +336,7 @@ fdem_status fdem_results_snapshot(fdem_results *r, const fdem_sim *sim, fdem_err
    * the initial cracks first (mode 3, time 0), then the breaks in order. */
   int64_t nb = 0;
   for (int64_t c = 0; c < r->n_cracks; c++) {
-    if (m->cracks[c].initial < 0) continue;
+    if (!m->cracks[c].open) continue;
     for (int k = 0; k < 3; k++) r->ibuf[3 * nb + k] = m->cracks[c].node[0][k];
     r->buf[nb] = 0;
     r->bbuf[nb++] = 3;

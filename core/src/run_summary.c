@@ -87,6 +87,28 @@ static void add_report(cJSON *sum, const fdem_status_report *r, const fdem_mesh_
   cJSON_AddNumberToObject(sum, "tet_updates_per_second", tet_seconds > 0 ? updates / tet_seconds : 0);
 }
 
+/* Per joint of the scene: its crack elements and how many are broken
+ * (open joints count as broken from the start). */
+static cJSON *joints_json(const fdem_scene *sc, const fdem_sim *sim)
+{
+  cJSON *arr = cJSON_CreateArray();
+  const fdem_model *m = fdem_sim_model(sim);
+  for (int j = 0; j < sc->joint_count; j++) {
+    int64_t elements = 0, broken = 0;
+    for (int64_t c = 0; c < m->n_cracks; c++) {
+      int plane = m->cracks[c].initial;
+      if (plane < 0 || sc->initial_cracks[plane].joint != j) continue;
+      elements++;
+      broken += fdem_sim_crack_broken(sim, c);
+    }
+    cJSON *o = cJSON_CreateObject();
+    cJSON_AddNumberToObject(o, "crack_elements", (double)elements);
+    cJSON_AddNumberToObject(o, "broken", (double)broken);
+    cJSON_AddItemToArray(arr, o);
+  }
+  return arr;
+}
+
 char *run_summary_json(const run_state *rs, fdem_status st, const fdem_error *err)
 {
   cJSON *sum = cJSON_CreateObject();
@@ -98,6 +120,7 @@ char *run_summary_json(const run_state *rs, fdem_status st, const fdem_error *er
     fdem_status_report r;
     fdem_sim_report(rs->sim, &r);
     add_report(sum, &r, &rs->stats);
+    if (rs->scene && rs->scene->joint_count) cJSON_AddItemToObject(sum, "joints", joints_json(rs->scene, rs->sim));
   }
   cJSON_AddNumberToObject(sum, "threads", rs->threads);
   if (rs->model.n_tets) cJSON_AddItemToObject(sum, "mesh", mesh_json(&rs->model, &rs->stats));

@@ -175,6 +175,7 @@ static void read_material(loader *L, const cJSON *m, const char *volume, fdem_ma
   out->normal_contact_penalty = num(L, m, ms, "normal_contact_penalty", NAN);
   out->tangential_contact_penalty = num(L, m, ms, "tangential_contact_penalty", NAN);
   out->fracture_penalty = num(L, m, ms, "fracture_penalty", NAN);
+  out->contact_damping_ratio = num(L, m, ms, "contact_damping_ratio", 0.0);
   out->has_fracture_parameters = 1;
   static const char *const fracture_fields[] = {
       "tensile_strength", "cohesion", "mode_I_fracture_energy", "mode_II_fracture_energy",
@@ -184,12 +185,20 @@ static void read_material(loader *L, const cJSON *m, const char *volume, fdem_ma
 }
 
 static void check_material(loader *L, const cJSON *m, const fdem_material *mat, const char *where,
-                           int breakable)
+                           int breakable, int contact)
 {
   char w[256];
   if (has(m, "damping_coefficient") && has(m, "damping_ratio")) {
     snprintf(w, sizeof w, "%s/damping_ratio", where);
     fdem_diagnostics_add(L->diag, w, "give damping_coefficient or damping_ratio, not both");
+  }
+  if (contact && !breakable) {
+    static const char *const contact_fields[] = {"friction_angle_deg", "normal_contact_penalty", "tangential_contact_penalty"};
+    for (size_t i = 0; i < sizeof contact_fields / sizeof *contact_fields; i++)
+      if (!has(m, contact_fields[i])) {
+        snprintf(w, sizeof w, "%s/%s", where, contact_fields[i]);
+        fdem_diagnostics_add(L->diag, w, "is required when the scene has contact (/contact)");
+      }
   }
   if (!breakable || mat->has_fracture_parameters) return;
   static const char *const fields[] = {
@@ -319,8 +328,15 @@ static int read_bcs(loader *L, const cJSON *arr, fdem_scene *s)
     const cJSON *b = cJSON_GetArrayItem(arr, i);
     fdem_bc *bc = &s->bcs[i];
     const char *type = cJSON_GetObjectItemCaseSensitive(b, "type")->valuestring;
-    copy_name(bc->surface, cJSON_GetObjectItemCaseSensitive(b, "surface")->valuestring);
+    const cJSON *surf = cJSON_GetObjectItemCaseSensitive(b, "surface"), *vol = cJSON_GetObjectItemCaseSensitive(b, "volume");
     char where[96];
+    if (!surf == !vol) {
+      snprintf(where, sizeof where, "/boundary_conditions/%d", i);
+      fdem_diagnostics_add(L->diag, where, "give either surface or volume (a body moved or held whole), %s",
+                           surf ? "not both" : "got neither");
+    }
+    if (surf) copy_name(bc->surface, surf->valuestring);
+    if (vol) copy_name(bc->volume, vol->valuestring);
     snprintf(where, sizeof where, "/boundary_conditions/%d/value", i);
     const cJSON *value = cJSON_GetObjectItemCaseSensitive(b, "value");
     if (!strcmp(type, "fixed")) {
@@ -395,26 +411,98 @@ static int read_fluid(loader *L, const cJSON *f, fdem_scene *s)
   return 0;
 }
 
+/* Appends one plane; returns it, or NULL (with a diagnostic) when the
+ * normal is zero or the list is full. */
+static fdem_initial_crack *add_plane(loader *L, fdem_scene *s, const char *where, const double center[3],
+                                     const double normal[3])
+{
+  char w[64];
+  double n = sqrt(normal[0] * normal[0] + normal[1] * normal[1] + normal[2] * normal[2]);
+  if (!(n > 0)) {
+    snprintf(w, sizeof w, "%s/normal", where);
+    fdem_diagnostics_add(L->diag, w, "must not be zero");
+    return NULL;
+  }
+  if (s->initial_crack_count >= FDEM_MAX_INITIAL_CRACKS) {
+    fdem_diagnostics_add(L->diag, where, "more than %d planes of initial cracks and joints in all", FDEM_MAX_INITIAL_CRACKS);
+    return NULL;
+  }
+  fdem_initial_crack *ic = &s->initial_cracks[s->initial_crack_count++];
+  memset(ic, 0, sizeof *ic);
+  for (int k = 0; k < 3; k++) ic->center[k] = center[k], ic->normal[k] = normal[k] / n;
+  ic->radius = INFINITY;
+  ic->joint = -1;
+  snprintf(ic->where, sizeof ic->where, "%s", where);
+  return ic;
+}
+
 static void read_initial_cracks(loader *L, const cJSON *list, fdem_scene *s)
 {
   const cJSON *c;
+  int i = 0;
   cJSON_ArrayForEach(c, list) {
-    if (s->initial_crack_count >= FDEM_MAX_INITIAL_CRACKS) break;
-    int i = s->initial_crack_count++;
-    fdem_initial_crack *ic = &s->initial_cracks[i];
-    vec3(c, "center", ic->center, 0, 0, 0);
-    vec3(c, "normal", ic->normal, 0, 0, 0);
+    char where[32];
+    snprintf(where, sizeof where, "/initial_cracks/%d", i++);
+    double center[3], normal[3];
+    vec3(c, "center", center, 0, 0, 0);
+    vec3(c, "normal", normal, 0, 0, 0);
+    fdem_initial_crack *ic = add_plane(L, s, where, center, normal);
+    if (!ic) continue;
     ic->radius = cJSON_GetObjectItemCaseSensitive(c, "radius")->valuedouble;
     const cJSON *wet = cJSON_GetObjectItemCaseSensitive(c, "wet");
     ic->wet = wet ? cJSON_IsTrue(wet) : 1;
-    double n = sqrt(ic->normal[0] * ic->normal[0] + ic->normal[1] * ic->normal[1] + ic->normal[2] * ic->normal[2]);
-    if (!(n > 0)) {
-      char w[64];
-      snprintf(w, sizeof w, "/initial_cracks/%d/normal", i);
-      fdem_diagnostics_add(L->diag, w, "must not be zero");
+    ic->open = 1;
+  }
+}
+
+/* Joint sets: `count` parallel planes `spacing` apart, centred on `center`
+ * (one plane by default), unbounded or discs of `radius`, bonded with their
+ * own strength or open. */
+static void read_joints(loader *L, const cJSON *list, fdem_scene *s)
+{
+  const cJSON *defs = cJSON_GetObjectItemCaseSensitive(L->schema_root, "$defs");
+  const cJSON *js = cJSON_GetObjectItemCaseSensitive(defs, "joint");
+  const cJSON *j;
+  cJSON_ArrayForEach(j, list) {
+    if (s->joint_count >= FDEM_MAX_JOINTS) break;
+    int index = s->joint_count++;
+    fdem_joint *jt = &s->joints[index];
+    jt->tensile_strength = num(L, j, js, "tensile_strength", NAN);
+    jt->cohesion = num(L, j, js, "cohesion", NAN);
+    jt->mode_I_fracture_energy = num(L, j, js, "mode_I_fracture_energy", NAN);
+    jt->mode_II_fracture_energy = num(L, j, js, "mode_II_fracture_energy", NAN);
+    jt->friction_angle_deg = num(L, j, js, "friction_angle_deg", NAN);
+    double center[3], normal[3];
+    vec3(j, "center", center, 0, 0, 0);
+    vec3(j, "normal", normal, 0, 0, 0);
+    const cJSON *r = cJSON_GetObjectItemCaseSensitive(j, "radius"), *open = cJSON_GetObjectItemCaseSensitive(j, "open");
+    const cJSON *wet = cJSON_GetObjectItemCaseSensitive(j, "wet");
+    int count = (int)num(L, j, js, "count", 1);
+    double spacing = num(L, j, js, "spacing", 0);
+    char where[32];
+    snprintf(where, sizeof where, "/joints/%d", index);
+    if (count > 1 && !(spacing > 0)) {
+      char w[48];
+      snprintf(w, sizeof w, "%s/spacing", where);
+      fdem_diagnostics_add(L->diag, w, "is required (> 0) for a set of %d planes", count);
       continue;
     }
-    for (int k = 0; k < 3; k++) ic->normal[k] /= n;
+    if (wet && cJSON_IsTrue(wet) && !(open && cJSON_IsTrue(open))) {
+      char w[48];
+      snprintf(w, sizeof w, "%s/wet", where);
+      fdem_diagnostics_add(L->diag, w, "only an open joint can start wet (a bonded one fills when it breaks)");
+    }
+    double len = sqrt(normal[0] * normal[0] + normal[1] * normal[1] + normal[2] * normal[2]);
+    for (int k = 0; k < count; k++) {
+      double off = (k - 0.5 * (count - 1)) * spacing, c[3];
+      for (int d = 0; d < 3; d++) c[d] = center[d] + (len > 0 ? off * normal[d] / len : 0);
+      fdem_initial_crack *ic = add_plane(L, s, where, c, normal);
+      if (!ic) break;
+      if (r) ic->radius = r->valuedouble;
+      ic->open = open && cJSON_IsTrue(open);
+      ic->wet = wet && cJSON_IsTrue(wet);
+      ic->joint = index;
+    }
   }
 }
 
@@ -445,6 +533,23 @@ static int read_breakable(loader *L, const cJSON *b, fdem_scene *s)
                              br->clip_min[k], br->clip_max[k]);
         break;
       }
+  }
+  return 0;
+}
+
+static int read_contact(const cJSON *c, fdem_scene *s)
+{
+  fdem_contact_region *cr = &s->contact;
+  if (!c) return 0;
+  const char *type = cJSON_GetObjectItemCaseSensitive(c, "type")->valuestring;
+  cr->type = !strcmp(type, "all")       ? FDEM_CONTACT_ALL
+             : !strcmp(type, "volumes")  ? FDEM_CONTACT_VOLUMES
+             : !strcmp(type, "surfaces") ? FDEM_CONTACT_SURFACES
+                                         : FDEM_CONTACT_NONE;
+  const cJSON *names = cJSON_GetObjectItemCaseSensitive(c, cr->type == FDEM_CONTACT_VOLUMES ? "volumes" : "surfaces");
+  if (names && cr->type != FDEM_CONTACT_NONE && cr->type != FDEM_CONTACT_ALL) {
+    cr->count = names_from(names, &cr->names);
+    if (cr->count < 0) return -1;
   }
   return 0;
 }
@@ -548,10 +653,13 @@ fdem_status fdem_scene_load(fdem_scene *s, const char *json, size_t len, const c
   read_mesh_params(&L, doc, s);
   int oom = read_breakable(&L, cJSON_GetObjectItemCaseSensitive(doc, "breakable"), s);
   /* Crack elements (a breakable region, or initial cracks) need the fracture parameters. */
-  int breakable = s->breakable.type != FDEM_BREAK_NONE || cJSON_GetArraySize(cJSON_GetObjectItemCaseSensitive(doc, "initial_cracks")) > 0;
+  int breakable = s->breakable.type != FDEM_BREAK_NONE || cJSON_GetArraySize(cJSON_GetObjectItemCaseSensitive(doc, "initial_cracks")) > 0 ||
+                  cJSON_GetArraySize(cJSON_GetObjectItemCaseSensitive(doc, "joints")) > 0;
   const cJSON *mat = cJSON_GetObjectItemCaseSensitive(doc, "material");
   read_material(&L, mat, "", &s->material);
-  check_material(&L, mat, &s->material, "/material", breakable);
+  oom |= read_contact(cJSON_GetObjectItemCaseSensitive(doc, "contact"), s);
+  /* Contact takes its penalties and friction from the default material. */
+  check_material(&L, mat, &s->material, "/material", breakable, s->contact.type != FDEM_CONTACT_NONE);
 
   const cJSON *byvol = cJSON_GetObjectItemCaseSensitive(doc, "materials_by_volume");
   s->volume_material_count = cJSON_GetArraySize(byvol);
@@ -565,10 +673,11 @@ fdem_status fdem_scene_load(fdem_scene *s, const char *json, size_t len, const c
       char where[128];
       snprintf(where, sizeof where, "/materials_by_volume/%s", vm->string);
       read_material(&L, vm, vm->string, &s->volume_materials[i++]);
-      check_material(&L, vm, &s->volume_materials[i - 1], where, breakable);
+      check_material(&L, vm, &s->volume_materials[i - 1], where, breakable, 0);
     }
   }
   read_initial_cracks(&L, cJSON_GetObjectItemCaseSensitive(doc, "initial_cracks"), s);
+  read_joints(&L, cJSON_GetObjectItemCaseSensitive(doc, "joints"), s);
   const cJSON *fl = cJSON_GetObjectItemCaseSensitive(doc, "fluid");
   if (fl) oom |= read_fluid(&L, fl, s);
   const cJSON *bcs = cJSON_GetObjectItemCaseSensitive(doc, "boundary_conditions");
@@ -632,6 +741,7 @@ void fdem_scene_free(fdem_scene *s)
   time_function_free(&s->fluid.rate_or_pressure);
   free(s->fluid.wetted);
   free(s->breakable.names);
+  free(s->contact.names);
   free(s->volume_materials);
   free(s->source_json);
   memset(s, 0, sizeof *s);

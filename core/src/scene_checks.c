@@ -110,10 +110,21 @@ void scene_check_surface_names(const fdem_scene *s, fdem_diagnostics *diag)
   if (s->geometry.type == FDEM_GEOM_MSH_FILE) return;
   char where[128];
   for (int i = 0; i < s->bc_count; i++)
-    if (!known_surface(s, s->bcs[i].surface)) {
+    if (s->bcs[i].volume[0] && strcmp(s->bcs[i].volume, FDEM_GENERATED_VOLUME_NAME)) {
+      snprintf(where, sizeof where, "/boundary_conditions/%d/volume", i);
+      fdem_diagnostics_add(diag, where, "unknown volume \"%s\"; this geometry defines: %s", s->bcs[i].volume,
+                           FDEM_GENERATED_VOLUME_NAME);
+    } else if (!s->bcs[i].volume[0] && s->bcs[i].surface[0] && !known_surface(s, s->bcs[i].surface)) {
       snprintf(where, sizeof where, "/boundary_conditions/%d/surface", i);
       unknown_surface(s, diag, where, s->bcs[i].surface);
     }
+  for (int i = 0; i < s->contact.count; i++) {
+    const char *name = s->contact.names[i];
+    snprintf(where, sizeof where, "/contact/%s/%d", s->contact.type == FDEM_CONTACT_VOLUMES ? "volumes" : "surfaces", i);
+    if (s->contact.type == FDEM_CONTACT_SURFACES && !known_surface(s, name)) unknown_surface(s, diag, where, name);
+    if (s->contact.type == FDEM_CONTACT_VOLUMES && strcmp(name, FDEM_GENERATED_VOLUME_NAME))
+      fdem_diagnostics_add(diag, where, "unknown volume \"%s\"; this geometry defines: %s", name, FDEM_GENERATED_VOLUME_NAME);
+  }
   for (int i = 0; s->fluid.present && i < s->fluid.wetted_count; i++)
     if (!known_surface(s, s->fluid.wetted[i])) {
       snprintf(where, sizeof where, "/fluid/wetted_surfaces/%d", i);

@@ -81,6 +81,7 @@ typedef struct contact_state {
   int64_t *face_node, *face_tet;/* 3 outward-ordered nodes and the tet of each slot */
   double *face_h;               /* altitude of the face's tet over the face (m) */
   double p_n, p_t, mu, buffer;  /* Pa, Pa, tan(phi), m */
+  double damping_ratio;         /* normal dashpot, of the critical 2 sqrt(k_n m) of each pair */
   int64_t n_active, *active;    /* free faces, in slot order */
   uint8_t *face_free;           /* per face slot: in active */
   int64_t events_seen;          /* fracture events whose faces are in active */
@@ -88,6 +89,7 @@ typedef struct contact_state {
   uint8_t *is_contactor;
   double *node_area;            /* tributary free-face area per node (m^2) */
   double *ref;                  /* 3 per node: position at the last search */
+  double *node_normal;          /* 3 per node: a contactor's own unit outward normal there (node_normals) */
   /* grid */
   double inv_cell;
   int64_t n_buckets, cap_buckets, cap_boxes, cap_entries, cap_entry_faces, cap_bucket_faces;

@@ -410,7 +410,7 @@ static fdem_status number_nodes(const fdem_mesh *m, build_scratch *b, fdem_model
   return FDEM_OK;
 }
 
-static fdem_status make_cracks(const fdem_mesh *m, build_scratch *b, fdem_model *out)
+static fdem_status make_cracks(const fdem_mesh *m, const fdem_scene *s, build_scratch *b, fdem_model *out)
 {
   int64_t nf = 4 * m->n_tets, n = 0;
   for (int64_t i = 0; i + 1 < nf; i++) {
@@ -422,6 +422,7 @@ static fdem_status make_cracks(const fdem_mesh *m, build_scratch *b, fdem_model 
     if (!kind) continue;
     fdem_crack_element *ce = &out->cracks[n];
     ce->initial = (int8_t)(kind - 2);
+    ce->open = (int8_t)(ce->initial >= 0 && s->initial_cracks[ce->initial].open);
     ce->tet[0] = ta;
     ce->tet[1] = tb;
     ce->local[0] = (int8_t)(fa % 4);
@@ -550,15 +551,15 @@ fdem_status fdem_model_build(const fdem_mesh *m, const fdem_scene *s, fdem_model
     out->cracks = malloc((size_t)(n_cracks + 1) * sizeof *out->cracks);
     if (!out->cracks) st = fdem_fail(err, FDEM_ERR_NOMEM, "out of memory for %lld crack elements", (long long)n_cracks);
   }
-  if (st == FDEM_OK) st = make_cracks(m, &b, out);
+  if (st == FDEM_OK) st = make_cracks(m, s, &b, out);
   if (st == FDEM_OK) qsort(out->cracks, (size_t)out->n_cracks, sizeof *out->cracks, cmp_crack);
   for (int i = 0; st == FDEM_OK && i < s->initial_crack_count; i++) {
     int64_t on = 0;
     for (int64_t c = 0; c < out->n_cracks; c++) on += out->cracks[c].initial == i;
     if (on == 0)
       st = fdem_fail(err, FDEM_ERR_INVALID_SCENE,
-                     "/initial_cracks/%d: no element faces lie on this disc (a generated mesh embeds it; an imported "
-                     "mesh needs faces on it)", i);
+                     "%s: no element faces lie on this %s (a generated mesh embeds it; an imported mesh needs faces on "
+                     "it)", s->initial_cracks[i].where, isfinite(s->initial_cracks[i].radius) ? "disc" : "plane");
   }
   if (st == FDEM_OK) st = make_surfaces(m, &b, out, err);
   if (st == FDEM_OK) {

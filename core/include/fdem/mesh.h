@@ -65,7 +65,8 @@ typedef struct fdem_face {
 typedef struct fdem_crack_element {
   int64_t tet[2];       /* tet[0] is the side the normal points away from */
   int8_t local[2];      /* local face index in each tet */
-  int8_t initial;       /* the scene's initial crack it lies on (it starts broken), or -1 */
+  int8_t initial;       /* the scene's plane (initial crack or joint plane) it lies on, or -1 */
+  int8_t open;          /* starts broken: on an initial crack or an open joint */
   int64_t node[2][3];   /* node[s][k]: side s, vertex k; node[0][k] and node[1][k] coincide at t = 0 */
 } fdem_crack_element;
 

@@ -52,6 +52,7 @@ typedef struct fdem_material {
   double mode_I_fracture_energy, mode_II_fracture_energy;
   double friction_angle_deg;
   double normal_contact_penalty, tangential_contact_penalty, fracture_penalty;
+  double contact_damping_ratio; /* normal dashpot of contact pairs, of critical; default 0 */
   int has_fracture_parameters; /* all fracture + contact fields present */
 } fdem_material;
 
@@ -60,6 +61,7 @@ typedef enum { FDEM_BC_FIXED, FDEM_BC_VELOCITY, FDEM_BC_PRESSURE, FDEM_BC_TRACTI
 typedef struct fdem_bc {
   fdem_bc_type type;
   char surface[FDEM_NAME_MAX];
+  char volume[FDEM_NAME_MAX]; /* FIXED, VELOCITY: every node of a named volume instead of a surface ("" if not) */
   int fixed[3];           /* FIXED: which components */
   int component;          /* VELOCITY: 0, 1, 2 */
   fdem_time_function value[3]; /* VELOCITY, PRESSURE: value[0]; TRACTION: x, y, z */
@@ -76,6 +78,17 @@ typedef struct fdem_breakable {
   double clip_min[3], clip_max[3];
 } fdem_breakable;
 
+/* Faces in contact without being breakable: the outer faces of whole
+ * bodies (all, or named volumes), or named surfaces. Boundary faces of
+ * breakable tets and broken crack elements' faces are contact faces anyway. */
+typedef enum { FDEM_CONTACT_NONE, FDEM_CONTACT_ALL, FDEM_CONTACT_VOLUMES, FDEM_CONTACT_SURFACES } fdem_contact_type;
+
+typedef struct fdem_contact_region {
+  fdem_contact_type type;
+  int count;                    /* names in `names` */
+  char (*names)[FDEM_NAME_MAX]; /* volumes or surfaces */
+} fdem_contact_region;
+
 typedef enum { FDEM_INJECT_RATE, FDEM_INJECT_PRESSURE } fdem_injection_type;
 
 typedef struct fdem_fluid {
@@ -87,13 +100,25 @@ typedef struct fdem_fluid {
   char (*wetted)[FDEM_NAME_MAX];
 } fdem_fluid;
 
-/* A pre-existing open crack: a disc of crack elements that start broken. */
+/* A plane of crack elements laid in the mesh wherever it is, breakable
+ * region or not: an initial crack (a disc that starts broken) or one plane of
+ * a joint (its own strength, bonded or open). The scene lists the initial
+ * cracks first, then every plane of every joint set in order. */
 typedef struct fdem_initial_crack {
   double center[3], normal[3]; /* normal: unit */
-  double radius;
-  int wet;
+  double radius;               /* m; INFINITY: an unbounded plane through the whole model */
+  int wet;                     /* filled by the fluid from the start (open ones only) */
+  int open;                    /* starts broken: friction and contact only */
+  int joint;                   /* index into the scene's joints, -1 for an initial crack */
+  char where[32];              /* JSON pointer of the entry it came from, for messages */
 } fdem_initial_crack;
-#define FDEM_MAX_INITIAL_CRACKS 16
+#define FDEM_MAX_INITIAL_CRACKS 64
+
+/* A joint set's own crack properties (NaN: the rock's). */
+typedef struct fdem_joint {
+  double tensile_strength, cohesion, mode_I_fracture_energy, mode_II_fracture_energy, friction_angle_deg;
+} fdem_joint;
+#define FDEM_MAX_JOINTS 16
 
 typedef struct fdem_run_params {
   double end_time, safety_factor, history_interval, output_interval;
@@ -114,8 +139,11 @@ typedef struct fdem_scene {
   double in_situ_principal[3], in_situ_directions[3][3];
   double gravity[3];
   fdem_breakable breakable;
-  int initial_crack_count;
+  fdem_contact_region contact;
+  int initial_crack_count;     /* planes: the initial cracks, then the joints' */
   fdem_initial_crack initial_cracks[FDEM_MAX_INITIAL_CRACKS];
+  int joint_count;
+  fdem_joint joints[FDEM_MAX_JOINTS];
   double mass_damping_alpha; /* 1/s, from damping.mass_proportional_* */
   fdem_run_params run;
   char *source_json;         /* the document as given, for results files */

@@ -1,0 +1,284 @@
+/* Separately meshed bodies imported as a user would bring them: Gmsh meshes
+ * a slab and a block as two volumes that share no nodes (no fragment: the
+ * block is turned 25 degrees about the vertical, with other element sizes),
+ * writes a .msh 4.1 file with physical groups, and a scene names them in
+ * "contact": {"type": "volumes"}, holds the slab by its bottom surface and
+ * tilts gravity. Nothing is breakable. Checked against closed forms:
+ *  - below the friction angle the block stays;
+ *  - above it, it slides at a = g (sin a - cos a tan phi) within 2%;
+ *  - the block dragged whole at constant speed by a velocity condition on
+ *    its volume (a rigid platen's way of moving), the slab held whole by a
+ *    fixed condition on its volume: the drag is tan(phi) M g, and the slab's
+ *    reaction carries both bodies' weight and the friction, within 2%.
+ * Also: a contact volume or surface the mesh lacks is refused by name. */
+#include <gmshc.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "fdem/mesh.h"
+#include "sim_internal.h"
+#include "test_util.h"
+#include "test_world.h"
+
+#define SLAB 0.12   /* m, square, 0.04 thick */
+#define BLOCK 0.04  /* m, cube */
+
+static int add_group(int dim, int tag, const char *name)
+{
+  int ierr = 0, tags[1] = {tag};
+  int g = gmshModelAddPhysicalGroup(dim, tags, 1, -1, &ierr);
+  gmshModelSetPhysicalName(dim, g, name, &ierr);
+  return ierr;
+}
+
+/* The surface of volume `vol` whose centre of mass has the smallest z. */
+static int lowest_face(int vol)
+{
+  int ierr = 0, in[2] = {3, vol}, *out = NULL, best = -1;
+  size_t n = 0;
+  double zbest = INFINITY;
+  gmshModelGetBoundary(in, 2, &out, &n, 0, 0, 0, &ierr);
+  for (size_t i = 0; i + 1 < n; i += 2) {
+    double x, y, z;
+    gmshModelOccGetCenterOfMass(2, abs(out[i + 1]), &x, &y, &z, &ierr);
+    if (z < zbest) zbest = z, best = abs(out[i + 1]);
+  }
+  gmshFree(out);
+  return best;
+}
+
+/* Writes the two-body mesh to `path`; returns 0 on success. */
+static int write_two_bodies(const char *path)
+{
+  int ierr = 0;
+  gmshInitialize(0, NULL, 0, &ierr);
+  gmshOptionSetNumber("General.Terminal", 0, &ierr);
+  gmshOptionSetNumber("General.NumThreads", 1, &ierr);
+  gmshModelAdd("two_bodies", &ierr);
+  int slab = gmshModelOccAddBox(0, 0, 0, SLAB, SLAB, 0.04, -1, &ierr);
+  int block = gmshModelOccAddBox(0.03, 0.04, 0.04, BLOCK, BLOCK, BLOCK, -1, &ierr);
+  int dt[2] = {3, block};
+  gmshModelOccRotate(dt, 2, 0.05, 0.06, 0.04, 0, 0, 1, 25 * M_PI / 180, &ierr);
+  gmshModelOccSynchronize(&ierr);
+  /* Element sizes: 15 mm in the slab, 11 mm in the block. */
+  for (int b = 0; b < 2; b++) {
+    int in[2] = {3, b ? block : slab}, *pts = NULL;
+    size_t n = 0;
+    gmshModelGetBoundary(in, 2, &pts, &n, 0, 0, 1, &ierr);
+    gmshModelMeshSetSize(pts, n, b ? 0.011 : 0.015, &ierr);
+    gmshFree(pts);
+  }
+  ierr |= add_group(3, slab, "slab") | add_group(3, block, "block") | add_group(2, lowest_face(slab), "slab_bottom");
+  int top_face = -1;
+  { /* the block's top face, for the platen test's load */
+    int in[2] = {3, block}, *out = NULL;
+    size_t n = 0;
+    double zbest = -INFINITY;
+    gmshModelGetBoundary(in, 2, &out, &n, 0, 0, 0, &ierr);
+    for (size_t i = 0; i + 1 < n; i += 2) {
+      double x, y, z;
+      gmshModelOccGetCenterOfMass(2, abs(out[i + 1]), &x, &y, &z, &ierr);
+      if (z > zbest) zbest = z, top_face = abs(out[i + 1]);
+    }
+    gmshFree(out);
+  }
+  ierr |= add_group(2, top_face, "block_top");
+  gmshOptionSetNumber("Mesh.MshFileVersion", 4.1, &ierr);
+  gmshModelMeshGenerate(3, &ierr);
+  if (!ierr) gmshWrite(path, &ierr);
+  int failed = ierr != 0;
+  gmshFinalize(&ierr);
+  return failed;
+}
+
+/* Rock of seed Table 1's stiffness class, contact penalties as the seed's,
+ * and a normal dashpot of 0.1 of critical: undamped, the block chatters on
+ * its stiff contact springs as it slides (below). */
+#define MATERIAL_WITH(DAMPING)                                                                                   \
+  "\"material\": {\"density\": 2300, \"youngs_modulus\": 10e9, \"poissons_ratio\": 0.27,"                        \
+  " \"friction_angle_deg\": 23, \"normal_contact_penalty\": 200e9, \"tangential_contact_penalty\": 200e9,"        \
+  " \"contact_damping_ratio\": " DAMPING "}"
+#define MATERIAL MATERIAL_WITH("0.1")
+
+/* Mass-weighted mean velocity (axis) of the nodes of volume `name`. */
+static double volume_velocity(const fdem_sim *s, const char *name, int axis, double *mass)
+{
+  const fdem_model *m = fdem_sim_model(s);
+  int vid = -1;
+  for (int i = 0; i < m->n_volumes; i++)
+    if (!strcmp(m->volume_names[i], name)) vid = i;
+  uint8_t *seen = calloc((size_t)m->n_nodes, 1);
+  const double *v = fdem_sim_velocities(s, axis);
+  double M = 0, P = 0;
+  for (int64_t t = 0; t < m->n_tets; t++) {
+    if (m->tet_volume[t] != vid) continue;
+    for (int k = 0; k < 4; k++) {
+      int64_t n = m->tet[4 * t + k];
+      if (seen[n]) continue;
+      seen[n] = 1;
+      M += s->mass[n], P += s->mass[n] * v[n];
+    }
+  }
+  free(seen);
+  if (mass) *mass = M;
+  return P / M;
+}
+
+static int advance(fdem_sim *s, double seconds)
+{
+  fdem_error err = {0};
+  if (fdem_sim_advance(s, (int64_t)ceil(seconds / s->dt), NULL, &err) == FDEM_OK) return 1;
+  fprintf(stderr, "advance: %s\n", err.message);
+  return 0;
+}
+
+/* The block's acceleration along x under gravity tilted by angle_deg about y. */
+static double slide(const char *msh, double angle_deg, int damped, double *v_end)
+{
+  char json[4096];
+  double a = angle_deg * M_PI / 180, g = 9.81;
+  snprintf(json, sizeof json,
+           "{\"geometry\": {\"type\": \"msh_file\", \"path\": \"%s\"}, %s, \"gravity\": [%.17g, 0, %.17g],"
+           " \"contact\": {\"type\": \"volumes\", \"volumes\": [\"slab\", \"block\"]},"
+           " \"boundary_conditions\": [{\"type\": \"fixed\", \"surface\": \"slab_bottom\"}],"
+           " \"run\": {\"end_time\": 1}}",
+           msh, damped ? MATERIAL : MATERIAL_WITH("0"), g * sin(a), -g * cos(a));
+  world w;
+  if (!make_world(&w, json)) return NAN;
+  fdem_sim *s = w.sim;
+  /* Settle 10 ms, then fit a line through v(t) over 30 ms: the block rings
+   * on its contact springs, and two samples alone would read the ringing. */
+  advance(s, 0.01);
+  enum { SAMPLES = 60 };
+  double st = 0, sv = 0, stt = 0, stv = 0, v2 = 0;
+  for (int i = 0; i < SAMPLES; i++) {
+    advance(s, 0.03 / SAMPLES);
+    v2 = volume_velocity(s, "block", 0, NULL);
+    st += s->time, sv += v2, stt += s->time * s->time, stv += s->time * v2;
+  }
+  double acc = (SAMPLES * stv - st * sv) / (SAMPLES * stt - st * st);
+  fdem_status_report r;
+  fdem_sim_report(s, &r);
+  printf("imported two-body mesh (%lld tets), gravity tilted %.0f deg, %s: a = %.5g m/s^2, v = %.4g m/s, "
+         "%lld pairs touching, energy error %.2e\n",
+         (long long)w.model.n_tets, angle_deg, damped ? "contact dashpot 0.1" : "undamped contact", acc, v2,
+         (long long)r.contacts, r.energy.balance_error);
+  *v_end = v2;
+  free_world(&w);
+  return acc;
+}
+
+static double reaction(const fdem_status_report *r, const char *name, int axis)
+{
+  for (int i = 0; i < r->n_reactions; i++)
+    if (!strcmp(r->reactions[i].surface, name)) return r->reactions[i].force[axis];
+  return NAN;
+}
+
+static void test_drag(const char *msh)
+{
+  char json[4096];
+  double g = 9.81, mu = tan(23 * M_PI / 180), speed = 0.02;
+  snprintf(json, sizeof json,
+           "{\"geometry\": {\"type\": \"msh_file\", \"path\": \"%s\"}, %s, \"gravity\": [0, 0, %.17g],"
+           " \"contact\": {\"type\": \"volumes\", \"volumes\": [\"slab\", \"block\"]},"
+           " \"boundary_conditions\": [{\"type\": \"fixed\", \"volume\": \"slab\"},"
+           "   {\"type\": \"velocity\", \"volume\": \"block\", \"component\": \"x\", \"value\": %.17g}],"
+           " \"run\": {\"end_time\": 1}}",
+           msh, MATERIAL, -g, speed);
+  world w;
+  if (!make_world(&w, json)) return;
+  fdem_sim *s = w.sim;
+  double m_block, m_slab;
+  volume_velocity(s, "block", 0, &m_block);
+  volume_velocity(s, "slab", 0, &m_slab);
+  advance(s, 0.01);
+  /* Reactions averaged over 20 ms (the block rings on its contact springs). */
+  enum { SAMPLES = 400 };
+  double drag = 0, slab_x = 0, slab_z = 0;
+  for (int i = 0; i < SAMPLES; i++) {
+    advance(s, 0.02 / SAMPLES);
+    fdem_status_report r;
+    fdem_sim_report(s, &r);
+    drag += reaction(&r, "block", 0) / SAMPLES;
+    slab_x += reaction(&r, "slab", 0) / SAMPLES;
+    slab_z += reaction(&r, "slab", 2) / SAMPLES;
+  }
+  double want = mu * m_block * g, weight = (m_block + m_slab) * g;
+  /* Reactions are the forces the constraints exert: forward on the block,
+   * backward on the slab that friction drags along. */
+  printf("block dragged at %.3g m/s on the held slab: drag %.5g N vs tan(phi) M g = %.5g N (%+.2f%%); slab reaction "
+         "x %.5g N, z %.5g N vs weight %.5g N (%+.3f%%)\n",
+         speed, drag, want, 100 * (drag / want - 1), slab_x, slab_z, weight, 100 * (slab_z / weight - 1));
+  CHECK(fabs(drag / want - 1) < 0.02, "drag = tan(phi) M g within 2%%: %.5g vs %.5g N", drag, want);
+  CHECK(fabs(-slab_x / want - 1) < 0.02, "the slab takes the friction: %.5g vs %.5g N", -slab_x, want);
+  CHECK(fabs(slab_z / weight - 1) < 0.01, "the slab carries both weights within 1%%: %.5g vs %.5g N", slab_z, weight);
+  free_world(&w);
+}
+
+static void test_names_checked(const char *msh)
+{
+  static const char *const bad[] = {"\"contact\": {\"type\": \"volumes\", \"volumes\": [\"slab\", \"blok\"]}",
+                                    "\"contact\": {\"type\": \"surfaces\", \"surfaces\": [\"top\"]}"};
+  static const char *const where[] = {"/contact/volumes/1", "/contact/surfaces/0"};
+  for (int i = 0; i < 2; i++) {
+    char json[4096];
+    snprintf(json, sizeof json,
+             "{\"geometry\": {\"type\": \"msh_file\", \"path\": \"%s\"}, %s, %s, \"run\": {\"end_time\": 1}}", msh,
+             MATERIAL, bad[i]);
+    fdem_scene sc;
+    fdem_mesh mesh;
+    fdem_diagnostics d = {0};
+    fdem_error err = {0};
+    int loaded = fdem_scene_load(&sc, json, strlen(json), NULL, NULL, &d) == FDEM_OK;
+    fdem_status st = loaded ? fdem_mesh_for_scene(&sc, &mesh, &err) : FDEM_ERR_INVALID_SCENE;
+    CHECK(loaded && st == FDEM_ERR_INVALID_SCENE && strstr(err.message, where[i]),
+          "an unknown contact name is refused at %s: %s", where[i], err.message);
+    if (st == FDEM_OK) fdem_mesh_free(&mesh);
+    if (loaded) fdem_scene_free(&sc);
+    fdem_diagnostics_free(&d);
+  }
+  /* Contact without its penalties is refused by field. */
+  char json[1024];
+  snprintf(json, sizeof json,
+           "{\"geometry\": {\"type\": \"box\", \"size\": [1, 1, 1]}, \"mesh\": {\"size_far\": 0.5},"
+           " \"material\": {\"density\": 2300, \"youngs_modulus\": 10e9, \"poissons_ratio\": 0.27},"
+           " \"contact\": {\"type\": \"all\"}, \"run\": {\"end_time\": 1}}");
+  fdem_scene sc;
+  fdem_diagnostics d = {0};
+  fdem_status st = fdem_scene_load(&sc, json, strlen(json), NULL, NULL, &d);
+  int named = 0;
+  for (size_t i = 0; i < d.count; i++) named |= !strcmp(d.items[i].where, "/material/normal_contact_penalty");
+  CHECK(st == FDEM_ERR_INVALID_SCENE && named, "contact without normal_contact_penalty is refused at that field");
+  if (st == FDEM_OK) fdem_scene_free(&sc);
+  fdem_diagnostics_free(&d);
+}
+
+int main(void)
+{
+  const char *msh = "two_bodies.msh";
+  if (write_two_bodies(msh)) {
+    fprintf(stderr, "Gmsh could not write %s\n", msh);
+    return 1;
+  }
+  double g = 9.81, phi = 23 * M_PI / 180, v;
+  double a_still = slide(msh, 15, 1, &v);
+  CHECK(fabs(v) < 1e-3, "the block stays at 15 deg < phi = 23 deg: v = %.3g m/s (a = %.3g)", v, a_still);
+  for (int k = 0; k < 2; k++) {
+    double ang = k ? 40 : 30, a = ang * M_PI / 180, want = g * (sin(a) - cos(a) * tan(phi));
+    double got = slide(msh, ang, 1, &v);
+    printf("imported two-body mesh %.0f deg: a = %.5g, g (sin a - cos a tan phi) = %.5g m/s^2 (%+.2f%%)\n", ang, got,
+           want, 100 * (got / want - 1));
+    CHECK(fabs(got / want - 1) < 0.02, "slides at %.0f deg within 2%%: %.5g vs %.5g", ang, got, want);
+  }
+  /* For docs/contact.md: without the dashpot the sliding block chatters
+   * (few pairs touching at a time), and the fitted acceleration is off by
+   * about 2% at 30 degrees; no check, the closed form assumes no bounce. */
+  double a30 = 9.81 * (sin(M_PI / 6) - cos(M_PI / 6) * tan(phi)), got = slide(msh, 30, 0, &v);
+  printf("undamped contact, 30 deg: a = %.5g vs %.5g m/s^2 (%+.2f%%)\n", got, a30, 100 * (got / a30 - 1));
+  test_drag(msh);
+  test_names_checked(msh);
+  return test_finish("test_contact_msh");
+}

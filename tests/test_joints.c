@@ -1,0 +1,202 @@
+/* Pre-existing joints (scene "joints"): planes of crack elements with their
+ * own strength, embedded by Gmsh in a generated mesh.
+ *  - Jaeger's single plane of weakness: a prism of intact (unbreakable) rock
+ *    with one bonded joint whose normal makes the angle beta with the axis,
+ *    loaded in uniaxial compression by its end, slips on the joint at
+ *    sigma_1 = 2 c_w / ((1 - tan(phi_w) cot(beta)) sin(2 beta)) (Jaeger,
+ *    Cook and Zimmerman, Fundamentals of Rock Mechanics, 4th ed., 9.2); at
+ *    beta below phi_w the joint cannot slip and nothing breaks.
+ *  - A set of parallel unbounded planes: every plane is embedded (its faces
+ *    are crack elements with the joint's strength), and the mesh is one body.
+ *  - An open joint starts broken and holds no tension: a block pulled across
+ *    it parts at once.
+ * Figures are printed for docs/joints.md. */
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "sim_internal.h"
+#include "test_util.h"
+#include "test_world.h"
+
+#define ROCK                                                                                                     \
+  "\"material\": {\"density\": 2300, \"youngs_modulus\": 10e9, \"poissons_ratio\": 0.25, \"damping_ratio\": 0.3," \
+  " \"tensile_strength\": 20e6, \"cohesion\": 40e6, \"mode_I_fracture_energy\": 100, \"mode_II_fracture_energy\": 1000," \
+  " \"friction_angle_deg\": 35, \"normal_contact_penalty\": 100e9, \"tangential_contact_penalty\": 100e9,"       \
+  " \"fracture_penalty\": 100e9}"
+
+#define C_W 1e6      /* joint cohesion, Pa */
+#define PHI_W 30.0   /* joint friction angle, degrees */
+#define W 0.05       /* prism width (x, y), m */
+#define H 0.15       /* prism height (z), m */
+
+static double reaction_z(const fdem_status_report *r, const char *surface)
+{
+  for (int i = 0; i < r->n_reactions; i++)
+    if (!strcmp(r->reactions[i].surface, surface)) return r->reactions[i].force[2];
+  return NAN;
+}
+
+/* Peak axial stress of the prism loaded at 0.05 m/s by its top, the bottom
+ * held; counts of joint elements and of broken ones in *joint, *broken. */
+static double jaeger(double beta_deg, int64_t *joint, int64_t *broken, double stop_stress)
+{
+  char json[4096];
+  double b = beta_deg * M_PI / 180;
+  snprintf(json, sizeof json,
+           "{\"geometry\": {\"type\": \"box\", \"size\": [%g, %g, %g]}, \"mesh\": {\"size_far\": 0.0125}, %s,"
+           " \"joints\": [{\"center\": [0, 0, 0], \"normal\": [%.17g, 0, %.17g], \"cohesion\": %g,"
+           "   \"friction_angle_deg\": %g, \"tensile_strength\": 2e6, \"mode_I_fracture_energy\": 5,"
+           "   \"mode_II_fracture_energy\": 10}],"
+           " \"boundary_conditions\": [{\"type\": \"fixed\", \"surface\": \"box_zmin\"},"
+           "   {\"type\": \"velocity\", \"surface\": \"box_zmax\", \"component\": \"z\", \"value\": -0.05}],"
+           " \"run\": {\"end_time\": 1}}",
+           W, W, H, ROCK, sin(b), cos(b), C_W, PHI_W);
+  world w;
+  if (!make_world(&w, json)) return NAN;
+  fdem_sim *s = w.sim;
+  *joint = s->n_cracks;
+  double peak = 0;
+  fdem_error err = {0};
+  for (int i = 0; i < 4000; i++) {
+    if (fdem_sim_advance(s, 10, NULL, &err) != FDEM_OK) {
+      fprintf(stderr, "advance: %s\n", err.message);
+      break;
+    }
+    fdem_status_report r;
+    fdem_sim_report(s, &r);
+    double sigma = -reaction_z(&r, "box_zmax") / (W * W);
+    peak = fmax(peak, sigma);
+    *broken = r.broken[0] + r.broken[1] + r.broken[2];
+    /* Past the peak (the joint has slipped: the load fell by a third), or
+     * loaded beyond stop_stress without a break. */
+    if ((*broken > 0 && sigma < 0.67 * peak) || sigma > stop_stress) break;
+  }
+  free_world(&w);
+  return peak;
+}
+
+static void test_single_plane_of_weakness(void)
+{
+  double mu = tan(PHI_W * M_PI / 180);
+  static const double betas[] = {45, 60};
+  double lowest = INFINITY;
+  for (size_t i = 0; i < sizeof betas / sizeof *betas; i++) {
+    double b = betas[i] * M_PI / 180, want = 2 * C_W / ((1 - mu / tan(b)) * sin(2 * b));
+    int64_t joint = 0, broken = 0;
+    double got = jaeger(betas[i], &joint, &broken, 3 * want);
+    lowest = fmin(lowest, want);
+    printf("single plane of weakness, beta %.0f deg: peak axial stress %.4g MPa, Jaeger %.4g MPa (%+.1f%%); "
+           "%lld joint elements, %lld broken\n",
+           betas[i], got / 1e6, want / 1e6, 100 * (got / want - 1), (long long)joint, (long long)broken);
+    CHECK(joint > 0, "the joint is embedded: %lld crack elements", (long long)joint);
+    CHECK(broken > 0, "the joint slips at beta %.0f deg", betas[i]);
+    /* The measured error: the joint's elements soften over G_II (a ductile
+     * tail), and the mesh resolves the stress near the ends; 10%. */
+    CHECK(fabs(got / want - 1) < 0.10, "slip stress within 10%% of Jaeger's at beta %.0f deg: %.4g vs %.4g MPa",
+          betas[i], got / 1e6, want / 1e6);
+  }
+  /* beta = 20 deg < phi_w: friction alone holds any load; rock unbreakable. */
+  int64_t joint = 0, broken = 0;
+  double got = jaeger(20, &joint, &broken, 2 * lowest);
+  printf("single plane of weakness, beta 20 deg (< phi_w = %.0f): loaded to %.4g MPa, %lld of %lld joint elements "
+         "broken\n",
+         PHI_W, got / 1e6, (long long)broken, (long long)joint);
+  CHECK(broken == 0 && got >= 2 * lowest, "below the friction angle the joint holds twice the weakest slip stress");
+}
+
+/* Three unbounded parallel planes 20 mm apart across a 0.1 m box. */
+static void test_joint_set(void)
+{
+  char json[4096];
+  snprintf(json, sizeof json,
+           "{\"geometry\": {\"type\": \"box\", \"size\": [0.1, 0.1, 0.1]}, \"mesh\": {\"size_far\": 0.02}, %s,"
+           " \"joints\": [{\"center\": [0, 0, 0.005], \"normal\": [0, 0.3, 1], \"count\": 3, \"spacing\": 0.02,"
+           "   \"cohesion\": 1e6}],"
+           " \"run\": {\"end_time\": 1e-3}}",
+           ROCK);
+  world w;
+  if (!make_world(&w, json)) return;
+  const fdem_model *m = &w.model;
+  int64_t on[3] = {0, 0, 0};
+  for (int64_t c = 0; c < m->n_cracks; c++)
+    if (m->cracks[c].initial >= 0 && m->cracks[c].initial < 3) on[m->cracks[c].initial]++;
+  /* Each plane's faces: a plane across the box, area about 0.1 x 0.1 / cos(tilt). */
+  printf("joint set: %lld, %lld, %lld crack elements on its three planes (of %lld), %d planes in the scene\n",
+         (long long)on[0], (long long)on[1], (long long)on[2], (long long)m->n_cracks, w.scene.initial_crack_count);
+  CHECK(w.scene.initial_crack_count == 3, "a set of 3 gives 3 planes");
+  CHECK(on[0] > 10 && on[1] > 10 && on[2] > 10 && on[0] + on[1] + on[2] == m->n_cracks,
+        "every plane is embedded, and only joint faces are crack elements");
+  double want = C_W, got = w.sim->crack_par[0].c;
+  CHECK(got == want, "a joint element has the joint's cohesion: %.6g Pa", got);
+  free_world(&w);
+}
+
+/* An open joint across a bar: one end pulled at 0.5 m/s, the other held.
+ * The held end feels nothing: the joint carries no tension. */
+static void test_open_joint(void)
+{
+  char json[4096];
+  snprintf(json, sizeof json,
+           "{\"geometry\": {\"type\": \"box\", \"size\": [0.06, 0.03, 0.03]}, \"mesh\": {\"size_far\": 0.01}, %s,"
+           " \"joints\": [{\"center\": [0, 0, 0], \"normal\": [1, 0, 0], \"open\": true}],"
+           " \"boundary_conditions\": [{\"type\": \"fixed\", \"surface\": \"box_xmin\"},"
+           "   {\"type\": \"velocity\", \"surface\": \"box_xmax\", \"component\": \"x\", \"value\": 0.5}],"
+           " \"run\": {\"end_time\": 1}}",
+           ROCK);
+  world w;
+  if (!make_world(&w, json)) return;
+  fdem_sim *s = w.sim;
+  int64_t open = 0;
+  for (int64_t c = 0; c < s->n_cracks; c++) open += fdem_sim_crack_broken(s, c);
+  fdem_error err = {0};
+  double fmax_pull = 0;
+  for (int i = 0; i < 50; i++) {
+    if (fdem_sim_advance(s, 10, NULL, &err) != FDEM_OK) break;
+    fdem_status_report r;
+    fdem_sim_report(s, &r);
+    for (int k = 0; k < r.n_reactions; k++)
+      if (!strcmp(r.reactions[k].surface, "box_xmin")) fmax_pull = fmax(fmax_pull, fabs(r.reactions[k].force[0]));
+  }
+  /* A bonded bar of this rock would carry f_t A = 20 MPa x 9e-4 m^2 = 18 kN. */
+  printf("open joint: %lld of %lld crack elements open from the start, largest force on the held end %.3g N\n", (long long)open,
+         (long long)s->n_cracks, fmax_pull);
+  CHECK(open == s->n_cracks && open > 0, "an open joint starts broken");
+  CHECK(fmax_pull < 1.0, "it holds no tension: %.3g N", fmax_pull);
+  free_world(&w);
+}
+
+/* Bad joints are refused at their field. */
+static void test_refused(void)
+{
+  static const char *const joints[] = {"{\"center\": [0, 0, 0], \"normal\": [0, 0, 1], \"count\": 3}",
+                                       "{\"center\": [0, 0, 0], \"normal\": [0, 0, 0]}",
+                                       "{\"center\": [0, 0, 0], \"normal\": [0, 0, 1], \"wet\": true}",
+                                       "{\"center\": [0, 0, 0], \"normal\": [0, 0, 1], \"cohesion\": -1}"};
+  static const char *const where[] = {"/joints/0/spacing", "/joints/0/normal", "/joints/0/wet", "/joints/0/cohesion"};
+  for (int i = 0; i < 4; i++) {
+    char json[4096];
+    snprintf(json, sizeof json,
+             "{\"geometry\": {\"type\": \"box\", \"size\": [0.1, 0.1, 0.1]}, \"mesh\": {\"size_far\": 0.02}, %s,"
+             " \"joints\": [%s], \"run\": {\"end_time\": 1e-3}}",
+             ROCK, joints[i]);
+    fdem_scene sc;
+    fdem_diagnostics d = {0};
+    fdem_status st = fdem_scene_load(&sc, json, strlen(json), NULL, NULL, &d);
+    int named = 0;
+    for (size_t k = 0; k < d.count; k++) named |= !strcmp(d.items[k].where, where[i]);
+    CHECK(st == FDEM_ERR_INVALID_SCENE && named, "a bad joint is refused at %s", where[i]);
+    if (st == FDEM_OK) fdem_scene_free(&sc);
+    fdem_diagnostics_free(&d);
+  }
+}
+
+int main(void)
+{
+  test_refused();
+  test_joint_set();
+  test_open_joint();
+  test_single_plane_of_weakness();
+  return test_finish("test_joints");
+}

@@ -20,11 +20,15 @@
 #include "test_util.h"
 #include "test_world.h"
 
-#define ROCK                                                                                                     \
-  "\"material\": {\"density\": 2300, \"youngs_modulus\": 10e9, \"poissons_ratio\": 0.25, \"damping_ratio\": 0.3," \
+/* Viscous damping 0.3 of critical for the quasi-static tests; none where a
+ * body slides (the semi-implicit damping adds dt d to the nodes' mass, which
+ * slows rigid motion: docs/formulation.md). */
+#define ROCK_WITH(DAMPING)                                                                                       \
+  "\"material\": {\"density\": 2300, \"youngs_modulus\": 10e9, \"poissons_ratio\": 0.25, \"damping_ratio\": " DAMPING "," \
   " \"tensile_strength\": 20e6, \"cohesion\": 40e6, \"mode_I_fracture_energy\": 100, \"mode_II_fracture_energy\": 1000," \
   " \"friction_angle_deg\": 35, \"normal_contact_penalty\": 100e9, \"tangential_contact_penalty\": 100e9,"       \
   " \"fracture_penalty\": 100e9}"
+#define ROCK ROCK_WITH("0.3")
 
 #define C_W 1e6      /* joint cohesion, Pa */
 #define PHI_W 30.0   /* joint friction angle, degrees */
@@ -167,6 +171,73 @@ static void test_open_joint(void)
   free_world(&w);
 }
 
+/* A block on a frictional joint: a 0.1 m cube cut by an open joint whose
+ * normal is tilted theta from the vertical, the part below held, gravity
+ * down. The part above slides down the dip at g (sin theta - cos theta
+ * tan phi_j) when theta > phi_j (small sliding: the broken elements' pair
+ * law, compression penalty and Coulomb friction), and stays when below. */
+static double joint_slide(double theta_deg, double phi_deg, double *v_end)
+{
+  char json[4096];
+  double t = theta_deg * M_PI / 180;
+  snprintf(json, sizeof json,
+           "{\"geometry\": {\"type\": \"box\", \"size\": [0.1, 0.1, 0.1]}, \"mesh\": {\"size_far\": 0.025}, %s,"
+           " \"gravity\": [0, 0, -9.81],"
+           " \"joints\": [{\"center\": [0, 0, 0], \"normal\": [%.17g, 0, %.17g], \"open\": true, \"friction_angle_deg\": %g}],"
+           " \"boundary_conditions\": [{\"type\": \"fixed\", \"surface\": \"box_zmin\"}],"
+           " \"run\": {\"end_time\": 1}}",
+           ROCK_WITH("0"), sin(t), cos(t), phi_deg);
+  world w;
+  if (!make_world(&w, json)) return NAN;
+  fdem_sim *s = w.sim;
+  const fdem_model *m = &w.model;
+  /* The nodes above the plane (their reference position), and the dip. */
+  double dip[3] = {cos(t), 0, -sin(t)}, M = 0;
+  uint8_t *above = calloc((size_t)m->n_nodes, 1);
+  for (int64_t q = 0; q < m->n_tets; q++) {
+    double c[3] = {0, 0, 0};
+    for (int k = 0; k < 4; k++) {
+      int64_t n = m->tet[4 * q + k];
+      c[0] += m->x0[n] / 4, c[1] += m->y0[n] / 4, c[2] += m->z0[n] / 4;
+    }
+    if (c[0] * sin(t) + c[2] * cos(t) > 0)
+      for (int k = 0; k < 4; k++) above[m->tet[4 * q + k]] = 1;
+  }
+  for (int64_t n = 0; n < m->n_nodes; n++) M += above[n] ? s->mass[n] : 0;
+  fdem_error err = {0};
+  double ts[40], vs[40];
+  int ok = fdem_sim_advance(s, (int64_t)ceil(0.005 / s->dt), NULL, &err) == FDEM_OK; /* settle 5 ms */
+  for (int i = 0; i < 40 && ok; i++) {
+    ok = fdem_sim_advance(s, (int64_t)ceil(0.0005 / s->dt), NULL, &err) == FDEM_OK;
+    double P = 0;
+    for (int64_t n = 0; n < m->n_nodes; n++)
+      if (above[n]) P += s->mass[n] * (s->vx[n] * dip[0] + s->vy[n] * dip[1] + s->vz[n] * dip[2]);
+    ts[i] = s->time, vs[i] = P / M;
+  }
+  free(above);
+  double st = 0, sv = 0, stt = 0, stv = 0;
+  for (int i = 0; i < 40; i++) st += ts[i], sv += vs[i], stt += ts[i] * ts[i], stv += ts[i] * vs[i];
+  double acc = (40 * stv - st * sv) / (40 * stt - st * st);
+  *v_end = vs[39];
+  if (!ok) fprintf(stderr, "advance: %s\n", err.message);
+  free_world(&w);
+  return ok ? acc : NAN;
+}
+
+static void test_block_on_joint(void)
+{
+  double g = 9.81, v;
+  double still = joint_slide(15, 25, &v);
+  printf("block on an open joint dipping 15 deg, phi_j 25 deg: a = %.4g m/s^2, v = %.3g m/s (stays)\n", still, v);
+  CHECK(fabs(v) < 1e-3, "below the joint's friction angle the block stays: v = %.3g m/s", v);
+  double theta = 35, phi = 20, t = theta * M_PI / 180;
+  double want = g * (sin(t) - cos(t) * tan(phi * M_PI / 180)), got = joint_slide(theta, phi, &v);
+  printf("block on an open joint dipping %.0f deg, phi_j %.0f deg: a = %.4g m/s^2, g (sin - cos tan phi_j) = %.4g "
+         "(%+.1f%%)\n",
+         theta, phi, got, want, 100 * (got / want - 1));
+  CHECK(fabs(got / want - 1) < 0.02, "slides down the joint at g (sin - cos tan phi_j) within 2%%: %.4g vs %.4g", got, want);
+}
+
 /* Bad joints are refused at their field. */
 static void test_refused(void)
 {
@@ -195,6 +266,7 @@ static void test_refused(void)
 int main(void)
 {
   test_refused();
+  test_block_on_joint();
   test_joint_set();
   test_open_joint();
   test_single_plane_of_weakness();

@@ -19,6 +19,7 @@
  * few bad tets set the step (a Gmsh mesh of the pressure-slope case at
  * 2.5 mm: 0.07, twelve times the steps of its neighbours). */
 #define ELEMENT_DT_OUTLIER 0.5
+#define DAMPING_MASS_FACTOR_MAX 1.1 /* the viscous damping's extra inertia, over which it is said */
 /* Energy balance error (of the energy scale) worth a word. */
 #define BALANCE_ERROR_WARN 0.01
 
@@ -47,6 +48,7 @@ cJSON *quality_json(const fdem_status_report *r)
   point_or_null(ts, "position", r->dt_limit_position);
   number_or_null(ts, "element_dt_min", q->element_dt_min);
   number_or_null(ts, "element_dt_p01", q->element_dt_p01);
+  cJSON_AddNumberToObject(ts, "damping_mass_factor", q->damping_mass_factor);
   cJSON *cav = cJSON_AddObjectToObject(o, "cavity");
   number_or_null(cav, "radius", q->cavity_radius);
   number_or_null(cav, "element_size", q->cavity_element_size);
@@ -112,6 +114,16 @@ cJSON *quality_warnings(const fdem_status_report *r)
              "E_eff / E = %.3f (dilute estimate), so waves are slower and the cavity more compliant there; a larger "
              "fracture_penalty stiffens it (the time step shrinks as 1/sqrt of it)",
              q->fracture_penalty_ratio, q->compliance_factor);
+    warn(w, text);
+  }
+  if (q->damping_mass_factor > DAMPING_MASS_FACTOR_MAX) {
+    snprintf(text, sizeof text,
+             "the viscous damping (damping_ratio / damping_coefficient) is integrated semi-implicitly, which adds "
+             "dt d to the nodes' mass, up to %.3g times it: where bodies move as a whole (sliding, falling, "
+             "flying fragments) they accelerate that many times too slowly; quasi-static loading is unaffected. "
+             "For such motion use less viscous damping (or none) and mass_proportional damping only where the "
+             "run is quasi-static",
+             q->damping_mass_factor);
     warn(w, text);
   }
   if (q->element_dt_min < ELEMENT_DT_OUTLIER * q->element_dt_p01) {

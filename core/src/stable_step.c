@@ -43,8 +43,11 @@ void stable_step_compute(fdem_sim *s)
   if (isfinite(fluid)) best = 1.0 / sqrt(1.0 / (best * best) + 1.0 / (fluid * fluid));
   s->dt_stable = best;
   s->dt = s->scene->run.safety_factor * best;
+  double factor = 1;
   for (int64_t n = 0; n < s->n_nodes; n++) {
     s->inv_mass_eff[n] = 1.0 / (s->mass[n] + s->dt * s->damp_diag[n]);
     s->mass_eff[n] = 1.0 / s->inv_mass_eff[n]; /* the node pass's energies: no divide there */
+    if (s->mass[n] > 0) factor = fmax(factor, s->mass_eff[n] / s->mass[n]);
   }
+  s->quality.damping_mass_factor = factor;
 }

@@ -29,6 +29,11 @@ typedef struct fdem_quality {
    * the smallest is far below the rest, a few badly shaped tets set the
    * step of the whole run. */
   double element_dt_min, element_dt_p01;
+  /* The largest (m + dt d) / m over the nodes: the semi-implicit viscous
+   * damping's extra inertia (docs/formulation.md). Rigid motion (a block
+   * sliding, a fragment falling) accelerates that many times too slowly
+   * there; quasi-static loading does not feel it. 1: no damping. */
+  double damping_mass_factor;
 } fdem_quality;
 
 #endif

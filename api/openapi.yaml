@@ -319,6 +319,7 @@ components:
           properties:
             dt: {type: number}
             limit: {type: string, enum: [element, crack_penalty, contact_penalty, fluid]}
+            damping_mass_factor: {type: number, description: "largest (m + dt d) / m over the nodes: the semi-implicit viscous damping's extra inertia; bodies moving as a whole accelerate that many times too slowly (docs/formulation.md)"}
             element: {type: integer, nullable: true, description: the tet that sets the step (element limit)}
             position: {type: array, nullable: true, items: {type: number}, description: its reference centroid}
             element_dt_min: {type: number, nullable: true, description: the smallest of the tets' own stable steps (s)}

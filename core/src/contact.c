@@ -80,15 +80,24 @@ static fdem_status contact_faces_of_scene(const fdem_sim *s, uint8_t **out, fdem
       chosen[v] = 1;
     }
   } else if (cr->type == FDEM_CONTACT_SURFACES) {
-    chosen = calloc((size_t)m->n_tets * 4 + 1, 1); /* per tet face: on a named surface */
+    chosen = calloc((size_t)m->n_tets * 4 + 1, 1); /* per tet face: 1 outer face, 2 also on a named surface */
+    for (int64_t i = 0; chosen && i < m->n_boundary_faces; i++) chosen[4 * m->boundary[i].tet + m->boundary[i].local] = 1;
     for (int i = 0; chosen && i < cr->count; i++) {
       int sid = fdem_model_find_surface(m, cr->names[i]);
-      if (sid < 0) {
+      int64_t outer = 0;
+      for (int64_t k = sid < 0 ? 0 : m->surface_offset[sid]; sid >= 0 && k < m->surface_offset[sid + 1]; k++) {
+        uint8_t *f = &chosen[4 * m->faces[k].tet + m->faces[k].local];
+        if (*f) *f = 2, outer++;
+      }
+      if (sid < 0 || outer == 0) {
         free(flag);
         free(chosen);
-        return fdem_fail(err, FDEM_ERR_INVALID_SCENE, "/contact/surfaces/%d: no surface named \"%s\"", i, cr->names[i]);
+        return fdem_fail(err, FDEM_ERR_INVALID_SCENE,
+                         sid < 0 ? "/contact/surfaces/%d: no surface named \"%s\""
+                                 : "/contact/surfaces/%d: surface \"%s\" has no outer faces (contact acts on a body's outside; "
+                                   "an inner surface is glued unless it is breakable or a joint)",
+                         i, cr->names[i]);
       }
-      for (int64_t k = m->surface_offset[sid]; k < m->surface_offset[sid + 1]; k++) chosen[4 * m->faces[k].tet + m->faces[k].local] = 1;
     }
   }
   if (cr->type >= FDEM_CONTACT_VOLUMES && !chosen) {
@@ -100,7 +109,7 @@ static fdem_status contact_faces_of_scene(const fdem_sim *s, uint8_t **out, fdem
     int vol = m->tet_volume[b->tet];
     flag[i] = m->tet_breakable[b->tet] || cr->type == FDEM_CONTACT_ALL ||
               (cr->type == FDEM_CONTACT_VOLUMES && vol >= 0 && chosen[vol]) ||
-              (cr->type == FDEM_CONTACT_SURFACES && chosen[4 * b->tet + b->local]);
+              (cr->type == FDEM_CONTACT_SURFACES && chosen[4 * b->tet + b->local] == 2);
   }
   free(chosen);
   *out = flag;
@@ -519,9 +528,14 @@ static void node_normals(fdem_sim *s)
     for (int k = 0; k < 3; k++)
       for (int dim = 0; dim < 3; dim++) c->node_normal[3 * nd[k] + dim] += N[dim];
   }
+  /* Where the faces around a node cancel (the rim of a disc crack in
+   * unbroken rock, both sides on merged nodes) the node has no side: its
+   * normal is left zero and the facing test is skipped for it. */
   for (int64_t i = 0; i < c->n_contactors; i++) {
-    double *v = &c->node_normal[3 * c->contactors[i]], len = sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
-    for (int dim = 0; dim < 3; dim++) v[dim] = len > 0 ? v[dim] / len : 0;
+    int64_t n = c->contactors[i];
+    double *v = &c->node_normal[3 * n], len = sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
+    int has_side = len > 1e-6 * 3 * c->node_area[n]; /* node_area is a third of the faces' area */
+    for (int dim = 0; dim < 3; dim++) v[dim] = has_side ? v[dim] / len : 0;
   }
 }
 
@@ -659,7 +673,8 @@ static double node_forces(fdem_sim *s, int64_t r, int *touching)
     double hf = c->face_h[c->pair_face[p]];
     /* Round-off is not contact: faces left coplanar by a break sit at |d| ~ 1e-18 h. */
     if (dp >= -ON_PLANE * hf || dp < -DEPTH_FRACTION * hf) continue;
-    if (up[0] * nn[0] + up[1] * nn[1] + up[2] * nn[2] > -FACING) continue;
+    int sided = nn[0] != 0 || nn[1] != 0 || nn[2] != 0;
+    if (sided && up[0] * nn[0] + up[1] * nn[1] + up[2] * nn[2] > -FACING) continue;
     double lmin = inside_face_tet(s, n, c->pair_face[p]);
     if (lmin <= -EDGE_FADE) continue;
     int previous = c->pair_face[p] == c->node_face[n];
@@ -688,8 +703,15 @@ static double node_forces(fdem_sim *s, int64_t r, int *touching)
   for (int k = 0; k < 3; k++) vr[0] -= lam[k] * s->vx[nd[k]], vr[1] -= lam[k] * s->vy[nd[k]], vr[2] -= lam[k] * s->vz[nd[k]];
   double vn = vr[0] * un[0] + vr[1] * un[1] + vr[2] * un[2], fo = ft[0] * un[0] + ft[1] * un[1] + ft[2] * un[2];
   /* Normal dashpot, a fraction of the spring's critical damping with the
-   * node's mass; it only pushes (no pull as the faces part). */
-  if (c->damping_ratio > 0) fn = fmax(fn - 2 * c->damping_ratio * sqrt(kn * s->mass[n]) * vn, 0);
+   * pair's reduced mass (the node against the face point), capped at
+   * m_r / dt so that the explicit update cannot overshoot between a heavy
+   * node and a light face or back; it only pushes (no pull as they part). */
+  if (c->damping_ratio > 0) {
+    double inv_mr = 1 / s->mass[n];
+    for (int k = 0; k < 3; k++) inv_mr += lam[k] * lam[k] / s->mass[nd[k]];
+    double mr = 1 / inv_mr, cd = fmin(2 * c->damping_ratio * sqrt(kn * mr), mr / s->dt);
+    fn = fmax(fn - cd * vn, 0);
+  }
   double cap = c->mu * fn, m2 = 0;
   for (int dim = 0; dim < 3; dim++) {
     ft[dim] = (ft[dim] - fo * un[dim]) - kt * s->dt * (vr[dim] - vn * un[dim]);

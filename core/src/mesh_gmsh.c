@@ -78,14 +78,20 @@ static fdem_status add_group(int dim, int *tags, size_t n, const char *name, fde
 
 /* The model's volumes (up to 64 tags) and the surfaces of their combined
  * boundary (dim, tag pairs; free with gmshFree). */
-static fdem_status volumes_and_boundary(int vol_tags[64], size_t *nvt, int **bnd, size_t *nb, fdem_error *err)
+#define MAX_PIECES 512 /* volumes, and surfaces per named group: joint planes cut the rock into pieces */
+static fdem_status volumes_and_boundary(int vol_tags[MAX_PIECES], size_t *nvt, int **bnd, size_t *nb, fdem_error *err)
 {
   int ierr = 0, *vols = NULL;
   size_t nv = 0;
   gmshModelGetEntities(&vols, &nv, 3, &ierr);
   if (ierr || nv == 0) return gmsh_failure(err, "listing volumes");
+  if (nv / 2 > MAX_PIECES) {
+    gmshFree(vols);
+    return fdem_fail(err, FDEM_ERR_MESH, "/joints: the planes cut the rock into %zu pieces, more than the %d fdem meshes",
+                     nv / 2, MAX_PIECES);
+  }
   *nvt = 0;
-  for (size_t i = 0; i + 1 < nv && *nvt < 64; i += 2) vol_tags[(*nvt)++] = vols[i + 1];
+  for (size_t i = 0; i + 1 < nv; i += 2) vol_tags[(*nvt)++] = vols[i + 1];
   gmshModelGetBoundary(vols, nv, bnd, nb, 1, 0, 0, &ierr);
   gmshFree(vols);
   if (ierr) return gmsh_failure(err, "finding boundary surfaces");
@@ -103,12 +109,14 @@ static int in_list(int tag, const int *list, size_t n)
 
 static fdem_status name_surfaces(const fdem_geometry *g, const int *skip, size_t n_skip, fdem_error *err)
 {
-  int ierr = 0, *bnd = NULL, vol_tags[64];
+  int ierr = 0, *bnd = NULL, vol_tags[MAX_PIECES];
   size_t nb = 0, nvt = 0;
   fdem_status found = volumes_and_boundary(vol_tags, &nvt, &bnd, &nb, err);
   if (found != FDEM_OK) return found;
 
-  int face[6][16], nface[6] = {0}, wall[64], nwall = 0, ends[64], nends = 0, outer[96], nouter = 0, cav[128], ncav = 0;
+  static const size_t cap = MAX_PIECES;
+  int face[6][MAX_PIECES], nface[6] = {0}, wall[MAX_PIECES], nwall = 0, ends[MAX_PIECES], nends = 0, outer[MAX_PIECES],
+      nouter = 0, cav[MAX_PIECES], ncav = 0, overflow = 0;
   /* OpenCASCADE pads bounding boxes by about 1e-7 m: a face is flat along k when
    * its box is thinner than this. */
   double tol = 1e-5 * fmax(g->size[0], fmax(g->size[1], g->size[2]));
@@ -123,21 +131,25 @@ static fdem_status name_surfaces(const fdem_geometry *g, const int *skip, size_t
       if (hi[k] - lo[k] > tol) continue;
       int side = fabs(lo[k] - blo) < 10 * tol ? 0 : fabs(lo[k] - bhi) < 10 * tol ? 1 : -1;
       if (side < 0) continue;
-      if (nface[2 * k + side] < 16) face[2 * k + side][nface[2 * k + side]++] = tag;
-      if (nouter < 96) outer[nouter++] = tag;
+      if ((size_t)nface[2 * k + side] < cap) face[2 * k + side][nface[2 * k + side]++] = tag;
+      if ((size_t)nouter < cap) outer[nouter++] = tag;
+      else overflow = 1;
       placed = 1;
     }
     if (placed) continue;
-    if (ncav < 128) cav[ncav++] = tag;
+    if ((size_t)ncav < cap) cav[ncav++] = tag;
+    else overflow = 1;
     double c[3];
     gmshModelOccGetCenterOfMass(2, tag, &c[0], &c[1], &c[2], &ierr);
     double s = 0;
     for (int k = 0; k < 3; k++) s += (c[k] - g->cavity_center[k]) * g->cavity_axis[k];
     int is_end = g->cavity_shape == FDEM_CAVITY_CYLINDER && fabs(fabs(s) - g->cavity_length / 2) < 1e-3 * g->cavity_length;
-    if (is_end && nends < 64) ends[nends++] = tag;
-    else if (!is_end && nwall < 64) wall[nwall++] = tag;
+    if (is_end && (size_t)nends < cap) ends[nends++] = tag;
+    else if (!is_end && (size_t)nwall < cap) wall[nwall++] = tag;
   }
   gmshFree(bnd);
+  if (overflow)
+    return fdem_fail(err, FDEM_ERR_MESH, "/joints: the planes cut the model's surfaces into more than %d pieces", MAX_PIECES);
   static const char *const names[6] = {"box_xmin", "box_xmax", "box_ymin", "box_ymax", "box_zmin", "box_zmax"};
   fdem_status st = FDEM_OK;
   for (int f = 0; f < 6 && st == FDEM_OK; f++) st = add_group(2, face[f], (size_t)nface[f], names[f], err);
@@ -176,20 +188,21 @@ static fdem_status set_sizes(const fdem_scene *s, const int *disc_tags, size_t n
   int *groups = NULL;
   size_t ng = 0;
   gmshModelGetPhysicalGroups(&groups, &ng, 2, &ierr);
-  double surf[128];
-  size_t nsurf = 0;
+  double surf[2 * MAX_PIECES];
+  size_t nsurf = 0, cap = sizeof surf / sizeof *surf;
   for (size_t i = 0; i + 1 < ng; i += 2) {
     char *name = NULL;
     gmshModelGetPhysicalName(2, groups[i + 1], &name, &ierr);
     if (name && !strcmp(name, "cavity")) {
       gmshModelGetEntitiesForPhysicalGroup(2, groups[i + 1], &cav, &ncav, &ierr);
-      for (size_t j = 0; j < ncav && nsurf < 128; j++) surf[nsurf++] = cav[j];
+      for (size_t j = 0; j < ncav && nsurf < cap; j++) surf[nsurf++] = cav[j];
       gmshFree(cav);
     }
     gmshFree(name);
   }
   gmshFree(groups);
-  for (size_t j = 0; j < n_disc && nsurf < 128; j++) surf[nsurf++] = disc_tags[j];
+  if (nsurf + n_disc > cap) return fdem_fail(err, FDEM_ERR_MESH, "/joints: more plane pieces than the %zu the size field takes", cap);
+  for (size_t j = 0; j < n_disc; j++) surf[nsurf++] = disc_tags[j];
   int dist = gmshModelMeshFieldAdd("Distance", -1, &ierr);
   gmshModelMeshFieldSetNumbers(dist, "SurfacesList", surf, nsurf, &ierr);
   /* Enough samples on the cavity faces that the distance is smooth at the
@@ -250,7 +263,7 @@ static fdem_status build_disc(const fdem_geometry *g, fdem_error *err)
  * beyond the cut planes), and the rest of the rim. */
 static fdem_status name_disc_surfaces(const fdem_geometry *g, const int *skip, size_t n_skip, fdem_error *err)
 {
-  int ierr = 0, *bnd = NULL, vol_tags[64];
+  int ierr = 0, *bnd = NULL, vol_tags[MAX_PIECES];
   size_t nb = 0, nvt = 0;
   fdem_status found = volumes_and_boundary(vol_tags, &nvt, &bnd, &nb, err);
   if (found != FDEM_OK) return found;
@@ -362,7 +375,7 @@ static fdem_status embed_initial_cracks(const fdem_scene *s, int *disc_tags, siz
    * or is embedded in one (a disc inside it); the others lie outside the
    * rock or in the cavity. */
   size_t nvol = nv / 2;
-  int inner[512];
+  int inner[MAX_PIECES], overflow = 0;
   size_t n_inner = 0;
   {
     int *vl = NULL;
@@ -373,15 +386,16 @@ static fdem_status embed_initial_cracks(const fdem_scene *s, int *disc_tags, siz
       size_t nem = 0;
       gmshModelMeshGetEmbedded(3, vl[k + 1], &em, &nem, &ierr);
       for (size_t q = 0; q + 1 < nem; q += 2)
-        if (em[q] == 2 && n_inner < 512) inner[n_inner++] = em[q + 1];
+        if (em[q] == 2 && n_inner < MAX_PIECES) inner[n_inner++] = em[q + 1];
+        else if (em[q] == 2) overflow = 1;
       gmshFree(em);
     }
     gmshFree(vl);
   }
-  int outside[2 * 256];
+  int outside[2 * MAX_PIECES];
   size_t n_outside = 0;
   for (int i = 0; st == FDEM_OK && i < s->initial_crack_count && nvol + i < map_nn; i++) {
-    int tags[64];
+    int tags[MAX_PIECES];
     size_t nt = 0;
     for (size_t j = 0; j + 1 < map_n[nvol + i]; j += 2) {
       if (map[nvol + i][j] != 2) continue;
@@ -393,21 +407,28 @@ static fdem_status embed_initial_cracks(const fdem_scene *s, int *disc_tags, siz
       if (nup == 0 && !in_list(tag, inner, n_inner)) {
         int seen = 0;
         for (size_t k = 0; k < n_outside; k++) seen |= outside[2 * k + 1] == tag;
-        if (!seen && n_outside < 256) outside[2 * n_outside] = 2, outside[2 * n_outside++ + 1] = tag;
-      } else if (nt < 64 && !in_list(tag, tags, nt)) {
-        tags[nt++] = tag;
+        if (!seen && n_outside < MAX_PIECES) outside[2 * n_outside] = 2, outside[2 * n_outside++ + 1] = tag;
+        else if (!seen) overflow = 1;
+      } else if (!in_list(tag, tags, nt)) {
+        if (nt < MAX_PIECES) tags[nt++] = tag;
+        else overflow = 1;
       }
     }
     char name[32];
     snprintf(name, sizeof name, "initial_crack_%d", i);
     if (nt == 0) st = fdem_fail(err, FDEM_ERR_MESH, "%s: the plane does not meet the rock", s->initial_cracks[i].where);
     else st = add_group(2, tags, nt, name, err);
-    for (size_t j = 0; j < nt && *n_disc < 256; j++) disc_tags[(*n_disc)++] = tags[j];
+    for (size_t j = 0; j < nt; j++) {
+      if (*n_disc < MAX_PIECES) disc_tags[(*n_disc)++] = tags[j];
+      else overflow = 1;
+    }
   }
+  if (st == FDEM_OK && overflow)
+    st = fdem_fail(err, FDEM_ERR_MESH, "/joints: the planes are cut into more than %d pieces", MAX_PIECES);
   if (st == FDEM_OK && n_outside > 0) {
     gmshModelOccRemove(outside, 2 * n_outside, 1, &ierr);
-    gmshModelOccSynchronize(&ierr);
     if (ierr) st = gmsh_failure(err, "removing the parts of unbounded planes outside the rock");
+    gmshModelOccSynchronize(&ierr);
   }
   for (size_t i = 0; i < map_nn; i++) gmshFree(map[i]);
   gmshFree(map);
@@ -423,7 +444,7 @@ static fdem_status generate_in_session(const fdem_scene *s, fdem_error *err)
 {
   if (s->geometry.type == FDEM_GEOM_MSH_FILE)
     return fdem_fail(err, FDEM_ERR_INTERNAL, "a msh_file geometry is read, not generated");
-  int disc_tags[256];
+  int disc_tags[MAX_PIECES];
   size_t n_disc = 0;
   fdem_status st = build_geometry(&s->geometry, err);
   if (st == FDEM_OK) st = embed_initial_cracks(s, disc_tags, &n_disc, err);

@@ -207,7 +207,7 @@ static void check_material(loader *L, const cJSON *m, const fdem_material *mat, 
   for (size_t i = 0; i < sizeof fields / sizeof *fields; i++)
     if (!has(m, fields[i])) {
       snprintf(w, sizeof w, "%s/%s", where, fields[i]);
-      fdem_diagnostics_add(L->diag, w, "is required when the scene has a breakable region");
+      fdem_diagnostics_add(L->diag, w, "is required when the scene has a breakable region, initial cracks or joints");
     }
 }
 
@@ -496,8 +496,12 @@ static void read_joints(loader *L, const cJSON *list, fdem_scene *s)
     for (int k = 0; k < count; k++) {
       double off = (k - 0.5 * (count - 1)) * spacing, c[3];
       for (int d = 0; d < 3; d++) c[d] = center[d] + (len > 0 ? off * normal[d] / len : 0);
+      char plane_where[96];
+      if (count > 1) snprintf(plane_where, sizeof plane_where, "%s (plane %d of %d)", where, k + 1, count);
+      else snprintf(plane_where, sizeof plane_where, "%s", where);
       fdem_initial_crack *ic = add_plane(L, s, where, c, normal);
       if (!ic) break;
+      snprintf(ic->where, sizeof ic->where, "%s", plane_where);
       if (r) ic->radius = r->valuedouble;
       ic->open = open && cJSON_IsTrue(open);
       ic->wet = wet && cJSON_IsTrue(wet);

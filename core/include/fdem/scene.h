@@ -110,7 +110,7 @@ typedef struct fdem_initial_crack {
   int wet;                     /* filled by the fluid from the start (open ones only) */
   int open;                    /* starts broken: friction and contact only */
   int joint;                   /* index into the scene's joints, -1 for an initial crack */
-  char where[32];              /* JSON pointer of the entry it came from, for messages */
+  char where[96];              /* JSON pointer of the entry it came from (and the plane of a set), for messages */
 } fdem_initial_crack;
 #define FDEM_MAX_INITIAL_CRACKS 64
 

@@ -71,20 +71,6 @@ static int write_two_bodies(const char *path)
     gmshFree(pts);
   }
   ierr |= add_group(3, slab, "slab") | add_group(3, block, "block") | add_group(2, lowest_face(slab), "slab_bottom");
-  int top_face = -1;
-  { /* the block's top face, for the platen test's load */
-    int in[2] = {3, block}, *out = NULL;
-    size_t n = 0;
-    double zbest = -INFINITY;
-    gmshModelGetBoundary(in, 2, &out, &n, 0, 0, 0, &ierr);
-    for (size_t i = 0; i + 1 < n; i += 2) {
-      double x, y, z;
-      gmshModelOccGetCenterOfMass(2, abs(out[i + 1]), &x, &y, &z, &ierr);
-      if (z > zbest) zbest = z, top_face = abs(out[i + 1]);
-    }
-    gmshFree(out);
-  }
-  ierr |= add_group(2, top_face, "block_top");
   gmshOptionSetNumber("Mesh.MshFileVersion", 4.1, &ierr);
   gmshModelMeshGenerate(3, &ierr);
   if (!ierr) gmshWrite(path, &ierr);

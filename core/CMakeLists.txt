@@ -27,6 +27,7 @@ add_library(fdem STATIC
   src/solid.c
   src/crack.c
   src/crack_intact.c
+  src/crack_insertion.c
   src/fluid.c
   src/fluid_surface.c
   src/contact.c

@@ -32,6 +32,7 @@ target_include_directories(test_quality PRIVATE ${CMAKE_SOURCE_DIR}/core/cli)
 add_test(NAME docs_scene_up_to_date COMMAND python3 ${CMAKE_SOURCE_DIR}/docs/gen_scene_doc.py --check)
 set_tests_properties(docs_scene_up_to_date PROPERTIES LABELS quick)
 fdem_test(test_crack LABEL quick)
+fdem_test(test_insertion LABEL quick TIMEOUT 300)
 fdem_test(test_fluid LABEL quick TIMEOUT 300)
 add_test(NAME test_fluid_fine COMMAND test_fluid --fine)
 set_tests_properties(test_fluid_fine PROPERTIES LABELS slow TIMEOUT 900)
@@ -59,6 +60,13 @@ set_tests_properties(frame_invariance_test PROPERTIES LABELS slow TIMEOUT 300)
 add_test(NAME frame_invariance_joints COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/frame_invariance_test.sh $<TARGET_FILE:fdem_cli>
          ${CMAKE_SOURCE_DIR} 0.0016 ${CMAKE_SOURCE_DIR}/api/examples/cavity_injection_joints.json)
 set_tests_properties(frame_invariance_joints PROPERTIES LABELS slow TIMEOUT 300)
+# Adaptive insertion: the same elements inserted at every row. Measured 4.0e-9 of the peak in the
+# pressure (initial insertion: 1e-10); what makes the rest 40 times more sensitive to round-off
+# than initial insertion is not isolated yet (docs/formulation.md), hence 1e-8.
+add_test(NAME frame_invariance_adaptive COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/frame_invariance_test.sh $<TARGET_FILE:fdem_cli>
+         ${CMAKE_SOURCE_DIR} 0.0016 ${CMAKE_SOURCE_DIR}/api/examples/cavity_injection_coarse.json
+         "{\"breakable\": {\"insertion\": \"adaptive\"}}" 1e-8)
+set_tests_properties(frame_invariance_adaptive PROPERTIES LABELS slow TIMEOUT 300)
 add_test(NAME penny_crack_test COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/penny_crack_test.sh $<TARGET_FILE:fdem_cli> ${CMAKE_SOURCE_DIR})
 set_tests_properties(penny_crack_test PROPERTIES LABELS slow TIMEOUT 600)
 # The verification cases' coarse levels against their stated tolerances
@@ -80,6 +88,10 @@ set_tests_properties(resume_test PROPERTIES LABELS slow TIMEOUT 300)
 add_test(NAME resume_test_minimal_inertia COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/resume_test.sh $<TARGET_FILE:fdem_cli> ${CMAKE_SOURCE_DIR}
          "{\"damping\": {\"viscous_inertia\": \"minimal\"}}" 8)
 set_tests_properties(resume_test_minimal_inertia PROPERTIES LABELS slow TIMEOUT 300)
+# Adaptive insertion: killed at 1.0 ms, after insertions (from 0.45 ms) and breakdown (0.74 ms).
+add_test(NAME resume_test_adaptive COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/resume_test.sh $<TARGET_FILE:fdem_cli> ${CMAKE_SOURCE_DIR}
+         "{\"breakable\": {\"insertion\": \"adaptive\"}}" 5)
+set_tests_properties(resume_test_adaptive PROPERTIES LABELS slow TIMEOUT 300)
 
 # fdemd against a real daemon on a free loopback port (tests/server/).
 if(TARGET fdemd)

@@ -10,14 +10,22 @@
 # With SCENE (default the coarse seed case) a scene with joints: its planes
 # are embedded in the written mesh as surfaces initial_crack_I, and both runs
 # name them as joints on those surfaces (a plane cannot follow the rotation).
-# usage: frame_invariance_test.sh FDEM_BINARY SOURCE_DIR [END_TIME [SCENE]]
+# EXTRA_SCENE_JSON is merged into the scene (objects key by key), say
+# '{"breakable": {"insertion": "adaptive"}}'.
+# PRESSURE_TOL (default 1e-9) is the pressure's tolerance, of its peak.
+# usage: frame_invariance_test.sh FDEM_BINARY SOURCE_DIR [END_TIME [SCENE [EXTRA_SCENE_JSON [PRESSURE_TOL]]]]
 set -eu
-fdem=$1 src=$2 end=${3:-0.0016} scene=${4:-$2/api/examples/cavity_injection_coarse.json}
+fdem=$1 src=$2 end=${3:-0.0016} scene=${4:-$2/api/examples/cavity_injection_coarse.json} extra=${5:-"{}"}
+export PRESSURE_TOL=${6:-1e-9}
 out=$(mktemp -d) && trap 'rm -rf "$out"' EXIT
 "$fdem" mesh "$scene" --write "$out/a.msh" >/dev/null
-python3 - "$out" "$scene" "$end" <<'PY'
+python3 - "$out" "$scene" "$end" "$extra" <<'PY'
 import json, math, sys
 out, scene, end = sys.argv[1], sys.argv[2], float(sys.argv[3])
+def merge(a, b):
+    for k, v in b.items():
+        a[k] = merge(a.get(k, {}), v) if isinstance(v, dict) and isinstance(a.get(k), dict) else v
+    return a
 ax = [1, 2, 3]; n = math.sqrt(sum(a * a for a in ax)); ax = [a / n for a in ax]; th = 0.7
 c, s = math.cos(th), math.sin(th)
 K = [[0, -ax[2], ax[1]], [ax[2], 0, -ax[0]], [-ax[1], ax[0], 0]]
@@ -33,7 +41,7 @@ for _ in range(blocks):
         lines[k] = " ".join(repr(sum(R[a][b] * x[b] for b in range(3)) + T[a]) for a in range(3))
     i += cnt
 open(out + "/b.msh", "w").write("\n".join(lines))
-base = json.load(open(scene))
+base = merge(json.load(open(scene)), json.loads(sys.argv[4]))
 base["run"]["end_time"] = end
 # Joint planes -> the written mesh's surfaces initial_crack_I (I counts the
 # initial cracks' planes first, then each joint's planes in order).
@@ -74,10 +82,12 @@ for a, b in zip(ha, hb):
     # relative to the peak.
     worst["pressure"] = max(worst["pressure"], rel(float(a["pressure"]), float(b["pressure"]), Pmax))
     worst["volume"] = max(worst["volume"], rel(float(a["volume"]), float(b["volume"]), 0))
-    for k in ("broken_I", "broken_II", "broken_mixed", "wet_cracks"):
+    for k in ("broken_I", "broken_II", "broken_mixed", "wet_cracks", "crack_elements"):
         if a[k] != b[k]: worst[k] = (a["time"], a[k], b[k])
 print("worst relative differences:", worst)
-check(worst["pressure"] <= 1e-9, "pressure agrees to 1e-9 of the peak (%.3g)" % worst["pressure"])
+import os
+tol = float(os.environ["PRESSURE_TOL"])
+check(worst["pressure"] <= tol, "pressure agrees to %g of the peak (%.3g)" % (tol, worst["pressure"]))
 check(worst["volume"] <= 1e-9, "volume agrees to 1e-9 (%.3g)" % worst["volume"])
 check(all(k in ("pressure", "volume") for k in worst), "broken and wet counts agree at every row")
 broke = int(ha[-1]["broken_I"]) + int(ha[-1]["broken_II"]) + int(ha[-1]["broken_mixed"])

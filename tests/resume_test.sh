@@ -4,7 +4,7 @@
 # history.csv and events.csv bytes, the same summary figures, the same
 # results.h5 data (h5diff).
 # usage: resume_test.sh FDEM_BINARY SOURCE_DIR [EXTRA_SCENE_JSON [KILL_AFTER_SNAPSHOT]]
-# EXTRA_SCENE_JSON is merged into the scene's top level (say, '{"damping": {"viscous_inertia":
+# EXTRA_SCENE_JSON is merged into the scene, objects key by key (say, '{"damping": {"viscous_inertia":
 # "minimal"}}'); the run is killed once snapshot KILL_AFTER_SNAPSHOT (default 3, 0.6 ms) is written.
 set -u
 fdem=$1 src=$2 extra=${3:-"{}"} kill_at=$(printf "%06d" "${4:-3}")
@@ -13,7 +13,11 @@ python3 - "$src/api/examples/cavity_injection_coarse.json" "$tmp/scene.json" "$e
 import json, sys
 s = json.load(open(sys.argv[1]))
 s["run"].update({"end_time": 2e-3, "output_interval": 2e-4})  # through breakdown, 11 checkpoints
-s.update(json.loads(sys.argv[3]))
+def merge(a, b):
+    for k, v in b.items():
+        a[k] = merge(a.get(k, {}), v) if isinstance(v, dict) and isinstance(a.get(k), dict) else v
+    return a
+merge(s, json.loads(sys.argv[3]))
 json.dump(s, open(sys.argv[2], "w"))
 PY
 fails=0

@@ -78,7 +78,7 @@ int main(void)
   H5Aread(a, H5T_NATIVE_INT64, &snaps);
   H5Aclose(a);
   CHECK(snaps == 5, "snapshots: %lld, want 5", (long long)snaps);
-  CHECK(dims_of(f, "/history", d) == 2 && d[0] == 21 && d[1] == 18, "/history %llu rows", (unsigned long long)d[0]);
+  CHECK(dims_of(f, "/history", d) == 2 && d[0] == 21 && d[1] == 19, "/history %llu rows", (unsigned long long)d[0]);
   CHECK(dims_of(f, "/events", d) == 2 && d[0] == (hsize_t)ne && d[1] == 9, "/events %llu rows vs %lld events",
         (unsigned long long)d[0], (long long)ne);
   CHECK(ne > 0, "the bar broke (events to store)");

@@ -32,9 +32,11 @@ static double section_velocity(const fdem_sim *s, double x, double half)
   " \"mode_II_fracture_energy\": 10, \"friction_angle_deg\": 23, \"normal_contact_penalty\": 200e9,"        \
   " \"tangential_contact_penalty\": 200e9, \"fracture_penalty\": 100e9"
 #define CRACKS_REGION "\"breakable\": {\"type\": \"all\"},"
+#define ADAPTIVE_REGION "\"breakable\": {\"type\": \"all\", \"insertion\": \"adaptive\"},"
 
-/* Front speed of a velocity step in the confined bar, with or without crack
- * elements everywhere. */
+/* Front speed of a velocity step in the confined bar: cracks 0 without
+ * crack elements, 1 with one on every face, 2 with adaptive insertion (the
+ * wave's stress, 0.1 f_t, inserts none). */
 static double wave_speed(int cracks, double *cp_out)
 {
   const double E = 10e9, nu = 0.27, rho = 2300, v0 = 0.01, ramp = 2e-6;
@@ -43,7 +45,7 @@ static double wave_speed(int cracks, double *cp_out)
   snprintf(bc, sizeof bc,
            "{\"type\": \"velocity\", \"surface\": \"box_xmin\", \"component\": \"x\","
            " \"value\": {\"times\": [0, %g], \"values\": [0, %g]}},", ramp, v0);
-  snprintf(json, sizeof json, BAR, cracks ? CRACKS_MATERIAL : "", cracks ? CRACKS_REGION : "", bc,
+  snprintf(json, sizeof json, BAR, cracks ? CRACKS_MATERIAL : "", cracks == 2 ? ADAPTIVE_REGION : cracks ? CRACKS_REGION : "", bc,
            1.8e-4); /* the reflection reaches x = 0.1 at 2.1e-4 s */
   *cp_out = cp;
   world w;
@@ -84,6 +86,18 @@ static void test_p_wave(void)
   /* Measured 3.74 on this 4 mm mesh (docs/formulation.md): faces of a tet mesh lie at all angles
    * and a wave crosses several per edge length, so the 1D estimate is low by that factor. */
   CHECK(kappa > 2 && kappa < 6, "compliance factor kappa = %.3g outside [2, 6]", kappa);
+  /* Adaptive insertion: the same breakable bar without the compliance. The
+   * model is still split, its copies moving in groups: the front must
+   * cross the stations on the same steps as in the plain continuum. */
+  double ca = wave_speed(2, &cp);
+  printf("P-wave with adaptive insertion (no element inserted): %.1f m/s (%+.3f%% from the continuum run's %.1f m/s)\n",
+         ca, 100 * (ca / c - 1), c);
+  /* Within the timing of the front: the adaptive run's step is sized for
+   * every element it may insert (smaller than the continuum's), and a
+   * crossing is known to a step, 1.1e-7 of the 8.7e-5 s between the
+   * stations: two steps are 0.26%. */
+  CHECK_REL(ca, c, 0.003, "adaptive insertion's P-wave speed against the continuum's");
+  CHECK(ca > cc * 1.1, "adaptive insertion removed the crack elements' compliance");
 }
 
 static void test_energy_conservation(void)

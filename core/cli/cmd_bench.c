@@ -17,15 +17,18 @@
 
 void usage_bench(FILE *out)
 {
-  fprintf(out, "usage: fdem bench [SCENE.json] [--steps N] [--rounds R] [--threads LIST]\n\n"
+  fprintf(out, "usage: fdem bench [SCENE.json] [--steps N] [--rounds R] [--threads LIST] [--insertion LIST]\n\n"
                "Times N steps (default 200) of the scene's model (default:\n"
                "api/examples/cavity_injection.json) for each thread count in LIST\n"
-               "(default 1,2), in R rounds (default 5) of N/R steps; each figure is\n"
+               "(default 1,2) and insertion mode in LIST (default initial,adaptive:\n"
+               "breakable.insertion; adaptive starts with no element inserted, its\n"
+               "best case), in R rounds (default 5) of N/R steps; each figure is\n"
                "the fastest round's, which filters out a busy or throttled machine.\n"
                "Every node starts moved by a small pseudo-random offset (a loaded\n"
                "state: every crack point opens and slides on its pre-peak branch).\n"
-               "Prints one CSV row per thread count:\n"
-               "  threads,tets,nodes,steps,step_ms,tet_updates_per_s_per_core,node_updates_per_s_per_core,speedup\n"
+               "Prints one CSV row per mode and thread count:\n"
+               "  threads,tets,nodes,steps,step_ms,tet_updates_per_s_per_core,node_updates_per_s_per_core,speedup,insertion\n"
+               "(speedup against the first row)\n"
                "then a JSON object with the rows, the phase split and peak memory per tet;\n"
                "node_phase_split times the node phase's force gather alone: the rest\n"
                "of the phase is the update (velocity, position, energies).\n");
@@ -40,19 +43,26 @@ static double peak_rss_bytes(void)
 
 int cmd_bench(int argc, char **argv)
 {
-  const char *path = "api/examples/cavity_injection.json", *list = "1,2";
+  const char *path = "api/examples/cavity_injection.json", *list = "1,2", *modes = "initial,adaptive";
   int64_t steps = 200, rounds = 5;
   for (int i = 0; i < argc; i++) {
     if (!strcmp(argv[i], "--steps") && i + 1 < argc) steps = atoll(argv[++i]);
     else if (!strcmp(argv[i], "--threads") && i + 1 < argc) list = argv[++i];
     else if (!strcmp(argv[i], "--rounds") && i + 1 < argc) rounds = atoll(argv[++i]);
+    else if (!strcmp(argv[i], "--insertion") && i + 1 < argc) modes = argv[++i];
     else if (argv[i][0] != '-') path = argv[i];
     else {
       usage_bench(stderr);
       return 1;
     }
   }
-  if (steps <= 0 || rounds <= 0 || rounds > steps) {
+  int modes_ok = strlen(modes) > 0 && strlen(modes) < 64;
+  for (const char *m = modes; modes_ok && *m; m += strcspn(m, ",") + (m[strcspn(m, ",")] == ',')) {
+    size_t len = strcspn(m, ",");
+    modes_ok = (len == 7 && !strncmp(m, "initial", 7)) || (len == 8 && !strncmp(m, "adaptive", 8));
+  }
+  if (!modes_ok) fprintf(stderr, "bench: --insertion takes a list of initial and adaptive, got \"%s\"\n", modes);
+  if (steps <= 0 || rounds <= 0 || rounds > steps || !modes_ok) {
     usage_bench(stderr);
     return 1;
   }
@@ -75,11 +85,16 @@ int cmd_bench(int argc, char **argv)
   }
   cJSON *out = cJSON_CreateObject(), *rows = cJSON_AddArrayToObject(out, "rows");
   cJSON_AddStringToObject(out, "scene", path);
-  printf("threads,tets,nodes,steps,step_ms,tet_updates_per_s_per_core,node_updates_per_s_per_core,speedup\n");
+  printf("threads,tets,nodes,steps,step_ms,tet_updates_per_s_per_core,node_updates_per_s_per_core,speedup,insertion\n");
   double base_ms = 0;
-  char buf[256];
+  char buf[256], mode_buf[64];
+  snprintf(mode_buf, sizeof mode_buf, "%s", modes);
+  char *mode_save = NULL;
+  for (char *mode = strtok_r(mode_buf, ",", &mode_save); mode && st == FDEM_OK; mode = strtok_r(NULL, ",", &mode_save)) {
+  scene.breakable.adaptive = !strcmp(mode, "adaptive");
   snprintf(buf, sizeof buf, "%s", list);
-  for (char *tok = strtok(buf, ","); tok && st == FDEM_OK; tok = strtok(NULL, ",")) {
+  char *save = NULL;
+  for (char *tok = strtok_r(buf, ",", &save); tok && st == FDEM_OK; tok = strtok_r(NULL, ",", &save)) {
     int threads = atoi(tok);
     if (threads <= 0) continue;
 #ifdef _OPENMP
@@ -123,10 +138,11 @@ int cmd_bench(int argc, char **argv)
     double tet_rate = (double)model.n_tets / phase[FDEM_PHASE_ELEMENTS] / threads;
     double node_rate = (double)model.n_nodes / phase[FDEM_PHASE_NODES] / threads;
     double crack_rate = (double)model.n_cracks / phase[FDEM_PHASE_CRACKS] / threads;
-    printf("%d,%lld,%lld,%lld,%.3f,%.4g,%.4g,%.3f\n", threads, (long long)model.n_tets, (long long)model.n_nodes,
-           (long long)steps, ms, tet_rate, node_rate, base_ms / ms);
+    printf("%d,%lld,%lld,%lld,%.3f,%.4g,%.4g,%.3f,%s\n", threads, (long long)model.n_tets, (long long)model.n_nodes,
+           (long long)steps, ms, tet_rate, node_rate, base_ms / ms, mode);
     cJSON *row = cJSON_CreateObject();
     cJSON_AddNumberToObject(row, "threads", threads);
+    cJSON_AddStringToObject(row, "insertion", mode);
     cJSON_AddNumberToObject(row, "step_ms", ms);
     cJSON_AddNumberToObject(row, "tet_updates_per_s_per_core", tet_rate);
     cJSON_AddNumberToObject(row, "node_updates_per_s_per_core", node_rate);
@@ -146,6 +162,7 @@ int cmd_bench(int argc, char **argv)
       cJSON_AddNumberToObject(ph, fdem_phase_name((fdem_phase)p), 1e3 * phase[p]);
     cJSON_AddItemToArray(rows, row);
     fdem_sim_destroy(sim);
+  }
   }
   cJSON_AddNumberToObject(out, "tets", (double)model.n_tets);
   cJSON_AddNumberToObject(out, "crack_elements", (double)model.n_cracks);

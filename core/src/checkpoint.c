@@ -77,6 +77,15 @@ static void state(io *o, fdem_sim *s)
     XFER_N(o, s->crack_tracking, nc);
     XFER_N(o, s->crack_friction, 21 * nc);
   }
+  insertion_state *in = &s->ins;
+  if (in->adaptive) { /* which elements live and how they started; the groups follow from the flags */
+    XFER_N(o, in->dormant, nc);
+    XFER_N(o, in->offset, 3 * nc);
+    XFER(o, in->inserted);
+    XFER(o, in->late);
+    XFER(o, in->inserted_energy);
+    if (!o->write && !o->bad) insertion_rebuild(s);
+  }
   contact_state *ct = &s->contact;
   if (ct->enabled) {
     int64_t np = ct->n_pairs;

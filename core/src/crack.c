@@ -289,6 +289,16 @@ static void element_forces(fdem_sim *s, int64_t c, double *restrict out)
   double inv_ln = 1.0 / sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
   for (int dim = 0; dim < 3; dim++) n[dim] *= inv_ln;
 
+  /* Adaptive insertion's offset, in the element's frame (crack_insertion.c). */
+  double off[3] = {0, 0, 0};
+  if (s->ins.offset) {
+    const double *o = &s->ins.offset[3 * c];
+    double iu = 1.0 / sqrt(u[0] * u[0] + u[1] * u[1] + u[2] * u[2]);
+    double e1[3] = {u[0] * iu, u[1] * iu, u[2] * iu};
+    double e2[3] = {n[1] * e1[2] - n[2] * e1[1], n[2] * e1[0] - n[0] * e1[2], n[0] * e1[1] - n[1] * e1[0]};
+    for (int dim = 0; dim < 3; dim++) off[dim] = o[0] * n[dim] + o[1] * e1[dim] + o[2] * e2[dim];
+  }
+
   double A = s->crack_area0[c], f[3][3] = {{0}}, energy = 0;
   double *D = &s->crack_damage[7 * c];
   uint8_t *mode = &s->crack_point_mode[7 * c];
@@ -296,7 +306,7 @@ static void element_forces(fdem_sim *s, int64_t c, double *restrict out)
   for (int q = 0; q < 7; q++) {
     const double *g = crack_gauss7[q];
     double delta[3], t[3];
-    for (int dim = 0; dim < 3; dim++) delta[dim] = g[0] * d[0][dim] + g[1] * d[1][dim] + g[2] * d[2][dim];
+    for (int dim = 0; dim < 3; dim++) delta[dim] = g[0] * d[0][dim] + g[1] * d[1][dim] + g[2] * d[2][dim] + off[dim];
     double w = g[3] * A;
     int gone = broken || D[q] >= 1;
     energy += w * crack_point(cp, s->softening_integral, n, delta, gone, &D[q], &mode[q], t);
@@ -348,22 +358,28 @@ static void element_forces(fdem_sim *s, int64_t c, double *restrict out)
  * step, through element_forces. */
 void crack_forces(fdem_sim *s)
 {
-  const int64_t nc = s->n_cracks, nb = (nc + CRACK_LANES - 1) / CRACK_LANES;
+  /* Every element, or adaptive insertion's live ones (dormant ones keep
+   * zero forces and energy). Each lane is a pure function of its element,
+   * so which elements share a block does not change the bits. */
+  const int adaptive = s->ins.adaptive;
+  const int64_t *list = adaptive ? s->ins.active : NULL;
+  const int64_t nc = adaptive ? s->ins.n_active : s->n_cracks, nb = (nc + CRACK_LANES - 1) / CRACK_LANES;
   double *slots = s->corner_force + 3 * 4 * s->n_tets;
 #pragma omp parallel for schedule(static)
   for (int64_t b = 0; b < nb; b++) {
-    int64_t c0 = b * CRACK_LANES;
-    int nl = (int)(nc - c0 < CRACK_LANES ? nc - c0 : CRACK_LANES), scalar = 0;
+    int64_t i0 = b * CRACK_LANES, idx[CRACK_LANES];
+    int nl = (int)(nc - i0 < CRACK_LANES ? nc - i0 : CRACK_LANES), scalar = 0;
+    for (int l = 0; l < nl; l++) idx[l] = list ? list[i0 + l] : i0 + l;
     double out[18 * CRACK_LANES], e[CRACK_LANES];
-    for (int l = 0; l < nl; l++) scalar |= (s->crack_tracking[c0 + l] != 0) << l;
+    for (int l = 0; l < nl; l++) scalar |= (s->crack_tracking[idx[l]] != 0) << l;
     if (scalar != (1 << nl) - 1) {
-      scalar |= crack_block_intact(s, c0, nl, out, e);
+      scalar |= crack_block_intact(s, idx, nl, out, e);
       for (int l = 0; l < nl; l++)
-        if (!(scalar >> l & 1)) s->crack_energy[c0 + l] = s->crack_work[c0 + l] = e[l]; /* elastic: work = stored */
+        if (!(scalar >> l & 1)) s->crack_energy[idx[l]] = s->crack_work[idx[l]] = e[l]; /* elastic: work = stored */
     }
     for (int l = 0; l < nl; l++)
-      if (scalar >> l & 1) element_forces(s, c0 + l, &out[18 * l]);
-    for (int l = 0; l < nl; l++) memcpy(&slots[9 * (c0 + l)], &out[18 * l], 9 * sizeof(double)); /* side 0 */
+      if (scalar >> l & 1) element_forces(s, idx[l], &out[18 * l]);
+    for (int l = 0; l < nl; l++) memcpy(&slots[9 * idx[l]], &out[18 * l], 9 * sizeof(double)); /* side 0 */
   }
 }
 

@@ -17,14 +17,20 @@
 
 #include "sim_internal.h"
 
-int crack_block_intact(const fdem_sim *s, int64_t c0, int nl, double *restrict out, double *restrict energy)
+/* with_offset: adaptive insertion's elements carry a separation offset in
+ * their own frame (crack_insertion.c); a constant, so that initial
+ * insertion's kernel has none of that work. */
+static inline __attribute__((always_inline)) int block_kernel(const fdem_sim *s, const int64_t *idx, int nl,
+                                                              double *restrict out, double *restrict energy,
+                                                              const int with_offset)
 {
   enum { L = CRACK_LANES };
-  double d[9][L], u[3][L], v[3][L];
+  double d[9][L], u[3][L], v[3][L], off[3][L];
   double k[L], f_t[L], coh[L], tan_phi[L], o_p[L], inv_o_p[L], s_p0[L], inv_s_p0[L], two_over_k[L], A[L];
   const double *x = s->x, *y = s->y, *z = s->z;
   for (int l = 0; l < L; l++) {
-    int64_t c = c0 + (l < nl ? l : nl - 1); /* pad with the last element; its lanes are discarded */
+    int64_t c = idx[l < nl ? l : nl - 1]; /* pad with the last element; its lanes are discarded */
+    for (int i = 0; i < 3; i++) off[i][l] = with_offset ? s->ins.offset[3 * c + i] : 0;
     const int64_t(*nd)[3] = s->model->cracks[c].node;
     double pa[3][3], pb[3][3];
     for (int j = 0; j < 3; j++) {
@@ -58,6 +64,15 @@ int crack_block_intact(const fdem_sim *s, int64_t c0, int nl, double *restrict o
            n2 = u[0][l] * v[1][l] - u[1][l] * v[0][l];
     double inv_ln = 1.0 / sqrt(n0 * n0 + n1 * n1 + n2 * n2);
     n0 *= inv_ln, n1 *= inv_ln, n2 *= inv_ln;
+    double ox = 0, oy = 0, oz = 0; /* the offset o n + s1 e1 + s2 e2, e1 along u, e2 = n x e1 */
+    if (with_offset) {
+      double iu = 1.0 / sqrt(u[0][l] * u[0][l] + u[1][l] * u[1][l] + u[2][l] * u[2][l]);
+      double a0 = u[0][l] * iu, a1 = u[1][l] * iu, a2 = u[2][l] * iu;
+      double b0 = n1 * a2 - n2 * a1, b1 = n2 * a0 - n0 * a2, b2 = n0 * a1 - n1 * a0;
+      ox = off[0][l] * n0 + off[1][l] * a0 + off[2][l] * b0;
+      oy = off[0][l] * n1 + off[1][l] * a1 + off[2][l] * b1;
+      oz = off[0][l] * n2 + off[1][l] * a2 + off[2][l] * b2;
+    }
     double fl[9] = {0}, e = 0;
     double over = 0;
 #pragma GCC unroll 7
@@ -66,6 +81,7 @@ int crack_block_intact(const fdem_sim *s, int64_t c0, int nl, double *restrict o
       double dx = g[0] * d[0][l] + g[1] * d[3][l] + g[2] * d[6][l];
       double dy = g[0] * d[1][l] + g[1] * d[4][l] + g[2] * d[7][l];
       double dz = g[0] * d[2][l] + g[1] * d[5][l] + g[2] * d[8][l];
+      if (with_offset) dx += ox, dy += oy, dz += oz;
       double o = dx * n0 + dy * n1 + dz * n2;
       double sx = dx - o * n0, sy = dy - o * n1, sz = dz - o * n2;
       double sl = sqrt(sx * sx + sy * sy + sz * sz);
@@ -107,4 +123,9 @@ int crack_block_intact(const fdem_sim *s, int64_t c0, int nl, double *restrict o
     energy[l] = en[l];
   }
   return scalar;
+}
+
+int crack_block_intact(const fdem_sim *s, const int64_t *idx, int nl, double *restrict out, double *restrict energy)
+{
+  return s->ins.offset ? block_kernel(s, idx, nl, out, energy, 1) : block_kernel(s, idx, nl, out, energy, 0);
 }

@@ -87,6 +87,7 @@ void quality_init(fdem_sim *s)
   for (int64_t c = 0; c < s->n_cracks; c++) {
     const fdem_crack_element *ce = &m->cracks[c];
     if (ce->open) continue; /* open from the start: not rock */
+    if (s->ins.dormant && s->ins.dormant[c]) continue; /* adaptive insertion: not there yet */
     intact++;
     int v0 = m->tet_volume[ce->tet[0]];
     const fdem_material *mat = v0 >= 0 && v0 < m->n_volumes ? fdem_scene_material_for(sc, m->volume_names[v0]) : def;

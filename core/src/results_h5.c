@@ -13,11 +13,11 @@
 
 #include "fdem/results.h"
 
-#define HISTORY_COLUMNS 18
+#define HISTORY_COLUMNS 19
 static const char *const history_columns[HISTORY_COLUMNS] = {
     "step", "time", "dt", "kinetic", "strain", "external_work", "damping", "fracture",
     "balance_error", "broken_I", "broken_II", "broken_mixed", "pressure", "volume", "mass", "wet_cracks",
-    "contact", "contacts"};
+    "contact", "contacts", "crack_elements"};
 #define EVENT_COLUMNS 9
 static const char *const event_columns[EVENT_COLUMNS] = {"time", "step", "element", "x", "y", "z",
                                                           "area", "mode", "energy"};
@@ -287,7 +287,8 @@ fdem_status fdem_results_history(fdem_results *r, const fdem_status_report *rep,
   double row[HISTORY_COLUMNS] = {(double)rep->step, rep->time, rep->dt, e->kinetic, e->strain, e->external_work,
                                  e->damping, e->fracture, e->balance_error, (double)rep->broken[0],
                                  (double)rep->broken[1], (double)rep->broken[2], rep->pressure, rep->volume,
-                                 rep->mass, (double)rep->wet_cracks, e->contact, (double)rep->contacts};
+                                 rep->mass, (double)rep->wet_cracks, e->contact, (double)rep->contacts,
+                                 (double)rep->crack_elements_live};
   int bad = append_rows(r->file, "history", &r->history_rows, HISTORY_COLUMNS, 1, row);
   for (; !bad && r->events_written < rep->n_events;) {
     const fdem_fracture_event *ev = &rep->events[r->events_written];

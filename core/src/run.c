@@ -46,7 +46,7 @@ static int write_atomically(const char *dir, const char *name, const char *text)
 static void write_history_header(run_state *c, const fdem_status_report *r)
 {
   fprintf(c->history, "step,time,dt,kinetic,strain,external_work,damping,fracture,balance_error,broken_I,broken_II,"
-                      "broken_mixed,pressure,volume,mass,wet_cracks,contact,contacts");
+                      "broken_mixed,pressure,volume,mass,wet_cracks,contact,contacts,crack_elements");
   for (int i = 0; i < r->n_reactions; i++)
     fprintf(c->history, ",reaction_%s_x,reaction_%s_y,reaction_%s_z", r->reactions[i].surface,
             r->reactions[i].surface, r->reactions[i].surface);
@@ -60,8 +60,8 @@ static void write_history_row(FILE *f, const fdem_status_report *r)
   fprintf(f, "%lld,%.9g,%.6g,%.9g,%.9g,%.9g,%.9g,%.9g,%.3g,%lld,%lld,%lld", (long long)r->step, r->time, r->dt,
           e->kinetic, e->strain, e->external_work, e->damping, e->fracture, e->balance_error, (long long)r->broken[0],
           (long long)r->broken[1], (long long)r->broken[2]);
-  fprintf(f, ",%.12g,%.12g,%.12g,%lld,%.9g,%lld", r->pressure, r->volume, r->mass, (long long)r->wet_cracks,
-          r->energy.contact, (long long)r->contacts);
+  fprintf(f, ",%.12g,%.12g,%.12g,%lld,%.9g,%lld,%lld", r->pressure, r->volume, r->mass, (long long)r->wet_cracks,
+          r->energy.contact, (long long)r->contacts, (long long)r->crack_elements_live);
   for (int i = 0; i < r->n_reactions; i++)
     fprintf(f, ",%.9g,%.9g,%.9g", r->reactions[i].force[0], r->reactions[i].force[1], r->reactions[i].force[2]);
   fputc('\n', f);

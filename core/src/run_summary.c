@@ -54,6 +54,12 @@ static void add_report(cJSON *sum, const fdem_status_report *r, const fdem_mesh_
   cJSON_AddNumberToObject(en, "flooding", r->energy.flooding);
   cJSON_AddNumberToObject(en, "initial", r->energy.initial);
   cJSON_AddNumberToObject(sum, "crack_elements_oversized", (double)r->cracks_oversized);
+  cJSON *ins = cJSON_AddObjectToObject(sum, "insertion");
+  cJSON_AddStringToObject(ins, "mode", r->adaptive_insertion ? "adaptive" : "initial");
+  cJSON_AddNumberToObject(ins, "crack_elements_live", (double)r->crack_elements_live);
+  cJSON_AddNumberToObject(ins, "inserted", (double)r->inserted);
+  cJSON_AddNumberToObject(ins, "inserted_late", (double)r->inserted_late);
+  cJSON_AddNumberToObject(ins, "inserted_energy", r->inserted_energy);
   if (r->fluid_active) {
     add_number_or_null(sum, "breakdown_pressure", r->breakdown_pressure);
     add_number_or_null(sum, "breakdown_time", r->breakdown_time);

@@ -577,6 +577,10 @@ static int read_breakable(loader *L, const cJSON *b, fdem_scene *s)
   }
   const cJSON *d = cJSON_GetObjectItemCaseSensitive(b, "distance");
   br->distance = d ? d->valuedouble : 0;
+  const cJSON *ins = cJSON_GetObjectItemCaseSensitive(b, "insertion");
+  br->adaptive = ins && !strcmp(ins->valuestring, "adaptive");
+  const cJSON *thr = cJSON_GetObjectItemCaseSensitive(b, "insertion_threshold");
+  br->insertion_threshold = thr ? thr->valuedouble : 0.5;
   const cJSON *clip = cJSON_GetObjectItemCaseSensitive(b, "clip_box");
   if (clip) {
     br->has_clip = 1;

@@ -86,6 +86,7 @@ fdem_status fdem_sim_create(const fdem_scene *scene, const fdem_model *model, fd
   memcpy(s->z, model->z0, (size_t)nn * sizeof(double));
   fdem_status st = solid_init(s, err);
   if (st == FDEM_OK) st = crack_init(s, err);
+  if (st == FDEM_OK) st = insertion_init(s, err);
   if (st == FDEM_OK) st = boundary_init(s, err);
   if (st == FDEM_OK) st = fluid_init(s, err);
   if (st == FDEM_OK) st = contact_init(s, err);
@@ -138,6 +139,7 @@ void fdem_sim_destroy(fdem_sim *s)
   free(s->corner_start);
   free(s->corner_list);
   boundary_free(s);
+  insertion_free(s);
   fluid_free(s);
   contact_free(s);
   free(s);
@@ -206,6 +208,35 @@ static inline void finish_node(fdem_sim *s, int64_t n, const double vo[3], const
   s->vx[n] = vn[0], s->vy[n] = vn[1], s->vz[n] = vn[2];
 }
 
+/* A group of node copies tied by dormant crack elements (adaptive
+ * insertion, crack_insertion.c), at its leader: the members' forces and
+ * effective masses summed in member order, one velocity for all. A group
+ * with a constrained member is constrained as a whole: its free velocity
+ * goes to the leader's w. */
+static void advance_group(fdem_sim *s, int32_t L, double decay, double dt_prev, double loss_rate, double acc[3])
+{
+  const int32_t *start = s->corner_start, *list = s->corner_list, *next = s->ins.next;
+  const int64_t total = start[s->n_nodes];
+  const int contact = s->contact.enabled;
+  double f[3] = {0, 0, 0}, M = 0;
+  int constrained = 0;
+  for (int32_t m = L; m >= 0; m = next[m]) {
+    if (s->is_loaded[m]) f[0] += s->ext_x[m], f[1] += s->ext_y[m], f[2] += s->ext_z[m];
+    gather_node_force(list, start[m], start[m + 1], total, s->corner_force, f);
+    if (contact && s->contact.node_row[m] >= 0) contact_gather(s, m, f);
+    M += s->mass_eff[m];
+    constrained |= s->constrained[m];
+  }
+  double k = s->dt / M;
+  double vo[3] = {s->vx[L], s->vy[L], s->vz[L]};
+  double vn[3] = {decay * (vo[0] + k * f[0]), decay * (vo[1] + k * f[1]), decay * (vo[2] + k * f[2])};
+  if (constrained) {
+    s->wx[L] = vn[0], s->wy[L] = vn[1], s->wz[L] = vn[2];
+    return;
+  }
+  for (int32_t m = L; m >= 0; m = next[m]) finish_node(s, m, vo, vn, dt_prev, loss_rate, s->is_loaded[m], acc);
+}
+
 /* The step of every free node in one pass: gather its corner forces in
  * slot order, the half-step velocity, its share of the energies (summed per
  * fixed block of SUM_BLOCK_NODES nodes: the same bits on any thread count),
@@ -222,11 +253,16 @@ static void advance_free_nodes(fdem_sim *s)
   const int contact = s->contact.enabled;
   const int64_t total = start[nn];
   double *bke = s->node_scratch, *bwork = bke + nb, *bloss = bwork + nb;
+  const int32_t *leader = s->ins.leader, *next = s->ins.next; /* NULL unless adaptive insertion */
 #pragma omp parallel for schedule(static)
   for (int64_t blk = 0; blk < nb; blk++) {
     double acc[3] = {0, 0, 0}; /* kinetic, work, loss */
     int64_t end = (blk + 1) * SUM_BLOCK_NODES < nn ? (blk + 1) * SUM_BLOCK_NODES : nn;
     for (int64_t n = blk * SUM_BLOCK_NODES; n < end; n++) {
+      if (leader && (leader[n] != n || next[n] >= 0)) { /* a group: its leader makes every member's step */
+        if (leader[n] == n) advance_group(s, (int32_t)n, decay, dt_prev, loss_rate, acc);
+        continue;
+      }
       int loaded = s->is_loaded[n];
       double f[3] = {0, 0, 0}; /* ext is exactly 0 away from loaded nodes: the same sum */
       if (loaded) f[0] = s->ext_x[n], f[1] = s->ext_y[n], f[2] = s->ext_z[n];
@@ -281,10 +317,12 @@ static void apply_constraints(fdem_sim *s)
       if (!on) continue;
       double target = b->bc->type == FDEM_BC_FIXED ? 0.0 : fdem_time_function_eval(&b->bc->value[0], th);
       for (int64_t k = 0; k < b->nodes.count; k++) {
-        int64_t n = b->nodes.node[k];
-        double meff = s->mass_eff[n];
-        double react = meff * (target - w[c][n]) / s->dt;
-        w[c][n] = target;
+        /* A node in a group (adaptive insertion) holds the whole group; a
+         * second member on the condition finds it held (no reaction). */
+        int64_t n = b->nodes.node[k], L = s->ins.leader ? s->ins.leader[n] : n;
+        double meff = L == n && (!s->ins.next || s->ins.next[n] < 0) ? s->mass_eff[n] : group_mass_eff(s, L);
+        double react = meff * (target - w[c][L]) / s->dt;
+        w[c][L] = target;
         ext[c][n] += react;
         R[c] += react;
       }
@@ -301,11 +339,19 @@ static void finish_step(fdem_sim *s)
   const int64_t nn = s->n_nodes, nb = (nn + SUM_BLOCK_NODES - 1) / SUM_BLOCK_NODES;
   double *bke = s->node_scratch, *bwork = bke + nb, *bloss = bwork + nb;
   double dt_prev = s->step > 0 ? dt : 0.0;
+  const int32_t *leader = s->ins.leader, *next = s->ins.next;
   for (int64_t i = 0; i < s->n_constrained_nodes; i++) {
-    int64_t n = s->constrained_nodes[i], b = n / SUM_BLOCK_NODES;
-    double vo[3] = {s->vx[n], s->vy[n], s->vz[n]}, vn[3] = {s->wx[n], s->wy[n], s->wz[n]};
+    int64_t n = s->constrained_nodes[i], L = leader ? leader[n] : n, b = L / SUM_BLOCK_NODES;
+    double vo[3] = {s->vx[L], s->vy[L], s->vz[L]}, vn[3] = {s->wx[L], s->wy[L], s->wz[L]};
     double acc[3] = {bke[b], bwork[b], bloss[b]};
-    finish_node(s, n, vo, vn, dt_prev, loss_rate, 1, acc); /* a constrained node is loaded (its reaction) */
+    if (L == n && (!next || next[n] < 0)) {
+      finish_node(s, n, vo, vn, dt_prev, loss_rate, 1, acc); /* a constrained node is loaded (its reaction) */
+    } else { /* a group, once: at its first constrained member, into its leader's block as the node pass does */
+      int64_t first = L;
+      while (!s->constrained[first]) first = next[first];
+      if (first != n) continue;
+      for (int32_t m = (int32_t)L; m >= 0; m = next[m]) finish_node(s, m, vo, vn, dt_prev, loss_rate, s->is_loaded[m], acc);
+    }
     bke[b] = acc[0], bwork[b] = acc[1], bloss[b] = acc[2];
   }
   double ke = 0, work = 0, loss = 0;
@@ -355,7 +401,9 @@ static fdem_status step(fdem_sim *s, fdem_error *err)
   double t0 = fdem_now();
   int64_t bad = solid_forces(s);
   double t05 = fdem_now();
+  insertion_step(s);
   crack_forces(s);
+  insertion_book_energy(s);
   int64_t first_new = s->n_events;
   crack_collect_events(s);
   if (s->n_events > first_new) fluid_update_connectivity(s, first_new);
@@ -373,7 +421,7 @@ static fdem_status step(fdem_sim *s, fdem_error *err)
   fdem_status fst = fluid_loads(s, s->time, err);
   if (fst != FDEM_OK) return fst;
   if (s->scene->minimal_viscous_inertia) raise_viscous_inertia(s);
-  double fluid_limit = 4;
+  const double fluid_limit = 4; /* (dt omega)^2 <= 4: the central difference's limit */
   if (s->fluid.omega2 > 0 && s->dt * s->dt * (s->omega2_mech + s->fluid.omega2) > fluid_limit)
     return fdem_fail(err, FDEM_ERR_NUMERICAL,
                      "the fluid has become too stiff for the time step at step %lld, t = %.6g s: K / V |dV/dx|^2 / m "
@@ -448,6 +496,11 @@ void fdem_sim_report(const fdem_sim *s, fdem_status_report *r)
   r->reactions = s->reactions;
   memcpy(r->broken, s->n_broken, sizeof r->broken);
   r->cracks_oversized = s->n_cracks_oversized;
+  r->adaptive_insertion = s->ins.adaptive;
+  r->crack_elements_live = s->ins.adaptive ? s->ins.n_active : s->n_cracks;
+  r->inserted = s->ins.inserted;
+  r->inserted_late = s->ins.late;
+  r->inserted_energy = s->ins.inserted_energy;
   r->n_events = s->n_events;
   r->fluid_active = s->fluid.active;
   r->pressure = s->fluid.pressure;
@@ -583,6 +636,9 @@ void fdem_sim_perturb(fdem_sim *s, double fraction)
       h ^= h << 13, h ^= h >> 7, h ^= h << 17; /* xorshift64 */
       pos[d][n] += a * ((double)(h >> 11) * 0x1p-52 - 1.0);
     }
+  /* Copies tied by dormant elements stay together (adaptive insertion). */
+  for (int64_t n = 0; s->ins.leader && n < s->n_nodes; n++)
+    for (int d = 0; d < 3; d++) pos[d][n] = pos[d][s->ins.leader[n]];
   fdem_error err = {0};
   initial_energy(s, &err); /* the new state's stored energy is the initial energy */
 }

@@ -124,6 +124,33 @@ typedef struct contact_state {
   int64_t touching, searches;
 } contact_state;
 
+/* Adaptive insertion (crack_insertion.c). The model is split as for
+ * initial insertion, every crack element preallocated; a dormant element is
+ * not evaluated and its node copies move as one: copies tied by dormant
+ * elements form a group (the connected set through dormant ties), led by
+ * its lowest node, members linked in increasing order. The node pass sums
+ * a group's forces and masses at its leader and gives every member the one
+ * velocity. Inserting an element removes its ties; a group that the
+ * inserted faces cut in two splits. */
+typedef struct insertion_state {
+  int adaptive;
+  double threshold;          /* fraction of the strength envelope */
+  uint8_t *dormant;          /* per crack element */
+  double *offset;            /* 3 per element: opening, and sliding along e1, e2 of its frame, at insertion (m) */
+  int64_t n_active, *active; /* elements that are not dormant, in index order */
+  int32_t *leader, *next;    /* per node: its group's leader; the next member (-1: last) */
+  int64_t *tie_start, *tie;  /* per node: the candidate elements it is a vertex of (CSR) */
+  uint8_t *freed;            /* per element: its traction reached the threshold, every face at its vertices inserted */
+  int64_t *vertex_start, *vertex_elems; /* per mesh node: the breakable region's elements with a vertex there (CSR) */
+  int32_t *label, *stack, *members, *comp_last; /* scratch of a split */
+  int64_t n_new, *new_list;  /* inserted this step */
+  int64_t n_cut, *cut;       /* node copies whose groups this step's insertions may split */
+  int64_t *split_stamp;      /* per node: 1 + the step its group was last split */
+  uint8_t *want;             /* per element: this step's check says free its vertices */
+  int64_t inserted, late;    /* in all; of those, past the envelope already (traction capped) */
+  double inserted_energy;    /* J stored by the inserted elements at insertion (booked as initial energy) */
+} insertion_state;
+
 /* Node sets for boundary conditions. */
 typedef struct node_set {
   int64_t count;
@@ -192,6 +219,7 @@ struct fdem_sim {
   int64_t n_events, n_broken[3];
   fdem_fracture_event *events; /* capacity n_cracks: each element breaks once */
 
+  insertion_state ins;
   fluid_state fluid;
   contact_state contact;
   fdem_quality quality;     /* quality.c: fixed once built */
@@ -241,10 +269,10 @@ void solid_tet_stress(const fdem_sim *s, int64_t t, double sigma[6]);
 /* crack.c: crack elements, the cohesive law, fracture events */
 extern const double crack_gauss7[7][4]; /* Dunavant degree 5: barycentric coordinates, weight */
 /* crack_intact.c: never-damaged elements on the pre-peak branch, CRACK_LANES
- * at a time from c0 (nl real lanes). Writes 18 forces and the stored energy
- * per lane; returns the mask of lanes that need the full law instead. */
+ * at a time: idx[0 .. nl-1] (nl real lanes). Writes 18 forces and the stored
+ * energy per lane; returns the mask of lanes that need the full law instead. */
 #define CRACK_LANES 8
-int crack_block_intact(const fdem_sim *s, int64_t c0, int nl, double *restrict out, double *restrict energy);
+int crack_block_intact(const fdem_sim *s, const int64_t *idx, int nl, double *restrict out, double *restrict energy);
 fdem_status crack_init(fdem_sim *s, fdem_error *err);
 void crack_forces(fdem_sim *s);
 double crack_stable_step(const fdem_sim *s);
@@ -252,6 +280,24 @@ double crack_stable_step(const fdem_sim *s);
 void crack_collect_events(fdem_sim *s);
 /* Energy dissipated by fracture so far (work on the elements - energy they store). */
 double crack_dissipated(const fdem_sim *s);
+
+/* crack_insertion.c */
+fdem_status insertion_init(fdem_sim *s, fdem_error *err);
+void insertion_free(fdem_sim *s);
+/* Checks every dormant element against the threshold (from the tets'
+ * corner forces of this step) and inserts those that reach it. */
+void insertion_step(fdem_sim *s);
+/* Books the energy the elements inserted this step store (after crack_forces). */
+void insertion_book_energy(fdem_sim *s);
+/* Rebuilds the groups and the active list from the dormant flags (resume). */
+void insertion_rebuild(fdem_sim *s);
+/* The sum of a group's effective masses, in member order. */
+static inline double group_mass_eff(const fdem_sim *s, int64_t leader)
+{
+  double m = 0;
+  for (int64_t n = leader; n >= 0; n = s->ins.next[n]) m += s->mass_eff[n];
+  return m;
+}
 
 /* fluid.c */
 fdem_status fluid_init(fdem_sim *s, fdem_error *err);

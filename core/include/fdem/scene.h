@@ -76,6 +76,11 @@ typedef struct fdem_breakable {
   double distance;
   int has_clip;                       /* DISTANCE: also inside [clip_min, clip_max] */
   double clip_min[3], clip_max[3];
+  /* "adaptive": the region's faces start bonded (shared nodes, no crack
+   * element) and get their crack element when the traction on them reaches
+   * insertion_threshold of the strength envelope (crack_insertion.c). */
+  int adaptive;
+  double insertion_threshold;
 } fdem_breakable;
 
 /* Faces in contact without being breakable: the outer faces of whole

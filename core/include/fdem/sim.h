@@ -79,6 +79,11 @@ typedef struct fdem_status_report {
   const fdem_reaction *reactions;
   int64_t broken[3];    /* broken crack elements by mode (I, II, mixed) */
   int64_t cracks_oversized; /* crack elements larger than 3 G_Ic p_f / (4 f_t^2): they break brittly */
+  /* Adaptive insertion (all 0 / NaN-free zeros with initial insertion): */
+  int adaptive_insertion;
+  int64_t crack_elements_live; /* crack elements that exist now (all of them with initial insertion) */
+  int64_t inserted, inserted_late; /* inserted so far; of those, with a traction already past the envelope */
+  double inserted_energy; /* J the inserted elements stored at insertion (booked as initial energy) */
   int fluid_active;
   double pressure, volume, mass; /* Pa, m^3, kg of the injected fluid */
   int64_t wet_cracks;   /* broken crack elements connected to the cavity */

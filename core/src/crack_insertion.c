@@ -1,0 +1,310 @@
+/* Adaptive insertion of crack elements (breakable.insertion "adaptive").
+ *
+ * The model is split and every crack element preallocated as for initial
+ * insertion, so that nothing is allocated in the step. A breakable face
+ * starts dormant: its element is not evaluated, and its two sides' node
+ * copies are tied. Copies tied directly or through other dormant faces form
+ * a group that moves as one node (sim.c sums the group's forces and masses
+ * at its lowest member, the leader, and gives every member the velocity):
+ * the rock there is the plain continuum of shared nodes, without the crack
+ * penalty's compliance.
+ *
+ * Every step, after the tets' forces, each dormant face's traction is
+ * estimated from the two tets beside it: for a linear tet the corner force
+ * at the corner opposite a face is A/3 times the nominal traction on that
+ * face, t = P N, so the face's traction is 3 (h_a - h_b) / (2 A), the mean
+ * of both sides' estimates. When it reaches the threshold fraction of the
+ * strength envelope (tension f_t, or shear c + sigma_c tan phi), the element
+ * is inserted with the separation offset at which its own law carries that
+ * traction (the pre-peak branch inverted), so the force on the faces does
+ * not jump and the energy it stores then is booked as put in. So is every
+ * other dormant face at the face's three vertices, each with its own
+ * traction: the vertices of a face near failure are then free to part as
+ * with initial insertion (a crack through an unstructured mesh runs along
+ * faces of every orientation around a vertex, not only those that carry
+ * the highest traction). The ties of inserted faces go; a group that they
+ * cut apart splits into the connected sets of copies that the remaining
+ * dormant faces still tie. A live face whose vertices are not all free yet
+ * (inserted as a neighbour) frees them when its own traction reaches the
+ * threshold.
+ *
+ * Everything here is a function of the state in a fixed order (the checks
+ * in parallel, one flag per element; the insertions serial in element
+ * order), so the run is the same bits on any thread count, and the groups
+ * are rebuilt from the dormant flags on resume (the same partition, the
+ * same member order).
+ */
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "sim_internal.h"
+
+static int tied_vertex(const fdem_crack_element *ce, int k) { return ce->node[0][k] != ce->node[1][k]; }
+
+fdem_status insertion_init(fdem_sim *s, fdem_error *err)
+{
+  insertion_state *in = &s->ins;
+  const fdem_model *m = s->model;
+  const int64_t nc = s->n_cracks, nn = s->n_nodes;
+  if (!s->scene->breakable.adaptive || nc == 0) return FDEM_OK;
+  in->adaptive = 1;
+  in->threshold = s->scene->breakable.insertion_threshold;
+  in->dormant = calloc((size_t)nc, 1);
+  in->freed = calloc((size_t)nc, 1);
+  in->want = calloc((size_t)nc, 1);
+  in->cut = malloc((size_t)nc * 3 * sizeof(int64_t));
+  in->split_stamp = calloc((size_t)nn + 1, sizeof(int64_t));
+  in->offset = calloc((size_t)nc * 3, sizeof(double));
+  in->active = malloc((size_t)nc * sizeof(int64_t));
+  in->new_list = malloc((size_t)nc * sizeof(int64_t));
+  in->tie_start = calloc((size_t)nn + 1, sizeof(int64_t));
+  int32_t **node_arrays[] = {&in->leader, &in->next, &in->label, &in->stack, &in->members, &in->comp_last};
+  int oom = !in->dormant || !in->freed || !in->want || !in->cut || !in->split_stamp || !in->offset || !in->active ||
+            !in->new_list || !in->tie_start;
+  for (size_t i = 0; i < sizeof node_arrays / sizeof *node_arrays; i++)
+    oom |= !(*node_arrays[i] = malloc((size_t)(nn > 0 ? nn : 1) * sizeof(int32_t)));
+  if (oom) return fdem_fail(err, FDEM_ERR_NOMEM, "out of memory for adaptive insertion");
+  /* The breakable region's faces start dormant; planes (initial cracks,
+   * joints) are crack elements from the start. */
+  for (int64_t c = 0; c < nc; c++) in->dormant[c] = m->cracks[c].initial < 0, in->freed[c] = !in->dormant[c];
+  for (int64_t c = 0; c < nc; c++)
+    for (int k = 0; in->dormant[c] && k < 3; k++)
+      if (tied_vertex(&m->cracks[c], k)) in->tie_start[m->cracks[c].node[0][k] + 1]++, in->tie_start[m->cracks[c].node[1][k] + 1]++;
+  for (int64_t n = 0; n < nn; n++) in->tie_start[n + 1] += in->tie_start[n];
+  in->tie = malloc((size_t)(in->tie_start[nn] > 0 ? in->tie_start[nn] : 1) * sizeof(int64_t));
+  int64_t *fill = malloc((size_t)(nn > 0 ? nn : 1) * sizeof(int64_t)); /* n_mesh <= nn */
+  if (!in->tie || !fill) {
+    free(fill);
+    return fdem_fail(err, FDEM_ERR_NOMEM, "out of memory for adaptive insertion");
+  }
+  memcpy(fill, in->tie_start, (size_t)nn * sizeof(int64_t));
+  for (int64_t c = 0; c < nc; c++)
+    for (int k = 0; in->dormant[c] && k < 3; k++)
+      if (tied_vertex(&m->cracks[c], k)) in->tie[fill[m->cracks[c].node[0][k]]++] = c, in->tie[fill[m->cracks[c].node[1][k]]++] = c;
+  /* The same elements by mesh node (all copies of a vertex together). */
+  int64_t n_mesh = 0;
+  for (int64_t n = 0; n < nn; n++) n_mesh = m->node_origin[n] + 1 > n_mesh ? m->node_origin[n] + 1 : n_mesh;
+  in->vertex_start = calloc((size_t)n_mesh + 1, sizeof(int64_t));
+  in->vertex_elems = malloc((size_t)(3 * nc + 1) * sizeof(int64_t));
+  if (!in->vertex_start || !in->vertex_elems) {
+    free(fill);
+    return fdem_fail(err, FDEM_ERR_NOMEM, "out of memory for adaptive insertion");
+  }
+  for (int64_t c = 0; c < nc; c++)
+    for (int k = 0; in->dormant[c] && k < 3; k++) in->vertex_start[m->node_origin[m->cracks[c].node[0][k]] + 1]++;
+  for (int64_t v = 0; v < n_mesh; v++) in->vertex_start[v + 1] += in->vertex_start[v];
+  memcpy(fill, in->vertex_start, (size_t)n_mesh * sizeof(int64_t));
+  for (int64_t c = 0; c < nc; c++)
+    for (int k = 0; in->dormant[c] && k < 3; k++) in->vertex_elems[fill[m->node_origin[m->cracks[c].node[0][k]]]++] = c;
+  free(fill);
+  insertion_rebuild(s);
+  return FDEM_OK;
+}
+
+void insertion_free(fdem_sim *s)
+{
+  insertion_state *in = &s->ins;
+  void *p[] = {in->dormant, in->freed, in->want, in->cut, in->split_stamp, in->vertex_start, in->vertex_elems, in->offset, in->active, in->new_list, in->tie_start, in->tie, in->leader,
+               in->next, in->label, in->stack, in->members, in->comp_last};
+  for (size_t i = 0; i < sizeof p / sizeof *p; i++) free(p[i]);
+}
+
+static int32_t find_root(int32_t *parent, int32_t a)
+{
+  while (parent[a] != a) a = parent[a] = parent[parent[a]];
+  return a;
+}
+
+void insertion_rebuild(fdem_sim *s)
+{
+  insertion_state *in = &s->ins;
+  const fdem_model *m = s->model;
+  if (!in->adaptive) return;
+  in->n_active = 0;
+  for (int64_t c = 0; c < s->n_cracks; c++)
+    if (!in->dormant[c]) in->active[in->n_active++] = c;
+  /* Union-find with the lower root kept: each set's root is its lowest node. */
+  int32_t *parent = in->label;
+  for (int64_t n = 0; n < s->n_nodes; n++) parent[n] = (int32_t)n;
+  for (int64_t c = 0; c < s->n_cracks; c++)
+    for (int k = 0; in->dormant[c] && k < 3; k++) {
+      if (!tied_vertex(&m->cracks[c], k)) continue;
+      int32_t a = find_root(parent, (int32_t)m->cracks[c].node[0][k]), b = find_root(parent, (int32_t)m->cracks[c].node[1][k]);
+      if (a < b) parent[b] = a;
+      else if (b < a) parent[a] = b;
+    }
+  for (int64_t n = 0; n < s->n_nodes; n++) {
+    int32_t L = find_root(parent, (int32_t)n);
+    in->leader[n] = L;
+    in->next[n] = -1;
+    if (L != n) in->next[in->comp_last[L]] = (int32_t)n;
+    in->comp_last[L] = (int32_t)n;
+  }
+}
+
+/* Splits the group led by L into the sets of its members that dormant
+ * elements still tie together (breadth-first through the ties), each led
+ * by its lowest member, members in increasing order as before. */
+static void split_group(fdem_sim *s, int32_t L)
+{
+  insertion_state *in = &s->ins;
+  const fdem_model *m = s->model;
+  int64_t count = 0;
+  for (int32_t n = L; n >= 0; n = in->next[n]) in->members[count++] = n, in->label[n] = -1;
+  if (count == 1) return;
+  int32_t comps = 0;
+  for (int64_t i = 0; i < count; i++) {
+    int32_t root = in->members[i];
+    if (in->label[root] >= 0) continue;
+    int64_t top = 0;
+    in->stack[top++] = root;
+    in->label[root] = comps;
+    while (top > 0) {
+      int32_t u = in->stack[--top];
+      for (int64_t j = in->tie_start[u]; j < in->tie_start[u + 1]; j++) {
+        int64_t c = in->tie[j];
+        if (!in->dormant[c]) continue;
+        const fdem_crack_element *ce = &m->cracks[c];
+        for (int k = 0; k < 3; k++) {
+          int64_t a = ce->node[0][k], b = ce->node[1][k];
+          int64_t v = a == u ? b : b == u ? a : -1;
+          if (v >= 0 && v != u && in->label[v] < 0) in->label[v] = comps, in->stack[top++] = (int32_t)v;
+        }
+      }
+    }
+    comps++;
+  }
+  if (comps == 1) return;
+  int32_t *first = in->stack; /* free again: each component's leader */
+  for (int32_t j = 0; j < comps; j++) in->comp_last[j] = -1;
+  for (int64_t i = 0; i < count; i++) {
+    int32_t n = in->members[i], j = in->label[n];
+    if (in->comp_last[j] < 0) first[j] = n;
+    else in->next[in->comp_last[j]] = n;
+    in->comp_last[j] = n;
+    in->leader[n] = first[j];
+    in->next[n] = -1;
+  }
+}
+
+/* The face's traction on side 0 (nominal, per reference area) from the two
+ * tets' corner forces, and the current unit normal (side 0 to side 1) and
+ * in-plane edge direction of the element. */
+static void face_traction(const fdem_sim *s, int64_t c, double t[3], double n[3], double e1[3])
+{
+  const fdem_crack_element *ce = &s->model->cracks[c];
+  const double *ha = &s->corner_force[12 * ce->tet[0] + 3 * ce->local[0]];
+  const double *hb = &s->corner_force[12 * ce->tet[1] + 3 * ce->local[1]];
+  double scale = 1.5 / s->crack_area0[c];
+  for (int d = 0; d < 3; d++) t[d] = scale * (ha[d] - hb[d]);
+  const int64_t *nd = ce->node[0];
+  double u[3] = {s->x[nd[1]] - s->x[nd[0]], s->y[nd[1]] - s->y[nd[0]], s->z[nd[1]] - s->z[nd[0]]};
+  double v[3] = {s->x[nd[2]] - s->x[nd[0]], s->y[nd[2]] - s->y[nd[0]], s->z[nd[2]] - s->z[nd[0]]};
+  n[0] = u[1] * v[2] - u[2] * v[1], n[1] = u[2] * v[0] - u[0] * v[2], n[2] = u[0] * v[1] - u[1] * v[0];
+  double inv_n = 1 / sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]), inv_u = 1 / sqrt(u[0] * u[0] + u[1] * u[1] + u[2] * u[2]);
+  for (int d = 0; d < 3; d++) n[d] *= inv_n, e1[d] = u[d] * inv_u;
+}
+
+/* Normal stress (tension positive) and shear traction vector of t on n. */
+static double split_traction(const double t[3], const double n[3], double tau[3])
+{
+  double sigma = t[0] * n[0] + t[1] * n[1] + t[2] * n[2];
+  for (int d = 0; d < 3; d++) tau[d] = t[d] - sigma * n[d];
+  return sigma;
+}
+
+static int reaches_threshold(const fdem_sim *s, int64_t c)
+{
+  double t[3], n[3], e1[3], tau[3];
+  face_traction(s, c, t, n, e1);
+  double sigma = split_traction(t, n, tau), thr = s->ins.threshold;
+  const crack_params *cp = &s->crack_par[c];
+  double f_s = cp->c + (sigma < 0 ? -sigma * cp->tan_phi : 0);
+  double tau2 = tau[0] * tau[0] + tau[1] * tau[1] + tau[2] * tau[2];
+  return sigma > thr * cp->f_t || tau2 > thr * thr * f_s * f_s;
+}
+
+/* Makes element c live: the separation offset that carries the face's
+ * traction on the pre-peak branch of crack.c's law (sigma = (2x - x^2) f_t,
+ * x = o / o_p in tension, k o in compression; tau = (2y - y^2) f_s,
+ * y = s / s_p), in the element's frame (n, e1, e2 = n x e1) so that it
+ * turns with the element. A traction already past the envelope is capped
+ * at it (counted as late). */
+static void insert_element(fdem_sim *s, int64_t c)
+{
+  insertion_state *in = &s->ins;
+  const crack_params *cp = &s->crack_par[c];
+  double t[3], n[3], e1[3], tau[3];
+  face_traction(s, c, t, n, e1);
+  double sigma = split_traction(t, n, tau);
+  int late = 0;
+  if (sigma > cp->f_t) sigma = cp->f_t, late = 1;
+  double o0 = sigma > 0 ? (1 - sqrt(1 - sigma / cp->f_t)) * cp->o_p : sigma / cp->k;
+  double sigma_c = o0 < 0 ? -cp->k * o0 : 0, f_s = cp->c + sigma_c * cp->tan_phi, s_p = f_s * cp->two_over_k;
+  double tmag = sqrt(tau[0] * tau[0] + tau[1] * tau[1] + tau[2] * tau[2]), s0 = 0;
+  if (tmag > f_s) tmag = f_s, late = 1;
+  if (f_s > 0 && tmag > 0) s0 = (1 - sqrt(1 - tmag / f_s)) * s_p;
+  double e2[3] = {n[1] * e1[2] - n[2] * e1[1], n[2] * e1[0] - n[0] * e1[2], n[0] * e1[1] - n[1] * e1[0]};
+  double a1 = 0, a2 = 0, inv_t = tmag > 0 ? 1 / sqrt(tau[0] * tau[0] + tau[1] * tau[1] + tau[2] * tau[2]) : 0;
+  for (int d = 0; d < 3; d++) a1 += tau[d] * e1[d] * inv_t, a2 += tau[d] * e2[d] * inv_t;
+  double *off = &in->offset[3 * c];
+  off[0] = o0, off[1] = s0 * a1, off[2] = s0 * a2;
+  in->dormant[c] = 0;
+  in->active[in->n_active++] = c;
+  in->new_list[in->n_new++] = c;
+  in->inserted++;
+  in->late += late;
+  const fdem_crack_element *ce = &s->model->cracks[c];
+  for (int k = 0; k < 3; k++)
+    if (tied_vertex(ce, k)) in->cut[in->n_cut++] = ce->node[0][k];
+}
+
+/* Element c's traction reached the threshold: it and every dormant face at
+ * its vertices get their crack elements. */
+static void free_vertices(fdem_sim *s, int64_t c)
+{
+  insertion_state *in = &s->ins;
+  const fdem_model *m = s->model;
+  in->freed[c] = 1;
+  if (in->dormant[c]) insert_element(s, c);
+  for (int k = 0; k < 3; k++) {
+    int64_t v = m->node_origin[m->cracks[c].node[0][k]];
+    for (int64_t j = in->vertex_start[v]; j < in->vertex_start[v + 1]; j++)
+      if (in->dormant[in->vertex_elems[j]]) insert_element(s, in->vertex_elems[j]);
+  }
+}
+
+void insertion_step(fdem_sim *s)
+{
+  insertion_state *in = &s->ins;
+  in->n_new = in->n_cut = 0;
+  if (!in->adaptive) return;
+  const int64_t nc = s->n_cracks;
+#pragma omp parallel for schedule(static)
+  for (int64_t c = 0; c < nc; c++)
+    if (!in->freed[c]) in->want[c] = (uint8_t)reaches_threshold(s, c);
+  for (int64_t c = 0; c < nc; c++)
+    if (in->want[c]) free_vertices(s, c), in->want[c] = 0;
+  if (!in->n_new) return;
+  sort_indices(in->active, in->n_active);
+  /* Each cut group split once, after all of the step's insertions: its
+   * parts are the connected sets under the final dormant flags. */
+  for (int64_t i = 0; i < in->n_cut; i++) {
+    int64_t n = in->cut[i];
+    if (in->split_stamp[n] == s->step + 1) continue;
+    int32_t L = in->leader[n];
+    for (int32_t k = L; k >= 0; k = in->next[k]) in->split_stamp[k] = s->step + 1;
+    split_group(s, L);
+  }
+}
+
+void insertion_book_energy(fdem_sim *s)
+{
+  insertion_state *in = &s->ins;
+  for (int64_t i = 0; i < in->n_new; i++) {
+    double e = s->crack_energy[in->new_list[i]];
+    in->inserted_energy += e;
+    s->energy.initial += e;
+  }
+}

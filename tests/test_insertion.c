@@ -1,0 +1,242 @@
+/* Adaptive insertion of crack elements (core/src/crack_insertion.c), checked
+ * against what it must keep: momentum and the energy balance through
+ * insertions and splits, the traction an element starts with against the
+ * bar's own uniaxial stress, the same bits on 1 and 2 threads, and a load
+ * that rises past the threshold and falls back inserts elements that never
+ * break. */
+#include <math.h>
+#ifdef _OPENMP
+#include <omp.h>
+#endif
+
+#include "fdem/sim.h"
+#include "sim_internal.h"
+#include "test_util.h"
+#include "test_world.h"
+
+#define ROCK                                                                                                 \
+  "\"density\": 2300, \"youngs_modulus\": 10e9, \"poissons_ratio\": 0.27, \"tensile_strength\": 0.5e6,"     \
+  " \"cohesion\": 10e6, \"mode_I_fracture_energy\": 0.1, \"mode_II_fracture_energy\": 10,"                   \
+  " \"friction_angle_deg\": 23, \"normal_contact_penalty\": 200e9, \"tangential_contact_penalty\": 200e9,"   \
+  " \"fracture_penalty\": 100e9"
+#define ADAPTIVE "\"breakable\": {\"type\": \"all\", \"insertion\": \"adaptive\"}"
+
+/* What the balance leaves over: stored + dissipated - work in - initial (J). */
+static double balance_residual(const fdem_energy *e)
+{
+  return e->kinetic + e->strain + e->damping + e->fracture + e->contact + e->fluid + e->flooding - e->external_work -
+         e->injected - e->initial;
+}
+
+/* A free bar whose halves are thrown apart at 1 m/s, undamped: its middle
+ * breaks at once and the pieces fly off, with contact. Nothing acts from
+ * outside, so the momentum must stay what it was to round-off through
+ * every insertion and split; and a step that inserts must not move the
+ * energy balance more than a step that does not (the energy an element
+ * starts with is booked as put in; without that it would jump by it). */
+static void free_bar_flying_apart(void)
+{
+  const char *json = "{\"geometry\": {\"type\": \"box\", \"size\": [0.06, 0.03, 0.03]}, \"mesh\": {\"size_far\": 0.008},"
+                     " \"material\": {" ROCK ", \"damping_ratio\": 0}, " ADAPTIVE ", \"run\": {\"end_time\": 6e-5}}";
+  world w;
+  CHECK(make_world(&w, json), "bar world");
+  if (!w.sim) return;
+  fdem_sim *s = w.sim;
+  const double v0 = 1.0;
+  double p0[3] = {0, 0, 0}, scale = 0, ke = 0;
+  for (int64_t n = 0; n < s->n_nodes; n++) {
+    double v = s->model->x0[n] > 0 ? v0 : s->model->x0[n] < 0 ? -v0 : 0;
+    s->vx[n] = v;
+    p0[0] += s->mass[n] * v;
+    scale += s->mass[n] * fabs(v);
+    ke += 0.5 * s->mass_eff[n] * v * v;
+  }
+  s->energy.initial += ke; /* the kinetic energy given (product form: v_{-1/2} = v_{1/2} at rest) */
+  fdem_error err = {0};
+  double worst_p = 0, jump_insert = 0, jump_other = 0, booked = 0, prev = balance_residual(&s->energy);
+  int64_t steps_inserting = 0;
+  while (!fdem_sim_done(s)) {
+    int64_t before = s->ins.inserted;
+    double booked_before = s->ins.inserted_energy;
+    CHECK(fdem_sim_advance(s, 1, NULL, &err) == FDEM_OK, "step: %s", err.message);
+    double p[3] = {0, 0, 0};
+    for (int64_t n = 0; n < s->n_nodes; n++) p[0] += s->mass[n] * s->vx[n], p[1] += s->mass[n] * s->vy[n], p[2] += s->mass[n] * s->vz[n];
+    worst_p = fmax(worst_p, sqrt((p[0] - p0[0]) * (p[0] - p0[0]) + p[1] * p[1] + p[2] * p[2]) / scale);
+    double r = balance_residual(&s->energy), jump = fabs(r - prev) / ke;
+    prev = r;
+    if (s->ins.inserted > before) jump_insert = fmax(jump_insert, jump), steps_inserting++;
+    else if (s->step > 1) jump_other = fmax(jump_other, jump);
+    booked = fmax(booked, (s->ins.inserted_energy - booked_before) / ke);
+  }
+  printf("free bar thrown apart: %lld of %lld elements inserted (on %lld steps), %lld broken; momentum drift %.2e of "
+         "sum m|v|; largest change of the energy balance in a step %.2e of the kinetic energy given (%.2e on steps "
+         "that insert); up to %.2e of it booked at insertion in a step\n",
+         (long long)s->ins.inserted, (long long)s->n_cracks, (long long)steps_inserting, (long long)s->n_events, worst_p,
+         jump_other, jump_insert, booked);
+  CHECK(s->ins.inserted > 0 && s->ins.inserted < s->n_cracks, "some elements inserted, not all: %lld", (long long)s->ins.inserted);
+  CHECK(s->n_events > 0, "the bar broke");
+  CHECK(worst_p < 1e-13, "momentum drift %.3g", worst_p);
+  CHECK(jump_insert <= 2 * jump_other + 1e-14, "a step that inserts moves the balance by %.3g, others by up to %.3g",
+        jump_insert, jump_other);
+  /* The check above can fail: unbooked, the energy inserted elements start with would be this jump. */
+  CHECK(booked > 10 * jump_other, "the energy booked at insertion (%.3g) is not far above the balance's noise", booked);
+  free_world(&w);
+}
+
+/* A bar pulled slowly along x: at the step the first elements are inserted,
+ * the traction each one starts with is the bar's uniaxial stress sigma =
+ * reaction / area resolved on its face (sigma (n.x)^2 normal, sigma (n.x)
+ * sqrt(1 - (n.x)^2) shear). The stress in the tets is not exactly uniform
+ * (the wave of the ramp, the fixed end's constraint), hence the tolerance:
+ * the RMS of the differences over the elements inserted, relative to sigma. */
+static void traction_at_insertion(void)
+{
+  const char *json =
+      "{\"geometry\": {\"type\": \"box\", \"size\": [0.1, 0.02, 0.02]}, \"mesh\": {\"size_far\": 0.01},"
+      " \"material\": {" ROCK ", \"damping_ratio\": 0.5},"
+      " \"boundary_conditions\": [{\"type\": \"fixed\", \"surface\": \"box_xmin\", \"components\": [\"x\"]},"
+      "   {\"type\": \"velocity\", \"surface\": \"box_xmax\", \"component\": \"x\","
+      "    \"value\": {\"times\": [0, 1e-4], \"values\": [0, 0.005]}}], " ADAPTIVE ","
+      " \"damping\": {\"mass_proportional_ratio\": 0.5, \"mass_proportional_frequency\": 10000},"
+      " \"run\": {\"end_time\": 2e-3}}";
+  world w;
+  CHECK(make_world(&w, json), "bar world");
+  if (!w.sim) return;
+  fdem_sim *s = w.sim;
+  fdem_error err = {0};
+  while (!fdem_sim_done(s) && s->ins.inserted == 0)
+    CHECK(fdem_sim_advance(s, 1, NULL, &err) == FDEM_OK, "step: %s", err.message);
+  CHECK(s->ins.n_new > 0, "elements inserted");
+  double sigma = s->reactions[1].force[0] / (0.02 * 0.02), sum2 = 0, top = 0;
+  const double *slots = s->corner_force + 12 * s->n_tets;
+  for (int64_t i = 0; i < s->ins.n_new; i++) {
+    int64_t c = s->ins.new_list[i];
+    const int64_t *nd = s->model->cracks[c].node[0];
+    double u[3] = {s->x[nd[1]] - s->x[nd[0]], s->y[nd[1]] - s->y[nd[0]], s->z[nd[1]] - s->z[nd[0]]};
+    double v[3] = {s->x[nd[2]] - s->x[nd[0]], s->y[nd[2]] - s->y[nd[0]], s->z[nd[2]] - s->z[nd[0]]};
+    double n[3] = {u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0]};
+    double ln = sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]), t[3] = {0, 0, 0};
+    for (int d = 0; d < 3; d++) n[d] /= ln;
+    /* The element's force on side 0, summed over its vertices, is its traction times its area. */
+    for (int k = 0; k < 3; k++)
+      for (int d = 0; d < 3; d++) t[d] += slots[9 * c + 3 * k + d] / s->crack_area0[c];
+    double tn = t[0] * n[0] + t[1] * n[1] + t[2] * n[2], ts = 0;
+    for (int d = 0; d < 3; d++) ts += (t[d] - tn * n[d]) * (t[d] - tn * n[d]);
+    ts = sqrt(ts);
+    double cx = fabs(n[0]), want_n = sigma * cx * cx, want_s = sigma * cx * sqrt(fmax(0, 1 - cx * cx));
+    sum2 += (tn - want_n) * (tn - want_n) + (ts - want_s) * (ts - want_s);
+    top = fmax(top, tn / s->crack_par[c].f_t);
+  }
+  double rms = sqrt(sum2 / (double)s->ins.n_new) / sigma;
+  printf("first insertion at t = %.4g s: %lld elements, bar stress %.4g MPa (%.2f f_t); their starting traction "
+         "against the bar's stress on their faces: RMS difference %.1f%% of it; the highest normal traction %.2f f_t\n",
+         s->time, (long long)s->ins.n_new, sigma / 1e6, sigma / 0.5e6, 100 * rms, top);
+  CHECK(sigma > 0.4 * 0.5e6 && sigma < 0.7 * 0.5e6, "first insertion near half the strength: %.3g MPa", sigma / 1e6);
+  CHECK(rms < 0.05, "starting tractions %.3g (RMS, of sigma) from the bar's stress", rms);
+  CHECK(s->ins.late == 0, "no element inserted past its strength");
+  free_world(&w);
+}
+
+/* The pulled bar of test_world.h, adaptive, on 1 and 2 threads: the same
+ * elements inserted and broken, the same positions and energies, bit for bit. */
+static void threads_agree(void)
+{
+#ifdef _OPENMP
+  const char *json =
+      "{\"geometry\": {\"type\": \"box\", \"size\": [0.06, 0.03, 0.03]}, \"mesh\": {\"size_far\": 0.01},"
+      " \"material\": {" ROCK ", \"damping_ratio\": 0.5},"
+      " \"boundary_conditions\": [{\"type\": \"fixed\", \"surface\": \"box_xmin\"},"
+      "   {\"type\": \"velocity\", \"surface\": \"box_xmax\", \"component\": \"x\", \"value\": 0.5}], " ADAPTIVE ","
+      " \"run\": {\"end_time\": 1e-4}}";
+  double *x[2] = {NULL, NULL}, energy[2][3];
+  int64_t n[2] = {0, 0}, inserted[2], events[2];
+  for (int th = 1; th <= 2; th++) {
+    omp_set_num_threads(th);
+    world w;
+    CHECK(make_world(&w, json), "bar world");
+    if (!w.sim) return;
+    fdem_error err = {0};
+    CHECK(fdem_sim_run(w.sim, NULL, &err) == FDEM_OK, "run: %s", err.message);
+    fdem_sim *s = w.sim;
+    n[th - 1] = s->n_nodes;
+    x[th - 1] = malloc((size_t)s->n_nodes * 3 * sizeof(double));
+    for (int64_t i = 0; i < s->n_nodes; i++)
+      x[th - 1][3 * i] = s->x[i], x[th - 1][3 * i + 1] = s->y[i], x[th - 1][3 * i + 2] = s->z[i];
+    energy[th - 1][0] = s->energy.kinetic, energy[th - 1][1] = s->energy.strain, energy[th - 1][2] = s->energy.initial;
+    inserted[th - 1] = s->ins.inserted, events[th - 1] = s->n_events;
+    if (th == 2)
+      printf("pulled bar, adaptive, 1 and 2 threads: %lld inserted, %lld broken\n", (long long)inserted[1], (long long)events[1]);
+    free_world(&w);
+  }
+  CHECK(inserted[0] > 0 && events[0] > 0, "elements inserted (%lld) and broken (%lld)", (long long)inserted[0], (long long)events[0]);
+  CHECK(inserted[0] == inserted[1] && events[0] == events[1], "counts differ");
+  CHECK(n[0] == n[1] && !memcmp(x[0], x[1], (size_t)n[0] * 3 * sizeof(double)), "positions differ");
+  CHECK(!memcmp(energy[0], energy[1], sizeof energy[0]), "energies differ");
+  free(x[0]);
+  free(x[1]);
+  omp_set_num_threads(2);
+#endif
+}
+
+/* The bar stretched to about 0.65 f_t and let back to rest: faces are
+ * inserted on the way up and nothing is damaged. At rest the inserted
+ * elements keep what their start left (docs/formulation.md, "Adaptive
+ * insertion"): an element's natural state is its offset, so where faces
+ * were inserted the rock is as if shortened by their offsets, a strain of
+ * about kappa theta f_t / p_f (kappa = 3.74 faces crossed per length,
+ * test_wave; theta the threshold), held by the fixed ends as a residual
+ * tension of at most E kappa theta f_t / p_f = 0.19 f_t (all of the bar
+ * inserted). Each inserted element unloads along its own curve, so none
+ * ends above the traction it started with (theta f_t). */
+static void rise_and_fall(void)
+{
+  /* The end moves 3.25e-6 m out and back (strain 3.25e-5, 0.65 f_t / E). */
+  const char *json =
+      "{\"geometry\": {\"type\": \"box\", \"size\": [0.1, 0.02, 0.02]}, \"mesh\": {\"size_far\": 0.01},"
+      " \"material\": {" ROCK ", \"damping_ratio\": 0.5},"
+      " \"boundary_conditions\": [{\"type\": \"fixed\", \"surface\": \"box_xmin\", \"components\": [\"x\"]},"
+      "   {\"type\": \"velocity\", \"surface\": \"box_xmax\", \"component\": \"x\","
+      "    \"value\": {\"times\": [0, 4e-4, 8e-4, 1.2e-3, 1.6e-3], \"values\": [0, 0.008125, 0, -0.008125, 0]}}], " ADAPTIVE ","
+      " \"damping\": {\"mass_proportional_ratio\": 0.5, \"mass_proportional_frequency\": 10000},"
+      " \"run\": {\"end_time\": 2.4e-3}}";
+  world w;
+  CHECK(make_world(&w, json), "bar world");
+  if (!w.sim) return;
+  fdem_sim *s = w.sim;
+  fdem_error err = {0};
+  double peak = 0;
+  while (!fdem_sim_done(s)) {
+    CHECK(fdem_sim_advance(s, 1, NULL, &err) == FDEM_OK, "step: %s", err.message);
+    peak = fmax(peak, s->reactions[1].force[0]);
+  }
+  double damage = 0, tmax = 0;
+  const double *slots = s->corner_force + 12 * s->n_tets;
+  for (int64_t c = 0; c < s->n_cracks; c++) {
+    damage = fmax(damage, fdem_sim_crack_damage(s, c));
+    double t = 0;
+    for (int d = 0; d < 3; d++) {
+      double f = slots[9 * c + d] + slots[9 * c + 3 + d] + slots[9 * c + 6 + d];
+      t += f * f;
+    }
+    tmax = fmax(tmax, sqrt(t) / s->crack_area0[c]);
+  }
+  double final = s->reactions[1].force[0], fA = 0.5e6 * 0.02 * 0.02;
+  printf("rise and fall: peak reaction %.3g f_t A, %lld inserted, %lld broken, largest damage %.3g; at rest: reaction "
+         "%.3g f_t A, largest traction of an inserted element %.3g f_t\n",
+         peak / fA, (long long)s->ins.inserted, (long long)s->n_events, damage, final / fA, tmax / 0.5e6);
+  CHECK(peak > 0.55 * fA && peak < 0.8 * fA, "the load peaked at %.3g f_t A", peak / fA);
+  CHECK(s->ins.inserted > 0, "faces were inserted on the way up");
+  CHECK(s->n_events == 0 && damage == 0, "nothing broken or damaged (%lld, D = %.3g)", (long long)s->n_events, damage);
+  CHECK(fabs(final) < 3.74 * 0.1 * 0.5 * fA, "residual reaction at rest %.3g f_t A", final / fA);
+  CHECK(tmax < 0.5 * 0.5e6, "inserted elements unloaded below their start: %.3g f_t", tmax / 0.5e6);
+  free_world(&w);
+}
+
+int main(void)
+{
+  free_bar_flying_apart();
+  traction_at_insertion();
+  rise_and_fall();
+  threads_agree();
+  return test_finish("test_insertion");
+}

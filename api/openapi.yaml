@@ -293,6 +293,14 @@ components:
         first_crack_pressure: {type: number, nullable: true, description: "pressure when the first crack element broke (Pa); null before"}
         first_crack_time: {type: number, nullable: true}
         wet_crack_elements: {type: integer}
+        insertion:
+          type: object
+          description: "breakable.insertion: initial (every crack element from the start) or adaptive (inserted as faces approach failure)"
+          properties:
+            mode: {type: string, enum: [initial, adaptive]}
+            crack_elements_live: {type: integer, description: crack elements that exist now}
+            inserted: {type: integer, description: "adaptive: inserted so far"}
+            inserted_late: {type: integer, description: "adaptive: of those, with a traction already past the strength envelope (capped at it)"}
         broken:
           type: object
           properties:

@@ -79,6 +79,11 @@ static cJSON *live_json(const fdem_status_report *r)
   cJSON_AddNumberToObject(br, "mode_I", (double)r->broken[0]);
   cJSON_AddNumberToObject(br, "mode_II", (double)r->broken[1]);
   cJSON_AddNumberToObject(br, "mixed", (double)r->broken[2]);
+  cJSON *ins = cJSON_AddObjectToObject(o, "insertion");
+  cJSON_AddStringToObject(ins, "mode", r->adaptive_insertion ? "adaptive" : "initial");
+  cJSON_AddNumberToObject(ins, "crack_elements_live", (double)r->crack_elements_live);
+  cJSON_AddNumberToObject(ins, "inserted", (double)r->inserted);
+  cJSON_AddNumberToObject(ins, "inserted_late", (double)r->inserted_late);
   add_number(o, "energy_balance_error", r->energy.balance_error);
   add_number(o, "wall_seconds", r->wall_seconds);
   add_number(o, "eta_seconds", frac >= 1 ? 0 : frac > 0 ? r->wall_seconds * (1 - frac) / frac : NAN);

@@ -38,6 +38,8 @@ add_test(NAME test_fluid_fine COMMAND test_fluid --fine)
 set_tests_properties(test_fluid_fine PROPERTIES LABELS slow TIMEOUT 900)
 add_test(NAME seed_coarse_test COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/seed_coarse_test.sh $<TARGET_FILE:fdem_cli> ${CMAKE_SOURCE_DIR})
 set_tests_properties(seed_coarse_test PROPERTIES LABELS slow TIMEOUT 600)
+add_test(NAME insertion_compare_test COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/insertion_compare_test.sh $<TARGET_FILE:fdem_cli> ${CMAKE_SOURCE_DIR})
+set_tests_properties(insertion_compare_test PROPERTIES LABELS slow TIMEOUT 600)
 fdem_test(test_results LABEL quick)
 fdem_test(test_contact LABEL slow TIMEOUT 900)
 fdem_test(test_contact_msh LABEL slow TIMEOUT 600)
@@ -61,8 +63,8 @@ add_test(NAME frame_invariance_joints COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/frame_
          ${CMAKE_SOURCE_DIR} 0.0016 ${CMAKE_SOURCE_DIR}/api/examples/cavity_injection_joints.json)
 set_tests_properties(frame_invariance_joints PROPERTIES LABELS slow TIMEOUT 300)
 # Adaptive insertion: the same elements inserted at every row. Measured 4.0e-9 of the peak in the
-# pressure (initial insertion: 1e-10); what makes the rest 40 times more sensitive to round-off
-# than initial insertion is not isolated yet (docs/formulation.md), hence 1e-8.
+# pressure (initial insertion: 3.5e-10, docs/formulation.md); what makes it ten times more
+# sensitive to round-off is not isolated yet (insertion decisions are thresholds), hence 1e-8.
 add_test(NAME frame_invariance_adaptive COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/frame_invariance_test.sh $<TARGET_FILE:fdem_cli>
          ${CMAKE_SOURCE_DIR} 0.0016 ${CMAKE_SOURCE_DIR}/api/examples/cavity_injection_coarse.json
          "{\"breakable\": {\"insertion\": \"adaptive\"}}" 1e-8)

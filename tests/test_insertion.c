@@ -21,6 +21,16 @@
   " \"fracture_penalty\": 100e9"
 #define ADAPTIVE "\"breakable\": {\"type\": \"all\", \"insertion\": \"adaptive\"}"
 
+/* A 100 x 20 x 20 mm bar on rollers at x min, its x max end moved along x
+ * at VALUE (a time function), damped towards quasi-static, to END s. */
+#define PULLED_BAR(VALUE, END)                                                                              \
+  "{\"geometry\": {\"type\": \"box\", \"size\": [0.1, 0.02, 0.02]}, \"mesh\": {\"size_far\": 0.01},"          \
+  " \"material\": {" ROCK ", \"damping_ratio\": 0.5},"                                                       \
+  " \"boundary_conditions\": [{\"type\": \"fixed\", \"surface\": \"box_xmin\", \"components\": [\"x\"]},"      \
+  "   {\"type\": \"velocity\", \"surface\": \"box_xmax\", \"component\": \"x\", \"value\": " VALUE "}], " ADAPTIVE "," \
+  " \"damping\": {\"mass_proportional_ratio\": 0.5, \"mass_proportional_frequency\": 10000},"                 \
+  " \"run\": {\"end_time\": " END "}}"
+
 /* What the balance leaves over: stored + dissipated - work in - initial (J). */
 static double balance_residual(const fdem_energy *e)
 {
@@ -34,10 +44,13 @@ static double balance_residual(const fdem_energy *e)
  * every insertion and split; and a step that inserts must not move the
  * energy balance more than a step that does not (the energy an element
  * starts with is booked as put in; without that it would jump by it). */
-static void free_bar_flying_apart(void)
+static void free_bar_flying_apart(double threshold)
 {
-  const char *json = "{\"geometry\": {\"type\": \"box\", \"size\": [0.06, 0.03, 0.03]}, \"mesh\": {\"size_far\": 0.008},"
-                     " \"material\": {" ROCK ", \"damping_ratio\": 0}, " ADAPTIVE ", \"run\": {\"end_time\": 6e-5}}";
+  char json[2048];
+  snprintf(json, sizeof json,
+           "{\"geometry\": {\"type\": \"box\", \"size\": [0.06, 0.03, 0.03]}, \"mesh\": {\"size_far\": 0.008},"
+           " \"material\": {" ROCK ", \"damping_ratio\": 0}, \"breakable\": {\"type\": \"all\", \"insertion\": \"adaptive\","
+           " \"insertion_threshold\": %g}, \"run\": {\"end_time\": 6e-5}}", threshold);
   world w;
   CHECK(make_world(&w, json), "bar world");
   if (!w.sim) return;
@@ -68,11 +81,13 @@ static void free_bar_flying_apart(void)
     else if (s->step > 1) jump_other = fmax(jump_other, jump);
     booked = fmax(booked, (s->ins.inserted_energy - booked_before) / ke);
   }
-  printf("free bar thrown apart: %lld of %lld elements inserted (on %lld steps), %lld broken; momentum drift %.2e of "
-         "sum m|v|; largest change of the energy balance in a step %.2e of the kinetic energy given (%.2e on steps "
-         "that insert); up to %.2e of it booked at insertion in a step\n",
-         (long long)s->ins.inserted, (long long)s->n_cracks, (long long)steps_inserting, (long long)s->n_events, worst_p,
-         jump_other, jump_insert, booked);
+  printf("free bar thrown apart, threshold %.2f: %lld of %lld elements inserted (on %lld steps; %lld past their "
+         "strength, capped), %lld broken; momentum drift %.2e of sum m|v|; largest change of the energy balance in a step "
+         "%.2e of the kinetic energy given (%.2e on steps that insert); up to %.2e of it booked at insertion in a step\n",
+         threshold, (long long)s->ins.inserted, (long long)s->n_cracks, (long long)steps_inserting, (long long)s->ins.late,
+         (long long)s->n_events, worst_p, jump_other, jump_insert, booked);
+  /* At 0.95 the first step's jump of stress (the halves meet at 2 m/s) is past many faces' strength. */
+  if (threshold > 0.9) CHECK(s->ins.late > 0, "late insertions happen: %lld", (long long)s->ins.late);
   CHECK(s->ins.inserted > 0 && s->ins.inserted < s->n_cracks, "some elements inserted, not all: %lld", (long long)s->ins.inserted);
   CHECK(s->n_events > 0, "the bar broke");
   CHECK(worst_p < 1e-13, "momentum drift %.3g", worst_p);
@@ -91,14 +106,7 @@ static void free_bar_flying_apart(void)
  * the RMS of the differences over the elements inserted, relative to sigma. */
 static void traction_at_insertion(void)
 {
-  const char *json =
-      "{\"geometry\": {\"type\": \"box\", \"size\": [0.1, 0.02, 0.02]}, \"mesh\": {\"size_far\": 0.01},"
-      " \"material\": {" ROCK ", \"damping_ratio\": 0.5},"
-      " \"boundary_conditions\": [{\"type\": \"fixed\", \"surface\": \"box_xmin\", \"components\": [\"x\"]},"
-      "   {\"type\": \"velocity\", \"surface\": \"box_xmax\", \"component\": \"x\","
-      "    \"value\": {\"times\": [0, 1e-4], \"values\": [0, 0.005]}}], " ADAPTIVE ","
-      " \"damping\": {\"mass_proportional_ratio\": 0.5, \"mass_proportional_frequency\": 10000},"
-      " \"run\": {\"end_time\": 2e-3}}";
+  const char *json = PULLED_BAR("{\"times\": [0, 1e-4], \"values\": [0, 0.005]}", "2e-3");
   world w;
   CHECK(make_world(&w, json), "bar world");
   if (!w.sim) return;
@@ -192,13 +200,7 @@ static void rise_and_fall(void)
 {
   /* The end moves 3.25e-6 m out and back (strain 3.25e-5, 0.65 f_t / E). */
   const char *json =
-      "{\"geometry\": {\"type\": \"box\", \"size\": [0.1, 0.02, 0.02]}, \"mesh\": {\"size_far\": 0.01},"
-      " \"material\": {" ROCK ", \"damping_ratio\": 0.5},"
-      " \"boundary_conditions\": [{\"type\": \"fixed\", \"surface\": \"box_xmin\", \"components\": [\"x\"]},"
-      "   {\"type\": \"velocity\", \"surface\": \"box_xmax\", \"component\": \"x\","
-      "    \"value\": {\"times\": [0, 4e-4, 8e-4, 1.2e-3, 1.6e-3], \"values\": [0, 0.008125, 0, -0.008125, 0]}}], " ADAPTIVE ","
-      " \"damping\": {\"mass_proportional_ratio\": 0.5, \"mass_proportional_frequency\": 10000},"
-      " \"run\": {\"end_time\": 2.4e-3}}";
+      PULLED_BAR("{\"times\": [0, 4e-4, 8e-4, 1.2e-3, 1.6e-3], \"values\": [0, 0.008125, 0, -0.008125, 0]}", "2.4e-3");
   world w;
   CHECK(make_world(&w, json), "bar world");
   if (!w.sim) return;
@@ -234,7 +236,8 @@ static void rise_and_fall(void)
 
 int main(void)
 {
-  free_bar_flying_apart();
+  free_bar_flying_apart(0.5);
+  free_bar_flying_apart(0.95);
   traction_at_insertion();
   rise_and_fall();
   threads_agree();

@@ -77,8 +77,8 @@ int cmd_bench(int argc, char **argv)
   fdem_model model = {0};
   fdem_status st = fdem_mesh_for_scene(&scene, &mesh, &err);
   if (st == FDEM_OK) st = fdem_model_build(&mesh, &scene, &model, &err);
-  fdem_mesh_free(&mesh);
   if (st != FDEM_OK) {
+    fdem_mesh_free(&mesh);
     fprintf(stderr, "%s: %s\n", path, err.message);
     fdem_scene_free(&scene);
     return fdem_status_exit_code(st);
@@ -92,6 +92,14 @@ int cmd_bench(int argc, char **argv)
   char *mode_save = NULL;
   for (char *mode = strtok_r(mode_buf, ",", &mode_save); mode && st == FDEM_OK; mode = strtok_r(NULL, ",", &mode_save)) {
   scene.breakable.adaptive = !strcmp(mode, "adaptive");
+  /* The model again: adaptive insertion numbers the copies of a mesh node together (topology.c). */
+  fdem_model_free(&model);
+  memset(&model, 0, sizeof model);
+  st = fdem_model_build(&mesh, &scene, &model, &err);
+  if (st != FDEM_OK) {
+    fprintf(stderr, "%s: %s\n", path, err.message);
+    break;
+  }
   snprintf(buf, sizeof buf, "%s", list);
   char *save = NULL;
   for (char *tok = strtok_r(buf, ",", &save); tok && st == FDEM_OK; tok = strtok_r(NULL, ",", &save)) {
@@ -168,12 +176,13 @@ int cmd_bench(int argc, char **argv)
   cJSON_AddNumberToObject(out, "crack_elements", (double)model.n_cracks);
   cJSON_AddNumberToObject(out, "steps_per_round", (double)(steps / rounds));
   cJSON_AddNumberToObject(out, "peak_rss_bytes", peak_rss_bytes());
-  cJSON_AddNumberToObject(out, "peak_rss_bytes_per_tet", peak_rss_bytes() / (double)model.n_tets);
+  if (model.n_tets > 0) cJSON_AddNumberToObject(out, "peak_rss_bytes_per_tet", peak_rss_bytes() / (double)model.n_tets);
   char *text = cJSON_Print(out);
   printf("%s\n", text);
   cJSON_free(text);
   cJSON_Delete(out);
   fdem_model_free(&model);
+  fdem_mesh_free(&mesh);
   fdem_scene_free(&scene);
   return fdem_status_exit_code(st);
 }

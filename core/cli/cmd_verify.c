@@ -14,7 +14,7 @@
 void usage_verify(FILE *out)
 {
   fprintf(out, "usage: fdem verify [--quick | --hard] [--case NAME]... [--out DIR] [--report DIR] [--list]\n"
-               "                   [--examples DIR]\n\n"
+               "                   [--examples DIR] [--insertion adaptive]\n\n"
                "Runs each verification case (a scene generator and an answer the code does not\n"
                "compute) at every level of refinement and, where time integration matters, at two\n"
                "safety factors, printing one CSV row per run:\n"
@@ -29,6 +29,8 @@ void usage_verify(FILE *out)
                "  --examples DIR  the shipped scenes the hard cases start from (api/examples)\n"
                "  --out DIR     also write DIR/verify.csv\n"
                "  --report DIR  write DIR/accuracy.md and DIR/figures/accuracy_error_cost.svg\n"
+               "  --insertion adaptive  every case's breakable region with adaptive crack insertion\n"
+               "                (breakable.insertion; the cases' own scenes use initial insertion)\n"
                "exit codes: 0 ok, 1 a tolerance failed or usage, 3 a run failed.\n");
 }
 
@@ -103,6 +105,7 @@ int cmd_verify(int argc, char **argv)
     else if (!strcmp(argv[i], "--case") && i + 1 < argc) names[n_names++] = argv[++i];
     else if (!strcmp(argv[i], "--out") && i + 1 < argc) out = argv[++i];
     else if (!strcmp(argv[i], "--report") && i + 1 < argc) report = argv[++i];
+    else if (!strcmp(argv[i], "--insertion") && i + 1 < argc && !strcmp(argv[i + 1], "adaptive")) verify_set_adaptive_insertion(1), i++;
     else {
       usage_verify(stderr);
       free(names);

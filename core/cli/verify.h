@@ -80,6 +80,8 @@ typedef struct verify_world {
 
 /* 0 on success; on failure the reason is in row->note and row->failed is set. */
 int verify_world_make(verify_world *w, const char *json, verify_row *row);
+/* Every following world with breakable.insertion "adaptive" (on) or as its scene says. */
+void verify_set_adaptive_insertion(int on);
 /* The same, with `edit` applied to the mesh before the model is built
  * (nonzero from it fails). */
 int verify_world_make_edited(verify_world *w, const char *json, verify_row *row, int (*edit)(fdem_mesh *mesh));

@@ -7,6 +7,13 @@
 
 #include "verify.h"
 
+/* `fdem verify --insertion adaptive`: every case's breakable region with
+ * adaptive insertion (the harness runs one case at a time, in one thread of
+ * control: a setting of the run, like its output folder). */
+static int adaptive_insertion;
+
+void verify_set_adaptive_insertion(int on) { adaptive_insertion = on; }
+
 int verify_world_make(verify_world *w, const char *json, verify_row *row)
 {
   return verify_world_make_edited(w, json, row, NULL);
@@ -35,6 +42,7 @@ int verify_world_make_with(verify_world *w, const char *json, verify_row *row, i
     const char *why = d.count ? d.items[0].message : "invalid scene";
     snprintf(row->note, sizeof row->note, "scene: %.150s", why);
   } else {
+    if (adaptive_insertion) w->scene.breakable.adaptive = 1;
     st = fdem_mesh_for_scene(&w->scene, &w->mesh, &err);
     if (st == FDEM_OK && edit && edit(&w->mesh, ctx)) st = fdem_fail(&err, FDEM_ERR_TOPOLOGY, "the mesh edit failed");
     if (st == FDEM_OK) st = fdem_model_build(&w->mesh, &w->scene, &w->model, &err);

@@ -80,7 +80,9 @@ static void state(io *o, fdem_sim *s)
   insertion_state *in = &s->ins;
   if (in->adaptive) { /* which elements live and how they started; the groups follow from the flags */
     XFER_N(o, in->dormant, nc);
+    XFER_N(o, in->freed, nc);
     XFER_N(o, in->offset, 3 * nc);
+    XFER(o, in->released);
     XFER(o, in->inserted);
     XFER(o, in->late);
     XFER(o, in->inserted_energy);

@@ -14,19 +14,20 @@
  * at the corner opposite a face is A/3 times the nominal traction on that
  * face, t = P N, so the face's traction is 3 (h_a - h_b) / (2 A), the mean
  * of both sides' estimates. When it reaches the threshold fraction of the
- * strength envelope (tension f_t, or shear c + sigma_c tan phi), the element
- * is inserted with the separation offset at which its own law carries that
- * traction (the pre-peak branch inverted), so the force on the faces does
- * not jump and the energy it stores then is booked as put in. So is every
- * other dormant face at the face's three vertices, each with its own
- * traction: the vertices of a face near failure are then free to part as
- * with initial insertion (a crack through an unstructured mesh runs along
- * faces of every orientation around a vertex, not only those that carry
- * the highest traction). The ties of inserted faces go; a group that they
- * cut apart splits into the connected sets of copies that the remaining
- * dormant faces still tie. A live face whose vertices are not all free yet
- * (inserted as a neighbour) frees them when its own traction reaches the
- * threshold.
+ * strength envelope (tension f_t, or shear c + sigma_c tan phi), the face
+ * and every other dormant face at its three vertices are released: their
+ * ties go, and a group that they cut apart splits into the connected sets
+ * of copies that the remaining dormant faces still tie. The vertices of a
+ * face near failure are then free to part as with initial insertion (a
+ * crack through an unstructured mesh runs along faces of every orientation
+ * around a vertex, not only those that carry the highest traction).
+ *
+ * A released element is inserted (evaluated from then on) at the step a
+ * split first parts its copies, with the separation offset at which its own
+ * law carries the face's traction at that moment (the pre-peak branch
+ * inverted): the force on the faces does not jump, and the energy it then
+ * stores is booked as put in. Until then its force would cancel inside the
+ * groups, so it is not evaluated at all.
  *
  * Everything here is a function of the state in a fixed order (the checks
  * in parallel, one flag per element; the insertions serial in element
@@ -41,6 +42,7 @@
 #include "sim_internal.h"
 
 static int tied_vertex(const fdem_crack_element *ce, int k) { return ce->node[0][k] != ce->node[1][k]; }
+static int latent(const fdem_sim *s, int64_t c);
 
 fdem_status insertion_init(fdem_sim *s, fdem_error *err)
 {
@@ -55,25 +57,43 @@ fdem_status insertion_init(fdem_sim *s, fdem_error *err)
   in->want = calloc((size_t)nc, 1);
   in->cut = malloc((size_t)nc * 3 * sizeof(int64_t));
   in->split_stamp = calloc((size_t)nn + 1, sizeof(int64_t));
+  in->has_live = calloc((size_t)nn + 1, 1);
+  in->quiet_bound = malloc((size_t)nc * sizeof(double));
+  in->face_slot = malloc((size_t)nc * 2 * sizeof(int32_t));
+  in->active_flag = calloc((size_t)nc, 1);
+  in->checking = calloc((size_t)nc, 1);
+  in->check = malloc((size_t)nc * sizeof(int64_t));
   in->offset = calloc((size_t)nc * 3, sizeof(double));
   in->active = malloc((size_t)nc * sizeof(int64_t));
   in->new_list = malloc((size_t)nc * sizeof(int64_t));
   in->tie_start = calloc((size_t)nn + 1, sizeof(int64_t));
-  int32_t **node_arrays[] = {&in->leader, &in->next, &in->label, &in->stack, &in->members, &in->comp_last};
+  int32_t **node_arrays[] = {&in->leader, &in->perm, &in->gstart, &in->gcount, &in->label, &in->stack, &in->members, &in->comp_last};
   int oom = !in->dormant || !in->freed || !in->want || !in->cut || !in->split_stamp || !in->offset || !in->active ||
-            !in->new_list || !in->tie_start;
+            !in->new_list || !in->tie_start || !in->has_live || !in->quiet_bound || !in->face_slot ||
+            !in->active_flag || !in->checking || !in->check;
   for (size_t i = 0; i < sizeof node_arrays / sizeof *node_arrays; i++)
     oom |= !(*node_arrays[i] = malloc((size_t)(nn > 0 ? nn : 1) * sizeof(int32_t)));
   if (oom) return fdem_fail(err, FDEM_ERR_NOMEM, "out of memory for adaptive insertion");
   /* The breakable region's faces start dormant; planes (initial cracks,
    * joints) are crack elements from the start. */
   for (int64_t c = 0; c < nc; c++) in->dormant[c] = m->cracks[c].initial < 0, in->freed[c] = !in->dormant[c];
+  /* The traction t = 1.5 (h_a - h_b) / A of a face (face_traction) cannot
+   * reach the threshold while |t| <= threshold min(f_t, c): then sigma and
+   * tau are both below it (f_s >= c). The common case costs one compare. */
+  for (int64_t c = 0; c < nc; c++) {
+    const crack_params *cp = &s->crack_par[c];
+    double b = in->threshold * fmin(cp->f_t, cp->c) * s->crack_area0[c] / 1.5;
+    in->quiet_bound[c] = b * b;
+    for (int k = 0; k < 2; k++) in->face_slot[2 * c + k] = (int32_t)(4 * m->cracks[c].tet[k] + m->cracks[c].local[k]);
+  }
   for (int64_t c = 0; c < nc; c++)
     for (int k = 0; in->dormant[c] && k < 3; k++)
       if (tied_vertex(&m->cracks[c], k)) in->tie_start[m->cracks[c].node[0][k] + 1]++, in->tie_start[m->cracks[c].node[1][k] + 1]++;
   for (int64_t n = 0; n < nn; n++) in->tie_start[n + 1] += in->tie_start[n];
   in->tie = malloc((size_t)(in->tie_start[nn] > 0 ? in->tie_start[nn] : 1) * sizeof(int64_t));
-  int64_t *fill = malloc((size_t)(nn > 0 ? nn : 1) * sizeof(int64_t)); /* n_mesh <= nn */
+  int64_t n_mesh = 0; /* mesh nodes: an unused one can make this exceed the model's */
+  for (int64_t n = 0; n < nn; n++) n_mesh = m->node_origin[n] + 1 > n_mesh ? m->node_origin[n] + 1 : n_mesh;
+  int64_t *fill = malloc((size_t)(nn > n_mesh ? nn : n_mesh > 0 ? n_mesh : 1) * sizeof(int64_t));
   if (!in->tie || !fill) {
     free(fill);
     return fdem_fail(err, FDEM_ERR_NOMEM, "out of memory for adaptive insertion");
@@ -83,8 +103,6 @@ fdem_status insertion_init(fdem_sim *s, fdem_error *err)
     for (int k = 0; in->dormant[c] && k < 3; k++)
       if (tied_vertex(&m->cracks[c], k)) in->tie[fill[m->cracks[c].node[0][k]]++] = c, in->tie[fill[m->cracks[c].node[1][k]]++] = c;
   /* The same elements by mesh node (all copies of a vertex together). */
-  int64_t n_mesh = 0;
-  for (int64_t n = 0; n < nn; n++) n_mesh = m->node_origin[n] + 1 > n_mesh ? m->node_origin[n] + 1 : n_mesh;
   in->vertex_start = calloc((size_t)n_mesh + 1, sizeof(int64_t));
   in->vertex_elems = malloc((size_t)(3 * nc + 1) * sizeof(int64_t));
   if (!in->vertex_start || !in->vertex_elems) {
@@ -105,8 +123,10 @@ fdem_status insertion_init(fdem_sim *s, fdem_error *err)
 void insertion_free(fdem_sim *s)
 {
   insertion_state *in = &s->ins;
-  void *p[] = {in->dormant, in->freed, in->want, in->cut, in->split_stamp, in->vertex_start, in->vertex_elems, in->offset, in->active, in->new_list, in->tie_start, in->tie, in->leader,
-               in->next, in->label, in->stack, in->members, in->comp_last};
+  void *p[] = {in->dormant, in->freed,  in->want,       in->cut,       in->split_stamp, in->vertex_start,
+               in->vertex_elems, in->offset, in->active, in->new_list, in->tie_start, in->tie,
+               in->leader, in->perm, in->gstart, in->gcount, in->has_live, in->quiet_bound,
+               in->face_slot, in->active_flag, in->checking, in->check, in->label, in->stack, in->members, in->comp_last};
   for (size_t i = 0; i < sizeof p / sizeof *p; i++) free(p[i]);
 }
 
@@ -122,8 +142,6 @@ void insertion_rebuild(fdem_sim *s)
   const fdem_model *m = s->model;
   if (!in->adaptive) return;
   in->n_active = 0;
-  for (int64_t c = 0; c < s->n_cracks; c++)
-    if (!in->dormant[c]) in->active[in->n_active++] = c;
   /* Union-find with the lower root kept: each set's root is its lowest node. */
   int32_t *parent = in->label;
   for (int64_t n = 0; n < s->n_nodes; n++) parent[n] = (int32_t)n;
@@ -134,12 +152,26 @@ void insertion_rebuild(fdem_sim *s)
       if (a < b) parent[b] = a;
       else if (b < a) parent[a] = b;
     }
+  /* Leaders, group sizes, then each group's range of perm in order of its
+   * leader and its members in increasing order. */
+  for (int64_t n = 0; n < s->n_nodes; n++) in->gcount[n] = 0;
   for (int64_t n = 0; n < s->n_nodes; n++) {
-    int32_t L = find_root(parent, (int32_t)n);
-    in->leader[n] = L;
-    in->next[n] = -1;
-    if (L != n) in->next[in->comp_last[L]] = (int32_t)n;
-    in->comp_last[L] = (int32_t)n;
+    in->leader[n] = find_root(parent, (int32_t)n);
+    in->gcount[in->leader[n]]++;
+  }
+  int32_t at = 0;
+  for (int64_t n = 0; n < s->n_nodes; n++)
+    if (in->leader[n] == n) in->gstart[n] = at, at += in->gcount[n], in->comp_last[n] = in->gstart[n];
+  for (int64_t n = 0; n < s->n_nodes; n++) in->perm[in->comp_last[in->leader[n]]++] = (int32_t)n;
+  /* The active elements: the planes', and the released ones that groups no
+   * longer hold together (a released element is activated the step a split
+   * first parts it, and groups only ever split). */
+  for (int64_t n = 0; n < s->n_nodes; n++) in->has_live[n] = 0;
+  for (int64_t c = 0; c < s->n_cracks; c++) {
+    in->active_flag[c] = m->cracks[c].initial >= 0 || (!in->dormant[c] && !latent(s, c));
+    if (!in->active_flag[c]) continue;
+    in->active[in->n_active++] = c;
+    for (int k = 0; k < 6; k++) in->has_live[m->cracks[c].node[k / 3][k % 3]] = 1;
   }
 }
 
@@ -150,12 +182,13 @@ static void split_group(fdem_sim *s, int32_t L)
 {
   insertion_state *in = &s->ins;
   const fdem_model *m = s->model;
-  int64_t count = 0;
-  for (int32_t n = L; n >= 0; n = in->next[n]) in->members[count++] = n, in->label[n] = -1;
+  const int32_t count = in->gcount[L], first_at = in->gstart[L];
+  int32_t *range = &in->perm[first_at];
   if (count == 1) return;
+  for (int32_t i = 0; i < count; i++) in->label[range[i]] = -1;
   int32_t comps = 0;
-  for (int64_t i = 0; i < count; i++) {
-    int32_t root = in->members[i];
+  for (int32_t i = 0; i < count; i++) {
+    int32_t root = range[i];
     if (in->label[root] >= 0) continue;
     int64_t top = 0;
     in->stack[top++] = root;
@@ -176,15 +209,32 @@ static void split_group(fdem_sim *s, int32_t L)
     comps++;
   }
   if (comps == 1) return;
-  int32_t *first = in->stack; /* free again: each component's leader */
-  for (int32_t j = 0; j < comps; j++) in->comp_last[j] = -1;
-  for (int64_t i = 0; i < count; i++) {
-    int32_t n = in->members[i], j = in->label[n];
-    if (in->comp_last[j] < 0) first[j] = n;
-    else in->next[in->comp_last[j]] = n;
-    in->comp_last[j] = n;
-    in->leader[n] = first[j];
-    in->next[n] = -1;
+  /* A stable counting sort of the range by part: each part keeps its
+   * members in increasing order, and the parts come in order of their
+   * leaders (the roots were taken in increasing order). */
+  int32_t *size = in->comp_last, *fill = in->stack; /* the stack is free again */
+  for (int32_t j = 0; j < comps; j++) size[j] = 0;
+  for (int32_t i = 0; i < count; i++) size[in->label[range[i]]]++;
+  for (int32_t j = 0, at = 0; j < comps; j++) fill[j] = at, at += size[j];
+  for (int32_t i = 0; i < count; i++) in->members[fill[in->label[range[i]]]++] = range[i];
+  memcpy(range, in->members, (size_t)count * sizeof *range);
+  /* The released, not yet active elements at these copies: a split may have parted them. */
+  for (int32_t i = 0; i < count; i++)
+    for (int64_t j = in->tie_start[range[i]]; j < in->tie_start[range[i] + 1]; j++) {
+      int64_t c = in->tie[j];
+      if (in->dormant[c] || in->active_flag[c] || in->checking[c]) continue;
+      in->checking[c] = 1;
+      in->check[in->n_check++] = c;
+    }
+  int32_t lead = -1;
+  for (int32_t i = 0; i < count; i++) {
+    int32_t n = range[i];
+    if (i == 0 || in->label[n] != in->label[range[i - 1]]) { /* the first member of a part leads it */
+      lead = n;
+      in->gstart[n] = first_at + i;
+      in->gcount[n] = size[in->label[n]];
+    }
+    in->leader[n] = lead;
   }
 }
 
@@ -216,6 +266,10 @@ static double split_traction(const double t[3], const double n[3], double tau[3]
 
 static int reaches_threshold(const fdem_sim *s, int64_t c)
 {
+  const double *ha = &s->corner_force[3 * (int64_t)s->ins.face_slot[2 * c]];
+  const double *hb = &s->corner_force[3 * (int64_t)s->ins.face_slot[2 * c + 1]];
+  double d0 = ha[0] - hb[0], d1 = ha[1] - hb[1], d2 = ha[2] - hb[2];
+  if (d0 * d0 + d1 * d1 + d2 * d2 <= s->ins.quiet_bound[c]) return 0;
   double t[3], n[3], e1[3], tau[3];
   face_traction(s, c, t, n, e1);
   double sigma = split_traction(t, n, tau), thr = s->ins.threshold;
@@ -231,7 +285,7 @@ static int reaches_threshold(const fdem_sim *s, int64_t c)
  * y = s / s_p), in the element's frame (n, e1, e2 = n x e1) so that it
  * turns with the element. A traction already past the envelope is capped
  * at it (counted as late). */
-static void insert_element(fdem_sim *s, int64_t c)
+static void activate_element(fdem_sim *s, int64_t c)
 {
   insertion_state *in = &s->ins;
   const crack_params *cp = &s->crack_par[c];
@@ -250,28 +304,47 @@ static void insert_element(fdem_sim *s, int64_t c)
   for (int d = 0; d < 3; d++) a1 += tau[d] * e1[d] * inv_t, a2 += tau[d] * e2[d] * inv_t;
   double *off = &in->offset[3 * c];
   off[0] = o0, off[1] = s0 * a1, off[2] = s0 * a2;
-  in->dormant[c] = 0;
-  in->active[in->n_active++] = c;
+  in->active_flag[c] = 1;
+  for (int k = 0; k < 6; k++) in->has_live[s->model->cracks[c].node[k / 3][k % 3]] = 1;
   in->new_list[in->n_new++] = c;
   in->inserted++;
   in->late += late;
+}
+
+/* A released element whose copies all still move together (each vertex's
+ * two copies in one group) carries nothing that matters: its force would
+ * cancel inside the groups. It waits, unevaluated, for a split. */
+static int latent(const fdem_sim *s, int64_t c)
+{
   const fdem_crack_element *ce = &s->model->cracks[c];
+  for (int k = 0; k < 3; k++)
+    if (tied_vertex(ce, k) && s->ins.leader[ce->node[0][k]] != s->ins.leader[ce->node[1][k]]) return 0;
+  return 1;
+}
+
+/* Face c no longer ties its copies; the groups at its vertices may split. */
+static void release_face(fdem_sim *s, int64_t c)
+{
+  insertion_state *in = &s->ins;
+  const fdem_crack_element *ce = &s->model->cracks[c];
+  in->dormant[c] = 0;
+  in->released++;
   for (int k = 0; k < 3; k++)
     if (tied_vertex(ce, k)) in->cut[in->n_cut++] = ce->node[0][k];
 }
 
-/* Element c's traction reached the threshold: it and every dormant face at
- * its vertices get their crack elements. */
+/* Face c's traction reached the threshold: it and every dormant face at
+ * its vertices are released. */
 static void free_vertices(fdem_sim *s, int64_t c)
 {
   insertion_state *in = &s->ins;
   const fdem_model *m = s->model;
   in->freed[c] = 1;
-  if (in->dormant[c]) insert_element(s, c);
+  if (in->dormant[c]) release_face(s, c);
   for (int k = 0; k < 3; k++) {
     int64_t v = m->node_origin[m->cracks[c].node[0][k]];
     for (int64_t j = in->vertex_start[v]; j < in->vertex_start[v + 1]; j++)
-      if (in->dormant[in->vertex_elems[j]]) insert_element(s, in->vertex_elems[j]);
+      if (in->dormant[in->vertex_elems[j]]) release_face(s, in->vertex_elems[j]);
   }
 }
 
@@ -281,30 +354,54 @@ void insertion_step(fdem_sim *s)
   in->n_new = in->n_cut = 0;
   if (!in->adaptive) return;
   const int64_t nc = s->n_cracks;
+  /* The faces' second tets are scattered: their corner forces are asked
+   * for CHECK_AHEAD faces on. */
+  enum { CHECK_AHEAD = 32 };
 #pragma omp parallel for schedule(static)
-  for (int64_t c = 0; c < nc; c++)
+  for (int64_t c = 0; c < nc; c++) {
+    if (c + CHECK_AHEAD < nc) __builtin_prefetch(&s->corner_force[3 * (int64_t)in->face_slot[2 * (c + CHECK_AHEAD) + 1]]);
     if (!in->freed[c]) in->want[c] = (uint8_t)reaches_threshold(s, c);
+  }
   for (int64_t c = 0; c < nc; c++)
     if (in->want[c]) free_vertices(s, c), in->want[c] = 0;
-  if (!in->n_new) return;
-  sort_indices(in->active, in->n_active);
-  /* Each cut group split once, after all of the step's insertions: its
-   * parts are the connected sets under the final dormant flags. */
+  if (!in->n_cut) return;
+  /* Each cut group split once, after all of the step's releases: its parts
+   * are the connected sets under the final dormant flags. */
+  in->n_check = 0;
   for (int64_t i = 0; i < in->n_cut; i++) {
     int64_t n = in->cut[i];
     if (in->split_stamp[n] == s->step + 1) continue;
     int32_t L = in->leader[n];
-    for (int32_t k = L; k >= 0; k = in->next[k]) in->split_stamp[k] = s->step + 1;
+    for (int32_t k = 0; k < in->gcount[L]; k++) in->split_stamp[in->perm[in->gstart[L] + k]] = s->step + 1;
     split_group(s, L);
   }
+  /* Released elements that a split has just parted get their state now,
+   * from the traction the face carries at this moment, in element order. */
+  sort_indices(in->check, in->n_check);
+  for (int64_t i = 0; i < in->n_check; i++) {
+    int64_t c = in->check[i];
+    in->checking[c] = 0;
+    if (!latent(s, c)) activate_element(s, c);
+  }
+  if (!in->n_new) return;
+  /* The new elements merged into the active list, from its end (in place). */
+  for (int64_t i = in->n_active - 1, j = in->n_new - 1, k = in->n_active + in->n_new - 1; j >= 0; k--)
+    in->active[k] = i >= 0 && in->active[i] > in->new_list[j] ? in->active[i--] : in->new_list[j--];
+  in->n_active += in->n_new;
 }
 
 void insertion_book_energy(fdem_sim *s)
 {
   insertion_state *in = &s->ins;
   for (int64_t i = 0; i < in->n_new; i++) {
-    double e = s->crack_energy[in->new_list[i]];
+    int64_t c = in->new_list[i];
+    double e = s->crack_energy[c];
     in->inserted_energy += e;
     s->energy.initial += e;
+    /* An element inserted at its peak (late) can pass it on its first
+     * evaluation by a rounding step: it is then tracked as damaged, its work
+     * integrated from the energy stored the step before, which for it is
+     * the energy it started with. */
+    if (s->crack_tracking[c]) s->crack_work[c] += e;
   }
 }

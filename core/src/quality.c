@@ -87,12 +87,12 @@ void quality_init(fdem_sim *s)
   for (int64_t c = 0; c < s->n_cracks; c++) {
     const fdem_crack_element *ce = &m->cracks[c];
     if (ce->open) continue; /* open from the start: not rock */
-    if (s->ins.dormant && s->ins.dormant[c]) continue; /* adaptive insertion: not there yet */
     intact++;
     int v0 = m->tet_volume[ce->tet[0]];
     const fdem_material *mat = v0 >= 0 && v0 < m->n_volumes ? fdem_scene_material_for(sc, m->volume_names[v0]) : def;
     double h = mat->fracture_penalty / s->crack_par[c].k; /* the element's mean edge (crack.c) */
     if (h > RICE_ZONE_FACTOR * cohesive_length(mat)) q->cracks_beyond_zone++;
+    if (s->ins.dormant && s->ins.dormant[c]) continue; /* adaptive insertion: no compliance until inserted */
     compliance += s->crack_area0[c] * h / mat->fracture_penalty;
     for (int k = 0; k < 2; k++) {
       int64_t t = ce->tet[k];

@@ -57,6 +57,7 @@ static void add_report(cJSON *sum, const fdem_status_report *r, const fdem_mesh_
   cJSON *ins = cJSON_AddObjectToObject(sum, "insertion");
   cJSON_AddStringToObject(ins, "mode", r->adaptive_insertion ? "adaptive" : "initial");
   cJSON_AddNumberToObject(ins, "crack_elements_live", (double)r->crack_elements_live);
+  cJSON_AddNumberToObject(ins, "released", (double)r->released);
   cJSON_AddNumberToObject(ins, "inserted", (double)r->inserted);
   cJSON_AddNumberToObject(ins, "inserted_late", (double)r->inserted_late);
   cJSON_AddNumberToObject(ins, "inserted_energy", r->inserted_energy);

@@ -580,7 +580,9 @@ static int read_breakable(loader *L, const cJSON *b, fdem_scene *s)
   const cJSON *ins = cJSON_GetObjectItemCaseSensitive(b, "insertion");
   br->adaptive = ins && !strcmp(ins->valuestring, "adaptive");
   const cJSON *thr = cJSON_GetObjectItemCaseSensitive(b, "insertion_threshold");
-  br->insertion_threshold = thr ? thr->valuedouble : 0.5;
+  const cJSON *thr_schema = cJSON_GetObjectItemCaseSensitive(cJSON_GetObjectItemCaseSensitive(L->schema_root, "$defs"),
+                                                             "insertion_threshold");
+  br->insertion_threshold = thr ? thr->valuedouble : cJSON_GetObjectItemCaseSensitive(thr_schema, "default")->valuedouble;
   const cJSON *clip = cJSON_GetObjectItemCaseSensitive(b, "clip_box");
   if (clip) {
     br->has_clip = 1;

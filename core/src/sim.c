@@ -215,14 +215,25 @@ static inline void finish_node(fdem_sim *s, int64_t n, const double vo[3], const
  * goes to the leader's w. */
 static void advance_group(fdem_sim *s, int32_t L, double decay, double dt_prev, double loss_rate, double acc[3])
 {
-  const int32_t *start = s->corner_start, *list = s->corner_list, *next = s->ins.next;
-  const int64_t total = start[s->n_nodes];
+  const int32_t *start = s->corner_start, *list = s->corner_list;
+  const int32_t *member = &s->ins.perm[s->ins.gstart[L]], count = s->ins.gcount[L];
+  const int64_t total = start[s->n_nodes], tet_slots = 4 * s->n_tets;
   const int contact = s->contact.enabled;
+  const double *cf = s->corner_force;
   double f[3] = {0, 0, 0}, M = 0;
   int constrained = 0;
-  for (int32_t m = L; m >= 0; m = next[m]) {
+  for (int32_t i = 0; i < count; i++) {
+    int32_t m = member[i];
+    if (i + 2 < count) __builtin_prefetch(&list[start[member[i + 2]]]), __builtin_prefetch(&s->vx[member[i + 2]]);
     if (s->is_loaded[m]) f[0] += s->ext_x[m], f[1] += s->ext_y[m], f[2] += s->ext_z[m];
-    gather_node_force(list, start[m], start[m + 1], total, s->corner_force, f);
+    if (s->ins.has_live[m]) {
+      gather_node_force(list, start[m], start[m + 1], total, cf, f);
+    } else { /* only its tets' corners (listed first): its crack slots are dormant, exactly 0 */
+      for (int32_t e = start[m]; e < start[m + 1] && (list[e] >> 1) < tet_slots; e++) {
+        const double *c = &cf[3 * (list[e] >> 1)];
+        f[0] += c[0], f[1] += c[1], f[2] += c[2];
+      }
+    }
     if (contact && s->contact.node_row[m] >= 0) contact_gather(s, m, f);
     M += s->mass_eff[m];
     constrained |= s->constrained[m];
@@ -234,7 +245,7 @@ static void advance_group(fdem_sim *s, int32_t L, double decay, double dt_prev, 
     s->wx[L] = vn[0], s->wy[L] = vn[1], s->wz[L] = vn[2];
     return;
   }
-  for (int32_t m = L; m >= 0; m = next[m]) finish_node(s, m, vo, vn, dt_prev, loss_rate, s->is_loaded[m], acc);
+  for (int32_t i = 0; i < count; i++) finish_node(s, member[i], vo, vn, dt_prev, loss_rate, s->is_loaded[member[i]], acc);
 }
 
 /* The step of every free node in one pass: gather its corner forces in
@@ -253,13 +264,13 @@ static void advance_free_nodes(fdem_sim *s)
   const int contact = s->contact.enabled;
   const int64_t total = start[nn];
   double *bke = s->node_scratch, *bwork = bke + nb, *bloss = bwork + nb;
-  const int32_t *leader = s->ins.leader, *next = s->ins.next; /* NULL unless adaptive insertion */
+  const int32_t *leader = s->ins.leader, *gcount = s->ins.gcount; /* NULL unless adaptive insertion */
 #pragma omp parallel for schedule(static)
   for (int64_t blk = 0; blk < nb; blk++) {
     double acc[3] = {0, 0, 0}; /* kinetic, work, loss */
     int64_t end = (blk + 1) * SUM_BLOCK_NODES < nn ? (blk + 1) * SUM_BLOCK_NODES : nn;
     for (int64_t n = blk * SUM_BLOCK_NODES; n < end; n++) {
-      if (leader && (leader[n] != n || next[n] >= 0)) { /* a group: its leader makes every member's step */
+      if (leader && (leader[n] != n || gcount[n] > 1)) { /* a group: its leader makes every member's step */
         if (leader[n] == n) advance_group(s, (int32_t)n, decay, dt_prev, loss_rate, acc);
         continue;
       }
@@ -320,7 +331,7 @@ static void apply_constraints(fdem_sim *s)
         /* A node in a group (adaptive insertion) holds the whole group; a
          * second member on the condition finds it held (no reaction). */
         int64_t n = b->nodes.node[k], L = s->ins.leader ? s->ins.leader[n] : n;
-        double meff = L == n && (!s->ins.next || s->ins.next[n] < 0) ? s->mass_eff[n] : group_mass_eff(s, L);
+        double meff = L == n && (!s->ins.gcount || s->ins.gcount[n] == 1) ? s->mass_eff[n] : group_mass_eff(s, L);
         double react = meff * (target - w[c][L]) / s->dt;
         w[c][L] = target;
         ext[c][n] += react;
@@ -339,18 +350,19 @@ static void finish_step(fdem_sim *s)
   const int64_t nn = s->n_nodes, nb = (nn + SUM_BLOCK_NODES - 1) / SUM_BLOCK_NODES;
   double *bke = s->node_scratch, *bwork = bke + nb, *bloss = bwork + nb;
   double dt_prev = s->step > 0 ? dt : 0.0;
-  const int32_t *leader = s->ins.leader, *next = s->ins.next;
+  const int32_t *leader = s->ins.leader, *gcount = s->ins.gcount;
   for (int64_t i = 0; i < s->n_constrained_nodes; i++) {
     int64_t n = s->constrained_nodes[i], L = leader ? leader[n] : n, b = L / SUM_BLOCK_NODES;
     double vo[3] = {s->vx[L], s->vy[L], s->vz[L]}, vn[3] = {s->wx[L], s->wy[L], s->wz[L]};
     double acc[3] = {bke[b], bwork[b], bloss[b]};
-    if (L == n && (!next || next[n] < 0)) {
+    if (L == n && (!gcount || gcount[n] == 1)) {
       finish_node(s, n, vo, vn, dt_prev, loss_rate, 1, acc); /* a constrained node is loaded (its reaction) */
     } else { /* a group, once: at its first constrained member, into its leader's block as the node pass does */
-      int64_t first = L;
-      while (!s->constrained[first]) first = next[first];
-      if (first != n) continue;
-      for (int32_t m = (int32_t)L; m >= 0; m = next[m]) finish_node(s, m, vo, vn, dt_prev, loss_rate, s->is_loaded[m], acc);
+      const int32_t *member = &s->ins.perm[s->ins.gstart[L]];
+      int32_t k = 0;
+      while (!s->constrained[member[k]]) k++;
+      if (member[k] != n) continue;
+      for (k = 0; k < gcount[L]; k++) finish_node(s, member[k], vo, vn, dt_prev, loss_rate, s->is_loaded[member[k]], acc);
     }
     bke[b] = acc[0], bwork[b] = acc[1], bloss[b] = acc[2];
   }
@@ -498,6 +510,7 @@ void fdem_sim_report(const fdem_sim *s, fdem_status_report *r)
   r->cracks_oversized = s->n_cracks_oversized;
   r->adaptive_insertion = s->ins.adaptive;
   r->crack_elements_live = s->ins.adaptive ? s->ins.n_active : s->n_cracks;
+  r->released = s->ins.released;
   r->inserted = s->ins.inserted;
   r->inserted_late = s->ins.late;
   r->inserted_energy = s->ins.inserted_energy;
@@ -624,7 +637,7 @@ int fdem_sim_crack_broken(const fdem_sim *s, int64_t c) { return s->crack_state[
 
 void fdem_sim_perturb(fdem_sim *s, double fraction)
 {
-  if (s->step > 0) return; /* only a state that has not started */
+  if (s->step > 0) return; /* only a state that has not started (nothing inserted yet) */
   double o = INFINITY;
   for (int64_t c = 0; c < s->n_cracks; c++) o = fmin(o, fmin(s->crack_par[c].o_p, s->crack_par[c].s_p0));
   if (!isfinite(o)) o = 1e-9;

@@ -128,26 +128,35 @@ typedef struct contact_state {
  * initial insertion, every crack element preallocated; a dormant element is
  * not evaluated and its node copies move as one: copies tied by dormant
  * elements form a group (the connected set through dormant ties), led by
- * its lowest node, members linked in increasing order. The node pass sums
- * a group's forces and masses at its leader and gives every member the one
- * velocity. Inserting an element removes its ties; a group that the
- * inserted faces cut in two splits. */
+ * its lowest node, its members contiguous in `perm` in increasing order.
+ * The node pass sums a group's forces and masses at its leader and gives
+ * every member the one velocity. Inserting an element removes its ties; a
+ * group that the inserted faces cut in two splits (in place in perm). */
 typedef struct insertion_state {
   int adaptive;
   double threshold;          /* fraction of the strength envelope */
   uint8_t *dormant;          /* per crack element */
   double *offset;            /* 3 per element: opening, and sliding along e1, e2 of its frame, at insertion (m) */
-  int64_t n_active, *active; /* elements that are not dormant, in index order */
-  int32_t *leader, *next;    /* per node: its group's leader; the next member (-1: last) */
+  int64_t n_active, *active; /* elements that are evaluated (the planes', and the activated), in index order */
+  int32_t *leader;           /* per node: its group's leader */
+  int32_t *perm;             /* every node once, each group's members together, in increasing order */
+  int32_t *gstart, *gcount;  /* per leader: where its members start in perm, how many (1: on its own) */
+  uint8_t *has_live;         /* per node: a vertex of a live (not dormant) element */
+  double *quiet_bound;       /* per element: |h_a - h_b|^2 below this cannot reach the threshold (N^2) */
+  int32_t *face_slot;        /* 2 per element: the corner-force slots of the corners opposite it in its two tets */
   int64_t *tie_start, *tie;  /* per node: the candidate elements it is a vertex of (CSR) */
   uint8_t *freed;            /* per element: its traction reached the threshold, every face at its vertices inserted */
   int64_t *vertex_start, *vertex_elems; /* per mesh node: the breakable region's elements with a vertex there (CSR) */
   int32_t *label, *stack, *members, *comp_last; /* scratch of a split */
-  int64_t n_new, *new_list;  /* inserted this step */
+  int64_t n_new, *new_list;  /* activated this step */
+  uint8_t *active_flag;      /* per element: evaluated (in `active`) */
+  uint8_t *checking;         /* per element: in `check` */
+  int64_t n_check, *check;   /* released elements whose copies this step's splits may have parted */
   int64_t n_cut, *cut;       /* node copies whose groups this step's insertions may split */
   int64_t *split_stamp;      /* per node: 1 + the step its group was last split */
   uint8_t *want;             /* per element: this step's check says free its vertices */
-  int64_t inserted, late;    /* in all; of those, past the envelope already (traction capped) */
+  int64_t released;          /* faces whose ties were removed */
+  int64_t inserted, late;    /* activated in all; of those, past the envelope already (traction capped) */
   double inserted_energy;    /* J stored by the inserted elements at insertion (booked as initial energy) */
 } insertion_state;
 
@@ -294,8 +303,9 @@ void insertion_rebuild(fdem_sim *s);
 /* The sum of a group's effective masses, in member order. */
 static inline double group_mass_eff(const fdem_sim *s, int64_t leader)
 {
+  const int32_t *member = &s->ins.perm[s->ins.gstart[leader]];
   double m = 0;
-  for (int64_t n = leader; n >= 0; n = s->ins.next[n]) m += s->mass_eff[n];
+  for (int32_t i = 0; i < s->ins.gcount[leader]; i++) m += s->mass_eff[member[i]];
   return m;
 }
 

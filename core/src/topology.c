@@ -456,13 +456,43 @@ static fdem_status match_faces(const fdem_mesh *m, const fdem_scene *s, build_sc
   return FDEM_OK;
 }
 
-static fdem_status number_nodes(const fdem_mesh *m, build_scratch *b, fdem_model *out, fdem_error *err)
+/* Model nodes in order of first use by the (Z-ordered) tets. With adaptive
+ * insertion the copies of one mesh node are numbered together instead (in
+ * the order of the mesh node's first use, then of their own): dormant
+ * crack elements tie them into groups that the node pass steps as one, and
+ * a group's members then lie side by side in memory. */
+static fdem_status number_nodes(const fdem_mesh *m, const fdem_scene *s, build_scratch *b, fdem_model *out,
+                                fdem_error *err)
 {
   int64_t nc = 4 * m->n_tets, n = 0;
   for (int64_t i = 0; i < nc; i++) b->node_of_root[i] = -1;
-  for (int64_t i = 0; i < nc; i++) {
-    int64_t r = find_root(b->parent, i);
-    if (b->node_of_root[r] < 0) b->node_of_root[r] = n++;
+  if (s->breakable.adaptive) {
+    int64_t nv = m->n_nodes, *rank = malloc((size_t)(nv + 1) * sizeof *rank), *start = calloc((size_t)nv + 2, sizeof *start);
+    if (!rank || !start) {
+      free(rank);
+      free(start);
+      return fdem_fail(err, FDEM_ERR_NOMEM, "out of memory numbering nodes");
+    }
+    int64_t used = 0;
+    for (int64_t v = 0; v < nv; v++) rank[v] = -1;
+    for (int64_t i = 0; i < nc; i++) { /* the rank of each mesh node's first use; its copies counted */
+      int64_t r = find_root(b->parent, i), v = b->corner[i];
+      if (rank[v] < 0) rank[v] = used++;
+      if (b->node_of_root[r] < 0) b->node_of_root[r] = 0, start[rank[v] + 1]++;
+    }
+    for (int64_t k = 0; k < used; k++) start[k + 1] += start[k];
+    for (int64_t i = 0; i < nc; i++) b->node_of_root[i] = -1;
+    for (int64_t i = 0; i < nc; i++) {
+      int64_t r = find_root(b->parent, i);
+      if (b->node_of_root[r] < 0) b->node_of_root[r] = start[rank[b->corner[i]]]++, n++;
+    }
+    free(rank);
+    free(start);
+  } else {
+    for (int64_t i = 0; i < nc; i++) {
+      int64_t r = find_root(b->parent, i);
+      if (b->node_of_root[r] < 0) b->node_of_root[r] = n++;
+    }
   }
   out->n_nodes = n;
   out->x0 = malloc((size_t)n * sizeof(double));
@@ -611,7 +641,7 @@ fdem_status fdem_model_build(const fdem_mesh *m, const fdem_scene *s, fdem_model
   if (st == FDEM_OK) st = renumber_and_orient(m, flags, &b, out, err);
   int64_t n_cracks = 0;
   if (st == FDEM_OK) st = match_faces(m, s, &b, &n_cracks, err);
-  if (st == FDEM_OK) st = number_nodes(m, &b, out, err);
+  if (st == FDEM_OK) st = number_nodes(m, s, &b, out, err);
   if (st == FDEM_OK) {
     out->cracks = malloc((size_t)(n_cracks + 1) * sizeof *out->cracks);
     if (!out->cracks) st = fdem_fail(err, FDEM_ERR_NOMEM, "out of memory for %lld crack elements", (long long)n_cracks);

@@ -82,7 +82,9 @@ typedef struct fdem_status_report {
   /* Adaptive insertion (all 0 / NaN-free zeros with initial insertion): */
   int adaptive_insertion;
   int64_t crack_elements_live; /* crack elements that exist now (all of them with initial insertion) */
-  int64_t inserted, inserted_late; /* inserted so far; of those, with a traction already past the envelope */
+  int64_t released;     /* faces whose node copies are no longer tied */
+  int64_t inserted, inserted_late; /* inserted (activated: their copies parted) so far; of those, with a traction
+                                      already past the envelope */
   double inserted_energy; /* J the inserted elements stored at insertion (booked as initial energy) */
   int fluid_active;
   double pressure, volume, mass; /* Pa, m^3, kg of the injected fluid */

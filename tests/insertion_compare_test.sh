@@ -1,0 +1,57 @@
+#!/usr/bin/env bash
+# Adaptive against initial insertion on the coarse seed case (api/examples/cavity_injection_coarse.json
+# with "breakable": {..., "insertion": "adaptive"}). The two must give the same answers within what
+# separates them physically: initial insertion's crack elements make the breakable rock about 27%
+# softer (docs/formulation.md), which moved the breakdown pressure by 2.6% when measured
+# (2026-12-18), the pressure at 5 ms by 0.3% and the broken count by 11%. Tolerances: 5% on the
+# breakdown and late pressure, 25% on the broken count (it follows the crack paths). And adaptive
+# insertion's own stored references, as seed_coarse_test.sh keeps initial insertion's (1% before
+# breakdown, 5% late, 10% on the count), plus what it must do: insert fewer elements than the region
+# has, none of them past its strength, and close the energy balance.
+# usage: insertion_compare_test.sh FDEM_BINARY SOURCE_DIR
+set -eu
+fdem=$1 src=$2
+out=$(mktemp -d) && trap 'rm -rf "$out"' EXIT
+python3 - "$src/api/examples/cavity_injection_coarse.json" "$out/adaptive.json" <<'PY'
+import json, sys
+s = json.load(open(sys.argv[1]))
+s["breakable"]["insertion"] = "adaptive"
+json.dump(s, open(sys.argv[2], "w"))
+PY
+"$fdem" run "$src/api/examples/cavity_injection_coarse.json" --out "$out/i" --quiet >/dev/null
+"$fdem" run "$out/adaptive.json" --out "$out/a" --quiet >/dev/null
+python3 - "$out" <<'PY'
+import csv, json, sys
+out = sys.argv[1]
+i = json.load(open(out + "/i/summary.json")); a = json.load(open(out + "/a/summary.json"))
+fails = []
+def check(ok, what):
+    print(("ok: " if ok else "FAILED: ") + what)
+    if not ok: fails.append(what)
+def close(k, tol, ref=None):
+    want = ref if ref is not None else i[k]
+    got = a[k]
+    err = abs(got / want - 1)
+    check(err <= tol, "%s: adaptive %.6g against %s %.6g (%+.2f%%, tolerance %g%%)" %
+          (k, got, "stored" if ref is not None else "initial", want, 100 * (got / want - 1), 100 * tol))
+for k in ("breakdown_pressure", "final_pressure"): close(k, 0.05)
+bi, ba = sum(i["broken"].values()), sum(a["broken"].values())
+check(abs(ba / bi - 1) <= 0.25, "broken: adaptive %d against initial %d" % (ba, bi))
+# Stored references of adaptive insertion (2026-12-18).
+for k, ref, tol in (("breakdown_pressure", 747579.3, 0.01), ("first_crack_pressure", 744855.7, 0.01),
+                    ("final_pressure", 314454.8, 0.05)):
+    close(k, tol, ref)
+check(abs(ba / 136 - 1) <= 0.10, "broken %d against the stored 136 (10%%)" % ba)
+ins = a["insertion"]
+check(ins["mode"] == "adaptive" and i["insertion"]["mode"] == "initial", "the modes are reported")
+check(0 < ins["inserted"] < i["insertion"]["crack_elements_live"],
+      "inserted %d of the region's %d elements" % (ins["inserted"], i["insertion"]["crack_elements_live"]))
+check(ins["inserted_late"] == 0, "none inserted past its strength (%d)" % ins["inserted_late"])
+check(a["energy_balance_error_max"] < 0.01, "energy balance error %.2g < 1%%" % a["energy_balance_error_max"])
+h = list(csv.DictReader(open(out + "/a/history.csv")))
+live = [int(r["crack_elements"]) for r in h]
+check(live[0] == 0 and live == sorted(live) and live[-1] == ins["crack_elements_live"],
+      "the history's crack_elements grows from 0 to %d" % live[-1])
+print("insertion_compare_test: %d failed" % len(fails))
+sys.exit(1 if fails else 0)
+PY

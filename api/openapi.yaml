@@ -353,6 +353,12 @@ components:
           properties:
             fracture_penalty_over_E: {type: number, nullable: true}
             compliance_factor: {type: number, description: "E_eff / E of the breakable rock (dilute estimate; 1 without crack elements)"}
+        insertion:
+          type: object
+          properties:
+            mode: {type: string, enum: [initial, adaptive]}
+            threshold: {type: number, nullable: true, description: "breakable.insertion_threshold (adaptive); null with initial insertion"}
+            inserted_late: {type: integer, description: "elements inserted with a traction already past their strength"}
         breakable_edge:
           type: object
           properties:

@@ -74,6 +74,8 @@ void quality_init(fdem_sim *s)
   q->cavity_elements_per_zone = q->cohesive_zone / q->cavity_element_size;
   q->fracture_penalty_ratio = cracks ? def->fracture_penalty / def->youngs_modulus : NAN;
   element_steps(s, q);
+  q->adaptive_insertion = s->ins.adaptive;
+  q->insertion_threshold = s->ins.adaptive ? s->ins.threshold : NAN;
   q->cracks_beyond_zone = 0;
   q->cracks_beyond_zone_share = 0;
   q->compliance_factor = 1;

@@ -20,6 +20,9 @@
  * 2.5 mm: 0.07, twelve times the steps of its neighbours). */
 #define ELEMENT_DT_OUTLIER 0.5
 #define DAMPING_MASS_FACTOR_MAX 1.1 /* the viscous damping's extra inertia, over which it is said */
+/* Adaptive insertion's threshold above which the answer was seen to move
+ * (docs/formulation.md, the threshold study). */
+#define INSERTION_THRESHOLD_MAX 0.5
 /* Energy balance error (of the energy scale) worth a word. */
 #define BALANCE_ERROR_WARN 0.01
 
@@ -64,6 +67,10 @@ cJSON *quality_json(const fdem_status_report *r)
   cJSON *cc = cJSON_AddObjectToObject(o, "crack_compliance");
   number_or_null(cc, "fracture_penalty_over_E", q->fracture_penalty_ratio);
   cJSON_AddNumberToObject(cc, "compliance_factor", q->compliance_factor);
+  cJSON *ins = cJSON_AddObjectToObject(o, "insertion");
+  cJSON_AddStringToObject(ins, "mode", q->adaptive_insertion ? "adaptive" : "initial");
+  number_or_null(ins, "threshold", q->insertion_threshold);
+  cJSON_AddNumberToObject(ins, "inserted_late", (double)r->inserted_late);
   cJSON *edge = cJSON_AddObjectToObject(o, "breakable_edge");
   cJSON_AddNumberToObject(edge, "broken", (double)r->edge_breaks);
   number_or_null(edge, "first_time", r->first_edge_time);
@@ -106,6 +113,20 @@ cJSON *quality_warnings(const fdem_status_report *r)
     snprintf(text, sizeof text,
              "%lld crack elements are larger than 3 G_Ic p_f / (4 f_t^2): they break brittly and dissipate more "
              "than G_Ic; refine the mesh where they are", (long long)r->cracks_oversized);
+    warn(w, text);
+  }
+  if (r->inserted_late > 0) {
+    snprintf(text, sizeof text,
+             "%lld crack elements were inserted with a traction already past their strength (capped at it, so the "
+             "force on those faces jumped): the load rose faster than the insertion check could follow; a lower "
+             "breakable.insertion_threshold inserts them earlier", (long long)r->inserted_late);
+    warn(w, text);
+  }
+  if (q->adaptive_insertion && q->insertion_threshold > INSERTION_THRESHOLD_MAX) {
+    snprintf(text, sizeof text,
+             "breakable.insertion_threshold %.2f is above %.1f: faces ahead of a crack tip are released late, which "
+             "raised the coarse seed case's breakdown pressure by 12%% at 0.7 and 42%% at 0.9 (docs/formulation.md, "
+             "\"Adaptive insertion\")", q->insertion_threshold, INSERTION_THRESHOLD_MAX);
     warn(w, text);
   }
   if (q->compliance_factor < COMPLIANCE_FACTOR_MIN) {

@@ -35,6 +35,9 @@ typedef struct fdem_quality {
    * there; quasi-static loading does not feel it. 1: no damping. */
   double damping_mass_factor;
   int minimal_viscous_inertia; /* the scene asked for damping.viscous_inertia "minimal" */
+  /* breakable.insertion "adaptive" and its threshold (NaN with initial insertion). */
+  int adaptive_insertion;
+  double insertion_threshold;
 } fdem_quality;
 
 #endif

@@ -129,6 +129,10 @@ cJSON *quality_warnings(const fdem_status_report *r)
              "\"Adaptive insertion\")", q->insertion_threshold, INSERTION_THRESHOLD_MAX);
     warn(w, text);
   }
+  if (q->adaptive_under_in_situ_stress)
+    warn(w, "adaptive insertion under an in-situ stress is not yet trustworthy: on the Hubbert-Willis case it broke "
+            "43-57% above the closed form where initial insertion is 10-21% above (docs/formulation.md, \"Adaptive "
+            "insertion\"); use breakable.insertion \"initial\" for stressed rock");
   if (q->compliance_factor < COMPLIANCE_FACTOR_MIN) {
     snprintf(text, sizeof text,
              "the crack elements' initial stiffness (fracture_penalty = %.3g E) makes the breakable rock softer: "

@@ -5,10 +5,13 @@ usage: docs/insertion_threshold_study.py FDEM_BINARY OUT_DIR [--scene SCENE] [--
        [--threads N]
 
 Runs the scene once with initial insertion and once per threshold with adaptive insertion
-(breakable.insertion_threshold), and prints a Markdown table: breakdown pressure, pressure at the end,
-broken count, crack elements inserted, late insertions, wall time. docs/formulation.md quotes it.
+(breakable.insertion_threshold), and prints a Markdown table: breakdown pressure, the mean pressure
+from 2 ms to the end (after breakdown the pressure goes in steps as cracks jump, so its value at one
+time says little), broken count, crack elements inserted, late insertions, wall time.
+docs/formulation.md quotes it.
 """
 import argparse
+import csv
 import json
 import os
 import subprocess
@@ -25,7 +28,7 @@ a = ap.parse_args()
 os.makedirs(a.out, exist_ok=True)
 base = json.load(open(a.scene))
 runs = [("initial", None)] + [("adaptive", float(t)) for t in a.thresholds.split(",")]
-print("| insertion | threshold | P_b (MPa) | P at the end (MPa) | broken | crack elements | late | wall (s) |")
+print("| insertion | threshold | P_b (MPa) | mean P, 2 ms to the end (MPa) | broken | crack elements | late | wall (s) |")
 print("|---|---|---|---|---|---|---|---|")
 for mode, thr in runs:
     scene = json.loads(json.dumps(base))
@@ -40,7 +43,9 @@ for mode, thr in runs:
                    stdout=subprocess.DEVNULL)
     s = json.load(open(os.path.join(run_dir, "summary.json")))
     ins = s["insertion"]
+    late = [float(r["pressure"]) for r in csv.DictReader(open(os.path.join(run_dir, "history.csv")))
+            if float(r["time"]) >= 2e-3]
     print("| %s | %s | %.3f | %.3f | %d | %d | %d | %.1f |" %
-          (mode, "-" if thr is None else "%g" % thr, s["breakdown_pressure"] / 1e6, s["final_pressure"] / 1e6,
+          (mode, "-" if thr is None else "%g" % thr, s["breakdown_pressure"] / 1e6, sum(late) / max(len(late), 1) / 1e6,
            sum(s["broken"].values()), ins["crack_elements_live"], ins["inserted_late"], s["wall_time"]))
     sys.stdout.flush()

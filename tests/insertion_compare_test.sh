@@ -2,12 +2,14 @@
 # Adaptive against initial insertion on the coarse seed case (api/examples/cavity_injection_coarse.json
 # with "breakable": {..., "insertion": "adaptive"}). The two must give the same answers within what
 # separates them physically: initial insertion's crack elements make the breakable rock about 27%
-# softer (docs/formulation.md), which moved the breakdown pressure by 2.6% when measured
-# (2026-12-18), the pressure at 5 ms by 0.3% and the broken count by 11%. Tolerances: 5% on the
-# breakdown and late pressure, 25% on the broken count (it follows the crack paths). And adaptive
-# insertion's own stored references, as seed_coarse_test.sh keeps initial insertion's (1% before
-# breakdown, 5% late, 10% on the count), plus what it must do: insert fewer elements than the region
-# has, none of them past its strength, and close the energy balance.
+# softer (docs/formulation.md), which moved the breakdown pressure by +4.3% when measured
+# (2026-12-18), the mean pressure after breakdown (2-5 ms) by -0.9% and the broken count by 11%.
+# The late pressure is compared as that mean: after breakdown it goes in steps as cracks jump
+# (0.29-0.50 MPa over the last millisecond), so its value at one time says little. Tolerances:
+# 5% on the breakdown and late pressure, 25% on the broken count (it follows the crack paths). And
+# adaptive insertion's own stored references, as seed_coarse_test.sh keeps initial insertion's (1%
+# before breakdown, 5% late, 10% on the count), plus what it must do: insert fewer elements than
+# the region has, none of them past its strength, and close the energy balance.
 # usage: insertion_compare_test.sh FDEM_BINARY SOURCE_DIR
 set -eu
 fdem=$1 src=$2
@@ -34,12 +36,17 @@ def close(k, tol, ref=None):
     err = abs(got / want - 1)
     check(err <= tol, "%s: adaptive %.6g against %s %.6g (%+.2f%%, tolerance %g%%)" %
           (k, got, "stored" if ref is not None else "initial", want, 100 * (got / want - 1), 100 * tol))
-for k in ("breakdown_pressure", "final_pressure"): close(k, 0.05)
+def late_mean(run):
+    rows = [r for r in csv.DictReader(open("%s/%s/history.csv" % (out, run))) if 2e-3 <= float(r["time"]) <= 5e-3]
+    return sum(float(r["pressure"]) for r in rows) / len(rows)
+i["late_mean_pressure"], a["late_mean_pressure"] = late_mean("i"), late_mean("a")
+for k in ("breakdown_pressure", "late_mean_pressure"): close(k, 0.05)
 bi, ba = sum(i["broken"].values()), sum(a["broken"].values())
 check(abs(ba / bi - 1) <= 0.25, "broken: adaptive %d against initial %d" % (ba, bi))
-# Stored references of adaptive insertion (2026-12-18).
-for k, ref, tol in (("breakdown_pressure", 747579.3, 0.01), ("first_crack_pressure", 744855.7, 0.01),
-                    ("final_pressure", 314454.8, 0.05)):
+# Stored references of adaptive insertion (2026-12-18, with the vertex stresses and the crack front's
+# vertices freed, the step following the elements that exist: docs/formulation.md).
+for k, ref, tol in (("breakdown_pressure", 800773.1, 0.01), ("first_crack_pressure", 797907.8, 0.01),
+                    ("late_mean_pressure", 267678.0, 0.05)):
     close(k, tol, ref)
 check(abs(ba / 136 - 1) <= 0.10, "broken %d against the stored 136 (10%%)" % ba)
 ins = a["insertion"]

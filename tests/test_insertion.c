@@ -3,7 +3,7 @@
  * insertions and splits, the traction an element starts with against the
  * bar's own uniaxial stress, the same bits on 1 and 2 threads, and a load
  * that rises past the threshold and falls back inserts elements that never
- * break. */
+ * break; the recovered vertex stress reproduces a linear stress field. */
 #include <math.h>
 #ifdef _OPENMP
 #include <omp.h>
@@ -95,7 +95,58 @@ static void free_bar_flying_apart(double threshold)
         jump_insert, jump_other);
   /* The check above can fail: unbooked, the energy inserted elements start with would be this jump. */
   CHECK(booked > 10 * jump_other, "the energy booked at insertion (%.3g) is not far above the balance's noise", booked);
+  /* The step fell as elements were inserted, and those steps are among the
+   * inserting ones whose balance and momentum were checked above. */
+  printf("  the step: %.4g s at the start, %.4g s at the end (%lld changes)\n", s->dt0, s->dt, (long long)s->dt_changes);
+  CHECK(s->dt_changes >= 1 && s->dt < s->dt0, "the step fell as elements were inserted (%lld changes)", (long long)s->dt_changes);
   free_world(&w);
+}
+
+/* The time step follows the crack elements that exist: with none (adaptive
+ * insertion before any insertion) it is the plain continuum's to the bit;
+ * it falls as they are inserted, but never more than one stride (0.9) below
+ * what every element of the region would need (initial insertion's step).
+ * The energy and momentum across a fall: free_bar_flying_apart. */
+static void step_follows_what_exists(void)
+{
+  const char *variants[] = {"", ", \"breakable\": {\"type\": \"all\"}", ", " ADAPTIVE};
+  double dt[3] = {0, 0, 0};
+  world w[3];
+  for (int i = 0; i < 3; i++) {
+    char json[2048];
+    snprintf(json, sizeof json,
+             "{\"geometry\": {\"type\": \"box\", \"size\": [0.06, 0.03, 0.03]}, \"mesh\": {\"size_far\": 0.01},"
+             " \"material\": {" ROCK ", \"damping_ratio\": 0.5},"
+             " \"boundary_conditions\": [{\"type\": \"fixed\", \"surface\": \"box_xmin\"},"
+             "   {\"type\": \"velocity\", \"surface\": \"box_xmax\", \"component\": \"x\", \"value\": 0.5}]%s,"
+             " \"run\": {\"end_time\": 1e-4}}",
+             variants[i]);
+    CHECK(make_world(&w[i], json), "bar world %d", i);
+    if (!w[i].sim) return;
+    dt[i] = w[i].sim->dt;
+  }
+  fdem_sim *s = w[2].sim;
+  CHECK(dt[2] == dt[0], "no crack element yet, the continuum's step: %.6g against %.6g s", dt[2], dt[0]);
+  CHECK(dt[1] < 0.8 * dt[0], "every element there: the crack penalty governs (%.4g against %.4g s)", dt[1], dt[0]);
+  fdem_error err = {0};
+  int64_t rows = 0, falls = 0;
+  double last = s->dt;
+  while (!fdem_sim_done(s)) {
+    CHECK(fdem_sim_advance(s, 1, NULL, &err) == FDEM_OK, "step: %s", err.message);
+    if (s->dt != last) {
+      falls++;
+      CHECK(s->dt < last, "the step only falls");
+    }
+    last = s->dt, rows++;
+  }
+  printf("pulled bar: step %.4g s with no crack element (the continuum's %.4g), %.4g s after %lld insertions "
+         "(%lld changes); initial insertion's %.4g s; %lld broken\n",
+         s->dt0, dt[0], s->dt, (long long)s->ins.inserted, (long long)s->dt_changes, dt[1], (long long)s->n_events);
+  CHECK(s->n_events > 0 && falls == s->dt_changes && falls >= 1, "the bar broke, the step fell %lld times", (long long)falls);
+  CHECK(s->dt >= 0.9 * dt[1] * (1 - 1e-12), "never below initial insertion's step by more than a stride: %.4g against %.4g",
+        s->dt, dt[1]);
+  CHECK(fabs(s->time - s->scene->run.end_time) < s->dt, "the time adds up over the changes: %.9g s", s->time);
+  for (int i = 0; i < 3; i++) free_world(&w[i]);
 }
 
 /* A bar pulled slowly along x: at the step the first elements are inserted,
@@ -234,8 +285,76 @@ static void rise_and_fall(void)
   free_world(&w);
 }
 
+/* The vertex stress that the check reads (stress_recovery.c) is a linear
+ * fit of the tets' stresses: it must give a linearly varying stress field
+ * exactly at every vertex whose patch was fitted, the cavity wall's
+ * included (where the face mean lags the wall's own stress: the reason it
+ * exists). The field is written into the tets' corner forces as the tets
+ * would, sampled at each tet's centroid. */
+static void recovery_reproduces_linear_stress(void)
+{
+  world w;
+  CHECK(make_world(&w, "{\"geometry\": {\"type\": \"box_with_cavity\", \"size\": [0.1, 0.1, 0.1],"
+                       "   \"cavity\": {\"shape\": \"cylinder\", \"radius\": 0.01, \"length\": 0.04, \"axis\": [0, 0, 1]}},"
+                       " \"mesh\": {\"size_near\": 0.005, \"size_far\": 0.02}, \"material\": {" ROCK "},"
+                       " \"breakable\": {\"type\": \"distance\", \"surfaces\": [\"cavity\"], \"distance\": 0.02,"
+                       "   \"insertion\": \"adaptive\"}, \"run\": {\"end_time\": 1e-5}}"),
+        "cavity world");
+  if (!w.sim) return;
+  fdem_sim *s = w.sim;
+  const fdem_model *m = s->model;
+  /* P(X) = A + B_0 x + B_1 y + B_2 z, MPa and MPa per 10 mm, not symmetric. */
+  double A[9], B[3][9];
+  for (int k = 0; k < 9; k++) {
+    A[k] = 1e6 * (k - 4);
+    for (int d = 0; d < 3; d++) B[d][k] = 1e8 * ((k * 7 + d * 3) % 5 - 2);
+  }
+  for (int64_t t = 0; t < s->n_tets; t++) {
+    double c[3] = {0, 0, 0}, P[9];
+    for (int k = 0; k < 4; k++) {
+      int64_t n = m->tet[4 * t + k];
+      c[0] += 0.25 * m->x0[n], c[1] += 0.25 * m->y0[n], c[2] += 0.25 * m->z0[n];
+    }
+    for (int k = 0; k < 9; k++) P[k] = A[k] + B[0][k] * c[0] + B[1][k] * c[1] + B[2][k] * c[2];
+    const double *Di = &s->tc.dm_inv[9 * t]; /* h_j = -V0 P Dm^-T e_j, corners j = 1..3 */
+    for (int j = 0; j < 3; j++)
+      for (int a = 0; a < 3; a++)
+        s->corner_force[12 * t + 3 * (j + 1) + a] =
+            -s->tc.volume0[t] * (P[3 * a] * Di[3 * j] + P[3 * a + 1] * Di[3 * j + 1] + P[3 * a + 2] * Di[3 * j + 2]);
+  }
+  recovery_update(s);
+  const insertion_state *in = &s->ins;
+  int sid = fdem_model_find_surface(m, "cavity");
+  uint8_t *wall = calloc((size_t)s->n_nodes, 1);
+  for (int64_t f = m->surface_offset[sid]; f < m->surface_offset[sid + 1]; f++)
+    for (int k = 0; k < 3; k++) wall[m->faces[f].node[k]] = 1;
+  int64_t exact = 0, wall_vertices = 0, wall_exact = 0;
+  double worst_wall = 0;
+  for (int64_t v = 0; v < in->n_rec_vertices; v++) {
+    int64_t n = in->rec_vertex_node[v];
+    double err = 0, X[3] = {m->x0[n], m->y0[n], m->z0[n]};
+    for (int k = 0; k < 9; k++)
+      err = fmax(err, fabs(in->rec_vertex_stress[9 * v + k] - (A[k] + B[0][k] * X[0] + B[1][k] * X[1] + B[2][k] * X[2])));
+    int ok = err < 1e-8 * 1e7; /* round-off of MPa-sized sums */
+    int on_wall = 0;
+    for (int64_t c = 0; c < s->n_nodes && !on_wall; c++) on_wall = wall[c] && m->node_origin[c] == m->node_origin[n];
+    exact += ok;
+    if (on_wall) wall_vertices++, wall_exact += ok, worst_wall = fmax(worst_wall, err);
+  }
+  printf("recovery: %lld of %lld vertices exact, %lld of %lld on the cavity wall (worst there %.3g Pa)\n",
+         (long long)exact, (long long)in->n_rec_vertices, (long long)wall_exact, (long long)wall_vertices, worst_wall);
+  CHECK(wall_vertices > 20 && wall_exact == wall_vertices, "a linear field at the wall: %lld of %lld exact",
+        (long long)wall_exact, (long long)wall_vertices);
+  CHECK(exact >= 0.95 * in->n_rec_vertices, "a linear field: %lld of %lld vertices exact", (long long)exact,
+        (long long)in->n_rec_vertices);
+  free(wall);
+  free_world(&w);
+}
+
 int main(void)
 {
+  recovery_reproduces_linear_stress();
+  step_follows_what_exists();
   free_bar_flying_apart(0.5);
   free_bar_flying_apart(0.95);
   traction_at_insertion();

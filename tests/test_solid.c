@@ -114,27 +114,44 @@ static void test_rotation(void)
   free_world(&w);
 }
 
+/* A free block under an in-situ stress with rotated principal axes stays at
+ * rest: the plain continuum, and the same block breakable with crack
+ * elements on every face, inserted at the start (they start carrying the
+ * stress) or adaptively (dormant faces, then the continuum). Before the
+ * elements carried it, initial insertion left every node copy out of
+ * balance by S0 N A / 3: the block rang at ~1 m/s. */
 static void test_in_situ(void)
 {
-  /* A free block under an in-situ stress with rotated principal axes stays at rest. */
-  const char *json =
-      "{\"geometry\": {\"type\": \"box\", \"size\": [0.1, 0.08, 0.06]}, \"mesh\": {\"size_far\": 0.02},"
-      " \"material\": {\"density\": 2300, \"youngs_modulus\": 10e9, \"poissons_ratio\": 0.27},"
-      " \"in_situ_stress\": {\"principal_stresses\": [-5e6, -10e6, -15e6],"
-      "   \"directions\": [[0.8, 0.6, 0], [-0.6, 0.8, 0], [0, 0, 1]]},"
-      " \"run\": {\"end_time\": 1e-4}}";
-  world w;
-  CHECK(make_world(&w, json), "in-situ world");
-  fdem_error err = {0};
-  CHECK(fdem_sim_advance(w.sim, 500, NULL, &err) == FDEM_OK, "run: %s", err.message);
-  double vmax = 0, umax = 0;
-  for (int64_t n = 0; n < w.sim->n_nodes; n++) {
-    vmax = fmax(vmax, fabs(w.sim->vx[n]) + fabs(w.sim->vy[n]) + fabs(w.sim->vz[n]));
-    umax = fmax(umax, fabs(w.sim->x[n] - w.model.x0[n]) + fabs(w.sim->y[n] - w.model.y0[n]) + fabs(w.sim->z[n] - w.model.z0[n]));
+  const char *breakable[] = {"", ", \"breakable\": {\"type\": \"all\"}",
+                             ", \"breakable\": {\"type\": \"all\", \"insertion\": \"adaptive\"}"};
+  for (int b = 0; b < 3; b++) {
+    char json[2048];
+    snprintf(json, sizeof json,
+             "{\"geometry\": {\"type\": \"box\", \"size\": [0.1, 0.08, 0.06]}, \"mesh\": {\"size_far\": 0.02},"
+             " \"material\": {\"density\": 2300, \"youngs_modulus\": 10e9, \"poissons_ratio\": 0.27,"
+             "   \"tensile_strength\": 0.5e6, \"cohesion\": 10e6, \"mode_I_fracture_energy\": 0.1,"
+             "   \"mode_II_fracture_energy\": 10, \"friction_angle_deg\": 23, \"fracture_penalty\": 100e9,"
+             "   \"normal_contact_penalty\": 200e9, \"tangential_contact_penalty\": 200e9},"
+             " \"in_situ_stress\": {\"principal_stresses\": [-5e6, -10e6, -15e6],"
+             "   \"directions\": [[0.8, 0.6, 0], [-0.6, 0.8, 0], [0, 0, 1]]}%s,"
+             " \"run\": {\"end_time\": 1e-4}}",
+             breakable[b]);
+    world w;
+    CHECK(make_world(&w, json), "in-situ world %d", b);
+    CHECK(b == 0 || w.sim->n_cracks > 0, "crack elements in the breakable block");
+    fdem_error err = {0};
+    CHECK(fdem_sim_advance(w.sim, 500, NULL, &err) == FDEM_OK, "run: %s", err.message);
+    double vmax = 0, umax = 0;
+    for (int64_t n = 0; n < w.sim->n_nodes; n++) {
+      vmax = fmax(vmax, fabs(w.sim->vx[n]) + fabs(w.sim->vy[n]) + fabs(w.sim->vz[n]));
+      umax = fmax(umax, fabs(w.sim->x[n] - w.model.x0[n]) + fabs(w.sim->y[n] - w.model.y0[n]) + fabs(w.sim->z[n] - w.model.z0[n]));
+    }
+    /* A 15 MPa load unbalanced by one part in 1e6 would move nodes ~1e-9 m
+     * here; the crack elements' compression alone is S0 / k ~ 3e-6 m. */
+    printf("in-situ block %d (%lld crack elements): |v| %.3g m/s, |u| %.3g m\n", b, (long long)w.sim->n_cracks, vmax, umax);
+    CHECK(vmax < 1e-9 && umax < 1e-13, "confined block %d moves: |v| %.3g m/s, |u| %.3g m", b, vmax, umax);
+    free_world(&w);
   }
-  /* A 15 MPa load unbalanced by one part in 1e6 would move nodes ~1e-9 m here. */
-  CHECK(vmax < 1e-9 && umax < 1e-13, "confined block moves: |v| %.3g m/s, |u| %.3g m", vmax, umax);
-  free_world(&w);
 }
 
 /* The same dynamic run on 1 and 2 threads gives the same bits. */

@@ -54,6 +54,21 @@ static void state(io *o, fdem_sim *s)
   int64_t nn = s->n_nodes, nc = s->n_cracks;
   XFER(o, s->step);
   XFER(o, s->time);
+  /* The step follows the crack elements that exist (stable_step_follow). */
+  XFER(o, s->dt);
+  XFER(o, s->dt_prev);
+  XFER(o, s->dt_vel);
+  XFER(o, s->time_base);
+  XFER(o, s->step_base);
+  XFER(o, s->dt_changes);
+  XFER(o, s->dt_first_change_time);
+  XFER(o, s->dt_change_pending);
+  XFER(o, s->dt_crack);
+  XFER(o, s->dt_stable);
+  XFER(o, s->omega2_mech);
+  XFER(o, s->dt_limit);
+  XFER(o, s->dt_limit_element);
+  if (!o->write && !o->bad && !(s->dt > 0 && s->dt <= s->dt0 && s->dt_prev > 0 && s->dt_vel > 0)) o->bad = 1;
   XFER(o, s->next_history);
   XFER(o, s->next_output);
   XFER(o, s->energy);
@@ -63,6 +78,8 @@ static void state(io *o, fdem_sim *s)
     XFER(o, budget);
     if (!o->write && !o->bad && !(budget > 0 && budget <= 1)) o->bad = 1;
     if (!o->write && !o->bad) (void)viscous_inertia_set(s, budget);
+  } else if (!o->write && !o->bad) {
+    (void)viscous_inertia_set(s, s->inertia_budget); /* m + dt d at the restored step */
   }
   double *node_arrays[] = {s->x, s->y, s->z, s->vx, s->vy, s->vz, s->prev_x, s->prev_y, s->prev_z};
   for (size_t i = 0; i < sizeof node_arrays / sizeof *node_arrays; i++) XFER_N(o, node_arrays[i], nn);
@@ -82,6 +99,7 @@ static void state(io *o, fdem_sim *s)
     XFER_N(o, in->dormant, nc);
     XFER_N(o, in->freed, nc);
     XFER_N(o, in->offset, 3 * nc);
+    XFER_N(o, s->crack_node_stiff, nn);
     XFER(o, in->released);
     XFER(o, in->inserted);
     XFER(o, in->late);
@@ -174,8 +192,8 @@ fdem_status fdem_checkpoint_write(const fdem_sim *sim, const char *path, const v
   snprintf(tmp, sizeof tmp, "%s.tmp", path);
   io o = {.f = fopen(tmp, "wb"), .write = 1};
   if (!o.f) return fdem_fail(err, FDEM_ERR_IO, "%s: cannot create the checkpoint", tmp);
-  ckpt_header h = {.version = 2, .n_nodes = s->n_nodes, .n_tets = s->n_tets, .n_cracks = s->n_cracks,
-                   .scene_hash = fnv1a(s->scene->source_json), .dt = s->dt};
+  ckpt_header h = {.version = 3, .n_nodes = s->n_nodes, .n_tets = s->n_tets, .n_cracks = s->n_cracks,
+                   .scene_hash = fnv1a(s->scene->source_json), .dt = s->dt0};
   memcpy(h.magic, CKPT_MAGIC, 8);
   XFER(&o, h);
   state(&o, s);
@@ -200,9 +218,9 @@ fdem_status fdem_checkpoint_read(fdem_sim *s, const char *path, void *host, size
   ckpt_header h;
   XFER(&o, h);
   fdem_status st = FDEM_OK;
-  if (o.bad || memcmp(h.magic, CKPT_MAGIC, 8) || h.version != 2)
+  if (o.bad || memcmp(h.magic, CKPT_MAGIC, 8) || h.version != 3)
     st = fdem_fail(err, FDEM_ERR_IO, "%s: not an fdem checkpoint (or another version)", path);
-  else if (h.n_nodes != s->n_nodes || h.n_tets != s->n_tets || h.n_cracks != s->n_cracks || h.dt != s->dt ||
+  else if (h.n_nodes != s->n_nodes || h.n_tets != s->n_tets || h.n_cracks != s->n_cracks || h.dt != s->dt0 ||
            h.scene_hash != fnv1a(s->scene->source_json))
     st = fdem_fail(err, FDEM_ERR_IO, "%s: the checkpoint belongs to another scene or mesh", path);
   if (st == FDEM_OK) {

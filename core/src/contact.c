@@ -739,7 +739,7 @@ static double node_forces(fdem_sim *s, int64_t r, int *touching)
    * lowest of its free faces'), the same whichever side presses. */
   double cap = fmin(c->face_mu[c->pair_face[best]], c->node_mu[n]) * fn, m2 = 0;
   for (int dim = 0; dim < 3; dim++) {
-    ft[dim] = (ft[dim] - fo * un[dim]) - kt * s->dt * (vr[dim] - vn * un[dim]);
+    ft[dim] = (ft[dim] - fo * un[dim]) - kt * s->dt_prev * (vr[dim] - vn * un[dim]);
     m2 += ft[dim] * ft[dim];
   }
   if (m2 > cap * cap) {
@@ -773,7 +773,7 @@ fdem_status contact_step(fdem_sim *s, int broke, fdem_error *err)
   const int64_t np = c->n_pairs;
   double stored = 0, work = 0;
   int64_t touching = 0;
-  double dt_prev = s->step > 0 ? s->dt : 0.0;
+  double dt_prev = s->step > 0 ? s->dt_prev : 0.0;
   const int64_t nr = c->n_runs;
 #pragma omp parallel for reduction(+ : touching) schedule(static)
   for (int64_t r = 0; r < nr; r++) {

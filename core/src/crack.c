@@ -256,7 +256,7 @@ static double point_friction(const fdem_sim *s, const crack_params *cp, const fd
   double mag2 = 0;
   for (int d = 0; d < 3; d++) {
     /* The traction on side 0 pulls it along the slip of side 1 (like the bond). */
-    tau[d] = (tau[d] - tn * n[d]) + cp->k_t * s->dt * (dv[d] - dn * n[d]);
+    tau[d] = (tau[d] - tn * n[d]) + cp->k_t * s->dt_prev * (dv[d] - dn * n[d]); /* the slip of the interval just stepped */
     mag2 += tau[d] * tau[d];
   }
   if (mag2 > cap * cap) {
@@ -348,7 +348,7 @@ static void element_forces(fdem_sim *s, int64_t c, double *restrict out)
           prev[i] = out[i];
         }
       }
-    s->crack_work[c] += s->dt * work; /* from the energy stored the step before */
+    s->crack_work[c] += s->dt_prev * work; /* from the energy stored the step before: x_n - x_{n-1} = dt_prev v */
   }
   s->crack_energy[c] = energy;
 }
@@ -421,23 +421,4 @@ double crack_dissipated(const fdem_sim *s)
   double stored, dissipated;
   det_sum2(s->crack_energy, s->crack_work, s->n_cracks, 1, s->block_sums, &stored, &dissipated);
   return dissipated;
-}
-
-/* Per node, the crack stiffness it feels is bounded by the sum over its
- * crack elements of 2 k A / 3 (Gershgorin over the pair: the consistent
- * point integral has row sum A/3; the tangent of the law never exceeds k);
- * with the node's mass that is a frequency bound, and dt = 2 / omega. */
-double crack_stable_step(const fdem_sim *s)
-{
-  if (s->n_cracks == 0) return INFINITY;
-  double *stiff = s->node_scratch; /* n_nodes entries, free outside the step */
-  for (int64_t n = 0; n < s->n_nodes; n++) stiff[n] = 0;
-  for (int64_t c = 0; c < s->n_cracks; c++)
-    for (int side = 0; side < 2; side++)
-      for (int k = 0; k < 3; k++)
-        stiff[s->model->cracks[c].node[side][k]] += 2 * s->crack_stiffness[c] * s->crack_area0[c] / 3;
-  double best = INFINITY;
-  for (int64_t n = 0; n < s->n_nodes; n++)
-    if (stiff[n] > 0) best = fmin(best, 2 * sqrt(s->mass[n] / stiff[n]));
-  return best;
 }

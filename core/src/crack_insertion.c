@@ -13,8 +13,11 @@
  * estimated from the two tets beside it: for a linear tet the corner force
  * at the corner opposite a face is A/3 times the nominal traction on that
  * face, t = P N, so the face's traction is 3 (h_a - h_b) / (2 A), the mean
- * of both sides' estimates. When it reaches the threshold fraction of the
- * strength envelope (tension f_t, or shear c + sigma_c tan phi), the face
+ * of both sides' estimates; every RECOVERY_EVERY steps also at its vertices,
+ * from the stress recovered there (stress_recovery.c: the mean lags a steep
+ * gradient such as a cavity wall's). When either reaches the threshold
+ * fraction of the strength envelope (tension f_t, or shear c + sigma_c tan
+ * phi), or a live element starts to soften (it is the crack front), the face
  * and every other dormant face at its three vertices are released: their
  * ties go, and a group that they cut apart splits into the connected sets
  * of copies that the remaining dormant faces still tie. The vertices of a
@@ -41,15 +44,19 @@
 
 #include "sim_internal.h"
 
+enum { RECOVERY_EVERY = 4 };
+
 static int tied_vertex(const fdem_crack_element *ce, int k) { return ce->node[0][k] != ce->node[1][k]; }
 static int latent(const fdem_sim *s, int64_t c);
+static fdem_status prestress_elements(fdem_sim *s, fdem_error *err);
 
 fdem_status insertion_init(fdem_sim *s, fdem_error *err)
 {
   insertion_state *in = &s->ins;
   const fdem_model *m = s->model;
   const int64_t nc = s->n_cracks, nn = s->n_nodes;
-  if (!s->scene->breakable.adaptive || nc == 0) return FDEM_OK;
+  if (nc == 0) return FDEM_OK;
+  if (!s->scene->breakable.adaptive) return s->tc.has_prestress ? prestress_elements(s, err) : FDEM_OK;
   in->adaptive = 1;
   in->threshold = s->scene->breakable.insertion_threshold;
   in->dormant = calloc((size_t)nc, 1);
@@ -117,7 +124,7 @@ fdem_status insertion_init(fdem_sim *s, fdem_error *err)
     for (int k = 0; in->dormant[c] && k < 3; k++) in->vertex_elems[fill[m->node_origin[m->cracks[c].node[0][k]]]++] = c;
   free(fill);
   insertion_rebuild(s);
-  return FDEM_OK;
+  return recovery_init(s, err);
 }
 
 void insertion_free(fdem_sim *s)
@@ -128,6 +135,7 @@ void insertion_free(fdem_sim *s)
                in->leader, in->perm, in->gstart, in->gcount, in->has_live, in->quiet_bound,
                in->face_slot, in->active_flag, in->checking, in->check, in->label, in->stack, in->members, in->comp_last};
   for (size_t i = 0; i < sizeof p / sizeof *p; i++) free(p[i]);
+  recovery_free(s);
 }
 
 static int32_t find_root(int32_t *parent, int32_t a)
@@ -238,9 +246,20 @@ static void split_group(fdem_sim *s, int32_t L)
   }
 }
 
+/* The current unit normal of element c (side 0 to side 1) and its
+ * in-plane edge direction. */
+static void face_frame(const fdem_sim *s, int64_t c, double n[3], double e1[3])
+{
+  const int64_t *nd = s->model->cracks[c].node[0];
+  double u[3] = {s->x[nd[1]] - s->x[nd[0]], s->y[nd[1]] - s->y[nd[0]], s->z[nd[1]] - s->z[nd[0]]};
+  double v[3] = {s->x[nd[2]] - s->x[nd[0]], s->y[nd[2]] - s->y[nd[0]], s->z[nd[2]] - s->z[nd[0]]};
+  n[0] = u[1] * v[2] - u[2] * v[1], n[1] = u[2] * v[0] - u[0] * v[2], n[2] = u[0] * v[1] - u[1] * v[0];
+  double inv_n = 1 / sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]), inv_u = 1 / sqrt(u[0] * u[0] + u[1] * u[1] + u[2] * u[2]);
+  for (int d = 0; d < 3; d++) n[d] *= inv_n, e1[d] = u[d] * inv_u;
+}
+
 /* The face's traction on side 0 (nominal, per reference area) from the two
- * tets' corner forces, and the current unit normal (side 0 to side 1) and
- * in-plane edge direction of the element. */
+ * tets' corner forces, and its current frame. */
 static void face_traction(const fdem_sim *s, int64_t c, double t[3], double n[3], double e1[3])
 {
   const fdem_crack_element *ce = &s->model->cracks[c];
@@ -248,12 +267,7 @@ static void face_traction(const fdem_sim *s, int64_t c, double t[3], double n[3]
   const double *hb = &s->corner_force[12 * ce->tet[1] + 3 * ce->local[1]];
   double scale = 1.5 / s->crack_area0[c];
   for (int d = 0; d < 3; d++) t[d] = scale * (ha[d] - hb[d]);
-  const int64_t *nd = ce->node[0];
-  double u[3] = {s->x[nd[1]] - s->x[nd[0]], s->y[nd[1]] - s->y[nd[0]], s->z[nd[1]] - s->z[nd[0]]};
-  double v[3] = {s->x[nd[2]] - s->x[nd[0]], s->y[nd[2]] - s->y[nd[0]], s->z[nd[2]] - s->z[nd[0]]};
-  n[0] = u[1] * v[2] - u[2] * v[1], n[1] = u[2] * v[0] - u[0] * v[2], n[2] = u[0] * v[1] - u[1] * v[0];
-  double inv_n = 1 / sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]), inv_u = 1 / sqrt(u[0] * u[0] + u[1] * u[1] + u[2] * u[2]);
-  for (int d = 0; d < 3; d++) n[d] *= inv_n, e1[d] = u[d] * inv_u;
+  face_frame(s, c, n, e1);
 }
 
 /* Normal stress (tension positive) and shear traction vector of t on n. */
@@ -264,34 +278,53 @@ static double split_traction(const double t[3], const double n[3], double tau[3]
   return sigma;
 }
 
-static int reaches_threshold(const fdem_sim *s, int64_t c)
+/* Traction t on normal n past the threshold fraction of the envelope. */
+static int past_threshold(const fdem_sim *s, int64_t c, const double t[3], const double n[3])
 {
-  const double *ha = &s->corner_force[3 * (int64_t)s->ins.face_slot[2 * c]];
-  const double *hb = &s->corner_force[3 * (int64_t)s->ins.face_slot[2 * c + 1]];
-  double d0 = ha[0] - hb[0], d1 = ha[1] - hb[1], d2 = ha[2] - hb[2];
-  if (d0 * d0 + d1 * d1 + d2 * d2 <= s->ins.quiet_bound[c]) return 0;
-  double t[3], n[3], e1[3], tau[3];
-  face_traction(s, c, t, n, e1);
-  double sigma = split_traction(t, n, tau), thr = s->ins.threshold;
+  double tau[3], sigma = split_traction(t, n, tau), thr = s->ins.threshold;
   const crack_params *cp = &s->crack_par[c];
   double f_s = cp->c + (sigma < 0 ? -sigma * cp->tan_phi : 0);
   double tau2 = tau[0] * tau[0] + tau[1] * tau[1] + tau[2] * tau[2];
   return sigma > thr * cp->f_t || tau2 > thr * thr * f_s * f_s;
 }
 
-/* Makes element c live: the separation offset that carries the face's
- * traction on the pre-peak branch of crack.c's law (sigma = (2x - x^2) f_t,
- * x = o / o_p in tension, k o in compression; tau = (2y - y^2) f_s,
- * y = s / s_p), in the element's frame (n, e1, e2 = n x e1) so that it
- * turns with the element. A traction already past the envelope is capped
- * at it (counted as late). */
-static void activate_element(fdem_sim *s, int64_t c)
+/* The face's mean traction (its two tets'), or the recovered stress at one
+ * of its vertices on its reference normal (stress_recovery.c), past the
+ * threshold. Each test is skipped where a one-compare bound rules it out. */
+static int reaches_threshold(const fdem_sim *s, int64_t c, int with_vertices)
 {
-  insertion_state *in = &s->ins;
-  const crack_params *cp = &s->crack_par[c];
-  double t[3], n[3], e1[3], tau[3];
+  const insertion_state *in = &s->ins;
+  const double *ha = &s->corner_force[3 * (int64_t)in->face_slot[2 * c]];
+  const double *hb = &s->corner_force[3 * (int64_t)in->face_slot[2 * c + 1]];
+  double d0 = ha[0] - hb[0], d1 = ha[1] - hb[1], d2 = ha[2] - hb[2];
+  const int32_t *fv = &in->face_vertex[3 * c];
+  int mean_quiet = d0 * d0 + d1 * d1 + d2 * d2 <= in->quiet_bound[c];
+  double vq = in->vertex_quiet[c];
+  int vertex_quiet = !with_vertices || (in->rec_vertex_norm2[fv[0]] <= vq && in->rec_vertex_norm2[fv[1]] <= vq &&
+                                         in->rec_vertex_norm2[fv[2]] <= vq);
+  if (mean_quiet && vertex_quiet) return 0;
+  double t[3], n[3], e1[3];
   face_traction(s, c, t, n, e1);
-  double sigma = split_traction(t, n, tau);
+  if (!mean_quiet && past_threshold(s, c, t, n)) return 1;
+  const double *N = &in->face_normal0[3 * c];
+  for (int k = 0; !vertex_quiet && k < 3; k++) {
+    const double *P = &in->rec_vertex_stress[9 * (int64_t)fv[k]];
+    for (int a = 0; a < 3; a++) t[a] = P[3 * a] * N[0] + P[3 * a + 1] * N[1] + P[3 * a + 2] * N[2];
+    if (past_threshold(s, c, t, n)) return 1;
+  }
+  return 0;
+}
+
+/* The separation offset at which element c's own law carries the nominal
+ * traction t on the pre-peak branch of crack.c's law (sigma = (2x - x^2)
+ * f_t, x = o / o_p in tension, k o in compression; tau = (2y - y^2) f_s,
+ * y = s / s_p), in the element's frame (n, e1, e2 = n x e1) so that it turns
+ * with the element. A traction already past the envelope is capped at it:
+ * returns 1 then (late). */
+static int offset_for_traction(const crack_params *cp, const double t[3], const double n[3], const double e1[3],
+                               double off[3])
+{
+  double tau[3], sigma = split_traction(t, n, tau);
   int late = 0;
   if (sigma > cp->f_t) sigma = cp->f_t, late = 1;
   double o0 = sigma > 0 ? (1 - sqrt(1 - sigma / cp->f_t)) * cp->o_p : sigma / cp->k;
@@ -302,13 +335,51 @@ static void activate_element(fdem_sim *s, int64_t c)
   double e2[3] = {n[1] * e1[2] - n[2] * e1[1], n[2] * e1[0] - n[0] * e1[2], n[0] * e1[1] - n[1] * e1[0]};
   double a1 = 0, a2 = 0, inv_t = tmag > 0 ? 1 / sqrt(tau[0] * tau[0] + tau[1] * tau[1] + tau[2] * tau[2]) : 0;
   for (int d = 0; d < 3; d++) a1 += tau[d] * e1[d] * inv_t, a2 += tau[d] * e2[d] * inv_t;
-  double *off = &in->offset[3 * c];
   off[0] = o0, off[1] = s0 * a1, off[2] = s0 * a2;
+  return late;
+}
+
+/* Makes element c live, carrying the face's traction at this moment. */
+static void activate_element(fdem_sim *s, int64_t c)
+{
+  insertion_state *in = &s->ins;
+  double t[3], n[3], e1[3];
+  face_traction(s, c, t, n, e1);
+  int late = offset_for_traction(&s->crack_par[c], t, n, e1, &in->offset[3 * c]);
   in->active_flag[c] = 1;
   for (int k = 0; k < 6; k++) in->has_live[s->model->cracks[c].node[k / 3][k % 3]] = 1;
   in->new_list[in->n_new++] = c;
   in->inserted++;
   in->late += late;
+}
+
+/* Initial insertion under an in-situ stress: the breakable region's
+ * elements start carrying it, t = S0 N on their reference normal (F = I at
+ * t = 0), so that each node copy is in balance at t = 0 as the continuum's
+ * node is. Without this they started at zero traction, out of balance by
+ * S0 N A / 3 at every copy: the release rang through the whole region
+ * (kinetic energy 15 times the excavation's own) and damaged elements at
+ * the cavity wall before any injection. Planes (initial cracks, joints)
+ * keep starting unloaded. */
+static fdem_status prestress_elements(fdem_sim *s, fdem_error *err)
+{
+  const fdem_model *m = s->model;
+  const double *p = s->tc.prestress;
+  const double S[3][3] = {{p[0], p[5], p[4]}, {p[5], p[1], p[3]}, {p[4], p[3], p[2]}};
+  s->ins.offset = calloc((size_t)s->n_cracks * 3, sizeof(double));
+  if (!s->ins.offset) return fdem_fail(err, FDEM_ERR_NOMEM, "out of memory for the crack elements' prestress");
+  for (int64_t c = 0; c < s->n_cracks; c++) {
+    if (m->cracks[c].initial >= 0) continue;
+    const int64_t *nd = m->cracks[c].node[0];
+    double u[3] = {m->x0[nd[1]] - m->x0[nd[0]], m->y0[nd[1]] - m->y0[nd[0]], m->z0[nd[1]] - m->z0[nd[0]]};
+    double v[3] = {m->x0[nd[2]] - m->x0[nd[0]], m->y0[nd[2]] - m->y0[nd[0]], m->z0[nd[2]] - m->z0[nd[0]]};
+    double n[3] = {u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0]}, e1[3], t[3];
+    double inv_n = 1 / sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]), inv_u = 1 / sqrt(u[0] * u[0] + u[1] * u[1] + u[2] * u[2]);
+    for (int d = 0; d < 3; d++) n[d] *= inv_n, e1[d] = u[d] * inv_u;
+    for (int a = 0; a < 3; a++) t[a] = S[a][0] * n[0] + S[a][1] * n[1] + S[a][2] * n[2];
+    offset_for_traction(&s->crack_par[c], t, n, e1, &s->ins.offset[3 * c]);
+  }
+  return FDEM_OK;
 }
 
 /* A released element whose copies all still move together (each vertex's
@@ -357,10 +428,25 @@ void insertion_step(fdem_sim *s)
   /* The faces' second tets are scattered: their corner forces are asked
    * for CHECK_AHEAD faces on. */
   enum { CHECK_AHEAD = 32 };
+  /* The vertex stresses every RECOVERY_EVERY steps (a quarter of the
+   * check's cost; the load moves a face's traction by a part in 1e3 of its
+   * threshold in that time on the seed case), the face means every step. */
+  const int with_vertices = s->step % RECOVERY_EVERY == 0;
+  if (with_vertices) recovery_update(s);
 #pragma omp parallel for schedule(static)
   for (int64_t c = 0; c < nc; c++) {
     if (c + CHECK_AHEAD < nc) __builtin_prefetch(&s->corner_force[3 * (int64_t)in->face_slot[2 * (c + CHECK_AHEAD) + 1]]);
-    if (!in->freed[c]) in->want[c] = (uint8_t)reaches_threshold(s, c);
+    if (!in->freed[c]) in->want[c] = (uint8_t)reaches_threshold(s, c, with_vertices);
+  }
+  /* A live element that has started to soften is the crack front: its
+   * vertices are freed too, whatever its tets' traction says. Otherwise an
+   * element ahead of a tip, inserted with a tied far vertex, can only open
+   * at the tip and locks: the tip's relief lowers the mean traction that
+   * would free that vertex (coarse seed case: the pressure after breakdown
+   * 0.39 MPa on average, against initial insertion's 0.27). */
+  for (int64_t i = 0; i < in->n_active; i++) {
+    int64_t c = in->active[i];
+    if (!in->freed[c] && s->crack_tracking[c]) in->want[c] = 1;
   }
   for (int64_t c = 0; c < nc; c++)
     if (in->want[c]) free_vertices(s, c), in->want[c] = 0;

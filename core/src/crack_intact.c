@@ -44,7 +44,7 @@ static inline __attribute__((always_inline)) int block_kernel(const fdem_sim *s,
       u[dim][l] = 0.5 * (pa[1][dim] + pb[1][dim] - pa[0][dim] - pb[0][dim]);
       v[dim][l] = 0.5 * (pa[2][dim] + pb[2][dim] - pa[0][dim] - pb[0][dim]);
     }
-    if (!with_offset && c + L < s->n_cracks) { /* the next block's nodes (initial insertion: the next indices) */
+    if ((!with_offset || !s->ins.adaptive) && c + L < s->n_cracks) { /* the next block's nodes (initial insertion: the next indices) */
       const int64_t(*nx)[3] = s->model->cracks[c + L].node;
       for (int j = 0; j < 6; j++) {
         int64_t p = nx[j / 3][j % 3];

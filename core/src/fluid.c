@@ -299,7 +299,7 @@ fdem_status fluid_loads(fdem_sim *s, double t, fdem_error *err)
   double flood = f->step_flood_volume;
   f->step_flood_volume = 0;
   if (spec->injection == FDEM_INJECT_RATE) {
-    double dm = s->step > 0 ? s->dt * spec->reference_density * fdem_time_function_eval(&spec->rate_or_pressure, t - 0.5 * s->dt) : 0;
+    double dm = s->step > 0 ? s->dt_prev * spec->reference_density * fdem_time_function_eval(&spec->rate_or_pressure, t - 0.5 * s->dt_prev) : 0;
     double h_old = injection_enthalpy(spec, P_old);
     f->mass += dm;
     f->pressure = eos_pressure(spec, f->mass, V, &f->floored);

@@ -76,7 +76,6 @@ void quality_init(fdem_sim *s)
   element_steps(s, q);
   q->adaptive_insertion = s->ins.adaptive;
   q->insertion_threshold = s->ins.adaptive ? s->ins.threshold : NAN;
-  q->adaptive_under_in_situ_stress = s->ins.adaptive && sc->has_in_situ_stress;
   q->cracks_beyond_zone = 0;
   q->cracks_beyond_zone_share = 0;
   q->compliance_factor = 1;

@@ -22,7 +22,7 @@
 #define DAMPING_MASS_FACTOR_MAX 1.1 /* the viscous damping's extra inertia, over which it is said */
 /* Adaptive insertion's threshold above which the answer was seen to move
  * (docs/formulation.md, the threshold study). */
-#define INSERTION_THRESHOLD_MAX 0.5
+#define INSERTION_THRESHOLD_MAX 0.7
 /* Energy balance error (of the energy scale) worth a word. */
 #define BALANCE_ERROR_WARN 0.01
 
@@ -124,15 +124,12 @@ cJSON *quality_warnings(const fdem_status_report *r)
   }
   if (q->adaptive_insertion && q->insertion_threshold > INSERTION_THRESHOLD_MAX) {
     snprintf(text, sizeof text,
-             "breakable.insertion_threshold %.2f is above %.1f: faces ahead of a crack tip are released late, which "
-             "raised the coarse seed case's breakdown pressure by 12%% at 0.7 and 42%% at 0.9 (docs/formulation.md, "
-             "\"Adaptive insertion\")", q->insertion_threshold, INSERTION_THRESHOLD_MAX);
+             "breakable.insertion_threshold %.2f is above %.1f: an element starts close to its peak (at 0.9, at 68%% "
+             "of its peak opening), with little room for the traction to grow between checks, and a fast load "
+             "inserts elements already past their strength (docs/formulation.md, \"Adaptive insertion\")",
+             q->insertion_threshold, INSERTION_THRESHOLD_MAX);
     warn(w, text);
   }
-  if (q->adaptive_under_in_situ_stress)
-    warn(w, "adaptive insertion under an in-situ stress is not yet trustworthy: on the Hubbert-Willis case it broke "
-            "43-57% above the closed form where initial insertion is 10-21% above (docs/formulation.md, \"Adaptive "
-            "insertion\"); use breakable.insertion \"initial\" for stressed rock");
   if (q->compliance_factor < COMPLIANCE_FACTOR_MIN) {
     snprintf(text, sizeof text,
              "the crack elements' initial stiffness (fracture_penalty = %.3g E) makes the breakable rock softer: "

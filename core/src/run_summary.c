@@ -37,6 +37,9 @@ static void add_report(cJSON *sum, const fdem_status_report *r, const fdem_mesh_
   cJSON_AddNumberToObject(sum, "sim_time", r->time);
   cJSON_AddNumberToObject(sum, "wall_time", r->wall_seconds);
   cJSON_AddNumberToObject(sum, "dt", r->dt);
+  cJSON_AddNumberToObject(sum, "dt_initial", r->dt_initial);
+  cJSON_AddNumberToObject(sum, "dt_changes", (double)r->dt_changes);
+  add_number_or_null(sum, "dt_first_change_time", r->dt_first_change_time);
   cJSON_AddStringToObject(sum, "dt_limit", fdem_dt_limit_name(r->dt_limit));
   cJSON_AddNumberToObject(sum, "dt_limit_element", (double)r->dt_limit_element);
   cJSON_AddNumberToObject(sum, "energy_balance_error", r->energy.balance_error);

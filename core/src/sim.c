@@ -69,7 +69,7 @@ fdem_status fdem_sim_create(const fdem_scene *scene, const fdem_model *model, fd
   int64_t nn = s->n_nodes;
   double **arrays[] = {&s->x, &s->y, &s->z, &s->vx, &s->vy, &s->vz, &s->wx, &s->wy, &s->wz, &s->mass,
                        &s->damp_diag, &s->inv_mass_eff, &s->mass_eff, &s->ext_x, &s->ext_y, &s->ext_z, &s->prev_x, &s->prev_y,
-                       &s->prev_z};
+                       &s->prev_z, &s->crack_node_stiff};
   int oom = 0;
   for (size_t i = 0; i < sizeof arrays / sizeof *arrays; i++) oom |= !(*arrays[i] = zeros(nn));
   s->constrained = calloc((size_t)nn + 1, 1);
@@ -124,7 +124,7 @@ void fdem_sim_destroy(fdem_sim *s)
   if (!s) return;
   double *arrays[] = {s->x, s->y, s->z, s->vx, s->vy, s->vz, s->wx, s->wy, s->wz, s->mass, s->damp_diag,
                       s->inv_mass_eff, s->mass_eff, s->ext_x, s->ext_y, s->ext_z, s->prev_x, s->prev_y, s->prev_z,
-                      s->node_scratch, s->block_sums, s->corner_force, s->tet_energy, s->tet_power,
+                      s->crack_node_stiff, s->node_scratch, s->block_sums, s->corner_force, s->tet_energy, s->tet_power,
                       s->tc.dm_inv, s->tc.volume0, s->tc.mu, s->tc.lambda, s->tc.eta, s->tc.dt_element,
                       s->crack_area0, s->crack_stiffness, s->crack_energy,
                       s->crack_damage, s->crack_prev_force, s->crack_work, s->crack_friction};
@@ -189,12 +189,19 @@ static inline void gather_node_force(const int32_t *restrict list, int64_t i0, i
 
 /* The end of node n's step once its new velocity vn is known: its share of
  * the kinetic energy, mass-proportional loss and (where a load can act)
- * work of the loads, added to acc[0..2]; then its position and velocity. */
+ * work of the loads, added to acc[0..2], and on a step where the step falls
+ * m_eff dv . vo and m_eff dv . vn to acc[3..4] (finish_step); then its
+ * position and velocity. */
 static inline void finish_node(fdem_sim *s, int64_t n, const double vo[3], const double vn[3], double dt_prev,
-                               double loss_rate, int loaded, double acc[3])
+                               double loss_rate, int loaded, double acc[5])
 {
   const double dt = s->dt, meff = s->mass_eff[n];
   acc[0] += 0.5 * meff * (vo[0] * vn[0] + vo[1] * vn[1] + vo[2] * vn[2]);
+  if (s->dt_vel != dt) {
+    double d[3] = {vn[0] - vo[0], vn[1] - vo[1], vn[2] - vo[2]};
+    acc[3] += meff * (d[0] * vo[0] + d[1] * vo[1] + d[2] * vo[2]);
+    acc[4] += meff * (d[0] * vn[0] + d[1] * vn[1] + d[2] * vn[2]);
+  }
   double va[3] = {0.5 * (vo[0] + vn[0]), 0.5 * (vo[1] + vn[1]), 0.5 * (vo[2] + vn[2])};
   /* The decay acts on the velocity of the effective mass (m + dt d). */
   acc[2] += loss_rate * meff * (va[0] * va[0] + va[1] * va[1] + va[2] * va[2]);
@@ -213,7 +220,7 @@ static inline void finish_node(fdem_sim *s, int64_t n, const double vo[3], const
  * effective masses summed in member order, one velocity for all. A group
  * with a constrained member is constrained as a whole: its free velocity
  * goes to the leader's w. */
-static void advance_group(fdem_sim *s, int32_t L, double decay, double dt_prev, double loss_rate, double acc[3])
+static void advance_group(fdem_sim *s, int32_t L, double decay, double dt_prev, double loss_rate, double acc[5])
 {
   const int32_t *start = s->corner_start, *list = s->corner_list;
   const int32_t *member = &s->ins.perm[s->ins.gstart[L]], count = s->ins.gcount[L];
@@ -238,7 +245,7 @@ static void advance_group(fdem_sim *s, int32_t L, double decay, double dt_prev, 
     M += s->mass_eff[m];
     constrained |= s->constrained[m];
   }
-  double k = s->dt / M;
+  double k = s->dt_vel / M;
   double vo[3] = {s->vx[L], s->vy[L], s->vz[L]};
   double vn[3] = {decay * (vo[0] + k * f[0]), decay * (vo[1] + k * f[1]), decay * (vo[2] + k * f[2])};
   if (constrained) {
@@ -256,18 +263,21 @@ static void advance_group(fdem_sim *s, int32_t L, double decay, double dt_prev, 
  * finish_step makes the rest of its step. */
 static void advance_free_nodes(fdem_sim *s)
 {
-  const double dt = s->dt, decay = exp(-s->mass_damping_alpha * dt), loss_rate = dt * s->mass_damping_alpha;
-  const double dt_prev = s->step > 0 ? dt : 0.0; /* x_n - x_{n-1} = dt v_{n-1/2}; nothing before step 0 */
+  /* The velocity update spans dt_vel (the mean of the intervals either
+   * side: they differ at the step where the step falls); x_n - x_{n-1} =
+   * dt_prev v_{n-1/2}, nothing before step 0. */
+  const double dt = s->dt_vel, decay = exp(-s->mass_damping_alpha * dt), loss_rate = dt * s->mass_damping_alpha;
+  const double dt_prev = s->step > 0 ? s->dt_prev : 0.0;
   const int64_t nn = s->n_nodes, nb = (nn + SUM_BLOCK_NODES - 1) / SUM_BLOCK_NODES;
   const int32_t *start = s->corner_start, *list = s->corner_list;
   const double *cf = s->corner_force;
   const int contact = s->contact.enabled;
   const int64_t total = start[nn];
-  double *bke = s->node_scratch, *bwork = bke + nb, *bloss = bwork + nb;
+  double *bke = s->node_scratch, *bwork = bke + nb, *bloss = bwork + nb, *bold = bloss + nb, *bnew = bold + nb;
   const int32_t *leader = s->ins.leader, *gcount = s->ins.gcount; /* NULL unless adaptive insertion */
 #pragma omp parallel for schedule(static)
   for (int64_t blk = 0; blk < nb; blk++) {
-    double acc[3] = {0, 0, 0}; /* kinetic, work, loss */
+    double acc[5] = {0, 0, 0, 0, 0}; /* kinetic, work, loss, and where the step falls m dv.vo, m dv.vn */
     int64_t end = (blk + 1) * SUM_BLOCK_NODES < nn ? (blk + 1) * SUM_BLOCK_NODES : nn;
     for (int64_t n = blk * SUM_BLOCK_NODES; n < end; n++) {
       if (leader && (leader[n] != n || gcount[n] > 1)) { /* a group: its leader makes every member's step */
@@ -285,7 +295,7 @@ static void advance_free_nodes(fdem_sim *s)
       if (s->constrained[n]) s->wx[n] = vn[0], s->wy[n] = vn[1], s->wz[n] = vn[2];
       else finish_node(s, n, vo, vn, dt_prev, loss_rate, loaded, acc);
     }
-    bke[blk] = acc[0], bwork[blk] = acc[1], bloss[blk] = acc[2];
+    bke[blk] = acc[0], bwork[blk] = acc[1], bloss[blk] = acc[2], bold[blk] = acc[3], bnew[blk] = acc[4];
   }
 }
 
@@ -332,7 +342,7 @@ static void apply_constraints(fdem_sim *s)
          * second member on the condition finds it held (no reaction). */
         int64_t n = b->nodes.node[k], L = s->ins.leader ? s->ins.leader[n] : n;
         double meff = L == n && (!s->ins.gcount || s->ins.gcount[n] == 1) ? s->mass_eff[n] : group_mass_eff(s, L);
-        double react = meff * (target - w[c][L]) / s->dt;
+        double react = meff * (target - w[c][L]) / s->dt_vel;
         w[c][L] = target;
         ext[c][n] += react;
         R[c] += react;
@@ -346,15 +356,15 @@ static void apply_constraints(fdem_sim *s)
  * step's energy balance. */
 static void finish_step(fdem_sim *s)
 {
-  const double dt = s->dt, loss_rate = dt * s->mass_damping_alpha;
+  const double loss_rate = s->dt_vel * s->mass_damping_alpha;
   const int64_t nn = s->n_nodes, nb = (nn + SUM_BLOCK_NODES - 1) / SUM_BLOCK_NODES;
-  double *bke = s->node_scratch, *bwork = bke + nb, *bloss = bwork + nb;
-  double dt_prev = s->step > 0 ? dt : 0.0;
+  double *bke = s->node_scratch, *bwork = bke + nb, *bloss = bwork + nb, *bold = bloss + nb, *bnew = bold + nb;
+  double dt_prev = s->step > 0 ? s->dt_prev : 0.0;
   const int32_t *leader = s->ins.leader, *gcount = s->ins.gcount;
   for (int64_t i = 0; i < s->n_constrained_nodes; i++) {
     int64_t n = s->constrained_nodes[i], L = leader ? leader[n] : n, b = L / SUM_BLOCK_NODES;
     double vo[3] = {s->vx[L], s->vy[L], s->vz[L]}, vn[3] = {s->wx[L], s->wy[L], s->wz[L]};
-    double acc[3] = {bke[b], bwork[b], bloss[b]};
+    double acc[5] = {bke[b], bwork[b], bloss[b], bold[b], bnew[b]};
     if (L == n && (!gcount || gcount[n] == 1)) {
       finish_node(s, n, vo, vn, dt_prev, loss_rate, 1, acc); /* a constrained node is loaded (its reaction) */
     } else { /* a group, once: at its first constrained member, into its leader's block as the node pass does */
@@ -364,11 +374,26 @@ static void finish_step(fdem_sim *s)
       if (member[k] != n) continue;
       for (k = 0; k < gcount[L]; k++) finish_node(s, member[k], vo, vn, dt_prev, loss_rate, s->is_loaded[member[k]], acc);
     }
-    bke[b] = acc[0], bwork[b] = acc[1], bloss[b] = acc[2];
+    bke[b] = acc[0], bwork[b] = acc[1], bloss[b] = acc[2], bold[b] = acc[3], bnew[b] = acc[4];
   }
   double ke = 0, work = 0, loss = 0;
   for (int64_t blk = 0; blk < nb; blk++) ke += bke[blk], work += bwork[blk], loss += bloss[blk];
   fdem_energy *e = &s->energy;
+  /* Where the step falls (dt_prev D_o, dt D_n, the velocity update over
+   * (D_o + D_n) / 2): with the product-form kinetic energy 1/2 m v_{n-1/2}
+   * v_{n+1/2}, the interval before this step closes its balance short by
+   * (D_n - D_o) / 4 f_n . v_{n-1/2}, the one after by (D_o - D_n) / 4
+   * f_n . v_{n+1/2} (f_n = m_eff dv / dt_vel): each is booked as energy put
+   * in at the step whose balance shows it, this one and the next. Their sum
+   * is second order, (D_o - D_n) / 4 f_n . dv. */
+  e->initial += s->dt_change_pending;
+  s->dt_change_pending = 0;
+  if (s->dt_vel != s->dt) {
+    double a = 0, b = 0;
+    for (int64_t blk = 0; blk < nb; blk++) a += bold[blk], b += bnew[blk];
+    e->initial += 0.25 * (s->dt - s->dt_prev) / s->dt_vel * a;
+    s->dt_change_pending = 0.25 * (s->dt_prev - s->dt) / s->dt_vel * b;
+  }
   e->kinetic = ke;
   e->external_work += work - s->fluid.step_pressure_work; /* the fluid is inside the balance */
   e->fluid = s->fluid.stored;
@@ -380,7 +405,7 @@ static void finish_step(fdem_sim *s)
   double tet_strain, tet_power, crack_strain, fracture_dissipated;
   det_sum2(s->tet_energy, s->tet_power, s->n_tets, 0, s->block_sums, &tet_strain, &tet_power);
   det_sum2(s->crack_energy, s->crack_work, s->n_cracks, 1, s->block_sums, &crack_strain, &fracture_dissipated);
-  e->damping += loss + dt * tet_power;
+  e->damping += loss + s->dt_prev * tet_power; /* the viscous power of v_{n-1/2} */
   e->strain = tet_strain + crack_strain;
   e->fracture = s->n_cracks ? fracture_dissipated : 0;
   e->contact = s->contact_initial + contact_energy(s);
@@ -414,6 +439,8 @@ static fdem_status step(fdem_sim *s, fdem_error *err)
   int64_t bad = solid_forces(s);
   double t05 = fdem_now();
   insertion_step(s);
+  if (s->ins.n_new && stable_step_follow(s, s->ins.new_list, s->ins.n_new))
+    s->energy.initial += viscous_inertia_set(s, s->inertia_budget); /* m + dt d for this step's update */
   crack_forces(s);
   insertion_book_energy(s);
   int64_t first_new = s->n_events;
@@ -453,7 +480,11 @@ static fdem_status step(fdem_sim *s, fdem_error *err)
   s->phase_seconds[FDEM_PHASE_NODES] += t3 - t2;
   s->phase_seconds[FDEM_PHASE_ENERGY] += t4 - t3;
   s->step++;
-  s->time = (double)s->step * s->dt;
+  s->time = s->time_base + (double)(s->step - s->step_base) * s->dt;
+  if (s->dt_vel != s->dt || s->dt_prev != s->dt) { /* the step fell at this one: from now on, the new one */
+    s->dt_prev = s->dt_vel = s->dt;
+    s->energy.initial += viscous_inertia_set(s, s->inertia_budget);
+  }
   const fdem_energy *e = &s->energy;
   if (!isfinite(e->kinetic) || !isfinite(e->strain) || !isfinite(e->external_work))
     return fdem_fail(err, FDEM_ERR_NUMERICAL, "energy is not finite at step %lld, t = %.6g s", (long long)s->step,
@@ -498,6 +529,9 @@ void fdem_sim_report(const fdem_sim *s, fdem_status_report *r)
   r->time = s->time;
   r->end_time = s->scene->run.end_time;
   r->dt = s->dt;
+  r->dt_initial = s->dt0;
+  r->dt_changes = s->dt_changes;
+  r->dt_first_change_time = s->dt_first_change_time;
   r->dt_limit = s->dt_limit;
   r->dt_limit_element = s->dt_limit_element;
   r->energy = s->energy;

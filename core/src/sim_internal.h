@@ -158,6 +158,20 @@ typedef struct insertion_state {
   int64_t released;          /* faces whose ties were removed */
   int64_t inserted, late;    /* activated in all; of those, past the envelope already (traction capped) */
   double inserted_energy;    /* J stored by the inserted elements at insertion (booked as initial energy) */
+  /* Recovered stress at the dormant faces' vertices (stress_recovery.c). */
+  int32_t *face_vertex;      /* 3 per element: its vertices' recovery index */
+  double *face_normal0;      /* 3 per element: reference unit normal, side 0 to side 1 */
+  double *vertex_quiet;      /* per element: a vertex with |P|_F^2 below this cannot reach the threshold (Pa^2) */
+  int64_t n_rec_vertices, n_rec_tets;
+  int64_t *rec_vertex_node;  /* per vertex: a model node (copy) at it */
+  int64_t *rec_start;        /* per vertex: its patch entries [rec_start[v], rec_start[v+1]) */
+  int32_t *rec_entry_tet;    /* per entry: the patch tet (recovery tet index) */
+  double *rec_weight;        /* per entry: its weight in the fit's value at the vertex */
+  int64_t *rec_tet;          /* per recovery tet: the model tet */
+  double *rec_edges;         /* 9 per recovery tet: (X_j - X_0) / V0, j = 1..3 */
+  double *rec_tet_stress;    /* 9 per recovery tet: P (row-major), this step */
+  double *rec_vertex_stress; /* 9 per vertex: recovered P, this step */
+  double *rec_vertex_norm2;  /* per vertex: |P|_F^2 */
 } insertion_state;
 
 /* Node sets for boundary conditions. */
@@ -245,7 +259,21 @@ struct fdem_sim {
 
   /* time */
   int64_t step;
-  double time, dt, dt_stable;
+  double time, dt, dt_stable; /* dt: the interval about to be stepped, t_{n+1} - t_n */
+  /* The step follows the crack elements that exist (stable_step.c): it can
+   * only fall, at an insertion, in strides. The velocity update of the step
+   * at which it falls spans half of each interval. */
+  double dt_prev;           /* t_n - t_{n-1}: the interval just stepped (dt0 at step 0) */
+  double dt_vel;            /* this step's velocity update, (dt_prev + dt) / 2; the effective masses use it */
+  double dt0;               /* the step at creation */
+  double time_base;         /* time = time_base + (step - step_base) dt since the last change */
+  int64_t step_base;
+  int64_t dt_changes;       /* how often the step fell */
+  double dt_change_pending; /* J to book at the next step for the last fall (sim.c finish_step) */
+  double dt_first_change_time; /* s, NaN: never */
+  double dt_tet, dt_crack;  /* stable steps of the tets alone and of the crack elements that exist */
+  int64_t dt_tet_element;
+  double *crack_node_stiff; /* per node: the penalty stiffness the existing crack elements put on it (N/m) */
   double omega2_mech;       /* (2 / dt_stable)^2 of the solid and cracks alone; the fluid's omega2 adds */
   fdem_dt_limit dt_limit;
   int64_t dt_limit_element;
@@ -284,7 +312,6 @@ extern const double crack_gauss7[7][4]; /* Dunavant degree 5: barycentric coordi
 int crack_block_intact(const fdem_sim *s, const int64_t *idx, int nl, double *restrict out, double *restrict energy);
 fdem_status crack_init(fdem_sim *s, fdem_error *err);
 void crack_forces(fdem_sim *s);
-double crack_stable_step(const fdem_sim *s);
 /* Records the elements that broke in the last crack_forces() as events. */
 void crack_collect_events(fdem_sim *s);
 /* Energy dissipated by fracture so far (work on the elements - energy they store). */
@@ -300,6 +327,9 @@ void insertion_step(fdem_sim *s);
 void insertion_book_energy(fdem_sim *s);
 /* Rebuilds the groups and the active list from the dormant flags (resume). */
 void insertion_rebuild(fdem_sim *s);
+fdem_status recovery_init(fdem_sim *s, fdem_error *err);
+void recovery_free(fdem_sim *s);
+void recovery_update(fdem_sim *s);
 /* The sum of a group's effective masses, in member order. */
 static inline double group_mass_eff(const fdem_sim *s, int64_t leader)
 {
@@ -354,6 +384,8 @@ void quality_init(fdem_sim *s);
 
 /* stable_step.c */
 void stable_step_compute(fdem_sim *s);
+/* Elements `added` exist from now on: returns 1 when the step had to fall (s->dt, s->dt_vel set). */
+int stable_step_follow(fdem_sim *s, const int64_t *added, int64_t n_added);
 /* Sets the nodes' effective masses for a stiffness budget (dt / dt_stable)^2
  * (docs/formulation.md, "minimal" viscous inertia); the first call may
  * allocate (at creation), later ones do not. */

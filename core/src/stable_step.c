@@ -4,7 +4,9 @@
  * Element: 2 / omega with omega a bound on the tet's largest frequency
  * under its lumped masses (solid.c tet_stable_step). The viscous term needs no limit of its own: it is
  * integrated semi-implicitly (solid.c, docs/formulation.md), and
- * mass-proportional damping exactly. Crack elements: crack.c. The fluid:
+ * mass-proportional damping exactly. Crack elements: those that exist (with
+ * adaptive insertion the step starts at the tets' limit and falls as
+ * elements are inserted, stable_step_follow). The fluid:
  * fluid.c (fluid_omega2). Contact caps its penalties instead (contact.c).
  */
 #include <math.h>
@@ -12,21 +14,31 @@
 
 #include "sim_internal.h"
 
-void stable_step_compute(fdem_sim *s)
+/* The crack elements' limit at node n: the stiffness a node feels from its
+ * crack elements is bounded by the sum over them of 2 k A / 3 (Gershgorin
+ * over the pair: the consistent point integral has row sum A/3; the tangent
+ * of the law never exceeds k); with the node's mass that is a frequency
+ * bound, and dt = 2 / omega. */
+static double crack_node_step(const fdem_sim *s, int64_t n)
 {
-  double best = INFINITY;
-  int64_t arg = -1;
-  for (int64_t t = 0; t < s->n_tets; t++) {
-    double dt = s->tc.dt_element[t];
-    if (dt < best) {
-      best = dt;
-      arg = t;
-    }
-  }
+  return s->crack_node_stiff[n] > 0 ? 2 * sqrt(s->mass[n] / s->crack_node_stiff[n]) : INFINITY;
+}
+
+/* Element c's penalty on its six nodes (it exists from now on). */
+static void add_crack_stiffness(fdem_sim *s, int64_t c)
+{
+  double k = 2 * s->crack_stiffness[c] * s->crack_area0[c] / 3;
+  for (int side = 0; side < 2; side++)
+    for (int j = 0; j < 3; j++) s->crack_node_stiff[s->model->cracks[c].node[side][j]] += k;
+}
+
+/* The step from the limits known: tets, existing crack elements, fluid. */
+static void combine_limits(fdem_sim *s)
+{
+  double best = s->dt_tet, crack = s->dt_crack;
   s->dt_limit = FDEM_DT_ELEMENT;
-  s->dt_limit_element = arg;
+  s->dt_limit_element = s->dt_tet_element;
   /* Crack penalties stiffen the same nodes: frequencies add in squares. */
-  double crack = crack_stable_step(s);
   if (crack < best) {
     s->dt_limit = FDEM_DT_CRACK;
     s->dt_limit_element = -1;
@@ -43,10 +55,62 @@ void stable_step_compute(fdem_sim *s)
   }
   if (isfinite(fluid)) best = 1.0 / sqrt(1.0 / (best * best) + 1.0 / (fluid * fluid));
   s->dt_stable = best;
-  s->dt = s->scene->run.safety_factor * best;
+}
+
+void stable_step_compute(fdem_sim *s)
+{
+  double best = INFINITY;
+  int64_t arg = -1;
+  for (int64_t t = 0; t < s->n_tets; t++) {
+    double dt = s->tc.dt_element[t];
+    if (dt < best) {
+      best = dt;
+      arg = t;
+    }
+  }
+  s->dt_tet = best;
+  s->dt_tet_element = arg;
+  /* The crack elements that exist: all of them, or with adaptive insertion
+   * the live ones (planes at creation); those inserted later join through
+   * stable_step_follow. */
+  for (int64_t n = 0; n < s->n_nodes; n++) s->crack_node_stiff[n] = 0;
+  for (int64_t c = 0; c < s->n_cracks; c++)
+    if (!s->ins.adaptive || s->ins.active_flag[c]) add_crack_stiffness(s, c);
+  s->dt_crack = INFINITY;
+  for (int64_t n = 0; n < s->n_nodes; n++) s->dt_crack = fmin(s->dt_crack, crack_node_step(s, n));
+  combine_limits(s);
+  s->dt = s->dt0 = s->dt_prev = s->dt_vel = s->scene->run.safety_factor * s->dt_stable;
+  s->time_base = 0, s->step_base = 0;
+  s->dt_changes = 0, s->dt_first_change_time = NAN;
   s->inertia_budget = (s->dt / s->dt_stable) * (s->dt / s->dt_stable);
   (void)viscous_inertia_set(s, s->inertia_budget); /* nothing moves yet */
   s->quality.minimal_viscous_inertia = s->scene->minimal_viscous_inertia;
+}
+
+/* Each step smaller than the last by this factor: a change costs two passes
+ * over the nodes (their effective masses), so the step falls in a few
+ * strides rather than at every insertion. */
+#define DT_STRIDE 0.9
+
+int stable_step_follow(fdem_sim *s, const int64_t *added, int64_t n_added)
+{
+  double before = s->dt_crack;
+  for (int64_t i = 0; i < n_added; i++) {
+    add_crack_stiffness(s, added[i]);
+    for (int side = 0; side < 2; side++)
+      for (int j = 0; j < 3; j++) s->dt_crack = fmin(s->dt_crack, crack_node_step(s, s->model->cracks[added[i]].node[side][j]));
+  }
+  if (!(s->dt_crack < before)) return 0;
+  combine_limits(s);
+  double need = s->scene->run.safety_factor * s->dt_stable;
+  if (need >= s->dt) return 0;
+  double dt = s->dt;
+  while (dt > need) dt *= DT_STRIDE;
+  s->time_base = s->time, s->step_base = s->step;
+  s->dt = dt;
+  s->dt_vel = 0.5 * (s->dt_prev + dt);
+  if (s->dt_changes++ == 0) s->dt_first_change_time = s->time;
+  return 1;
 }
 
 /* The viscous term's inertia. The update is stable when
@@ -74,7 +138,7 @@ double viscous_inertia_set(fdem_sim *s, double budget)
   }
   double factor = s->quality.damping_mass_factor > 1 ? s->quality.damping_mass_factor : 1;
   for (int64_t n = 0; n < s->n_nodes; n++) {
-    double m = s->mass[n], dd = s->dt * s->damp_diag[n];
+    double m = s->mass[n], dd = s->dt_vel * s->damp_diag[n];
     double need = budget + (!s->contact_node || s->contact_node[n] ? kappa : 0.0);
     double meff = minimal ? fmax(m, need * m + 0.5 * dd) : m + dd, inv = 1.0 / meff;
     meff = 1.0 / inv; /* the node pass's energies: no divide there */

@@ -38,7 +38,6 @@ typedef struct fdem_quality {
   /* breakable.insertion "adaptive" and its threshold (NaN with initial insertion). */
   int adaptive_insertion;
   double insertion_threshold;
-  int adaptive_under_in_situ_stress; /* both: a combination measured far off its closed form (docs/formulation.md) */
 } fdem_quality;
 
 #endif

@@ -70,6 +70,9 @@ typedef struct fdem_reaction {
 typedef struct fdem_status_report {
   int64_t step;
   double time, end_time, dt;
+  double dt_initial;    /* the step at creation: it falls from there as adaptive insertion adds crack elements */
+  int64_t dt_changes;   /* how often it fell */
+  double dt_first_change_time; /* s, NaN: never */
   fdem_dt_limit dt_limit;
   int64_t dt_limit_element; /* the tet (or other element) that sets dt */
   double dt_limit_position[3]; /* m, reference centroid of that element (NaN: not an element) */

@@ -45,8 +45,8 @@ bi, ba = sum(i["broken"].values()), sum(a["broken"].values())
 check(abs(ba / bi - 1) <= 0.25, "broken: adaptive %d against initial %d" % (ba, bi))
 # Stored references of adaptive insertion (2026-12-18, with the vertex stresses and the crack front's
 # vertices freed, the step following the elements that exist: docs/formulation.md).
-for k, ref, tol in (("breakdown_pressure", 800773.1, 0.01), ("first_crack_pressure", 797907.8, 0.01),
-                    ("late_mean_pressure", 267678.0, 0.05)):
+for k, ref, tol in (("breakdown_pressure", 800460.3, 0.01), ("first_crack_pressure", 797586.4, 0.01),
+                    ("late_mean_pressure", 267605.9, 0.05)):
     close(k, tol, ref)
 check(abs(ba / 136 - 1) <= 0.10, "broken %d against the stored 136 (10%%)" % ba)
 ins = a["insertion"]

@@ -104,8 +104,9 @@ static void free_bar_flying_apart(double threshold)
 
 /* The time step follows the crack elements that exist: with none (adaptive
  * insertion before any insertion) it is the plain continuum's to the bit;
- * it falls as they are inserted, but never more than one stride (0.9) below
- * what every element of the region would need (initial insertion's step).
+ * it falls as they are inserted, each time to what the existing ones need,
+ * so never below what every element of the region needs (initial
+ * insertion's step).
  * The energy and momentum across a fall: free_bar_flying_apart. */
 static void step_follows_what_exists(void)
 {
@@ -143,7 +144,7 @@ static void step_follows_what_exists(void)
          "(%lld changes); initial insertion's %.4g s; %lld broken\n",
          s->dt0, dt[0], s->dt, (long long)s->ins.inserted, (long long)s->dt_changes, dt[1], (long long)s->n_events);
   CHECK(s->n_events > 0 && falls == s->dt_changes && falls >= 1, "the bar broke, the step fell %lld times", (long long)falls);
-  CHECK(s->dt >= 0.9 * dt[1] * (1 - 1e-12), "never below initial insertion's step by more than a stride: %.4g against %.4g",
+  CHECK(s->dt >= dt[1] * (1 - 1e-12), "never below initial insertion's step: %.6g against %.6g",
         s->dt, dt[1]);
   CHECK(fabs(s->time - s->scene->run.end_time) < s->dt, "the time adds up over the changes: %.9g s", s->time);
   for (int i = 0; i < 3; i++) free_world(&w[i]);

@@ -273,6 +273,7 @@ struct fdem_sim {
   double dt_first_change_time; /* s, NaN: never */
   double dt_tet, dt_crack;  /* stable steps of the tets alone and of the crack elements that exist */
   int64_t dt_tet_element;
+  double fluid_omega2_0;    /* the fluid's omega^2 at creation, which the step is sized for */
   double *crack_node_stiff; /* per node: the penalty stiffness the existing crack elements put on it (N/m) */
   double omega2_mech;       /* (2 / dt_stable)^2 of the solid and cracks alone; the fluid's omega2 adds */
   fdem_dt_limit dt_limit;

@@ -47,8 +47,10 @@ static void combine_limits(fdem_sim *s)
   s->omega2_mech = 4 / (best * best);
   /* The fluid's stiffness K / V g g^T (fluid.c) adds its frequency in
    * squares too, counted twice over here: room for it to grow fourfold as
-   * wet cracks join before the step's own check stops the run. */
-  double fluid = s->fluid.omega2 > 0 ? 1 / sqrt(s->fluid.omega2) : INFINITY;
+   * wet cracks join before the step's own check stops the run. Its value at
+   * creation, when the step falls later too: that room is the fluid's own
+   * (raise_viscous_inertia and the step's check in sim.c follow it). */
+  double fluid = s->fluid_omega2_0 > 0 ? 1 / sqrt(s->fluid_omega2_0) : INFINITY;
   if (fluid < best && fluid < crack) {
     s->dt_limit = FDEM_DT_FLUID;
     s->dt_limit_element = -1;
@@ -70,6 +72,7 @@ void stable_step_compute(fdem_sim *s)
   }
   s->dt_tet = best;
   s->dt_tet_element = arg;
+  s->fluid_omega2_0 = s->fluid.omega2;
   /* The crack elements that exist: all of them, or with adaptive insertion
    * the live ones (planes at creation); those inserted later join through
    * stable_step_follow. */
@@ -87,11 +90,6 @@ void stable_step_compute(fdem_sim *s)
   s->quality.minimal_viscous_inertia = s->scene->minimal_viscous_inertia;
 }
 
-/* Each step smaller than the last by this factor: a change costs two passes
- * over the nodes (their effective masses), so the step falls in a few
- * strides rather than at every insertion. */
-#define DT_STRIDE 0.9
-
 int stable_step_follow(fdem_sim *s, const int64_t *added, int64_t n_added)
 {
   double before = s->dt_crack;
@@ -104,8 +102,11 @@ int stable_step_follow(fdem_sim *s, const int64_t *added, int64_t n_added)
   combine_limits(s);
   double need = s->scene->run.safety_factor * s->dt_stable;
   if (need >= s->dt) return 0;
-  double dt = s->dt;
-  while (dt > need) dt *= DT_STRIDE;
+  /* Down to what the elements need, no further: a fall costs two passes
+   * over the nodes' effective masses (a few ms on the seed mesh) and a
+   * booked energy term, and the step falls only when a new element lowers
+   * the smallest node limit, tens of times in a run. */
+  double dt = need;
   s->time_base = s->time, s->step_base = s->step;
   s->dt = dt;
   s->dt_vel = 0.5 * (s->dt_prev + dt);

@@ -141,8 +141,9 @@ paths:
         as a heartbeat. The stream ends after `done`; a finished job whose events the
         client already has answers 204 (EventSource then stops reconnecting).
         Event data (JSON on one line): status {status, message, ...}; progress
-        {progress, fdem}; fracture {first, count, events[] (at most 200 listed)};
-        done {status, message}.
+        {progress, fdem}; fracture {first, count, events[] (at most 200 listed; each
+        {time, element, centroid, area, mode, energy, face}, face the 9 corner
+        coordinates as in /fractures)}; done {status, message}.
       parameters:
         - {name: Last-Event-ID, in: header, schema: {type: integer}}
         - {name: after, in: query, schema: {type: integer, minimum: 0}}
@@ -182,6 +183,57 @@ paths:
           content:
             application/octet-stream:
               schema: {type: string, format: binary}
+        "404": {$ref: "#/components/responses/problem"}
+  /api/v1/jobs/{jobId}/scene:
+    parameters:
+      - $ref: "#/components/parameters/jobId"
+    get:
+      summary: The job's scene document exactly as it was submitted
+      responses:
+        "200":
+          description: The scene (api/scene.schema.json)
+          content:
+            application/json:
+              schema: {type: object}
+        "404": {$ref: "#/components/responses/problem"}
+  /api/v1/jobs/{jobId}/geometry:
+    parameters:
+      - $ref: "#/components/parameters/jobId"
+    get:
+      summary: What a viewer needs to draw the model - its bounds and the fluid's cavity
+      description: |
+        Stored when the worker has built the model (replaced when a job resumes);
+        until then `{"built": false}`. Positions are reference positions (m), printed
+        with 7 significant digits.
+      responses:
+        "200":
+          description: The model's bounds and cavity, or built false
+          content:
+            application/json:
+              schema: {$ref: "#/components/schemas/geometry"}
+        "404": {$ref: "#/components/responses/problem"}
+  /api/v1/jobs/{jobId}/fractures:
+    parameters:
+      - $ref: "#/components/parameters/jobId"
+    get:
+      summary: The broken faces in event order, as columns (for a WebGL viewer)
+      description: |
+        Event `first + i` is element `element[i]`, broken at `time[i]` (s) in step `step[i]`
+        in `mode[i]`; its face is `faces[9i .. 9i+8]`, the three corners (x, y, z, m, with 7
+        significant digits) on the crack's mid-surface at that step, in the element's vertex
+        order. Events stored by an fdemd older than faces give their centroid three times
+        (a degenerate triangle). `total` counts every event of the job, so a client pages
+        with `from = first + count` until it reaches `total`.
+      parameters:
+        - {name: from, in: query, description: first event index, schema: {type: integer, minimum: 0, default: 0}}
+        - {name: limit, in: query, description: most events returned, schema: {type: integer, minimum: 1, maximum: 1000000, default: 100000}}
+      responses:
+        "200":
+          description: The faces from event `from` on
+          content:
+            application/json:
+              schema: {$ref: "#/components/schemas/fractures"}
+        "400": {$ref: "#/components/responses/problem"}
         "404": {$ref: "#/components/responses/problem"}
   /api/v1/examples:
     get:
@@ -409,6 +461,31 @@ components:
               area: {type: number}
               mode: {type: string, enum: [I, II, mixed]}
               energy: {type: number}
+    geometry:
+      type: object
+      required: [built]
+      properties:
+        built: {type: boolean, description: false until the worker has built the model (then nothing else is given)}
+        bounds: {type: array, items: {type: number}, description: "xmin, ymin, zmin, xmax, ymax, zmax of the reference nodes (m)"}
+        cavity:
+          type: object
+          description: the fluid's wetted cavity surface at t = 0, its triangles facing into the cavity (none without a fluid)
+          required: [triangles, positions]
+          properties:
+            triangles: {type: integer}
+            positions: {type: array, items: {type: number}, description: "9 per triangle: x, y, z of its 3 corners (m)"}
+    fractures:
+      type: object
+      required: [first, count, total, time, step, mode, element, faces]
+      properties:
+        first: {type: integer, description: index of the first event listed}
+        count: {type: integer, description: events listed}
+        total: {type: integer, description: events of the job}
+        time: {type: array, items: {type: number}}
+        step: {type: array, items: {type: integer}}
+        mode: {type: array, items: {type: string, enum: [I, II, mixed]}}
+        element: {type: array, items: {type: integer}}
+        faces: {type: array, items: {type: number}, description: 9 per event}
     results:
       type: object
       required: [jobID, status, summary, artifacts]

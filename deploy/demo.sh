@@ -35,7 +35,7 @@ echo "== submitting api/examples/$example.json"
 job=$(curl -sf "$url/api/v1/examples/$example" |
       curl -sf -X POST -H 'Content-Type: application/json' --data-binary @- "$url/api/v1/jobs" |
       python3 -c 'import json,sys; print(json.load(sys.stdin)["jobID"])')
-echo "job $job: $url/api/v1/jobs/$job"
+echo "job $job: $url/api/v1/jobs/$job  (in a browser: $url/jobs/$job)"
 
 echo "== progress ($url/api/v1/jobs/$job/stream)"
 curl -sN "$url/api/v1/jobs/$job/stream" | python3 -u -c '

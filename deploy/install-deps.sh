@@ -12,18 +12,34 @@ PACKAGES=(
   libsqlite3-dev         # fdemd job store
   libomp-14-dev clang    # clang builds (fuzzer, TSan) use LLVM's OpenMP
   curl python3 python3-yaml # integration tests drive the daemon (and read api/openapi.yaml)
+  chromium               # the dashboard's browser tests (driven by playwright-core from npm)
 )
 
 missing=()
+# Node.js and npm: the dashboard's libraries and its browser tests (web/).
+# A Node.js from elsewhere (NodeSource) already carries npm.
+command -v npm >/dev/null 2>&1 || PACKAGES+=(nodejs npm)
 for p in "${PACKAGES[@]}"; do
   if ! dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed"; then
     missing+=("$p")
   fi
 done
 
+# The dashboard's npm packages (web/package-lock.json), into web/node_modules.
+npm_packages() {
+  local web; web="$(cd "$(dirname "$0")/../web" && pwd)"
+  if [ -f "$web/node_modules/.package-lock.json" ] && [ "$web/node_modules/.package-lock.json" -nt "$web/package-lock.json" ]; then
+    echo "install-deps: web/node_modules up to date"
+    return 0
+  fi
+  (cd "$web" && npm ci --no-audit --no-fund --loglevel=error) ||
+    { echo "install-deps: npm ci failed in web/ (no access to the npm registry?)" >&2; return 1; }
+}
+
 if [ ${#missing[@]} -eq 0 ]; then
   echo "install-deps: all ${#PACKAGES[@]} packages present"
-  exit 0
+  npm_packages
+  exit $?
 fi
 
 echo "install-deps: missing: ${missing[*]}"
@@ -40,3 +56,4 @@ export DEBIAN_FRONTEND=noninteractive
 $SUDO apt-get update -qq || { echo "install-deps: apt-get update failed (no network to Debian's mirrors?)" >&2; exit 1; }
 $SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}"
 echo "install-deps: installed ${#missing[@]} package(s)"
+npm_packages

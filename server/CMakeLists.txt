@@ -16,6 +16,7 @@ add_executable(fdemd
   routes.c
   routes_jobs.c
   routes_results.c
+  routes_model.c
   routes_stream.c
   routes_static.c)
 target_link_libraries(fdemd PRIVATE fdem PkgConfig::MHD PkgConfig::SQLITE Threads::Threads)

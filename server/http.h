@@ -49,6 +49,14 @@ int query_int(const request *rq, const char *name, long lo, long hi, long *out, 
 const char *query_text(const request *rq, const char *name);
 const char *header(const request *rq, const char *name);
 
+/* routes_results.c, for the routes that read one job: a store connection
+ * (give it back with store_release), or NULL with the answer (404
+ * no-such-job, 503) already queued in *res. With `row`, the job's row too
+ * (caller frees; its scene only with `with_scene`). */
+struct job_row;
+sqlite3 *open_job(const request *rq, const char *id, int with_scene, struct job_row *row, enum MHD_Result *res);
+enum MHD_Result store_unavailable(const request *rq);
+
 /* Routes (routes_*.c). */
 enum MHD_Result route_request(const request *rq);
 enum MHD_Result handle_jobs_collection(const request *rq);
@@ -57,6 +65,9 @@ enum MHD_Result handle_job_history(const request *rq, const char *id);
 enum MHD_Result handle_job_events(const request *rq, const char *id);
 enum MHD_Result handle_job_results(const request *rq, const char *id, const char *name);
 enum MHD_Result handle_job_stream(const request *rq, const char *id);
+enum MHD_Result handle_job_scene(const request *rq, const char *id);
+enum MHD_Result handle_job_geometry(const request *rq, const char *id);
+enum MHD_Result handle_job_fractures(const request *rq, const char *id);
 enum MHD_Result handle_health(const request *rq);
 enum MHD_Result handle_examples(const request *rq, const char *name);
 enum MHD_Result handle_static(const request *rq);

@@ -134,6 +134,7 @@ static cJSON *fractures_json(const job_run *c)
     cJSON_AddNumberToObject(ev, "area", e->area);
     cJSON_AddStringToObject(ev, "mode", fdem_fracture_mode_name(e->mode));
     cJSON_AddNumberToObject(ev, "energy", e->energy);
+    cJSON_AddItemToObject(ev, "face", cJSON_CreateDoubleArray(e->face, 9));
     cJSON_AddItemToArray(arr, ev);
   }
   return o;
@@ -189,6 +190,8 @@ static void on_started(const fdem_run_start *s, void *user)
   int bad = store_begin(c->db);
   /* Rows past the checkpoint are written again by the resumed run. */
   if (!bad) bad = series_truncate(c->db, c->id, s->history_rows, s->events);
+  /* What a viewer draws; a resumed run rebuilds the same model. */
+  if (!bad) bad = series_set_geometry(c->db, c->id, s->bounds, s->cavity_positions, s->cavity_triangles);
   cJSON *o = cJSON_CreateObject();
   cJSON_AddStringToObject(o, "status", "running");
   cJSON_AddBoolToObject(o, "resumed", s->resumed);

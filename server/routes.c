@@ -73,6 +73,9 @@ static enum MHD_Result route_job(const request *rq, const char *rest)
   if (!strcmp(what, "history")) return handle_job_history(rq, id);
   if (!strcmp(what, "events")) return handle_job_events(rq, id);
   if (!strcmp(what, "stream")) return handle_job_stream(rq, id);
+  if (!strcmp(what, "scene")) return handle_job_scene(rq, id);
+  if (!strcmp(what, "geometry")) return handle_job_geometry(rq, id);
+  if (!strcmp(what, "fractures")) return handle_job_fractures(rq, id);
   if (!strcmp(what, "results")) return handle_job_results(rq, id, NULL);
   if (!strncmp(what, "results/", 8) && what[8]) return handle_job_results(rq, id, what + 8);
   return not_found(rq);

@@ -50,11 +50,6 @@ static cJSON *status_info(const job_row *r)
   return o;
 }
 
-static enum MHD_Result store_unavailable(const request *rq)
-{
-  return respond_problem(rq, 503, "store-unavailable", "Job store unavailable", "the database could not be reached; see the daemon's log", NULL);
-}
-
 static enum MHD_Result answer_job(const request *rq, const char *id, unsigned status)
 {
   sqlite3 *db = store_acquire(rq->app->store);

@@ -12,18 +12,16 @@ static const char *HISTORY_COLUMNS[] = {"idx", "step", "time", "dt", "pressure",
                                         "broken_II", "broken_mixed", "wet_cracks", "contact", "contacts"};
 #define N_HISTORY_COLUMNS 19
 
-static enum MHD_Result store_unavailable(const request *rq)
+enum MHD_Result store_unavailable(const request *rq)
 {
   return respond_problem(rq, 503, "store-unavailable", "Job store unavailable", "the database could not be reached; see the daemon's log", NULL);
 }
 
-/* A connection for reading one job's rows, or NULL with the answer (404,
- * 503) already queued in *res. With `row`, the job's row too (caller frees). */
-static sqlite3 *open_job(const request *rq, const char *id, job_row *row, enum MHD_Result *res)
+sqlite3 *open_job(const request *rq, const char *id, int with_scene, job_row *row, enum MHD_Result *res)
 {
   sqlite3 *db = store_acquire(rq->app->store);
   job_row tmp;
-  int found = db ? job_store_get(db, id, 0, row ? row : &tmp) : -1;
+  int found = db ? job_store_get(db, id, with_scene, row ? row : &tmp) : -1;
   if (found == 0) {
     if (!row) job_row_free(&tmp);
     return db;
@@ -75,7 +73,7 @@ enum MHD_Result handle_job_history(const request *rq, const char *id)
   double since = -1;
   long every = 1;
   if (query_double(rq, "since", 0, 1e30, &since, &res) || query_int(rq, "every", 1, 1000000000L, &every, &res)) return res;
-  sqlite3 *db = open_job(rq, id, NULL, &res);
+  sqlite3 *db = open_job(rq, id, 0, NULL, &res);
   if (!db) return res;
   sqlite3_stmt *st = store_prepare(db, "SELECT idx, step, time, dt, pressure, volume, mass, kinetic, strain, external_work,"
                                        " damping, fracture, balance_error, broken_I, broken_II, broken_mixed, wet_cracks, contact, contacts"
@@ -135,7 +133,7 @@ enum MHD_Result handle_job_events(const request *rq, const char *id)
   if (query_double(rq, "since", 0, 1e30, &since, &res) || query_int(rq, "limit", 1, 1000000, &limit, &res) ||
       query_int(rq, "after", -1, 1L << 40, &after, &res))
     return res;
-  sqlite3 *db = open_job(rq, id, NULL, &res);
+  sqlite3 *db = open_job(rq, id, 0, NULL, &res);
   if (!db) return res;
   sqlite3_stmt *st = store_prepare(db, "SELECT idx, time, step, element, x, y, z, area, mode, energy FROM events"
                                        " WHERE job = ?1 AND time > ?2 AND idx > ?3 ORDER BY idx LIMIT ?4");
@@ -200,7 +198,7 @@ enum MHD_Result handle_job_results(const request *rq, const char *id, const char
 {
   enum MHD_Result res;
   job_row job;
-  sqlite3 *db = open_job(rq, id, &job, &res);
+  sqlite3 *db = open_job(rq, id, 0, &job, &res);
   if (!db) return res;
   if (!job_state_is_final(job.state)) {
     char detail[160];

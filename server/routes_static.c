@@ -85,6 +85,23 @@ enum MHD_Result handle_examples(const request *rq, const char *name)
   return respond_json(rq, 200, o);
 }
 
+/* The browser libraries npm put in web/node_modules, each under its own
+ * prefix; `rel` (after "vendor/") has passed safe_relative_path. */
+static enum MHD_Result vendor_file(const request *rq, const char *rel)
+{
+  static const char *map[][2] = {{"three/addons/", "three/examples/jsm/"}, /* before three/ */
+                                 {"three/", "three/build/"},
+                                 {"uplot/", "uplot/dist/"}};
+  for (size_t i = 0; i < sizeof map / sizeof map[0]; i++) {
+    size_t n = strlen(map[i][0]);
+    if (strncmp(rel, map[i][0], n) || !rel[n]) continue;
+    char file[1400];
+    snprintf(file, sizeof file, "%s/web/node_modules/%s%s", rq->app->cfg->share_dir, map[i][1], rel + n);
+    return respond_file(rq, file, type_of(rel), NULL);
+  }
+  return not_found(rq);
+}
+
 enum MHD_Result handle_static(const request *rq)
 {
   const char *share = rq->app->cfg->share_dir;
@@ -98,8 +115,13 @@ enum MHD_Result handle_static(const request *rq)
     return respond_file(rq, file, "application/schema+json", NULL);
   }
   const char *rel = rq->path[0] == '/' ? rq->path + 1 : rq->path;
-  if (!*rel) rel = "index.html";
+  /* The dashboard's own pages: it routes them in the browser, so a job's
+   * link survives a reload. */
+  if (!*rel || !strncmp(rel, "jobs/", 5) || !strcmp(rel, "compare") || !strcmp(rel, "compare/")) rel = "index.html";
   if (!safe_relative_path(rel)) return not_found(rq);
+  if (!strncmp(rel, "vendor/", 7)) return vendor_file(rq, rel + 7);
+  /* What npm installed is reachable only through /vendor/. */
+  if (!strcmp(rel, "node_modules") || !strncmp(rel, "node_modules/", 13)) return not_found(rq);
   snprintf(file, sizeof file, "%s/web/%s", share, rel);
   return respond_file(rq, file, type_of(rel), NULL);
 }

@@ -1,3 +1,4 @@
+#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -25,10 +26,29 @@ int series_add_history(sqlite3 *db, const char *job, int64_t idx, const fdem_sta
   return store_run(st);
 }
 
+void series_pack_f64(const double *v, int64_t n, unsigned char *out)
+{
+  for (int64_t i = 0; i < n; i++) {
+    uint64_t u;
+    memcpy(&u, &v[i], 8);
+    for (int b = 0; b < 8; b++) out[8 * i + b] = (unsigned char)(u >> (8 * b));
+  }
+}
+
+double series_unpack_f64(const unsigned char *p)
+{
+  uint64_t u = 0;
+  for (int b = 0; b < 8; b++) u |= (uint64_t)p[b] << (8 * b);
+  double v;
+  memcpy(&v, &u, 8);
+  return v;
+}
+
 int series_add_events(sqlite3 *db, const char *job, int64_t first_idx, const fdem_fracture_event *ev, int64_t n)
 {
   if (n <= 0) return 0;
-  sqlite3_stmt *st = store_prepare(db, "INSERT OR REPLACE INTO events VALUES (?1,?2,?3,?4,?5,?6,?7,?8,?9,?10,?11)");
+  sqlite3_stmt *st = store_prepare(db, "INSERT OR REPLACE INTO events (job, idx, time, step, element, x, y, z, area, mode,"
+                                       " energy, face) VALUES (?1,?2,?3,?4,?5,?6,?7,?8,?9,?10,?11,?12)");
   if (!st) return -1;
   int bad = 0;
   for (int64_t i = 0; i < n && !bad; i++) {
@@ -42,11 +62,34 @@ int series_add_events(sqlite3 *db, const char *job, int64_t first_idx, const fde
     sqlite3_bind_double(st, 9, e->area);
     sqlite3_bind_text(st, 10, fdem_fracture_mode_name(e->mode), -1, SQLITE_STATIC);
     sqlite3_bind_double(st, 11, e->energy);
+    unsigned char face[72];
+    series_pack_f64(e->face, 9, face);
+    sqlite3_bind_blob(st, 12, face, sizeof face, SQLITE_TRANSIENT);
     bad = sqlite3_step(st) != SQLITE_DONE;
     sqlite3_reset(st);
   }
   sqlite3_finalize(st);
   return bad ? -1 : 0;
+}
+
+int series_set_geometry(sqlite3 *db, const char *job, const double bounds[6], const double *cavity, int64_t triangles)
+{
+  char text[256];
+  snprintf(text, sizeof text, "[%.17g,%.17g,%.17g,%.17g,%.17g,%.17g]", bounds[0], bounds[1], bounds[2], bounds[3],
+           bounds[4], bounds[5]);
+  sqlite3_stmt *st = store_prepare(db, "INSERT OR REPLACE INTO geometry (job, bounds, cavity) VALUES (?1, ?2, ?3)");
+  if (!st) return -1;
+  unsigned char *blob = triangles > 0 ? malloc((size_t)triangles * 72) : NULL;
+  if (triangles > 0 && !blob) {
+    sqlite3_finalize(st);
+    return -1;
+  }
+  if (blob) series_pack_f64(cavity, 9 * triangles, blob);
+  sqlite3_bind_text(st, 1, job, -1, SQLITE_STATIC);
+  sqlite3_bind_text(st, 2, text, -1, SQLITE_TRANSIENT);
+  if (blob) sqlite3_bind_blob64(st, 3, blob, (sqlite3_uint64)triangles * 72, free);
+  else sqlite3_bind_null(st, 3);
+  return store_run(st);
 }
 
 int series_add_stream(sqlite3 *db, const char *job, int64_t seq, const char *event, const char *data)

@@ -11,6 +11,9 @@
 /* Inside the caller's transaction. */
 int series_add_history(sqlite3 *db, const char *job, int64_t idx, const fdem_status_report *r);
 int series_add_events(sqlite3 *db, const char *job, int64_t first_idx, const fdem_fracture_event *ev, int64_t n);
+/* The job's model for viewers (replaces what an earlier start stored):
+ * bounds as a JSON array, the cavity's triangles as 9 float64 each. */
+int series_set_geometry(sqlite3 *db, const char *job, const double bounds[6], const double *cavity, int64_t triangles);
 int series_add_stream(sqlite3 *db, const char *job, int64_t seq, const char *event, const char *data);
 /* Drops history rows from `history_from` and events from `events_from` on
  * (a run resumed from a checkpoint writes them again). */
@@ -27,5 +30,9 @@ int series_read_stream(sqlite3 *db, const char *job, int64_t after, stream_item 
 
 int series_add_artifact(sqlite3 *db, const char *job, const char *name, const char *path, int64_t size,
                         const char *sha256);
+
+/* float64 little-endian, the byte order of the BLOB columns (events.face, geometry.cavity). */
+void series_pack_f64(const double *v, int64_t n, unsigned char *out);
+double series_unpack_f64(const unsigned char *p);
 
 #endif

@@ -32,7 +32,8 @@ static const char *SCHEMA =
     "  PRIMARY KEY (job, idx)) WITHOUT ROWID;"
     "CREATE TABLE IF NOT EXISTS events("
     "  job TEXT NOT NULL, idx INTEGER NOT NULL, time REAL, step INTEGER, element INTEGER, x REAL, y REAL, z REAL,"
-    "  area REAL, mode TEXT, energy REAL, PRIMARY KEY (job, idx)) WITHOUT ROWID;"
+    "  area REAL, mode TEXT, energy REAL, face BLOB, PRIMARY KEY (job, idx)) WITHOUT ROWID;"
+    "CREATE TABLE IF NOT EXISTS geometry(job TEXT PRIMARY KEY, bounds TEXT NOT NULL, cavity BLOB);"
     "CREATE TABLE IF NOT EXISTS stream("
     "  job TEXT NOT NULL, seq INTEGER NOT NULL, event TEXT NOT NULL, data TEXT NOT NULL,"
     "  PRIMARY KEY (job, seq)) WITHOUT ROWID;"
@@ -41,8 +42,25 @@ static const char *SCHEMA =
     "  PRIMARY KEY (job, name)) WITHOUT ROWID;";
 
 /* Schema versions (PRAGMA user_version): 1 the first, 2 adds the contact
- * columns of history. A database of an older fdemd is upgraded in place. */
-#define SCHEMA_VERSION 2
+ * columns of history, 3 the broken face of each event (events.face: 9
+ * float64 little-endian, NULL for rows of older versions) and the geometry
+ * table (a job's bounds and cavity, for viewers). A database of an older
+ * fdemd is upgraded in place; SCHEMA has already created missing tables. */
+#define SCHEMA_VERSION 3
+
+static int has_column(sqlite3 *db, const char *table, const char *column)
+{
+  sqlite3_stmt *st = NULL;
+  int has = 0;
+  if (sqlite3_prepare_v2(db, "SELECT count(*) FROM pragma_table_info(?1) WHERE name = ?2", -1, &st, NULL) == SQLITE_OK) {
+    sqlite3_bind_text(st, 1, table, -1, SQLITE_STATIC);
+    sqlite3_bind_text(st, 2, column, -1, SQLITE_STATIC);
+    if (sqlite3_step(st) == SQLITE_ROW) has = sqlite3_column_int(st, 0) > 0;
+  }
+  sqlite3_finalize(st);
+  return has;
+}
+
 static int migrate(sqlite3 *db, char **msg)
 {
   sqlite3_stmt *st = NULL;
@@ -51,16 +69,13 @@ static int migrate(sqlite3 *db, char **msg)
     version = sqlite3_column_int(st, 0);
   sqlite3_finalize(st);
   if (version >= SCHEMA_VERSION) return 0;
-  /* A new database got the current tables from SCHEMA; an old one lacks the columns. */
-  int has_contact = 0;
-  if (sqlite3_prepare_v2(db, "SELECT count(*) FROM pragma_table_info('history') WHERE name = 'contact'", -1, &st, NULL) ==
-          SQLITE_OK &&
-      sqlite3_step(st) == SQLITE_ROW)
-    has_contact = sqlite3_column_int(st, 0) > 0;
-  sqlite3_finalize(st);
-  const char *sql = has_contact ? "BEGIN IMMEDIATE; PRAGMA user_version = 2; COMMIT;"
-                                : "BEGIN IMMEDIATE; ALTER TABLE history ADD COLUMN contact REAL;"
-                                  " ALTER TABLE history ADD COLUMN contacts INTEGER; PRAGMA user_version = 2; COMMIT;";
+  /* A new database got the current tables from SCHEMA; an old one lacks columns. */
+  char sql[512];
+  snprintf(sql, sizeof sql, "BEGIN IMMEDIATE;%s%s PRAGMA user_version = %d; COMMIT;",
+           has_column(db, "history", "contact") ? ""
+                                                : " ALTER TABLE history ADD COLUMN contact REAL;"
+                                                  " ALTER TABLE history ADD COLUMN contacts INTEGER;",
+           has_column(db, "events", "face") ? "" : " ALTER TABLE events ADD COLUMN face BLOB;", SCHEMA_VERSION);
   if (sqlite3_exec(db, sql, NULL, NULL, msg) == SQLITE_OK) return 0;
   sqlite3_exec(db, "ROLLBACK", NULL, NULL, NULL);
   return -1;

@@ -104,6 +104,18 @@ if(TARGET fdemd)
              COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/server/test_fdemd.py $<TARGET_FILE:fdemd> $<TARGET_FILE:fdem_cli> ${group})
     set_tests_properties(fdemd_${group} PROPERTIES LABELS "quick;server" TIMEOUT 600)
   endforeach()
+  # The dashboard in headless Chromium (tests/web/): needs node, Debian's
+  # chromium and web/node_modules (deploy/install-deps.sh installs all three).
+  find_program(FDEM_NODE node)
+  find_program(FDEM_CHROMIUM chromium)
+  if(FDEM_NODE AND FDEM_CHROMIUM AND EXISTS ${CMAKE_SOURCE_DIR}/web/node_modules/playwright-core)
+    add_test(NAME dashboard_browser
+             COMMAND ${FDEM_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/web/dashboard_test.mjs $<TARGET_FILE:fdemd> ${CMAKE_SOURCE_DIR}
+                     ${CMAKE_BINARY_DIR}/test-artifacts/dashboard)
+    set_tests_properties(dashboard_browser PROPERTIES LABELS "server;browser" TIMEOUT 600 ENVIRONMENT "CHROMIUM=${FDEM_CHROMIUM}")
+  else()
+    message(WARNING "dashboard_browser test left out: needs node, chromium and web/node_modules (run deploy/install-deps.sh)")
+  endif()
   add_executable(test_sha256 server/test_sha256.c ${CMAKE_SOURCE_DIR}/server/sha256.c)
   target_include_directories(test_sha256 PRIVATE ${CMAKE_SOURCE_DIR}/server)
   set_target_properties(test_sha256 PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})

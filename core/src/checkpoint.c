@@ -18,7 +18,9 @@
 #include "fdem/checkpoint.h"
 #include "sim_internal.h"
 
-#define CKPT_MAGIC "FDEMCKP3" /* 2: friction of crack elements, contact pairs; 3: the balance error maximum, wet cracks at the outer boundary */
+#define CKPT_MAGIC "FDEMCKP4" /* 2: friction of crack elements, contact pairs; 3: the balance error maximum, wet cracks at the outer boundary;
+                                 4: fracture events carry their face (the events are stored whole) */
+#define CKPT_VERSION 4
 #define CKPT_TRAILER "FDEMEND1"
 
 /* Hash of the scene text, trailing white space ignored (a copy saved to a
@@ -192,7 +194,7 @@ fdem_status fdem_checkpoint_write(const fdem_sim *sim, const char *path, const v
   snprintf(tmp, sizeof tmp, "%s.tmp", path);
   io o = {.f = fopen(tmp, "wb"), .write = 1};
   if (!o.f) return fdem_fail(err, FDEM_ERR_IO, "%s: cannot create the checkpoint", tmp);
-  ckpt_header h = {.version = 3, .n_nodes = s->n_nodes, .n_tets = s->n_tets, .n_cracks = s->n_cracks,
+  ckpt_header h = {.version = CKPT_VERSION, .n_nodes = s->n_nodes, .n_tets = s->n_tets, .n_cracks = s->n_cracks,
                    .scene_hash = fnv1a(s->scene->source_json), .dt = s->dt0};
   memcpy(h.magic, CKPT_MAGIC, 8);
   XFER(&o, h);
@@ -218,7 +220,7 @@ fdem_status fdem_checkpoint_read(fdem_sim *s, const char *path, void *host, size
   ckpt_header h;
   XFER(&o, h);
   fdem_status st = FDEM_OK;
-  if (o.bad || memcmp(h.magic, CKPT_MAGIC, 8) || h.version != 3)
+  if (o.bad || memcmp(h.magic, CKPT_MAGIC, 8) || h.version != CKPT_VERSION)
     st = fdem_fail(err, FDEM_ERR_IO, "%s: not an fdem checkpoint (or another version)", path);
   else if (h.n_nodes != s->n_nodes || h.n_tets != s->n_tets || h.n_cracks != s->n_cracks || h.dt != s->dt0 ||
            h.scene_hash != fnv1a(s->scene->source_json))

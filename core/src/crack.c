@@ -383,6 +383,18 @@ void crack_forces(fdem_sim *s)
   }
 }
 
+/* The broken face on the crack's mid-surface: each corner the mean of its
+ * two copies (they have moved apart by the time the element breaks). */
+static void event_face(const fdem_sim *s, const fdem_crack_element *ce, double face[9])
+{
+  for (int k = 0; k < 3; k++) {
+    int64_t a = ce->node[0][k], b = ce->node[1][k];
+    face[3 * k] = 0.5 * (s->x[a] + s->x[b]);
+    face[3 * k + 1] = 0.5 * (s->y[a] + s->y[b]);
+    face[3 * k + 2] = 0.5 * (s->z[a] + s->z[b]);
+  }
+}
+
 void crack_collect_events(fdem_sim *s)
 {
   const fdem_model *m = s->model;
@@ -412,6 +424,7 @@ void crack_collect_events(fdem_sim *s)
         int64_t nd = m->cracks[c].node[side][k];
         e->centroid[0] += s->x[nd] / 6, e->centroid[1] += s->y[nd] / 6, e->centroid[2] += s->z[nd] / 6;
       }
+    event_face(s, &m->cracks[c], e->face);
     s->n_broken[mode]++;
   }
 }

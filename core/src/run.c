@@ -1,5 +1,6 @@
 /* fdem_run(): a scene from mesh to results folder (see fdem/run.h). */
 #include <errno.h>
+#include <math.h>
 #include <stdlib.h>
 #include <string.h>
 #include <sys/stat.h>
@@ -78,9 +79,11 @@ static int on_history(const fdem_sim *sim, const fdem_status_report *r, void *us
   int64_t first_event = c->events_written;
   for (; c->events_written < r->n_events; c->events_written++) {
     const fdem_fracture_event *ev = &r->events[c->events_written];
-    fprintf(c->events, "%.12g,%lld,%lld,%.12g,%.12g,%.12g,%.6g,%s,%.6g\n", ev->time, (long long)ev->step,
+    fprintf(c->events, "%.12g,%lld,%lld,%.12g,%.12g,%.12g,%.6g,%s,%.6g", ev->time, (long long)ev->step,
             (long long)ev->element, ev->centroid[0], ev->centroid[1], ev->centroid[2], ev->area,
             fdem_fracture_mode_name(ev->mode), ev->energy);
+    for (int k = 0; k < 9; k++) fprintf(c->events, ",%.12g", ev->face[k]);
+    fputc('\n', c->events);
   }
   fflush(c->events);
   if (ferror(c->history) || ferror(c->events)) {
@@ -141,7 +144,7 @@ static fdem_status open_fresh(run_state *c, fdem_error *err)
   snprintf(path, sizeof path, "%s/events.csv", c->dir);
   c->events = fopen(path, "w");
   if (!c->events) return fdem_fail(err, FDEM_ERR_IO, "%s: %s", path, strerror(errno));
-  fprintf(c->events, "time,step,element,x,y,z,area,mode,energy\n");
+  fprintf(c->events, "time,step,element,x,y,z,area,mode,energy,x1,y1,z1,x2,y2,z2,x3,y3,z3\n");
   fdem_status st = fdem_results_create(c->dir, c->sim, &c->results, err);
   if (st == FDEM_OK) st = fdem_results_scene(c->results, c->scene->source_json, err);
   return st;
@@ -166,6 +169,62 @@ static fdem_status open_resumed(run_state *c, fdem_error *err)
   return fdem_results_reopen(c->dir, c->sim, &mk.results, &c->results, err);
 }
 
+/* The reference nodes' box: xmin, ymin, zmin, xmax, ymax, zmax (m). */
+static void model_bounds(const fdem_model *m, double b[6])
+{
+  for (int d = 0; d < 3; d++) b[d] = INFINITY, b[3 + d] = -INFINITY;
+  for (int64_t n = 0; n < m->n_nodes; n++) {
+    const double p[3] = {m->x0[n], m->y0[n], m->z0[n]};
+    for (int d = 0; d < 3; d++) b[d] = fmin(b[d], p[d]), b[3 + d] = fmax(b[3 + d], p[d]);
+  }
+}
+
+/* The faces of the fluid's wetted surfaces (the cavity wall the fluid fills
+ * at t = 0) at reference positions, 9 doubles per triangle, in the faces'
+ * own order and orientation (into the cavity). Wet initial cracks are left
+ * out: closed at t = 0, they add nothing to draw. Returns the count, or -1
+ * when out of memory; *out is NULL for none. */
+static int64_t cavity_triangles(const fdem_model *m, const fdem_scene *sc, double **out)
+{
+  *out = NULL;
+  if (!sc->fluid.present) return 0;
+  int64_t n = 0;
+  for (int i = 0; i < sc->fluid.wetted_count; i++) {
+    int sid = fdem_model_find_surface(m, sc->fluid.wetted[i]);
+    if (sid >= 0) n += m->surface_offset[sid + 1] - m->surface_offset[sid];
+  }
+  if (n == 0) return 0;
+  double *p = malloc((size_t)n * 9 * sizeof *p);
+  if (!p) return -1;
+  double *q = p;
+  for (int i = 0; i < sc->fluid.wetted_count; i++) {
+    int sid = fdem_model_find_surface(m, sc->fluid.wetted[i]);
+    for (int64_t f = sid < 0 ? 0 : m->surface_offset[sid]; sid >= 0 && f < m->surface_offset[sid + 1]; f++)
+      for (int k = 0; k < 3; k++) {
+        int64_t nd = m->faces[f].node[k];
+        *q++ = m->x0[nd], *q++ = m->y0[nd], *q++ = m->z0[nd];
+      }
+  }
+  *out = p;
+  return n;
+}
+
+/* Tells the observer the run has its model (and, resumed, its checkpoint). */
+static fdem_status announce_start(run_state *c, int resume, fdem_error *err)
+{
+  fdem_run_start s = {.mesh = c->stats, .resumed = resume, .history_rows = c->history_rows,
+                      .events = c->events_written};
+  fdem_sim_report(c->sim, &s.initial);
+  model_bounds(&c->model, s.bounds);
+  double *cavity = NULL;
+  s.cavity_triangles = cavity_triangles(&c->model, c->scene, &cavity);
+  if (s.cavity_triangles < 0) return fdem_fail(err, FDEM_ERR_NOMEM, "out of memory (the cavity's triangles)");
+  s.cavity_positions = cavity;
+  c->obs->started(&s, c->obs->user);
+  free(cavity);
+  return FDEM_OK;
+}
+
 /* Mesh, model, simulation, outputs: everything before the first step. */
 static fdem_status prepare(run_state *c, int resume, fdem_error *err)
 {
@@ -176,12 +235,7 @@ static fdem_status prepare(run_state *c, int resume, fdem_error *err)
   fdem_mesh_free(&mesh); /* the model holds all the run needs */
   if (st == FDEM_OK) st = fdem_sim_create(c->scene, &c->model, &c->sim, err);
   if (st == FDEM_OK) st = resume ? open_resumed(c, err) : open_fresh(c, err);
-  if (st == FDEM_OK && c->obs && c->obs->started) {
-    fdem_run_start s = {.mesh = c->stats, .resumed = resume, .history_rows = c->history_rows,
-                        .events = c->events_written};
-    fdem_sim_report(c->sim, &s.initial);
-    c->obs->started(&s, c->obs->user);
-  }
+  if (st == FDEM_OK && c->obs && c->obs->started) st = announce_start(c, resume, err);
   return st;
 }
 

@@ -135,6 +135,11 @@ def test_lifecycle():
         check(all(e["mode"] in ("I", "II", "mixed") and len(e["centroid"]) == 3 for e in ev["events"]), "event fields")
         frac = sum(e[2]["count"] for e in events if e[1] == "fracture")
         check(frac == total, "stream fracture batches add up to every event", (frac, total))
+        streamed = [x for e in events if e[1] == "fracture" for x in e[2]["events"]]
+        check(streamed and all(len(x.get("face", [])) == 9 for x in streamed), "stream fracture events carry a face",
+              streamed[:1])
+        check(total > 0, "the lifecycle job breaks crack elements", total)
+        check_model_endpoints(d, jid, s, ev, hist)
         # Listing and filters.
         st, _, lst, _ = d.request("GET", "/api/v1/jobs?status=successful&limit=5")
         check(st == 200 and [x["jobID"] for x in lst["jobs"]] == [jid], "list filtered by status", lst)
@@ -166,16 +171,115 @@ def test_lifecycle():
         st, hdr, _, raw = d.request("GET", "/api/v1/openapi.yaml")
         check(st == 200 and raw.startswith(b"openapi: 3"), "the OpenAPI document is served", raw[:40])
         check_contract(d, jid)
-        st, hdr, _, raw = d.request("GET", "/")
-        check(st == 200 and hdr["content-type"].startswith("text/html") and b"dashboard.js" in raw, "GET / serves the dashboard", st)
-        for f, ctype in (("/dashboard.js", "text/javascript"), ("/dashboard.css", "text/css")):
-            st, hdr, _, _ = d.request("GET", f)
-            check(st == 200 and hdr["content-type"] == ctype, "dashboard file " + f, (st, hdr.get("content-type")))
+        check_dashboard_files(d)
     finally:
         rc = d.stop()
         check(rc == 0, "clean exit on SIGTERM", rc)
         check("stopped" in d.log(), "log says stopped")
     shutil.rmtree(d.data_dir)
+
+
+WEB = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "web")
+
+
+def near(a, b, tol):
+    return all(abs(x - y) <= tol for x, y in zip(a, b))
+
+
+def triangle_area(f):
+    u = [f[3 + k] - f[k] for k in range(3)]
+    v = [f[6 + k] - f[k] for k in range(3)]
+    c = (u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0])
+    return 0.5 * sum(x * x for x in c) ** 0.5
+
+
+def enclosed_volume(pos):
+    """|sum of a . (b x c) / 6| over the triangles: the divergence theorem, for a closed surface."""
+    v = 0.0
+    for i in range(0, len(pos), 9):
+        a, b, c = pos[i:i + 3], pos[i + 3:i + 6], pos[i + 6:i + 9]
+        v += (a[0] * (b[1] * c[2] - b[2] * c[1]) - a[1] * (b[0] * c[2] - b[2] * c[0]) +
+              a[2] * (b[0] * c[1] - b[1] * c[0])) / 6
+    return abs(v)
+
+
+def inside(p, bounds, tol):
+    return all(bounds[k] - tol <= p[k] <= bounds[3 + k] + tol for k in range(3))
+
+
+def check_model_endpoints(d, jid, s, ev, hist):
+    """/fractures, /geometry and /scene of a finished job with broken elements, against /events and the history."""
+    st, hdr, fr, _ = d.request("GET", "/api/v1/jobs/%s/fractures" % jid)
+    n = ev["count"]
+    check(st == 200 and hdr["content-type"] == "application/json" and fr["first"] == 0 and fr["count"] == n and
+          fr["total"] == n, "fractures: one face per event", (st, fr and (fr["count"], fr["total"]), n))
+    st, _, geo, _ = d.request("GET", "/api/v1/jobs/%s/geometry" % jid)
+    check(st == 200 and geo["built"] is True and len(geo["bounds"]) == 6, "geometry of a finished job", geo and geo.get("built"))
+    b = geo["bounds"]
+    size = max(b[3 + k] - b[k] for k in range(3))
+    check(all(len(fr[k]) == n for k in ("time", "step", "mode", "element")) and len(fr["faces"]) == 9 * n,
+          "fractures: columns of equal length", [len(fr[k]) for k in ("time", "step", "mode", "element", "faces")])
+    faces = [fr["faces"][9 * i:9 * i + 9] for i in range(n)]
+    check(all(len(f) == 9 and all(isinstance(x, (int, float)) and x == x and abs(x) < 1e30 for x in f) for f in faces),
+          "fractures: every face has 9 finite numbers")
+    by_idx = {e["idx"]: e for e in ev["events"]}
+    off = [i for i, f in enumerate(faces)
+           if not near([sum(f[k::3]) / 3 for k in range(3)], by_idx[i]["centroid"], 1e-3 * size)]
+    check(not off, "fractures: each face's centroid is its event's centroid", off[:5])
+    check(all(fr["element"][i] == by_idx[i]["element"] and fr["mode"][i] == by_idx[i]["mode"] and
+              fr["step"][i] == by_idx[i]["step"] for i in range(n)), "fractures: element, mode and step as in /events")
+    check(all(triangle_area(f) > 1e-12 * size * size for f in faces), "fractures: every face has an area")
+    check(all(m in ("I", "II", "mixed") for m in fr["mode"]), "fractures: modes", set(fr["mode"]))
+    # The bounds are the reference box; a face at the outer boundary has moved out with the rock (tens of um here).
+    out = [f for f in faces for k in range(3) if not inside(f[3 * k:3 * k + 3], b, 1e-3 * size)]
+    check(not out, "geometry bounds enclose every broken face (to the deformation)", out[:3])
+    k = n // 2
+    _, _, p1, _ = d.request("GET", "/api/v1/jobs/%s/fractures?limit=%d" % (jid, max(k, 1)))
+    _, _, p2, _ = d.request("GET", "/api/v1/jobs/%s/fractures?from=%d" % (jid, max(k, 1)))
+    check(p1["first"] == 0 and p2["first"] == max(k, 1) and p1["faces"] + p2["faces"] == fr["faces"] and
+          p1["element"] + p2["element"] == fr["element"] and p2["total"] == n, "fractures: two pages make the whole",
+          (p1["count"], p2["count"], n))
+    for q, field in (("limit=0", "limit"), ("from=-1", "from"), ("limit=x", "limit"), ("limit=1000001", "limit")):
+        ok, why = problem(d.request("GET", "/api/v1/jobs/%s/fractures?%s" % (jid, q)), 400, field=field)
+        check(ok, "bad fractures parameter " + q, why)
+    cav = geo["cavity"]
+    pos = cav["positions"]
+    check(cav["triangles"] > 0 and len(pos) == 9 * cav["triangles"], "geometry: the cavity has triangles",
+          (cav["triangles"], len(pos)))
+    check(all(inside(pos[i:i + 3], b, 1e-6 * size) for i in range(0, len(pos), 3)), "geometry: the cavity lies inside the bounds")
+    v0 = hist["data"]["volume"][0]
+    vc = enclosed_volume(pos)
+    check(v0 > 0 and abs(vc / v0 - 1) < 0.02, "geometry: the cavity encloses the initial fluid volume", (vc, v0))
+    st, hdr, sc, _ = d.request("GET", "/api/v1/jobs/%s/scene" % jid)
+    check(st == 200 and hdr["content-type"] == "application/json" and sc == s, "scene: the document as submitted", st)
+    unknown = "00000000-0000-4000-8000-000000000000"
+    for what in ("scene", "geometry", "fractures"):
+        ok, why = problem(d.request("GET", "/api/v1/jobs/%s/%s" % (unknown, what)), 404, text="no-such-job")
+        check(ok, "unknown job 404: " + what, why)
+
+
+def check_dashboard_files(d):
+    """The dashboard: its pages, the files index.html names, the vendor libraries, and nothing else of node_modules."""
+    st, hdr, _, raw = d.request("GET", "/")
+    check(st == 200 and hdr["content-type"].startswith("text/html") and b"<script" in raw, "GET / serves the dashboard", st)
+    for page in ("/jobs/11111111-1111-4111-8111-111111111111", "/compare", "/compare?a=1&b=2"):
+        st, hdr, _, body = d.request("GET", page)
+        check(st == 200 and hdr["content-type"].startswith("text/html") and body == raw,
+              "dashboard page %s serves index.html" % page, st)
+    st, hdr, _, _ = d.request("GET", "/dashboard.css")
+    check(st == 200 and hdr["content-type"] == "text/css", "dashboard file /dashboard.css", (st, hdr.get("content-type")))
+    if os.path.isdir(os.path.join(WEB, "node_modules", "uplot")):
+        for f, ctype in (("/vendor/uplot/uPlot.iife.min.js", "text/javascript"), ("/vendor/uplot/uPlot.min.css", "text/css")):
+            st, hdr, _, _ = d.request("GET", f)
+            check(st == 200 and hdr["content-type"] == ctype, "vendor file " + f, (st, hdr.get("content-type")))
+    if os.path.isdir(os.path.join(WEB, "node_modules", "three")):
+        for f in ("/vendor/three/three.module.js", "/vendor/three/addons/controls/OrbitControls.js"):
+            st, hdr, _, _ = d.request("GET", f)
+            check(st == 200 and hdr["content-type"] == "text/javascript", "vendor file " + f, (st, hdr.get("content-type")))
+    for f in ("/vendor/../package.json", "/node_modules/uplot/package.json", "/vendor/uplot/../package.json",
+              "/vendor/left-pad/index.js", "/vendor/uplot/", "/node_modules"):
+        st = d.request("GET", f)[0]
+        check(st == 404, "not served: " + f, st)
 
 
 def check_contract(d, jid):
@@ -213,7 +317,9 @@ def test_errors():
     try:
         unknown = "00000000-0000-4000-8000-000000000000"
         for path in ("/api/v1/jobs/" + unknown, "/api/v1/jobs/not-a-job", "/api/v1/jobs/%s/results" % unknown,
-                     "/api/v1/jobs/%s/history" % unknown, "/api/v1/jobs/%s/stream" % unknown):
+                     "/api/v1/jobs/%s/history" % unknown, "/api/v1/jobs/%s/stream" % unknown,
+                     "/api/v1/jobs/%s/scene" % unknown, "/api/v1/jobs/%s/geometry" % unknown,
+                     "/api/v1/jobs/%s/fractures" % unknown):
             ok, why = problem(d.request("GET", path), 404)
             check(ok, "unknown job 404: " + path, why)
         ok, why = problem(d.request("DELETE", "/api/v1/jobs/" + unknown), 404)
@@ -294,6 +400,10 @@ def test_errors():
         a = d.submit(long_scene)
         d.wait(a, states=("running",))
         b = d.submit(long_scene)
+        st, _, geo, _ = d.request("GET", "/api/v1/jobs/%s/geometry" % b)
+        check(st == 200 and geo == {"built": False}, "geometry of a queued job: not built yet", (st, geo))
+        st, _, fr, _ = d.request("GET", "/api/v1/jobs/%s/fractures" % b)
+        check(st == 200 and fr["count"] == 0 and fr["total"] == 0 and fr["faces"] == [], "fractures of a queued job: none", fr)
         r = d.request("POST", "/api/v1/jobs", long_scene)
         ok, why = problem(r, 503)
         check(ok and r[1].get("retry-after"), "queue full: 503 + Retry-After", why)
@@ -385,6 +495,11 @@ def test_recovery():
         ev = d.request("GET", "/api/v1/jobs/%s/events" % jid)[2]
         check(ev["count"] == sum(ref["broken"].values()), "%s: fracture events neither lost nor doubled" % sig.name,
               ev["count"])
+        fr = d.request("GET", "/api/v1/jobs/%s/fractures" % jid)[2]
+        geo = d.request("GET", "/api/v1/jobs/%s/geometry" % jid)[2]
+        check(fr["total"] == ev["count"] and len(fr["faces"]) == 9 * ev["count"] and geo["built"] and
+              geo["cavity"]["triangles"] > 0, "%s: every face and the geometry after the resume" % sig.name,
+              (fr["total"], geo.get("built")))
         d.stop()
         shutil.rmtree(d.data_dir)
 
@@ -449,7 +564,63 @@ def test_upgrade():
     finally:
         d.stop()
     v = sqlite3.connect(os.path.join(dd, "fdemd.sqlite3")).execute("PRAGMA user_version").fetchone()[0]
-    check(v == 2, "schema version 2 after the upgrade", v)
+    check(v == 3, "schema version 3 after the upgrade", v)
+    upgrade_from_v2()
+
+
+def upgrade_from_v2():
+    """A data folder of schema 2 (events without faces, no geometry) gains them; its jobs still list and serve."""
+    import sqlite3
+    dd = tempfile.mkdtemp()
+    path = os.path.join(dd, "fdemd.sqlite3")
+    old = "22222222-2222-4222-8222-222222222222"
+    db = sqlite3.connect(path)
+    db.executescript("""
+      CREATE TABLE jobs(id TEXT PRIMARY KEY, name TEXT NOT NULL, scene TEXT NOT NULL,
+        state TEXT NOT NULL CHECK (state IN ('accepted','running','successful','failed','dismissed')),
+        message TEXT NOT NULL DEFAULT '', created TEXT NOT NULL, started TEXT, finished TEXT, updated TEXT NOT NULL,
+        progress INTEGER NOT NULL DEFAULT 0, live TEXT, summary TEXT, starts INTEGER NOT NULL DEFAULT 0);
+      CREATE INDEX jobs_by_state ON jobs(state);
+      CREATE TABLE history(job TEXT NOT NULL, idx INTEGER NOT NULL, step INTEGER, time REAL, dt REAL, pressure REAL,
+        volume REAL, mass REAL, kinetic REAL, strain REAL, external_work REAL, damping REAL, fracture REAL,
+        balance_error REAL, broken_I INTEGER, broken_II INTEGER, broken_mixed INTEGER, wet_cracks INTEGER,
+        contact REAL, contacts INTEGER, PRIMARY KEY (job, idx)) WITHOUT ROWID;
+      CREATE TABLE events(job TEXT NOT NULL, idx INTEGER NOT NULL, time REAL, step INTEGER, element INTEGER, x REAL,
+        y REAL, z REAL, area REAL, mode TEXT, energy REAL, PRIMARY KEY (job, idx)) WITHOUT ROWID;
+      CREATE TABLE stream(job TEXT NOT NULL, seq INTEGER NOT NULL, event TEXT NOT NULL, data TEXT NOT NULL,
+        PRIMARY KEY (job, seq)) WITHOUT ROWID;
+      CREATE TABLE artifacts(job TEXT NOT NULL, name TEXT NOT NULL, path TEXT NOT NULL, size INTEGER NOT NULL,
+        sha256 TEXT NOT NULL, PRIMARY KEY (job, name)) WITHOUT ROWID;
+      INSERT INTO jobs VALUES ('%s', 'old', '{"name": "old"}', 'successful', 'done', '2026-12-13T00:00:00.000Z', NULL,
+        '2026-12-13T00:00:01.000Z', '2026-12-13T00:00:01.000Z', 100, NULL, NULL, 1);
+      INSERT INTO events VALUES ('%s', 0, 1e-4, 10, 7, 0.01, 0.02, 0.03, 1e-5, 'I', 0.5);
+      PRAGMA user_version = 2;
+    """ % (old, old))
+    db.commit()
+    db.close()
+    d = Daemon(FDEMD, data_dir=dd).start()
+    try:
+        st, _, lst, _ = d.request("GET", "/api/v1/jobs")
+        check(st == 200 and [j["jobID"] for j in lst["jobs"]] == [old], "v2: the old job still lists", lst)
+        st, _, ev, _ = d.request("GET", "/api/v1/jobs/%s/events" % old)
+        check(st == 200 and ev["count"] == 1 and ev["events"][0]["centroid"] == [0.01, 0.02, 0.03], "v2: old events served", ev)
+        st, _, fr, _ = d.request("GET", "/api/v1/jobs/%s/fractures" % old)
+        check(st == 200 and fr["count"] == 1 and fr["faces"] == [0.01, 0.02, 0.03] * 3 and fr["mode"] == ["I"],
+              "v2: an event without a face gives its centroid three times", fr)
+        st, _, geo, _ = d.request("GET", "/api/v1/jobs/%s/geometry" % old)
+        check(st == 200 and geo == {"built": False}, "v2: an old job has no geometry", geo)
+        st, _, sc, _ = d.request("GET", "/api/v1/jobs/%s/scene" % old)
+        check(st == 200 and sc == {"name": "old"}, "v2: the old job's scene", sc)
+    finally:
+        d.stop()
+    db = sqlite3.connect(path)
+    v = db.execute("PRAGMA user_version").fetchone()[0]
+    cols = [r[1] for r in db.execute("PRAGMA table_info(events)")]
+    geo_cols = [r[1] for r in db.execute("PRAGMA table_info(geometry)")]
+    db.close()
+    check(v == 3 and cols[-1] == "face" and geo_cols == ["job", "bounds", "cavity"],
+          "v2 upgraded to 3: events.face and the geometry table", (v, cols, geo_cols))
+    shutil.rmtree(dd)
 
 
 {"lifecycle": test_lifecycle, "errors": test_errors, "concurrency": test_concurrency, "recovery": test_recovery,

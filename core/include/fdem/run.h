@@ -31,6 +31,13 @@ typedef struct fdem_run_start {
   int resumed;
   int64_t history_rows;       /* rows already written before this start (0 unless resumed) */
   int64_t events;             /* fracture events already written before this start */
+  /* What a viewer needs to draw the model (valid only during started()): */
+  double bounds[6];           /* m: xmin, ymin, zmin, xmax, ymax, zmax of the reference nodes */
+  /* The fluid's wetted cavity surface at t = 0: 9 doubles (3 corners, m,
+   * reference positions) per triangle, facing into the cavity; 0 and NULL
+   * when the scene has no fluid. */
+  const double *cavity_positions;
+  int64_t cavity_triangles;
 } fdem_run_start;
 
 typedef struct fdem_run_observer {

@@ -59,6 +59,10 @@ typedef struct fdem_fracture_event {
   double area;          /* m^2, reference area */
   fdem_fracture_mode mode;
   double energy;        /* J dissipated by the element up to its break */
+  /* m: the broken face's corners (x, y, z of each, in the element's vertex
+   * order) on the crack's mid-surface, the mean of the two sides' copies of
+   * each vertex at the step it broke: what a viewer draws. */
+  double face[9];
 } fdem_fracture_event;
 
 typedef struct fdem_reaction {

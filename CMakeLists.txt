@@ -62,6 +62,10 @@ if(FDEM_OPENMP)
   find_package(OpenMP REQUIRED COMPONENTS C)
 endif()
 
+# Install locations (cmake --install, deploy/install.sh): bin/ for fdem and
+# fdemd, share/fdemd/ for what fdemd serves (server/CMakeLists.txt).
+include(GNUInstallDirs)
+
 add_subdirectory(core)
 if(EXISTS ${CMAKE_SOURCE_DIR}/server/CMakeLists.txt)
   add_subdirectory(server)

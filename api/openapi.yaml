@@ -1,9 +1,10 @@
-openapi: 3.0.3
+openapi: 3.1.0
 info:
   title: fdemd - the fdem job service
   version: 0.1.0
   description: |
-    Submit a scene (api/scene.schema.json), follow the simulation as it runs,
+    Submit a scene (scene.schema.json, beside this document; served at
+    /api/v1/scene.schema.json), follow the simulation as it runs,
     fetch its results. Job conventions follow OGC API - Processes - Part 1 (1.0):
     statusInfo, status values accepted | running | successful | failed | dismissed,
     201 + Location on submission, 404 result-not-ready, RFC 7807 problem details.
@@ -11,8 +12,11 @@ info:
     the `fdem` object of statusInfo. When fdemd runs with --token, every path but
     /api/v1/health needs `Authorization: Bearer TOKEN` (the event stream also takes
     `?access_token=TOKEN`, as browsers' EventSource cannot send headers).
-    The integration tests (tests/server/test_fdemd.py) check the server against
-    this document.
+    Schemas are JSON Schema 2020-12 (OpenAPI 3.1); a value that may be null says
+    so in its type. tests/api/validate_openapi.mjs checks this document with a
+    standard OpenAPI validator, and the integration tests (tests/server/) check
+    every answer of the server against the schema documented for its path,
+    method and status.
 servers:
   - url: http://127.0.0.1:8080
 security:
@@ -28,6 +32,7 @@ paths:
           content:
             application/json:
               schema: {$ref: "#/components/schemas/health"}
+        "403": {$ref: "#/components/responses/forbidden"}
   /api/v1/jobs:
     post:
       summary: Submit a scene; the job is queued
@@ -35,7 +40,7 @@ paths:
         required: true
         content:
           application/json:
-            schema: {$ref: "https://fdem.dev/api/scene.schema.json"}
+            schema: {$ref: "scene.schema.json"}
       responses:
         "201":
           description: Accepted; Location names the job
@@ -45,7 +50,8 @@ paths:
             application/json:
               schema: {$ref: "#/components/schemas/statusInfo"}
         "400": {$ref: "#/components/responses/invalidScene"}
-        "401": {$ref: "#/components/responses/problem"}
+        "401": {$ref: "#/components/responses/unauthorized"}
+        "403": {$ref: "#/components/responses/forbidden"}
         "413": {$ref: "#/components/responses/problem"}
         "415": {$ref: "#/components/responses/problem"}
         "503":
@@ -67,6 +73,9 @@ paths:
             application/json:
               schema: {$ref: "#/components/schemas/jobList"}
         "400": {$ref: "#/components/responses/problem"}
+        "401": {$ref: "#/components/responses/unauthorized"}
+        "403": {$ref: "#/components/responses/forbidden"}
+        "503": {$ref: "#/components/responses/storeUnavailable"}
   /api/v1/jobs/{jobId}:
     parameters:
       - $ref: "#/components/parameters/jobId"
@@ -78,7 +87,10 @@ paths:
           content:
             application/json:
               schema: {$ref: "#/components/schemas/statusInfo"}
+        "401": {$ref: "#/components/responses/unauthorized"}
+        "403": {$ref: "#/components/responses/forbidden"}
         "404": {$ref: "#/components/responses/problem"}
+        "503": {$ref: "#/components/responses/storeUnavailable"}
     delete:
       summary: Dismiss a queued or running job (a running one stops at its next progress check, within about 0.25 s)
       responses:
@@ -87,20 +99,29 @@ paths:
           content:
             application/json:
               schema: {$ref: "#/components/schemas/statusInfo"}
+        "401": {$ref: "#/components/responses/unauthorized"}
+        "403": {$ref: "#/components/responses/forbidden"}
         "404": {$ref: "#/components/responses/problem"}
         "409":
           description: The job already finished; nothing is deleted
           content:
             application/problem+json:
               schema: {$ref: "#/components/schemas/problem"}
+        "503": {$ref: "#/components/responses/storeUnavailable"}
   /api/v1/jobs/{jobId}/history:
     parameters:
       - $ref: "#/components/parameters/jobId"
     get:
       summary: The injection history, one sample per run.history_interval of simulated time
+      description: |
+        Rows in idx order, at most `limit` of them. A client pages by asking again
+        with `after` = the last idx returned while `count` == `limit` (as for /events);
+        a shorter page is the last one.
       parameters:
         - {name: since, in: query, description: only samples with time > since (s), schema: {type: number, minimum: 0}}
         - {name: every, in: query, description: every n-th sample (by index), schema: {type: integer, minimum: 1}}
+        - {name: after, in: query, description: only rows with idx > after, schema: {type: integer, minimum: -1, default: -1}}
+        - {name: limit, in: query, description: at most that many rows, schema: {type: integer, minimum: 1, maximum: 1000000, default: 100000}}
         - {name: format, in: query, description: csv for text/csv (or send Accept text/csv), schema: {type: string, enum: [json, csv]}}
       responses:
         "200":
@@ -111,16 +132,19 @@ paths:
             text/csv:
               schema: {type: string}
         "400": {$ref: "#/components/responses/problem"}
+        "401": {$ref: "#/components/responses/unauthorized"}
+        "403": {$ref: "#/components/responses/forbidden"}
         "404": {$ref: "#/components/responses/problem"}
+        "503": {$ref: "#/components/responses/storeUnavailable"}
   /api/v1/jobs/{jobId}/events:
     parameters:
       - $ref: "#/components/parameters/jobId"
     get:
       summary: Fracture events, one per crack element that broke
       parameters:
-        - {name: since, in: query, schema: {type: number, minimum: 0}}
-        - {name: after, in: query, description: only events with idx > after, schema: {type: integer}}
-        - {name: limit, in: query, schema: {type: integer, minimum: 1, maximum: 1000000, default: 100000}}
+        - {name: since, in: query, description: only events with time > since (s), schema: {type: number, minimum: 0}}
+        - {name: after, in: query, description: only events with idx > after, schema: {type: integer, minimum: -1, default: -1}}
+        - {name: limit, in: query, description: at most that many events, schema: {type: integer, minimum: 1, maximum: 1000000, default: 100000}}
       responses:
         "200":
           description: Events in the order they happened
@@ -129,7 +153,11 @@ paths:
               schema: {$ref: "#/components/schemas/events"}
             text/csv:
               schema: {type: string}
+        "400": {$ref: "#/components/responses/problem"}
+        "401": {$ref: "#/components/responses/unauthorized"}
+        "403": {$ref: "#/components/responses/forbidden"}
         "404": {$ref: "#/components/responses/problem"}
+        "503": {$ref: "#/components/responses/storeUnavailable"}
   /api/v1/jobs/{jobId}/stream:
     parameters:
       - $ref: "#/components/parameters/jobId"
@@ -153,8 +181,12 @@ paths:
           content:
             text/event-stream:
               schema: {type: string}
-        "204": {description: Finished, and the client has every event}
+        "204": {description: "Finished, and the client has every event"}
+        "400": {$ref: "#/components/responses/problem"}
+        "401": {$ref: "#/components/responses/unauthorized"}
+        "403": {$ref: "#/components/responses/forbidden"}
         "404": {$ref: "#/components/responses/problem"}
+        "503": {$ref: "#/components/responses/storeUnavailable"}
   /api/v1/jobs/{jobId}/results:
     parameters:
       - $ref: "#/components/parameters/jobId"
@@ -166,24 +198,45 @@ paths:
           content:
             application/json:
               schema: {$ref: "#/components/schemas/results"}
+        "401": {$ref: "#/components/responses/unauthorized"}
+        "403": {$ref: "#/components/responses/forbidden"}
         "404":
           description: No such job, or result-not-ready while it is accepted or running
           content:
             application/problem+json:
               schema: {$ref: "#/components/schemas/problem"}
+        "503": {$ref: "#/components/responses/storeUnavailable"}
   /api/v1/jobs/{jobId}/results/{name}:
     parameters:
       - $ref: "#/components/parameters/jobId"
       - {name: name, in: path, required: true, schema: {type: string, enum: [summary.json, scene.json, history.csv, events.csv, results.h5, results.xmf]}}
     get:
       summary: Download one result file (only names in the artifact list; never a path)
+      description: |
+        The file as the job left it: its size is checked against the artifact list's
+        (a file changed since answers 409 result-changed, not bytes that do not match
+        the listed sha256).
       responses:
         "200":
-          description: The file
+          description: The file, with the media type its artifact entry names
           content:
-            application/octet-stream:
-              schema: {type: string, format: binary}
+            application/json:
+              schema: {type: object, description: summary.json (docs/results.md) or scene.json (the scene as submitted)}
+            text/csv:
+              schema: {type: string, description: history.csv or events.csv}
+            application/xml:
+              schema: {type: string, description: results.xmf (XDMF)}
+            application/x-hdf5:
+              schema: {type: string, contentMediaType: application/x-hdf5, description: results.h5}
+        "401": {$ref: "#/components/responses/unauthorized"}
+        "403": {$ref: "#/components/responses/forbidden"}
         "404": {$ref: "#/components/responses/problem"}
+        "409":
+          description: The file was changed after the job ended (problem type result-changed)
+          content:
+            application/problem+json:
+              schema: {$ref: "#/components/schemas/problem"}
+        "503": {$ref: "#/components/responses/storeUnavailable"}
   /api/v1/jobs/{jobId}/scene:
     parameters:
       - $ref: "#/components/parameters/jobId"
@@ -195,7 +248,10 @@ paths:
           content:
             application/json:
               schema: {type: object}
+        "401": {$ref: "#/components/responses/unauthorized"}
+        "403": {$ref: "#/components/responses/forbidden"}
         "404": {$ref: "#/components/responses/problem"}
+        "503": {$ref: "#/components/responses/storeUnavailable"}
   /api/v1/jobs/{jobId}/geometry:
     parameters:
       - $ref: "#/components/parameters/jobId"
@@ -211,7 +267,10 @@ paths:
           content:
             application/json:
               schema: {$ref: "#/components/schemas/geometry"}
+        "401": {$ref: "#/components/responses/unauthorized"}
+        "403": {$ref: "#/components/responses/forbidden"}
         "404": {$ref: "#/components/responses/problem"}
+        "503": {$ref: "#/components/responses/storeUnavailable"}
   /api/v1/jobs/{jobId}/fractures:
     parameters:
       - $ref: "#/components/parameters/jobId"
@@ -234,7 +293,10 @@ paths:
             application/json:
               schema: {$ref: "#/components/schemas/fractures"}
         "400": {$ref: "#/components/responses/problem"}
+        "401": {$ref: "#/components/responses/unauthorized"}
+        "403": {$ref: "#/components/responses/forbidden"}
         "404": {$ref: "#/components/responses/problem"}
+        "503": {$ref: "#/components/responses/storeUnavailable"}
   /api/v1/examples:
     get:
       summary: The shipped example scenes
@@ -255,6 +317,8 @@ paths:
                       properties:
                         name: {type: string}
                         href: {type: string}
+        "401": {$ref: "#/components/responses/unauthorized"}
+        "403": {$ref: "#/components/responses/forbidden"}
   /api/v1/examples/{name}:
     parameters:
       - {name: name, in: path, required: true, schema: {type: string}}
@@ -265,18 +329,32 @@ paths:
           description: A scene
           content:
             application/json:
-              schema: {type: object}
+              schema: {$ref: "scene.schema.json"}
+        "401": {$ref: "#/components/responses/unauthorized"}
+        "403": {$ref: "#/components/responses/forbidden"}
         "404": {$ref: "#/components/responses/problem"}
   /api/v1/openapi.yaml:
     get:
       summary: This document
       responses:
-        "200": {description: OpenAPI 3.0 YAML}
+        "200":
+          description: OpenAPI 3.1 YAML
+          content:
+            application/yaml:
+              schema: {type: string}
+        "401": {$ref: "#/components/responses/unauthorized"}
+        "403": {$ref: "#/components/responses/forbidden"}
   /api/v1/scene.schema.json:
     get:
       summary: The JSON Schema of a scene
       responses:
-        "200": {description: JSON Schema (draft 2020-12)}
+        "200":
+          description: JSON Schema (draft 2020-12)
+          content:
+            application/schema+json:
+              schema: {type: object}
+        "401": {$ref: "#/components/responses/unauthorized"}
+        "403": {$ref: "#/components/responses/forbidden"}
 components:
   securitySchemes:
     bearer: {type: http, scheme: bearer}
@@ -289,6 +367,23 @@ components:
   responses:
     problem:
       description: RFC 7807 problem details
+      content:
+        application/problem+json:
+          schema: {$ref: "#/components/schemas/problem"}
+    unauthorized:
+      description: The daemon runs with --token and the request does not carry it (problem type unauthorized)
+      content:
+        application/problem+json:
+          schema: {$ref: "#/components/schemas/problem"}
+    forbidden:
+      description: >-
+        The request comes from a foreign web page: a Host header that does not name a loopback daemon,
+        or an Origin other than the Host (problem type forbidden-origin)
+      content:
+        application/problem+json:
+          schema: {$ref: "#/components/schemas/problem"}
+    storeUnavailable:
+      description: The job store (SQLite) could not be reached (problem type store-unavailable; see the daemon's log)
       content:
         application/problem+json:
           schema: {$ref: "#/components/schemas/problem"}
@@ -340,10 +435,10 @@ components:
         volume: {type: number, description: "wet volume: enclosed by the cavity and the connected cracks' faces, closed across node copies (m^3)"}
         mass: {type: number, description: fluid mass (kg)}
         max_pressure: {type: number}
-        breakdown_pressure: {type: number, nullable: true, description: "the maximum of the pressure curve once a crack element has broken (Pa; the seed's breakdown); null before"}
-        breakdown_time: {type: number, nullable: true}
-        first_crack_pressure: {type: number, nullable: true, description: "pressure when the first crack element broke (Pa); null before"}
-        first_crack_time: {type: number, nullable: true}
+        breakdown_pressure: {type: [number, "null"], description: "the maximum of the pressure curve once a crack element has broken (Pa; the seed's breakdown); null before"}
+        breakdown_time: {type: [number, "null"]}
+        first_crack_pressure: {type: [number, "null"], description: "pressure when the first crack element broke (Pa); null before"}
+        first_crack_time: {type: [number, "null"]}
         wet_crack_elements: {type: integer}
         insertion:
           type: object
@@ -361,7 +456,7 @@ components:
             mixed: {type: integer}
         energy_balance_error: {type: number}
         wall_seconds: {type: number}
-        eta_seconds: {type: number, nullable: true}
+        eta_seconds: {type: [number, "null"]}
         quality: {$ref: "#/components/schemas/quality"}
         warnings:
           type: array
@@ -380,49 +475,49 @@ components:
             dt: {type: number}
             limit: {type: string, enum: [element, crack_penalty, contact_penalty, fluid]}
             damping_mass_factor: {type: number, description: "largest (m + dt d) / m over the nodes: the semi-implicit viscous damping's extra inertia; bodies moving as a whole accelerate that many times too slowly (docs/formulation.md)"}
-            element: {type: integer, nullable: true, description: the tet that sets the step (element limit)}
-            position: {type: array, nullable: true, items: {type: number}, description: its reference centroid}
-            element_dt_min: {type: number, nullable: true, description: the smallest of the tets' own stable steps (s)}
-            element_dt_p01: {type: number, nullable: true, description: their 1st percentile (s); far above the smallest, a few bad tets set the step}
+            element: {type: [integer, "null"], description: the tet that sets the step (element limit)}
+            position: {type: [array, "null"], items: {type: number}, description: its reference centroid}
+            element_dt_min: {type: [number, "null"], description: the smallest of the tets' own stable steps (s)}
+            element_dt_p01: {type: [number, "null"], description: "their 1st percentile (s); far above the smallest, a few bad tets set the step"}
         cavity:
           type: object
           properties:
-            radius: {type: number, nullable: true}
-            element_size: {type: number, nullable: true, description: mean edge of the cavity's faces}
-            a_over_h: {type: number, nullable: true}
+            radius: {type: [number, "null"]}
+            element_size: {type: [number, "null"], description: mean edge of the cavity's faces}
+            a_over_h: {type: [number, "null"]}
         cohesive_zone:
           type: object
           properties:
-            l_ch: {type: number, nullable: true, description: "E' G_Ic / f_t^2"}
-            l_cz: {type: number, nullable: true, description: "9 pi / 32 l_ch (Rice)"}
-            cavity_elements_per_l_ch: {type: number, nullable: true}
-            cavity_elements_per_zone: {type: number, nullable: true}
+            l_ch: {type: [number, "null"], description: "E' G_Ic / f_t^2"}
+            l_cz: {type: [number, "null"], description: "9 pi / 32 l_ch (Rice)"}
+            cavity_elements_per_l_ch: {type: [number, "null"]}
+            cavity_elements_per_zone: {type: [number, "null"]}
             crack_elements_beyond_zone: {type: integer}
             share_beyond_zone: {type: number}
             crack_elements_oversized: {type: integer}
         crack_compliance:
           type: object
           properties:
-            fracture_penalty_over_E: {type: number, nullable: true}
+            fracture_penalty_over_E: {type: [number, "null"]}
             compliance_factor: {type: number, description: "E_eff / E of the breakable rock (dilute estimate; 1 without crack elements)"}
         insertion:
           type: object
           properties:
             mode: {type: string, enum: [initial, adaptive]}
-            threshold: {type: number, nullable: true, description: "breakable.insertion_threshold (adaptive); null with initial insertion"}
+            threshold: {type: [number, "null"], description: "breakable.insertion_threshold (adaptive); null with initial insertion"}
             inserted_late: {type: integer, description: "elements inserted with a traction already past their strength"}
         breakable_edge:
           type: object
           properties:
             broken: {type: integer}
-            first_time: {type: number, nullable: true}
-            first_position: {type: array, nullable: true, items: {type: number}}
+            first_time: {type: [number, "null"]}
+            first_position: {type: [array, "null"], items: {type: number}}
         fluid_at_outer_boundary:
           type: object
           description: wet crack elements with an edge on the outer boundary (the fluid would escape there; the model keeps it in)
           properties:
             wet_crack_elements: {type: integer}
-            first_time: {type: number, nullable: true}
+            first_time: {type: [number, "null"]}
         contact_penalty:
           type: object
           properties:
@@ -440,7 +535,10 @@ components:
       properties:
         jobID: {type: string}
         columns: {type: array, items: {type: string}}
-        data: {type: object, description: "one array per column: idx, step, time, dt, pressure, volume, mass, kinetic, strain, external_work, damping, fracture, balance_error, broken_I, broken_II, broken_mixed, wet_cracks, contact (J taken by contact), contacts (node-face pairs touching)"}
+        data:
+          type: object
+          description: "one array per column: idx, step, time, dt, pressure, volume, mass, kinetic, strain, external_work, damping, fracture, balance_error, broken_I, broken_II, broken_mixed, wet_cracks, contact (J taken by contact), contacts (node-face pairs touching); null where a row stored by an older fdemd lacks the column"
+          additionalProperties: {type: array, items: {type: [number, "null"]}}
         count: {type: integer}
     events:
       type: object
@@ -492,7 +590,7 @@ components:
       properties:
         jobID: {type: string}
         status: {$ref: "#/components/schemas/status"}
-        summary: {type: object, nullable: true}
+        summary: {type: [object, "null"]}
         artifacts:
           type: array
           items:
@@ -508,7 +606,11 @@ components:
       type: object
       required: [status, version, workers, queue]
       properties:
-        status: {type: string, enum: [ok, stopping]}
+        status:
+          type: string
+          enum: [ok, degraded, stopping]
+          description: "degraded: the store refuses writes (e.g. a full disk); finished jobs wait to commit their results"
+        store: {type: string, description: "ok, or what is wrong with the job store"}
         version: {type: string}
         workers:
           type: object

@@ -74,3 +74,8 @@ target_link_libraries(fdem_cli PRIVATE fdem)
 # verify_cases_fracture.c drives one crack element by hand (its forces and
 # state): the verification tool may see the core's internals, nothing else.
 set_source_files_properties(cli/verify_cases_fracture.c cli/verify_cases_contact.c PROPERTIES INCLUDE_DIRECTORIES ${CMAKE_CURRENT_SOURCE_DIR}/src)
+
+# cmake --install (deploy/install.sh): the command-line tool. libfdem is
+# static and linked into fdem and fdemd, so no library of ours is installed
+# (the system's libgmsh, libhdf5, libcjson... are needed at run time).
+install(TARGETS fdem_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

@@ -9,5 +9,8 @@ jobs=$(nproc 2>/dev/null || echo 2)
 cmake -S . -B "$dir" -DCMAKE_BUILD_TYPE=RelWithDebInfo "$@" >"$dir.configure.log" 2>&1 ||
   { cat "$dir.configure.log"; echo "build: cmake configure failed" >&2; exit 1; }
 # FDEM_BUILD_TARGET: build only these targets (space-separated; the fuzz and TSan trees need few).
-cmake --build "$dir" -j "$jobs" ${FDEM_BUILD_TARGET:+--target $FDEM_BUILD_TARGET} -- --no-print-directory -s 2>&1 | grep -v '^\[' || true
-test "${PIPESTATUS[0]}" -eq 0 || { echo "build: compilation failed in $dir" >&2; exit 1; }
+# The build's own status, not grep's (grep fails when it filters every line).
+status=0
+cmake --build "$dir" -j "$jobs" ${FDEM_BUILD_TARGET:+--target $FDEM_BUILD_TARGET} -- --no-print-directory -s >"$dir.build.log" 2>&1 || status=$?
+grep -v '^\[' "$dir.build.log" || true
+test "$status" -eq 0 || { echo "build: compilation failed in $dir" >&2; exit 1; }

@@ -9,7 +9,8 @@ void config_usage(FILE *out)
 {
   fprintf(out,
           "usage: fdemd [--listen HOST:PORT] [--data-dir DIR] [--workers N] [--threads-per-job M]\n"
-          "             [--token TOKEN] [--max-body BYTES] [--queue-max N] [--timeout S] [--verbose]\n\n"
+          "             [--token TOKEN] [--max-body BYTES] [--queue-max N] [--timeout S]\n"
+          "             [--max-connections N] [--job-memory MB] [--max-starts N] [--verbose]\n\n"
           "The fdem job service: scenes in over HTTP, simulations in worker threads, results in\n"
           "DIR (SQLite database fdemd.sqlite3 and one folder per job). API: api/openapi.yaml.\n\n"
           "  --listen HOST:PORT   address to serve (FDEMD_LISTEN; default 127.0.0.1:8080; port 0: any)\n"
@@ -18,9 +19,14 @@ void config_usage(FILE *out)
           "  --threads-per-job M  OpenMP threads per simulation (FDEMD_THREADS_PER_JOB; default 1)\n"
           "  --token TOKEN        require 'Authorization: Bearer TOKEN' (FDEMD_TOKEN); needed for a\n"
           "                       non-loopback address\n"
-          "  --max-body BYTES     largest scene accepted (default 1048576)\n"
-          "  --queue-max N        jobs waiting for a worker before 503 (default 64)\n"
-          "  --timeout S          idle connection timeout in seconds (default 60)\n"
+          "  --max-body BYTES     largest scene accepted (FDEMD_MAX_BODY; default 1048576)\n"
+          "  --queue-max N        jobs waiting for a worker before 503 (FDEMD_QUEUE_MAX; default 64)\n"
+          "  --timeout S          idle connection timeout in seconds (FDEMD_TIMEOUT; default 60)\n"
+          "  --max-connections N  open connections at once (FDEMD_MAX_CONNECTIONS; default 256)\n"
+          "  --job-memory MB      memory (heap) of each job's simulation process, which runs apart from\n"
+          "                       the daemon (FDEMD_JOB_MEMORY; default: memory / workers; 0: no limit)\n"
+          "  --max-starts N       a job started N times without finishing, the daemon dying each time,\n"
+          "                       fails instead of starting again (FDEMD_MAX_STARTS; default 8)\n"
           "  --share-dir DIR      shipped examples, API document and dashboard (FDEMD_SHARE_DIR)\n"
           "  --verbose            debug log lines\n");
 }
@@ -82,6 +88,9 @@ static int set_option(fdemd_config *c, const char *name, const char *val)
   if (!strcmp(name, "--max-body")) return parse_int(name, val, 1024, 64L << 20, &v) ? -1 : (c->max_body = (size_t)v, 0);
   if (!strcmp(name, "--queue-max")) return parse_int(name, val, 1, 100000, &v) ? -1 : (c->queue_max = (int)v, 0);
   if (!strcmp(name, "--timeout")) return parse_int(name, val, 1, 3600, &v) ? -1 : (c->timeout_s = (int)v, 0);
+  if (!strcmp(name, "--max-connections")) return parse_int(name, val, 4, 100000, &v) ? -1 : (c->max_connections = (int)v, 0);
+  if (!strcmp(name, "--job-memory")) return parse_int(name, val, 0, 1L << 30, &v) ? -1 : (c->job_memory_mb = v, 0);
+  if (!strcmp(name, "--max-starts")) return parse_int(name, val, 1, 1000, &v) ? -1 : (c->max_starts = (int)v, 0);
   fprintf(stderr, "fdemd: unknown option %s (see fdemd --help)\n", name);
   return -1;
 }
@@ -96,12 +105,17 @@ int config_parse(fdemd_config *c, int argc, char **argv)
   c->queue_max = 64;
   c->timeout_s = 60;
   c->max_connections = 256;
+  c->job_memory_mb = -1; /* physical memory / workers, below */
+  c->max_starts = 8;
   const char *home = getenv("HOME");
   snprintf(c->data_dir, sizeof c->data_dir, "%s/.local/share/fdemd", home && *home ? home : ".");
   snprintf(c->share_dir, sizeof c->share_dir, "%s", FDEMD_SHARE_DIR);
   static const struct { const char *env, *opt; } envs[] = {
       {"FDEMD_LISTEN", "--listen"}, {"FDEMD_DATA_DIR", "--data-dir"}, {"FDEMD_WORKERS", "--workers"},
-      {"FDEMD_THREADS_PER_JOB", "--threads-per-job"}, {"FDEMD_TOKEN", "--token"}, {"FDEMD_SHARE_DIR", "--share-dir"}};
+      {"FDEMD_THREADS_PER_JOB", "--threads-per-job"}, {"FDEMD_TOKEN", "--token"}, {"FDEMD_SHARE_DIR", "--share-dir"},
+      {"FDEMD_MAX_BODY", "--max-body"}, {"FDEMD_QUEUE_MAX", "--queue-max"}, {"FDEMD_TIMEOUT", "--timeout"},
+      {"FDEMD_MAX_CONNECTIONS", "--max-connections"}, {"FDEMD_JOB_MEMORY", "--job-memory"},
+      {"FDEMD_MAX_STARTS", "--max-starts"}};
   for (size_t i = 0; i < sizeof envs / sizeof envs[0]; i++) {
     const char *v = getenv(envs[i].env);
     if (v && *v && set_option(c, envs[i].opt, v)) {
@@ -128,6 +142,10 @@ int config_parse(fdemd_config *c, int argc, char **argv)
   if (!c->workers) {
     long cores = sysconf(_SC_NPROCESSORS_ONLN);
     c->workers = cores > c->threads_per_job ? (int)(cores / c->threads_per_job) : 1;
+  }
+  if (c->job_memory_mb < 0) { /* each simulation may use its share of the machine's memory */
+    long pages = sysconf(_SC_PHYS_PAGES), page = sysconf(_SC_PAGE_SIZE);
+    c->job_memory_mb = pages > 0 && page > 0 ? (long)((double)pages * (double)page / 1048576.0 / c->workers) : 0;
   }
   if (!c->token[0] && !config_host_is_loopback(c->host)) {
     fprintf(stderr, "fdemd: refusing to serve %s without a token: anyone who can reach it could run jobs.\n"

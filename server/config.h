@@ -18,7 +18,9 @@ typedef struct fdemd_config {
   size_t max_body;         /* bytes of a submitted scene */
   int queue_max;           /* accepted jobs waiting for a worker */
   int timeout_s;           /* idle connection timeout */
-  int max_connections;
+  int max_connections;     /* open connections at once */
+  long job_memory_mb;      /* heap of each job's simulation process (RLIMIT_DATA); 0: no limit */
+  int max_starts;          /* a job started this often without finishing (the daemon died each time) fails */
   int verbose;
 } fdemd_config;
 

@@ -76,13 +76,23 @@ enum MHD_Result respond_problem(const request *rq, unsigned status, const char *
   return queue(rq, status, r);
 }
 
-enum MHD_Result respond_file(const request *rq, const char *path, const char *content_type, const char *download_name)
+enum MHD_Result respond_file(const request *rq, const char *path, const char *content_type, const char *download_name,
+                             int64_t expect_size)
 {
-  int fd = open(path, O_RDONLY | O_CLOEXEC);
+  /* No link is followed at the last step: a file replaced by a symlink
+   * (to anything the daemon can read) is not served. */
+  int fd = open(path, O_RDONLY | O_CLOEXEC | O_NOFOLLOW);
   struct stat sb;
   if (fd < 0 || fstat(fd, &sb) != 0 || !S_ISREG(sb.st_mode)) {
     if (fd >= 0) close(fd);
-    return respond_problem(rq, 404, "not-found", "Not found", "the file is not there (any more)", NULL);
+    return respond_problem(rq, 404, "not-found", "Not found", "the file is not there (any more), or is not a plain file", NULL);
+  }
+  if (expect_size >= 0 && (int64_t)sb.st_size != expect_size) {
+    close(fd);
+    char detail[200];
+    snprintf(detail, sizeof detail, "the file was changed after the job ended: %lld bytes, %lld recorded",
+             (long long)sb.st_size, (long long)expect_size);
+    return respond_problem(rq, 409, "result-changed", "Result file changed", detail, NULL);
   }
   struct MHD_Response *r = MHD_create_response_from_fd((size_t)sb.st_size, fd); /* closes fd */
   if (r) {
@@ -154,6 +164,13 @@ static double ms_since(const struct timespec *t0)
   return 1e3 * (double)(t.tv_sec - t0->tv_sec) + 1e-6 * (double)(t.tv_nsec - t0->tv_nsec);
 }
 
+static enum MHD_Result too_large(const request *rq)
+{
+  char detail[160];
+  snprintf(detail, sizeof detail, "the request body exceeds %zu bytes (fdemd --max-body)", rq->app->cfg->max_body);
+  return respond_problem(rq, 413, "body-too-large", "Request body too large", detail, NULL);
+}
+
 static enum MHD_Result on_request(void *cls, struct MHD_Connection *conn, const char *url, const char *method,
                                   const char *version, const char *upload_data, size_t *upload_size, void **con_cls)
 {
@@ -166,7 +183,12 @@ static enum MHD_Result on_request(void *cls, struct MHD_Connection *conn, const 
     clock_gettime(CLOCK_MONOTONIC, &c->t0);
     *con_cls = c;
     const char *cl = MHD_lookup_connection_value(conn, MHD_HEADER_KIND, "Content-Length");
-    if (cl && strtoull(cl, NULL, 10) > a->cfg->max_body) c->too_large = 1;
+    if (cl && strtoull(cl, NULL, 10) > a->cfg->max_body) {
+      /* Answered now, from the headers: no "100 Continue", the body never
+       * read (libmicrohttpd closes the connection after this answer). */
+      request rq = {.app = a, .conn = conn, .method = method, .path = url, .status_out = &c->status};
+      return too_large(&rq);
+    }
     return MHD_YES;
   }
   if (*upload_size) { /* a piece of the body */
@@ -192,11 +214,7 @@ static enum MHD_Result on_request(void *cls, struct MHD_Connection *conn, const 
   snprintf(path, sizeof path, "%.*s", q ? (int)(q - url) : (int)strlen(url), url);
   request rq = {.app = a, .conn = conn, .method = method, .path = path, .body = c->body ? c->body : "",
                 .body_len = c->len, .status_out = &c->status};
-  if (c->too_large) {
-    char detail[160];
-    snprintf(detail, sizeof detail, "the request body exceeds %zu bytes (fdemd --max-body)", a->cfg->max_body);
-    return respond_problem(&rq, 413, "body-too-large", "Request body too large", detail, NULL);
-  }
+  if (c->too_large) return too_large(&rq); /* a body without Content-Length that grew past the cap */
   return route_request(&rq);
 }
 
@@ -225,7 +243,8 @@ static void on_mhd_error(void *cls, const char *fmt, va_list ap)
   vsnprintf(msg, sizeof msg, fmt, ap);
   size_t n = strlen(msg);
   while (n && (msg[n - 1] == '\n' || msg[n - 1] == '\r')) msg[--n] = 0;
-  log_event(LOG_WARN, "http_library", "message=\"%s\"", msg);
+  char quoted[1024];
+  log_event(LOG_WARN, "http_library", "message=\"%s\"", log_quote(msg, quoted, sizeof quoted));
 }
 
 int http_start(app *a, char *why, size_t why_len)
@@ -255,10 +274,12 @@ int http_start(app *a, char *why, size_t why_len)
                             MHD_OPTION_CONNECTION_LIMIT, (unsigned)a->cfg->max_connections,
                             MHD_OPTION_PER_IP_CONNECTION_LIMIT, (unsigned)(a->cfg->max_connections / 2),
                             MHD_OPTION_NOTIFY_COMPLETED, on_completed, a,
-                            MHD_OPTION_LISTENING_ADDRESS_REUSE, 1u,
+                            /* No SO_REUSEPORT: a second fdemd on the same port must fail, not share it. */
+                            MHD_OPTION_LISTENING_ADDRESS_REUSE, 0u,
                             MHD_OPTION_END);
   if (!a->mhd) {
-    snprintf(why, why_len, "cannot listen on %s:%d (in use, or not an address of this machine)", a->cfg->host, a->cfg->port);
+    snprintf(why, why_len, "cannot listen on %s:%d: the port is in use (another fdemd?) or the address is not this machine's",
+             a->cfg->host, a->cfg->port);
     return -1;
   }
   const union MHD_DaemonInfo *di = MHD_get_daemon_info(a->mhd, MHD_DAEMON_INFO_BIND_PORT);

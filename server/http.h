@@ -7,6 +7,7 @@
 #include <cjson/cJSON.h>
 #include <microhttpd.h>
 #include <stddef.h>
+#include <stdint.h>
 
 #include "config.h"
 #include "jobs.h"
@@ -40,7 +41,10 @@ enum MHD_Result respond_text(const request *rq, unsigned status, const char *con
 /* type: short name under https://fdem.dev/problems/ (e.g. "invalid-scene"). */
 enum MHD_Result respond_problem(const request *rq, unsigned status, const char *type, const char *title,
                                 const char *detail, cJSON *errors);
-enum MHD_Result respond_file(const request *rq, const char *path, const char *content_type, const char *download_name);
+/* A plain file (never through a symlink); expect_size >= 0: it must still
+ * have that size (a result file as recorded), else 409. */
+enum MHD_Result respond_file(const request *rq, const char *path, const char *content_type, const char *download_name,
+                             int64_t expect_size);
 
 /* Query parameter helpers: 0 ok (or absent, value untouched), -1 after
  * answering 400 naming the parameter. */

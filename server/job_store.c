@@ -181,3 +181,47 @@ int job_store_count(sqlite3 *db, const char *state)
   sqlite3_finalize(st);
   return n;
 }
+
+int job_store_set_checkpoint_seq(sqlite3 *db, const char *id, int64_t seq)
+{
+  sqlite3_stmt *st = store_prepare(db, "UPDATE jobs SET checkpoint_seq = ?2 WHERE id = ?1");
+  if (st) {
+    sqlite3_bind_text(st, 1, id, -1, SQLITE_STATIC);
+    sqlite3_bind_int64(st, 2, seq);
+  }
+  return store_run(st);
+}
+
+int64_t job_store_checkpoint_seq(sqlite3 *db, const char *id)
+{
+  sqlite3_stmt *st = store_prepare(db, "SELECT IFNULL(checkpoint_seq, -1) FROM jobs WHERE id = ?1");
+  if (!st) return -1;
+  sqlite3_bind_text(st, 1, id, -1, SQLITE_STATIC);
+  int64_t seq = sqlite3_step(st) == SQLITE_ROW ? sqlite3_column_int64(st, 0) : -1;
+  sqlite3_finalize(st);
+  return seq;
+}
+
+int job_store_count_crashes(sqlite3 *db, int max_crashes, const char *message)
+{
+  char now[32];
+  store_now(now);
+  int bad = store_begin(db);
+  sqlite3_stmt *st = bad ? NULL : store_prepare(db, "UPDATE jobs SET crashes = crashes + 1 WHERE state = 'running'");
+  bad = bad || store_run(st) != 0;
+  st = bad ? NULL
+           : store_prepare(db, "UPDATE jobs SET state = 'failed', message = ?2, finished = ?3, updated = ?3"
+                               " WHERE state IN ('accepted', 'running') AND crashes >= ?1");
+  if (st) {
+    sqlite3_bind_int(st, 1, max_crashes);
+    sqlite3_bind_text(st, 2, message, -1, SQLITE_STATIC);
+    sqlite3_bind_text(st, 3, now, -1, SQLITE_STATIC);
+  }
+  bad = bad || store_run(st) != 0;
+  int failed = bad ? -1 : sqlite3_changes(db);
+  if (bad || store_commit(db)) {
+    store_rollback(db);
+    return -1;
+  }
+  return failed;
+}

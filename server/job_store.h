@@ -42,5 +42,14 @@ int job_store_transition(sqlite3 *db, const char *id, const char *from, const ch
 int job_store_set_live(sqlite3 *db, const char *id, int progress, const char *live_json);
 int job_store_set_message(sqlite3 *db, const char *id, const char *message);
 int job_store_count(sqlite3 *db, const char *state);
+/* The stream's last event number at the job's last checkpoint (-1: none
+ * recorded): a resumed run cuts the stream back to it. */
+int job_store_set_checkpoint_seq(sqlite3 *db, const char *id, int64_t seq);
+/* At start-up: every job still `running` was running when the daemon died;
+ * count it, and fail (with `message`) the jobs that reach max_crashes so
+ * that a job that brings the daemon down is not started for ever. Returns
+ * how many failed, or -1. */
+int job_store_count_crashes(sqlite3 *db, int max_crashes, const char *message);
+int64_t job_store_checkpoint_seq(sqlite3 *db, const char *id);
 
 #endif

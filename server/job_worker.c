@@ -1,7 +1,8 @@
-/* One job on one worker thread: fdem_run() with an observer that batches
- * history rows, fracture events and stream events into the store (one
- * transaction about every 0.25 s), and stops the run when the job is
- * cancelled or the daemon stops. */
+/* One job on one worker thread: its simulation in a child process
+ * (job_process.h) whose observer calls come back here and are batched into
+ * the store (history rows, fracture events and stream events, one
+ * transaction about every 0.25 s); the run stops when the job is cancelled
+ * or the daemon stops. */
 #include <cjson/cJSON.h>
 #include <math.h>
 #include <stdlib.h>
@@ -11,6 +12,7 @@
 #include <unistd.h>
 
 #include "fdem/run.h"
+#include "job_process.h"
 #include "jobs_internal.h"
 #include "log.h"
 #include "series_store.h"
@@ -39,6 +41,7 @@ typedef struct job_run {
   int have_live;
   double last_flush;
   int store_failed;
+  int at_checkpoint; /* the next flush also records the stream's position at the checkpoint */
 } job_run;
 
 static double now_seconds(void)
@@ -143,7 +146,7 @@ static cJSON *fractures_json(const job_run *c)
 /* Writes what is pending in one transaction and wakes the stream readers. */
 static int flush(job_run *c)
 {
-  if (!c->n_rows && !c->n_events && !c->have_live) return 0;
+  if (!c->n_rows && !c->n_events && !c->have_live && !c->at_checkpoint) return 0;
   int bad = store_begin(c->db);
   for (int i = 0; i < c->n_rows && !bad; i++) bad = series_add_history(c->db, c->id, c->rows[i].idx, &c->rows[i].r);
   if (!bad && c->n_events) {
@@ -167,6 +170,8 @@ static int flush(job_run *c)
     cJSON_free(text);
     cJSON_Delete(live);
   }
+  /* A resumed run cuts the stream back to here, with history and events. */
+  if (!bad && c->at_checkpoint) bad = job_store_set_checkpoint_seq(c->db, c->id, c->seq);
   if (bad) store_rollback(c->db);
   else bad = store_commit(c->db);
   if (bad) {
@@ -178,6 +183,7 @@ static int flush(job_run *c)
   c->n_rows = 0;
   c->n_events = 0;
   c->have_live = 0;
+  c->at_checkpoint = 0;
   c->last_flush = now_seconds();
   jobs_notify_stream(c->j);
   return 0;
@@ -188,8 +194,11 @@ static void on_started(const fdem_run_start *s, void *user)
   job_run *c = user;
   c->first_event = s->events;
   int bad = store_begin(c->db);
-  /* Rows past the checkpoint are written again by the resumed run. */
-  if (!bad) bad = series_truncate(c->db, c->id, s->history_rows, s->events);
+  /* Rows past the checkpoint are written again by the resumed run; so are
+   * the stream's progress and fracture events (its numbers go on from the
+   * highest used, so a client that saw the cut ones asks for what follows). */
+  int64_t stream_after = s->resumed ? job_store_checkpoint_seq(c->db, c->id) : 0;
+  if (!bad) bad = series_truncate(c->db, c->id, s->history_rows, s->events, stream_after);
   /* What a viewer draws; a resumed run rebuilds the same model. */
   if (!bad) bad = series_set_geometry(c->db, c->id, s->bounds, s->cavity_positions, s->cavity_triangles);
   cJSON *o = cJSON_CreateObject();
@@ -247,7 +256,19 @@ static int on_history(const fdem_status_report *r, int64_t row, int64_t first_ev
 /* Every row and event up to a checkpoint is committed before the checkpoint
  * exists: a job resumed after kill -9 continues from the checkpoint's rows,
  * and rows still in the batch would otherwise be lost. */
-static int on_checkpoint(void *user) { return flush(user) != 0; }
+static int on_checkpoint(void *user)
+{
+  job_run *c = user;
+  c->at_checkpoint = 1;
+  return flush(c) != 0;
+}
+
+/* Between the child's records (it may be meshing for a while). */
+static int should_stop(void *user)
+{
+  job_run *c = user;
+  return atomic_load(&c->w->cancel) || jobs_stopping(c->j);
+}
 
 static int on_progress(const fdem_status_report *r, void *user)
 {
@@ -259,18 +280,46 @@ static int on_progress(const fdem_status_report *r, void *user)
 }
 
 /* Result files are registered only once the run has closed them. */
-static int register_artifacts(job_run *c, const char *dir)
+/* The result files, hashed before the final transaction (which then only
+ * writes rows). */
+#define N_ARTIFACTS 6
+typedef struct artifact {
+  char path[1400], hex[65];
+  int64_t size;
+  int present;
+} artifact;
+
+static const char *ARTIFACT_NAMES[N_ARTIFACTS] = {"summary.json", "scene.json", "history.csv", "events.csv", "results.h5", "results.xmf"};
+
+static int hash_artifacts(const char *dir, artifact *a)
 {
-  static const char *names[] = {"summary.json", "scene.json", "history.csv", "events.csv", "results.h5", "results.xmf"};
-  for (size_t i = 0; i < sizeof names / sizeof names[0]; i++) {
-    char path[1400], hex[65];
-    int64_t size;
-    snprintf(path, sizeof path, "%s/%s", dir, names[i]);
-    if (access(path, R_OK) != 0) continue;
-    if (sha256_file(path, hex, &size) != 0 || series_add_artifact(c->db, c->id, names[i], path, size, hex) != 0)
-      return -1;
+  for (int i = 0; i < N_ARTIFACTS; i++) {
+    snprintf(a[i].path, sizeof a[i].path, "%s/%s", dir, ARTIFACT_NAMES[i]);
+    a[i].present = access(a[i].path, R_OK) == 0;
+    if (a[i].present && sha256_file(a[i].path, a[i].hex, &a[i].size) != 0) return -1;
   }
   return 0;
+}
+
+/* The job's last transaction: its state, message, summary, artifacts and
+ * the stream's closing event together. 0 when committed. */
+static int commit_final(job_run *c, const char *from, const char *to, const char *message, const char *summary,
+                        const artifact *a)
+{
+  int final = strcmp(to, "accepted") != 0;
+  int bad = store_begin(c->db);
+  for (int i = 0; final && !bad && i < N_ARTIFACTS; i++)
+    if (a[i].present) bad = series_add_artifact(c->db, c->id, ARTIFACT_NAMES[i], a[i].path, a[i].size, a[i].hex) != 0;
+  if (!bad) bad = job_store_transition(c->db, c->id, from, to, message, final ? summary : NULL) < 0;
+  if (!bad) {
+    cJSON *o = cJSON_CreateObject();
+    cJSON_AddStringToObject(o, "status", to);
+    cJSON_AddStringToObject(o, "message", message);
+    bad = publish_json(c, final ? "done" : "status", o);
+  }
+  if (bad) store_rollback(c->db);
+  else bad = store_commit(c->db);
+  return bad;
 }
 
 static void finish(job_run *c, const char *dir, fdem_status st, const fdem_error *err, const char *summary)
@@ -292,24 +341,35 @@ static void finish(job_run *c, const char *dir, fdem_status st, const fdem_error
     to = "failed";
     snprintf(message, sizeof message, "%s: %s", fdem_status_text(st), err->message);
   }
-  flush(c);
-  sqlite3_exec(c->db, "PRAGMA synchronous=FULL", NULL, NULL, NULL);
-  int bad = store_begin(c->db);
-  int final = strcmp(to, "accepted") != 0;
-  if (!bad && final) bad = register_artifacts(c, dir);
-  if (!bad) bad = job_store_transition(c->db, c->id, from, to, message, final ? summary : NULL) < 0;
-  if (!bad) {
-    cJSON *o = cJSON_CreateObject();
-    cJSON_AddStringToObject(o, "status", to);
-    cJSON_AddStringToObject(o, "message", message);
-    bad = publish_json(c, final ? "done" : "status", o);
+  artifact a[N_ARTIFACTS];
+  memset(a, 0, sizeof a);
+  int hashed = strcmp(to, "accepted") == 0 || hash_artifacts(dir, a) == 0;
+  if (!hashed) { /* a file that cannot be read back: the job cannot say what it produced */
+    to = "failed";
+    from = "running,dismissed";
+    snprintf(message, sizeof message, "the run ended but its result files could not be read back to hash them (in the job's folder)");
   }
-  if (bad) store_rollback(c->db);
-  else bad = store_commit(c->db);
+  /* A job must reach its final state: while the store cannot be written
+   * (disk full) the commit is tried again, with /health saying so. When
+   * the daemon stops first, the row still says running and the next start
+   * resumes the job from its checkpoint. */
+  sqlite3_exec(c->db, "PRAGMA synchronous=FULL", NULL, NULL, NULL);
+  int bad, tries = 0;
+  for (unsigned wait_ms = 500; (bad = flush(c) || commit_final(c, from, to, message, summary, a)) && !jobs_stopping(c->j); tries++) {
+    if (tries == 0) {
+      jobs_store_trouble(c->j, +1);
+      log_event(LOG_ERROR, "job_commit_failed", "job=%s status=%s retry=yes", c->id, to);
+    }
+    jobs_sleep(c->j, wait_ms);
+    wait_ms = wait_ms < 16000 ? 2 * wait_ms : 30000;
+  }
+  if (tries) jobs_store_trouble(c->j, -1);
   sqlite3_exec(c->db, "PRAGMA synchronous=NORMAL", NULL, NULL, NULL);
   jobs_notify_stream(c->j);
-  log_event(bad ? LOG_ERROR : LOG_INFO, "job_finished", "job=%s status=%s steps=%lld wall=%.2f message=\"%s\"%s", c->id,
-            to, (long long)c->live.step, c->live.wall_seconds, message, bad ? " store=failed" : "");
+  char quoted[2400];
+  log_event(bad ? LOG_ERROR : LOG_INFO, "job_finished", "job=%s status=%s steps=%lld wall=%.2f message=\"%s\"%s%s", c->id,
+            to, (long long)c->live.step, c->live.wall_seconds, log_quote(message, quoted, sizeof quoted),
+            bad ? " store=failed" : "", tries && !bad ? " store=recovered" : "");
 }
 
 /* Loads the stored scene; the daemon re-validates what it accepted (a
@@ -357,14 +417,16 @@ void job_worker_run(worker *w, const char *id)
   fdem_error err = {0};
   fdem_scene scene = {0};
   char *summary = NULL;
+  /* Validated here first, so that a scene a newer fdemd refuses fails with its reasons before any process starts. */
   fdem_status st = resume ? FDEM_OK : load_scene(row.scene, &scene, &err);
   if (st == FDEM_OK) {
     fdem_run_observer obs = {.user = &c, .started = on_started, .history = on_history, .progress = on_progress,
                              .checkpoint = on_checkpoint, .progress_seconds = FLUSH_SECONDS};
-    fdem_run_options opt = {.dir = dir, .resume = resume};
-    st = fdem_run(resume ? NULL : &scene, &opt, &obs, &summary, &err);
+    job_process_options po = {.dir = dir, .resume = resume, .scene_text = row.scene, .threads = j->cfg->threads_per_job,
+                              .memory_limit = (size_t)j->cfg->job_memory_mb << 20, .should_stop = should_stop, .user = &c};
+    st = job_process_run(&po, &obs, &summary, &err);
   }
-  if (c.store_failed && st == FDEM_ERR_CANCELLED) {
+  if (c.store_failed && st != FDEM_OK) { /* the run stopped because the store refused its rows: say so */
     fdem_error_clear(&err);
     st = fdem_fail(&err, FDEM_ERR_IO, "the job store could not be written (see the daemon's log)");
   }

@@ -122,8 +122,17 @@ int jobs_start(jobs *j)
 {
   sqlite3 *db = store_acquire(j->store);
   if (!db) return -1;
+  /* A daemon killed between a job's end and its stream's "done" (or one
+   * older than that being one transaction) left streams open for ever. */
+  char message[200];
+  snprintf(message, sizeof message, "the daemon died during %d runs of this job; it is not started again (fdemd --max-starts)",
+           j->cfg->max_starts);
+  int looping = job_store_count_crashes(db, j->cfg->max_starts, message);
+  if (looping > 0) log_event(LOG_WARN, "jobs_failed_crash_loop", "jobs=%d max_starts=%d", looping, j->cfg->max_starts);
+  int closed = looping < 0 ? -1 : series_close_finished_streams(db);
+  if (closed > 0) log_event(LOG_INFO, "streams_closed", "jobs=%d", closed);
   pthread_mutex_lock(&j->lock);
-  int rc = job_store_unfinished(db, requeue_unfinished, j);
+  int rc = closed < 0 ? -1 : job_store_unfinished(db, requeue_unfinished, j);
   pthread_mutex_unlock(&j->lock);
   store_release(j->store, db);
   if (rc != 0) return -1;
@@ -168,8 +177,11 @@ submit_result jobs_submit(jobs *j, const char *name, const char *scene_text, job
   char id[JOB_ID_LEN + 1];
   memset(out, 0, sizeof *out);
   new_job_id(id);
+  /* The slot is taken under the lock that pushes, so concurrent submits
+   * cannot all pass the check; the store is written outside it. */
   pthread_mutex_lock(&j->lock);
-  int full = j->q_len >= j->cfg->queue_max;
+  int full = j->q_len + j->q_reserved >= j->cfg->queue_max;
+  if (!full) j->q_reserved++;
   pthread_mutex_unlock(&j->lock);
   if (full) return SUBMIT_QUEUE_FULL;
   sqlite3 *db = store_acquire(j->store);
@@ -181,8 +193,12 @@ submit_result jobs_submit(jobs *j, const char *name, const char *scene_text, job
   }
   if (rc == 0 && job_store_get(db, id, 0, out) != 0) rc = -1;
   store_release(j->store, db);
-  if (rc != 0) return SUBMIT_STORE_ERROR;
   pthread_mutex_lock(&j->lock);
+  j->q_reserved--;
+  if (rc != 0) {
+    pthread_mutex_unlock(&j->lock);
+    return SUBMIT_STORE_ERROR;
+  }
   rc = queue_push(j, id);
   pthread_cond_signal(&j->work_cv);
   pthread_mutex_unlock(&j->lock);
@@ -211,9 +227,16 @@ cancel_result jobs_cancel(jobs *j, const char *id)
   pthread_mutex_unlock(&j->lock);
   /* The row says dismissed at once, so that a client polling right after sees it;
    * a running worker leaves it so and adds the summary when it stops. */
-  int moved = job_store_transition(db, id, "accepted,running", "dismissed", "dismissed by request", NULL);
+  /* A job no worker runs gets its state and its stream's "done" in one
+   * transaction (killed between the two, it would be dismissed with its
+   * stream open forever); a running one gets "done" from its worker. */
+  int moved = store_begin(db) ? -1 : job_store_transition(db, id, "accepted,running", "dismissed", "dismissed by request", NULL);
+  if (moved == 1 && !running && publish_dismissed(db, id) != 0) moved = -1;
+  if (moved < 0 || store_commit(db)) {
+    store_rollback(db);
+    moved = -1;
+  }
   if (moved == 1) {
-    if (!running) publish_dismissed(db, id);
     out = CANCEL_DONE;
   } else if (moved == 0) {
     job_row r;
@@ -235,6 +258,7 @@ void jobs_get_stats(jobs *j, jobs_stats *out)
   for (int i = 0; i < j->n_workers; i++) out->busy += j->workers[i].job[0] != 0;
   out->queued = j->q_len;
   out->queue_max = j->cfg->queue_max;
+  out->store_trouble = j->store_trouble;
   pthread_mutex_unlock(&j->lock);
 }
 
@@ -256,16 +280,38 @@ uint64_t jobs_stream_generation(jobs *j)
 
 int jobs_stopping(jobs *j) { return atomic_load(&j->stopping); }
 
-int jobs_wait_stream(jobs *j, uint64_t *seen, int timeout_ms)
+static struct timespec deadline_in(int ms)
 {
   struct timespec until;
   clock_gettime(CLOCK_REALTIME, &until);
-  until.tv_sec += timeout_ms / 1000;
-  until.tv_nsec += (long)(timeout_ms % 1000) * 1000000L;
+  until.tv_sec += ms / 1000;
+  until.tv_nsec += (long)(ms % 1000) * 1000000L;
   if (until.tv_nsec >= 1000000000L) {
     until.tv_sec++;
     until.tv_nsec -= 1000000000L;
   }
+  return until;
+}
+
+void jobs_sleep(jobs *j, unsigned ms)
+{
+  struct timespec until = deadline_in((int)ms);
+  pthread_mutex_lock(&j->lock);
+  while (!j->stopping && pthread_cond_timedwait(&j->stream_cv, &j->lock, &until) != ETIMEDOUT) {
+  }
+  pthread_mutex_unlock(&j->lock);
+}
+
+void jobs_store_trouble(jobs *j, int delta)
+{
+  pthread_mutex_lock(&j->lock);
+  j->store_trouble += delta;
+  pthread_mutex_unlock(&j->lock);
+}
+
+int jobs_wait_stream(jobs *j, uint64_t *seen, int timeout_ms)
+{
+  struct timespec until = deadline_in(timeout_ms);
   int result = 0;
   pthread_mutex_lock(&j->lock);
   while (!j->stopping && j->stream_gen == *seen)

@@ -19,6 +19,7 @@ typedef struct jobs jobs;
 
 typedef struct jobs_stats {
   int workers, busy, queued, queue_max;
+  int store_trouble; /* workers retrying a commit the store refused */
 } jobs_stats;
 
 typedef enum { SUBMIT_OK, SUBMIT_QUEUE_FULL, SUBMIT_STORE_ERROR } submit_result;
@@ -44,5 +45,10 @@ void jobs_get_stats(jobs *j, jobs_stats *out);
 int jobs_wait_stream(jobs *j, uint64_t *seen, int timeout_ms);
 uint64_t jobs_stream_generation(jobs *j);
 int jobs_stopping(jobs *j);
+/* Sleeps up to ms, less when the daemon stops. */
+void jobs_sleep(jobs *j, unsigned ms);
+/* Workers that cannot write the store now (+1 when one starts retrying,
+ * -1 when it got through); /health is degraded while any does. */
+void jobs_store_trouble(jobs *j, int delta);
 
 #endif

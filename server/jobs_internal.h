@@ -23,6 +23,8 @@ struct jobs {
   pthread_cond_t stream_cv; /* stream events committed */
   char (*queue)[JOB_ID_LEN + 1];
   int q_head, q_len, q_cap;
+  int q_reserved; /* slots taken by submits still writing the store */
+  int store_trouble; /* workers retrying a refused commit (jobs_store_trouble) */
   worker *workers;
   int n_workers, started;
   atomic_int stopping;

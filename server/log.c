@@ -20,16 +20,36 @@ void log_event(log_level lvl, const char *event, const char *fmt, ...)
   gmtime_r(&ts.tv_sec, &tm);
   char when[32];
   strftime(when, sizeof when, "%Y-%m-%dT%H:%M:%S", &tm);
-  pthread_mutex_lock(&log_lock);
-  fprintf(stderr, "%s.%03ldZ %s %s", when, ts.tv_nsec / 1000000, names[lvl], event);
+  char line[2048];
+  int n = 0;
   if (fmt && *fmt) {
-    fputc(' ', stderr);
     va_list ap;
     va_start(ap, fmt);
-    vfprintf(stderr, fmt, ap);
+    n = vsnprintf(line, sizeof line, fmt, ap);
     va_end(ap);
+  }
+  if (n < 0) n = 0;
+  if ((size_t)n >= sizeof line) n = (int)sizeof line - 1;
+  pthread_mutex_lock(&log_lock);
+  fprintf(stderr, "%s.%03ldZ %s %s", when, ts.tv_nsec / 1000000, names[lvl], event);
+  if (n) fputc(' ', stderr);
+  for (int i = 0; i < n; i++) {
+    unsigned char c = (unsigned char)line[i];
+    if (c < 0x20 || c == 0x7f) fprintf(stderr, "\\x%02x", c);
+    else fputc(c, stderr);
   }
   fputc('\n', stderr);
   fflush(stderr);
   pthread_mutex_unlock(&log_lock);
+}
+
+const char *log_quote(const char *s, char *buf, size_t cap)
+{
+  size_t o = 0;
+  for (; s && *s && o + 3 < cap; s++) {
+    if (*s == '"' || *s == '\\') buf[o++] = '\\';
+    buf[o++] = *s;
+  }
+  if (cap) buf[o] = 0;
+  return buf;
 }

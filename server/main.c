@@ -5,11 +5,13 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
 #include <sys/file.h>
 #include <unistd.h>
 
 #include "fdem/run.h"
 #include "http.h"
+#include "job_process.h"
 #include "log.h"
 
 /* One daemon per data folder: two would run the same queued jobs. */
@@ -41,6 +43,8 @@ static void write_url_file(const char *dir, const char *host, int port)
 
 int main(int argc, char **argv)
 {
+  /* A job's simulation: fdemd started again by its worker (job_process.h). */
+  if (argc > 1 && !strcmp(argv[1], "--run-job")) return job_process_child_main(argc, argv);
   fdemd_config cfg;
   int rc = config_parse(&cfg, argc, argv);
   if (rc) return rc > 0 ? 0 : 2;
@@ -54,6 +58,9 @@ int main(int argc, char **argv)
   pthread_sigmask(SIG_BLOCK, &sigs, NULL);
   signal(SIGPIPE, SIG_IGN); /* a client that goes away is an error on its socket, not our death */
 
+  /* Jobs, results and the store are the user's alone: folders 0700, files
+   * 0600 (an existing data folder or database of an older fdemd too). */
+  umask(077);
   char jobs_dir[1200], db_path[1200], why[1400];
   snprintf(jobs_dir, sizeof jobs_dir, "%s/jobs", cfg.data_dir);
   snprintf(db_path, sizeof db_path, "%s/fdemd.sqlite3", cfg.data_dir);
@@ -61,6 +68,8 @@ int main(int argc, char **argv)
     log_event(LOG_ERROR, "startup_failed", "data_dir=%s error=\"cannot create: %s\"", cfg.data_dir, strerror(errno));
     return 4;
   }
+  if (chmod(cfg.data_dir, 0700) != 0 || chmod(jobs_dir, 0700) != 0)
+    log_event(LOG_WARN, "data_dir_mode", "data_dir=%s error=\"cannot make it 0700: %s\"", cfg.data_dir, strerror(errno));
   if (lock_data_dir(cfg.data_dir) < 0) {
     log_event(LOG_ERROR, "startup_failed", "data_dir=%s error=\"%s\"", cfg.data_dir,
               errno == EWOULDBLOCK ? "another fdemd is serving this data folder" : strerror(errno));
@@ -71,6 +80,7 @@ int main(int argc, char **argv)
     log_event(LOG_ERROR, "startup_failed", "error=\"%s\"", why);
     return 4;
   }
+  if (chmod(db_path, 0600) != 0) log_event(LOG_WARN, "store_mode", "path=%s error=\"%s\"", db_path, strerror(errno));
   a.jobs = jobs_create(a.store, &cfg);
   if (!a.jobs || jobs_start(a.jobs) != 0) {
     log_event(LOG_ERROR, "startup_failed", "error=\"cannot start the workers\"");

@@ -1,5 +1,7 @@
 /* The URL map of the API (api/openapi.yaml) and the token check. */
+#include <stdlib.h>
 #include <string.h>
+#include <strings.h>
 
 #include "http.h"
 
@@ -23,6 +25,58 @@ static int authorized(const request *rq)
   /* EventSource cannot send headers: the stream (only) takes the token as a parameter. */
   const char *qt = query_text(rq, "access_token");
   return qt && strstr(rq->path, "/stream") && same_secret(qt, token);
+}
+
+/* The Host header, split: name (brackets of an IPv6 literal removed) and
+ * port (80 when absent). 0 when it cannot be read. */
+static int split_host(const char *h, char *name, size_t cap, long *port)
+{
+  const char *end, *colon;
+  if (h[0] == '[') {
+    end = strchr(h, ']');
+    if (!end) return 0;
+    h++;
+    colon = end[1] == ':' ? end + 1 : NULL;
+    if (end[1] && !colon) return 0;
+  } else {
+    colon = strrchr(h, ':');
+    end = colon ? colon : h + strlen(h);
+  }
+  if ((size_t)(end - h) >= cap || end == h) return 0;
+  memcpy(name, h, (size_t)(end - h));
+  name[end - h] = 0;
+  *port = 80;
+  if (colon) {
+    char *stop;
+    *port = strtol(colon + 1, &stop, 10);
+    if (!colon[1] || *stop) return 0;
+  }
+  return 1;
+}
+
+/* A page from another site, open in the user's browser, can send requests
+ * to a daemon on the loopback address: directly (its Origin then names
+ * that site) or through a DNS name it rebinds to 127.0.0.1 (its Host then
+ * names it). So a loopback daemon answers only Host names of this machine
+ * at its own port, and any daemon only an Origin equal to its Host (the
+ * dashboard's own pages). Clients without a browser (curl, scripts) send no
+ * Origin. 0 when allowed; else the reason, for a 403. */
+static const char *foreign_request(const request *rq)
+{
+  const char *host = header(rq, "Host"), *origin = header(rq, "Origin");
+  if (host && config_host_is_loopback(rq->app->cfg->host)) {
+    char name[256];
+    long port;
+    if (!split_host(host, name, sizeof name, &port) || port != rq->app->port ||
+        !(config_host_is_loopback(name) || !strcmp(name, rq->app->cfg->host)))
+      return "the Host header does not name this daemon (fdemd answers only its own address on a loopback listen)";
+  }
+  if (origin) {
+    const char *rest = !strncmp(origin, "http://", 7) ? origin + 7 : NULL;
+    if (!host || !rest || strcasecmp(rest, host) != 0)
+      return "cross-origin request: fdemd answers only pages it served itself (the Origin must match the Host)";
+  }
+  return NULL;
 }
 
 /* A job id is a UUID; anything else cannot name a job (and never reaches SQL or a path). */
@@ -84,6 +138,8 @@ static enum MHD_Result route_job(const request *rq, const char *rest)
 enum MHD_Result route_request(const request *rq)
 {
   const char *p = rq->path;
+  const char *foreign = foreign_request(rq);
+  if (foreign) return respond_problem(rq, 403, "forbidden-origin", "Forbidden", foreign, NULL);
   int get = !strcmp(rq->method, "GET") || !strcmp(rq->method, "HEAD");
   if (strncmp(p, API, strlen(API)) != 0 || (p[strlen(API)] != '/' && p[strlen(API)] != 0)) {
     if (!get) return method_not_allowed(rq, "GET");

@@ -1,5 +1,6 @@
 /* /jobs and /jobs/{id}: submit, list, status, dismiss. */
 #include <string.h>
+#include <strings.h>
 
 #include "fdem/scene.h"
 #include "http.h"
@@ -96,12 +97,22 @@ static cJSON *diagnostics_json(const fdem_diagnostics *d)
   return arr;
 }
 
+/* Exactly application/json, parameters (charset) allowed: not a missing
+ * type, not application/jsonx. A browser form cannot send this type to
+ * another site without a preflight, which fdemd does not answer. */
+static int is_json_type(const char *ct)
+{
+  if (!ct || strncasecmp(ct, "application/json", 16)) return 0;
+  ct += 16;
+  while (*ct == ' ' || *ct == '\t') ct++;
+  return *ct == 0 || *ct == ';';
+}
+
 static enum MHD_Result submit(const request *rq)
 {
-  const char *ct = header(rq, "Content-Type");
-  if (ct && strncmp(ct, "application/json", 16) != 0)
+  if (!is_json_type(header(rq, "Content-Type")))
     return respond_problem(rq, 415, "unsupported-media-type", "Unsupported media type",
-                           "send the scene as application/json (api/scene.schema.json)", NULL);
+                           "send the scene with 'Content-Type: application/json' (api/scene.schema.json)", NULL);
   fdem_diagnostics diag = {0};
   fdem_limits lim = fdem_limits_default();
   fdem_scene scene;
@@ -136,7 +147,8 @@ static enum MHD_Result submit(const request *rq)
     job_row_free(&row);
     return store_unavailable(rq);
   }
-  log_event(LOG_INFO, "job_accepted", "job=%s scene=\"%s\" bytes=%zu", row.id, name, rq->body_len);
+  char quoted[2 * FDEM_NAME_MAX];
+  log_event(LOG_INFO, "job_accepted", "job=%s scene=\"%s\" bytes=%zu", row.id, log_quote(name, quoted, sizeof quoted), rq->body_len);
   enum MHD_Result res = answer_created(rq, &row);
   job_row_free(&row);
   return res;

@@ -71,13 +71,16 @@ enum MHD_Result handle_job_history(const request *rq, const char *id)
 {
   enum MHD_Result res;
   double since = -1;
-  long every = 1;
-  if (query_double(rq, "since", 0, 1e30, &since, &res) || query_int(rq, "every", 1, 1000000000L, &every, &res)) return res;
+  long every = 1, after = -1, limit = 100000; /* pages: ask again with after = the last idx while count == limit */
+  if (query_double(rq, "since", 0, 1e30, &since, &res) || query_int(rq, "every", 1, 1000000000L, &every, &res) ||
+      query_int(rq, "after", -1, 1L << 40, &after, &res) || query_int(rq, "limit", 1, 1000000, &limit, &res))
+    return res;
   sqlite3 *db = open_job(rq, id, 0, NULL, &res);
   if (!db) return res;
   sqlite3_stmt *st = store_prepare(db, "SELECT idx, step, time, dt, pressure, volume, mass, kinetic, strain, external_work,"
                                        " damping, fracture, balance_error, broken_I, broken_II, broken_mixed, wet_cracks, contact, contacts"
-                                       " FROM history WHERE job = ?1 AND time > ?2 AND idx % ?3 = 0 ORDER BY idx");
+                                       " FROM history WHERE job = ?1 AND time > ?2 AND idx % ?3 = 0 AND idx > ?4"
+                                       " ORDER BY idx LIMIT ?5");
   if (!st) {
     store_release(rq->app->store, db);
     return store_unavailable(rq);
@@ -85,6 +88,8 @@ enum MHD_Result handle_job_history(const request *rq, const char *id)
   sqlite3_bind_text(st, 1, id, -1, SQLITE_STATIC);
   sqlite3_bind_double(st, 2, since);
   sqlite3_bind_int64(st, 3, every);
+  sqlite3_bind_int64(st, 4, after);
+  sqlite3_bind_int64(st, 5, limit);
   int csv = wants_csv(rq);
   text_buf b = {0};
   cJSON *doc = NULL, *cols[N_HISTORY_COLUMNS];
@@ -223,6 +228,7 @@ enum MHD_Result handle_job_results(const request *rq, const char *id, const char
   cJSON_AddItemToObject(doc, "summary", sum ? sum : cJSON_CreateNull());
   cJSON *arts = cJSON_AddArrayToObject(doc, "artifacts");
   char path[1400] = "";
+  int64_t size = -1;
   int n = 0;
   while (sqlite3_step(st) == SQLITE_ROW) {
     const char *an = (const char *)sqlite3_column_text(st, 0);
@@ -232,7 +238,8 @@ enum MHD_Result handle_job_results(const request *rq, const char *id, const char
     snprintf(href, sizeof href, "/api/v1/jobs/%s/results/%s", id, an);
     cJSON_AddStringToObject(a, "name", an);
     cJSON_AddStringToObject(a, "type", content_type_of(an));
-    cJSON_AddNumberToObject(a, "size", (double)sqlite3_column_int64(st, 2));
+    size = sqlite3_column_int64(st, 2);
+    cJSON_AddNumberToObject(a, "size", (double)size);
     cJSON_AddStringToObject(a, "sha256", (const char *)sqlite3_column_text(st, 3));
     cJSON_AddStringToObject(a, "href", href);
     cJSON_AddItemToArray(arts, a);
@@ -244,5 +251,5 @@ enum MHD_Result handle_job_results(const request *rq, const char *id, const char
   if (!name) return respond_json(rq, 200, doc);
   cJSON_Delete(doc);
   if (n == 0) return respond_problem(rq, 404, "no-such-result", "No such result", "this job has no result file of that name", NULL);
-  return respond_file(rq, path, content_type_of(name), name);
+  return respond_file(rq, path, content_type_of(name), name, size);
 }

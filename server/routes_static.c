@@ -10,7 +10,10 @@ enum MHD_Result handle_health(const request *rq)
   jobs_stats s;
   jobs_get_stats(rq->app->jobs, &s);
   cJSON *o = cJSON_CreateObject();
-  cJSON_AddStringToObject(o, "status", jobs_stopping(rq->app->jobs) ? "stopping" : "ok");
+  /* degraded: a finished job cannot be committed (the store refuses
+   * writes, e.g. a full disk); its worker retries until it can. */
+  cJSON_AddStringToObject(o, "status", jobs_stopping(rq->app->jobs) ? "stopping" : s.store_trouble ? "degraded" : "ok");
+  cJSON_AddStringToObject(o, "store", s.store_trouble ? "cannot write: jobs wait to commit their results" : "ok");
   cJSON_AddStringToObject(o, "version", FDEM_VERSION);
   cJSON *w = cJSON_AddObjectToObject(o, "workers");
   cJSON_AddNumberToObject(w, "busy", s.busy);
@@ -65,7 +68,7 @@ enum MHD_Result handle_examples(const request *rq, const char *name)
     if (!safe_relative_path(name) || strchr(name, '/')) return not_found(rq);
     size_t n = strlen(name);
     snprintf(file, sizeof file, "%s/%s%s", dir, name, n > 5 && !strcmp(name + n - 5, ".json") ? "" : ".json");
-    return respond_file(rq, file, "application/json", NULL);
+    return respond_file(rq, file, "application/json", NULL, -1);
   }
   DIR *d = opendir(dir);
   cJSON *o = cJSON_CreateObject(), *arr = cJSON_AddArrayToObject(o, "examples");
@@ -97,7 +100,7 @@ static enum MHD_Result vendor_file(const request *rq, const char *rel)
     if (strncmp(rel, map[i][0], n) || !rel[n]) continue;
     char file[1400];
     snprintf(file, sizeof file, "%s/web/node_modules/%s%s", rq->app->cfg->share_dir, map[i][1], rel + n);
-    return respond_file(rq, file, type_of(rel), NULL);
+    return respond_file(rq, file, type_of(rel), NULL, -1);
   }
   return not_found(rq);
 }
@@ -108,11 +111,11 @@ enum MHD_Result handle_static(const request *rq)
   char file[1400];
   if (!strcmp(rq->path, "/api/v1/openapi.yaml")) {
     snprintf(file, sizeof file, "%s/api/openapi.yaml", share);
-    return respond_file(rq, file, "application/yaml", NULL);
+    return respond_file(rq, file, "application/yaml", NULL, -1);
   }
   if (!strcmp(rq->path, "/api/v1/scene.schema.json")) {
     snprintf(file, sizeof file, "%s/api/scene.schema.json", share);
-    return respond_file(rq, file, "application/schema+json", NULL);
+    return respond_file(rq, file, "application/schema+json", NULL, -1);
   }
   const char *rel = rq->path[0] == '/' ? rq->path + 1 : rq->path;
   /* The dashboard's own pages: it routes them in the browser, so a job's
@@ -123,5 +126,5 @@ enum MHD_Result handle_static(const request *rq)
   /* What npm installed is reachable only through /vendor/. */
   if (!strcmp(rel, "node_modules") || !strncmp(rel, "node_modules/", 13)) return not_found(rq);
   snprintf(file, sizeof file, "%s/web/%s", share, rel);
-  return respond_file(rq, file, type_of(rel), NULL);
+  return respond_file(rq, file, type_of(rel), NULL, -1);
 }

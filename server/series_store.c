@@ -112,11 +112,26 @@ static int delete_from(sqlite3 *db, const char *sql, const char *job, int64_t fr
   return store_run(st);
 }
 
-int series_truncate(sqlite3 *db, const char *job, int64_t history_from, int64_t events_from)
+int series_truncate(sqlite3 *db, const char *job, int64_t history_from, int64_t events_from, int64_t stream_after)
 {
   int bad = delete_from(db, "DELETE FROM history WHERE job = ?1 AND idx >= ?2", job, history_from);
   bad |= delete_from(db, "DELETE FROM events WHERE job = ?1 AND idx >= ?2", job, events_from);
+  if (stream_after >= 0)
+    bad |= delete_from(db, "DELETE FROM stream WHERE job = ?1 AND seq > ?2 AND event IN ('progress', 'fracture')", job,
+                       stream_after);
   return bad ? -1 : 0;
+}
+
+int series_close_finished_streams(sqlite3 *db)
+{
+  int bad = sqlite3_exec(db,
+                         "INSERT INTO stream (job, seq, event, data)"
+                         " SELECT j.id, IFNULL((SELECT MAX(seq) FROM stream WHERE job = j.id), 0) + 1, 'done',"
+                         "        json_object('status', j.state, 'message', j.message)"
+                         " FROM jobs j WHERE j.state IN ('successful', 'failed', 'dismissed')"
+                         " AND NOT EXISTS (SELECT 1 FROM stream s WHERE s.job = j.id AND s.event = 'done')",
+                         NULL, NULL, NULL) != SQLITE_OK;
+  return bad ? -1 : sqlite3_changes(db);
 }
 
 int64_t series_last_stream_seq(sqlite3 *db, const char *job)

@@ -17,7 +17,13 @@ int series_set_geometry(sqlite3 *db, const char *job, const double bounds[6], co
 int series_add_stream(sqlite3 *db, const char *job, int64_t seq, const char *event, const char *data);
 /* Drops history rows from `history_from` and events from `events_from` on
  * (a run resumed from a checkpoint writes them again). */
-int series_truncate(sqlite3 *db, const char *job, int64_t history_from, int64_t events_from);
+/* Deletes history rows from history_from, events from events_from and,
+ * with stream_after >= 0, the stream's progress and fracture events after
+ * that number (what a resumed run writes again). */
+int series_truncate(sqlite3 *db, const char *job, int64_t history_from, int64_t events_from, int64_t stream_after);
+/* Gives every finished job whose stream lacks its "done" event one (a
+ * daemon killed between the two); returns how many, or -1. */
+int series_close_finished_streams(sqlite3 *db);
 int64_t series_last_stream_seq(sqlite3 *db, const char *job);
 
 typedef struct stream_item {

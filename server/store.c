@@ -22,7 +22,8 @@ static const char *SCHEMA =
     "  id TEXT PRIMARY KEY, name TEXT NOT NULL, scene TEXT NOT NULL,"
     "  state TEXT NOT NULL CHECK (state IN ('accepted','running','successful','failed','dismissed')),"
     "  message TEXT NOT NULL DEFAULT '', created TEXT NOT NULL, started TEXT, finished TEXT, updated TEXT NOT NULL,"
-    "  progress INTEGER NOT NULL DEFAULT 0, live TEXT, summary TEXT, starts INTEGER NOT NULL DEFAULT 0);"
+    "  progress INTEGER NOT NULL DEFAULT 0, live TEXT, summary TEXT, starts INTEGER NOT NULL DEFAULT 0,"
+    "  checkpoint_seq INTEGER, crashes INTEGER NOT NULL DEFAULT 0);"
     "CREATE INDEX IF NOT EXISTS jobs_by_state ON jobs(state);"
     "CREATE TABLE IF NOT EXISTS history("
     "  job TEXT NOT NULL, idx INTEGER NOT NULL, step INTEGER, time REAL, dt REAL, pressure REAL, volume REAL,"
@@ -44,7 +45,9 @@ static const char *SCHEMA =
 /* Schema versions (PRAGMA user_version): 1 the first, 2 adds the contact
  * columns of history, 3 the broken face of each event (events.face: 9
  * float64 little-endian, NULL for rows of older versions) and the geometry
- * table (a job's bounds and cavity, for viewers). A database of an older
+ * table (a job's bounds and cavity, for viewers), jobs.checkpoint_seq
+ * (the stream's position at the last checkpoint) and jobs.crashes (daemon
+ * starts that found the job running: the daemon died during its run). A database of an older
  * fdemd is upgraded in place; SCHEMA has already created missing tables. */
 #define SCHEMA_VERSION 3
 
@@ -71,11 +74,14 @@ static int migrate(sqlite3 *db, char **msg)
   if (version >= SCHEMA_VERSION) return 0;
   /* A new database got the current tables from SCHEMA; an old one lacks columns. */
   char sql[512];
-  snprintf(sql, sizeof sql, "BEGIN IMMEDIATE;%s%s PRAGMA user_version = %d; COMMIT;",
+  snprintf(sql, sizeof sql, "BEGIN IMMEDIATE;%s%s%s%s PRAGMA user_version = %d; COMMIT;",
            has_column(db, "history", "contact") ? ""
                                                 : " ALTER TABLE history ADD COLUMN contact REAL;"
                                                   " ALTER TABLE history ADD COLUMN contacts INTEGER;",
-           has_column(db, "events", "face") ? "" : " ALTER TABLE events ADD COLUMN face BLOB;", SCHEMA_VERSION);
+           has_column(db, "events", "face") ? "" : " ALTER TABLE events ADD COLUMN face BLOB;",
+           has_column(db, "jobs", "checkpoint_seq") ? "" : " ALTER TABLE jobs ADD COLUMN checkpoint_seq INTEGER;",
+           has_column(db, "jobs", "crashes") ? "" : " ALTER TABLE jobs ADD COLUMN crashes INTEGER NOT NULL DEFAULT 0;",
+           SCHEMA_VERSION);
   if (sqlite3_exec(db, sql, NULL, NULL, msg) == SQLITE_OK) return 0;
   sqlite3_exec(db, "ROLLBACK", NULL, NULL, NULL);
   return -1;

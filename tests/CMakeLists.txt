@@ -104,6 +104,10 @@ if(TARGET fdemd)
              COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/server/test_fdemd.py $<TARGET_FILE:fdemd> $<TARGET_FILE:fdem_cli> ${group})
     set_tests_properties(fdemd_${group} PROPERTIES LABELS "quick;server" TIMEOUT 600)
   endforeach()
+  # docs/tutorial.md's ```sh blocks, run in order against a real fdemd (the doc cannot go stale).
+  add_test(NAME tutorial_test
+           COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/tutorial_test.sh $<TARGET_FILE:fdemd> $<TARGET_FILE:fdem_cli> ${CMAKE_SOURCE_DIR})
+  set_tests_properties(tutorial_test PROPERTIES LABELS "server" TIMEOUT 300)
   # The dashboard in headless Chromium (tests/web/): needs node, Debian's
   # chromium and web/node_modules (deploy/install-deps.sh installs all three).
   find_program(FDEM_NODE node)
@@ -116,11 +120,29 @@ if(TARGET fdemd)
   else()
     message(WARNING "dashboard_browser test left out: needs node, chromium and web/node_modules (run deploy/install-deps.sh)")
   endif()
+  # Hostile clients and faults (tests/server/test_hardening.py).
+  foreach(group inputs faults process)
+    add_test(NAME fdemd_hardening_${group}
+             COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/server/test_hardening.py $<TARGET_FILE:fdemd> $<TARGET_FILE:fdem_cli> ${group})
+    set_tests_properties(fdemd_hardening_${group} PROPERTIES LABELS "quick;server" TIMEOUT 600)
+  endforeach()
   add_executable(test_sha256 server/test_sha256.c ${CMAKE_SOURCE_DIR}/server/sha256.c)
   target_include_directories(test_sha256 PRIVATE ${CMAKE_SOURCE_DIR}/server)
+  target_link_libraries(test_sha256 PRIVATE PkgConfig::NETTLE)
   set_target_properties(test_sha256 PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
   add_test(NAME test_sha256 COMMAND test_sha256)
   set_tests_properties(test_sha256 PROPERTIES LABELS "quick;server")
+endif()
+
+# api/openapi.yaml (and the scene schema it references) through a standard
+# OpenAPI 3.1 validator (tests/api/): needs node and @apidevtools/swagger-parser
+# in web/node_modules (deploy/install-deps.sh installs both).
+find_program(FDEM_NODE node)
+if(FDEM_NODE AND EXISTS ${CMAKE_SOURCE_DIR}/web/node_modules/@apidevtools/swagger-parser)
+  add_test(NAME openapi_valid COMMAND ${FDEM_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/api/validate_openapi.mjs ${CMAKE_SOURCE_DIR})
+  set_tests_properties(openapi_valid PROPERTIES LABELS "quick;server" TIMEOUT 60)
+else()
+  message(WARNING "openapi_valid test left out: needs node and web/node_modules (run deploy/install-deps.sh)")
 endif()
 
 # libFuzzer target for the scene loader (clang only: deploy/test.sh builds it

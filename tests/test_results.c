@@ -59,7 +59,13 @@ int main(void)
   fdem_error err = {0};
   ctx c = {0};
   CHECK(fdem_results_create(".", w.sim, &c.res, &err) == FDEM_OK, "create: %s", err.message);
-  CHECK(fdem_results_scene(c.res, json, &err) == FDEM_OK, "scene");
+  /* A scene past HDF5's 64 KiB attribute limit (trailing blanks are still JSON). */
+  size_t big_len = strlen(json) + 100000;
+  char *big = malloc(big_len + 1);
+  memset(big, ' ', big_len);
+  memcpy(big, json, strlen(json));
+  big[big_len] = 0;
+  CHECK(fdem_results_scene(c.res, big, &err) == FDEM_OK, "a 100 KB scene is stored: %s", err.message);
   fdem_hooks h = {.user = &c, .history = on_history, .snapshot = on_snapshot};
   CHECK(fdem_sim_run(w.sim, &h, &err) == FDEM_OK, "run: %s", err.message);
   CHECK(fdem_results_close(c.res, &err) == FDEM_OK, "close: %s", err.message);
@@ -67,6 +73,17 @@ int main(void)
 
   hid_t f = H5Fopen("results.h5", H5F_ACC_RDONLY, H5P_DEFAULT);
   CHECK(f >= 0, "results.h5 opens");
+  {
+    hid_t sd = H5Dopen2(f, "/scene", H5P_DEFAULT), ty = sd >= 0 ? H5Dget_type(sd) : -1;
+    size_t sz = ty >= 0 ? H5Tget_size(ty) : 0;
+    char *back = calloc(sz + 1, 1);
+    CHECK(sd >= 0 && sz == big_len + 1 && H5Dread(sd, ty, H5S_ALL, H5S_ALL, H5P_DEFAULT, back) >= 0 && !strcmp(back, big),
+          "/scene reads back as written (%zu bytes)", sz);
+    free(back);
+    if (ty >= 0) H5Tclose(ty);
+    if (sd >= 0) H5Dclose(sd);
+    free(big);
+  }
   hsize_t d[2];
   CHECK(dims_of(f, "/mesh/nodes", d) == 2 && d[0] == (hsize_t)n && d[1] == 3, "/mesh/nodes %llu x %llu", (unsigned long long)d[0], (unsigned long long)d[1]);
   CHECK(dims_of(f, "/mesh/tets", d) == 2 && d[0] == (hsize_t)t && d[1] == 4, "/mesh/tets");

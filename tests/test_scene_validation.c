@@ -188,6 +188,26 @@ int main(void)
   CHECK(load_text(deep, &d) == FDEM_ERR_INVALID_SCENE, "deep nesting");
   free(deep);
 
+  /* A 64-character name (the schema's limit) of 65 bytes, its last
+   * character two bytes: the stored name (63 bytes at most) is cut before
+   * that character, never inside it. */
+  {
+    cJSON *named = cJSON_Parse(base);
+    char name[80];
+    memset(name, 'a', 63);
+    memcpy(name + 63, "\xc3\xa9", 3);
+    set_pointer(named, "/name", cJSON_CreateString(name));
+    char *ntext = cJSON_Print(named);
+    fdem_scene s;
+    fdem_diagnostics_clear(&d);
+    CHECK(fdem_scene_load(&s, ntext, strlen(ntext), NULL, NULL, &d) == FDEM_OK, "a 64-character name loads");
+    CHECK(d.count || (strlen(s.name) == 63 && !strncmp(s.name, name, 63)), "the name cut before its 2-byte last character: '%s' (%zu bytes)",
+          s.name, strlen(s.name));
+    if (!d.count) fdem_scene_free(&s);
+    cJSON_free(ntext);
+    cJSON_Delete(named);
+  }
+
   /* A piecewise-linear time function interpolates and holds its ends. */
   double t[3] = {0, 1, 3}, v[3] = {0, 10, 30};
   fdem_time_function f = {3, t, v};

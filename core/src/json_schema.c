@@ -184,9 +184,18 @@ static void check_number(ctx *c, const cJSON *schema, const cJSON *v)
     REPORT(c, "must be < %.6g, got %.6g", k->valuedouble, x);
 }
 
+/* JSON Schema's lengths count characters (code points), not bytes: the
+ * text was checked to be UTF-8, so count the bytes that start one. */
+static size_t utf8_length(const char *s)
+{
+  size_t n = 0;
+  for (; *s; s++) n += ((unsigned char)*s & 0xC0) != 0x80;
+  return n;
+}
+
 static void check_string(ctx *c, const cJSON *schema, const cJSON *v)
 {
-  size_t n = strlen(v->valuestring);
+  size_t n = utf8_length(v->valuestring);
   const cJSON *k;
   if ((k = cJSON_GetObjectItemCaseSensitive(schema, "minLength")) && n < (size_t)k->valuedouble)
     REPORT(c, "must have at least %d characters", k->valueint);

@@ -125,6 +125,21 @@ static int string_attribute(hid_t loc, const char *name, const char *text)
   return bad ? -1 : 0;
 }
 
+/* A text as a scalar string dataset: unlike an attribute (64 KiB at most
+ * in HDF5's compact storage), a dataset holds a scene of any size. */
+static int string_dataset(hid_t loc, const char *name, const char *text)
+{
+  hid_t str = H5Tcopy(H5T_C_S1);
+  H5Tset_size(str, strlen(text) + 1);
+  hid_t sp = H5Screate(H5S_SCALAR);
+  hid_t ds = H5Dcreate2(loc, name, str, sp, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+  int bad = ds < 0 || H5Dwrite(ds, str, H5S_ALL, H5S_ALL, H5P_DEFAULT, text) < 0;
+  if (ds >= 0) H5Dclose(ds);
+  H5Sclose(sp);
+  H5Tclose(str);
+  return bad ? -1 : 0;
+}
+
 static int number_attribute(hid_t loc, const char *name, hid_t type, const void *v)
 {
   hid_t as = H5Screate(H5S_SCALAR);
@@ -277,7 +292,7 @@ fdem_status fdem_results_create(const char *dir, const fdem_sim *sim, fdem_resul
 
 fdem_status fdem_results_scene(fdem_results *r, const char *scene_json, fdem_error *err)
 {
-  if (string_attribute(r->file, "scene", scene_json ? scene_json : "")) return h5_fail(err, "writing the scene", r->h5_path);
+  if (string_dataset(r->file, "scene", scene_json ? scene_json : "")) return h5_fail(err, "writing the scene", r->h5_path);
   return FDEM_OK;
 }
 

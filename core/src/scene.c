@@ -83,7 +83,18 @@ static void vec3(const cJSON *obj, const char *key, double out[3], double dx, do
     for (int i = 0; i < 3; i++) out[i] = cJSON_GetArrayItem(a, i)->valuedouble;
 }
 
-static void copy_name(char dst[FDEM_NAME_MAX], const char *src) { snprintf(dst, FDEM_NAME_MAX, "%s", src); }
+/* Cut to fit at a UTF-8 character boundary: a name cut inside a character
+ * would make every JSON document that shows it invalid. */
+static void copy_name(char dst[FDEM_NAME_MAX], const char *src)
+{
+  size_t n = strlen(src);
+  if (n >= FDEM_NAME_MAX) {
+    n = FDEM_NAME_MAX - 1;
+    while (n > 0 && ((unsigned char)src[n] & 0xC0) == 0x80) n--; /* src[n], the first byte left out, must start a character */
+  }
+  memcpy(dst, src, n);
+  dst[n] = 0;
+}
 
 static int names_from(const cJSON *arr, char (**out)[FDEM_NAME_MAX])
 {

@@ -5,7 +5,10 @@ usage: test_fdemd.py FDEMD FDEM GROUP    (GROUP: lifecycle errors concurrency re
 
 Every check compares with something that can disagree: the CLI's results
 for the same scene (runs are deterministic), the downloaded bytes' sha256,
-event counts against the summary, a run never interrupted."""
+event counts against the summary, a run never interrupted. Every answer the
+tests get is also checked against api/openapi.yaml (fdemd_harness.CONTRACT):
+documented path, method, status and media type, and a JSON body valid against
+the documented schema; each violation fails the group."""
 import csv
 import hashlib
 import io
@@ -20,9 +23,9 @@ import tempfile
 import threading
 import time
 
+sys.dont_write_bytecode = True  # no __pycache__ in the source tree
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from fdemd_harness import (Daemon, load_openapi, raw_exchange, read_sse, response_schema,  # noqa: E402
-                           scene, schema_errors)
+from fdemd_harness import CONTRACT, Daemon, load_openapi, raw_exchange, read_sse, scene  # noqa: E402
 
 FDEMD, FDEM, GROUP = sys.argv[1], sys.argv[2], sys.argv[3]
 failures = 0
@@ -283,9 +286,10 @@ def check_dashboard_files(d):
 
 
 def check_contract(d, jid):
-    """Every path and method of api/openapi.yaml is served, and answers match its schemas."""
+    """Every path and method of api/openapi.yaml is served; the harness checks each answer against it."""
     spec = load_openapi()
     samples = {"{jobId}": jid, "{name}": "summary.json"}
+    before = len(CONTRACT.violations)
     for path, item in spec["paths"].items():
         concrete = path
         for k, v in samples.items():
@@ -296,20 +300,16 @@ def check_contract(d, jid):
             if method not in item:
                 continue
             if method == "post":
-                st, _, doc, _ = d.request("POST", concrete, scene())
+                st = d.request("POST", concrete, scene())[0]
             elif method == "delete":
-                st, _, doc, _ = d.request("DELETE", concrete)  # finished: 409, documented
+                st = d.request("DELETE", concrete)[0]  # finished: 409, documented
             else:
-                st, _, doc, _ = d.request("GET", concrete)
-            documented = str(st) in item[method]["responses"]
-            check(documented, "contract: %s %s answers a documented status" % (method.upper(), path), st)
-            schema = response_schema(spec, path, method, st) if documented else None
-            if schema and doc is not None and "json" in json.dumps(schema) + "json":
-                errs = schema_errors(doc, schema, spec)
-                check(not errs, "contract: %s %s %s matches its schema" % (method.upper(), path, st), errs[:5])
+                st = d.request("GET", concrete)[0]
+            check(str(st) in item[method]["responses"], "contract: %s %s answers a documented status" % (method.upper(), path), st)
     bad = d.request("POST", "/api/v1/jobs", {"name": 1})
-    errs = schema_errors(bad[2], response_schema(spec, "/api/v1/jobs", "post", 400), spec)
-    check(bad[0] == 400 and not errs, "contract: invalid scene problem matches its schema", errs)
+    check(bad[0] == 400 and bad[2].get("errors"), "contract: an invalid scene is a 400 problem with errors", bad[3][:200])
+    check(len(CONTRACT.violations) == before, "contract: every documented operation answers as documented",
+          CONTRACT.violations[before:][:3])
 
 
 def test_errors():
@@ -355,7 +355,7 @@ def test_errors():
         check(ok, "body too large: 413", why)
         ok, why = problem(d.request("POST", "/api/v1/jobs", json.dumps(s), {"Content-Type": "text/plain"}), 415)
         check(ok, "wrong media type: 415", why)
-        ok, why = problem(d.request("PUT", "/api/v1/jobs"), 405)
+        ok, why = problem(d.request("PUT", "/api/v1/jobs", undocumented=True), 405)
         check(ok, "PUT /jobs: 405", why)
         for q, field in (("status=finished", "status"), ("limit=0", "limit"), ("limit=abc", "limit")):
             ok, why = problem(d.request("GET", "/api/v1/jobs?" + q), 400, field=field)
@@ -368,7 +368,7 @@ def test_errors():
         for path in ("/api/v1/jobs/%s/results/../../fdemd.sqlite3" % jid, "/api/v1/jobs/%s/results/checkpoint.bin" % jid,
                      "/api/v1/jobs/%s/results/%%2e%%2e%%2ffdemd.sqlite3" % jid, "/../fdemd.sqlite3", "/.hidden",
                      "/api/v1/examples/..%2f..%2fCMakeLists.txt", "/api/v1/nothing"):
-            st = d.request("GET", path)[0]
+            st = d.request("GET", path, undocumented=True)[0]
             check(st == 404, "no traversal or unknown path: " + path, st)
         raw = raw_exchange(d, b"GARBAGE / HTTP/1.1\r\nHost: x\r\n\r\n")
         check(raw.startswith(b"HTTP/1.1 4") or raw == b"", "a garbage request line is refused", raw[:60])
@@ -625,5 +625,9 @@ def upgrade_from_v2():
 
 {"lifecycle": test_lifecycle, "errors": test_errors, "concurrency": test_concurrency, "recovery": test_recovery,
  "auth": test_auth, "upgrade": test_upgrade}[GROUP]()
-print("fdemd %s: %d checks, %d failed" % (GROUP, checks, failures))
+# Each answer that disagreed with api/openapi.yaml (printed as it came) fails the group.
+checks += CONTRACT.checked
+failures += len(CONTRACT.violations)
+print("fdemd %s: %d checks, %d failed (of them %d answers checked against api/openapi.yaml, %d bodies validated, "
+      "%d disagreed)" % (GROUP, checks, failures, CONTRACT.checked, CONTRACT.validated, len(CONTRACT.violations)))
 sys.exit(1 if failures else 0)

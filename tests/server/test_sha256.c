@@ -1,6 +1,9 @@
-/* SHA-256 against the FIPS 180-4 examples, fed whole and byte by byte. */
+/* The artifact digest of files holding the FIPS 180-4 examples (and an
+ * empty file, and one past the read buffer), against the standard's values. */
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
+#include <unistd.h>
 
 #include "sha256.h"
 
@@ -8,22 +11,18 @@ static int failures = 0;
 
 static void expect(const char *msg, size_t repeat, const char *want)
 {
-  for (int bytewise = 0; bytewise < 2; bytewise++) {
-    sha256_ctx c;
-    char hex[65];
-    sha256_init(&c);
-    size_t n = strlen(msg);
-    for (size_t r = 0; r < repeat; r++) {
-      if (bytewise)
-        for (size_t i = 0; i < n; i++) sha256_update(&c, msg + i, 1);
-      else
-        sha256_update(&c, msg, n);
-    }
-    sha256_final(&c, hex);
-    if (strcmp(hex, want)) {
-      printf("FAIL: sha256(\"%.20s\" x %zu)%s = %s, want %s\n", msg, repeat, bytewise ? " bytewise" : "", hex, want);
-      failures++;
-    }
+  char path[] = "/tmp/fdem-sha256-XXXXXX", hex[65] = "";
+  int fd = mkstemp(path);
+  FILE *f = fd >= 0 ? fdopen(fd, "wb") : NULL;
+  size_t n = strlen(msg);
+  for (size_t r = 0; f && r < repeat; r++) fwrite(msg, 1, n, f);
+  if (f) fclose(f);
+  int64_t size = -1;
+  int rc = sha256_file(path, hex, &size);
+  unlink(path);
+  if (rc != 0 || strcmp(hex, want) || size != (int64_t)(n * repeat)) {
+    printf("FAIL: sha256 of \"%.20s\" x %zu = %s (%lld bytes), want %s\n", msg, repeat, hex, (long long)size, want);
+    failures++;
   }
 }
 
@@ -34,6 +33,12 @@ int main(void)
   expect("abcdbcdecdefdefgefghfghighijhijkijkljklmklmnlmnomnopnopq", 1,
          "248d6a61d20638b8e5c026930c3e6039a33ce45964ff2167f6ecedd419db06c1");
   expect("a", 1000000, "cdc76e5c9914fb9281a1c7e284d73e67f1809a48a497200e046d39ccc7112cd0");
+  char hex[65];
+  int64_t size;
+  if (sha256_file("/nonexistent/fdem", hex, &size) == 0) {
+    printf("FAIL: a missing file has a digest\n");
+    failures++;
+  }
   printf("test_sha256: %d failed\n", failures);
   return failures != 0;
 }

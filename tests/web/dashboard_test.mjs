@@ -110,19 +110,20 @@ try {
   await shot("3-cancelled");
 
   // 5. The 3D view after breakdown draws the broken faces.
-  await until(async () => { const j = await get("/api/v1/jobs/" + jobA); return j.fdem.broken && j.fdem.broken.mode_I + j.fdem.broken.mode_II + j.fdem.broken.mixed > 20; }, "breakdown in job A", 240000);
+  await until(async () => { const j = await get("/api/v1/jobs/" + jobA); return j.fdem.broken && j.fdem.broken.mode_I + j.fdem.broken.mode_II + j.fdem.broken.mixed > 60; }, "breakdown in job A", 400000);
   await page.goto(base + "/jobs/" + jobA);
-  const faces = await until(async () => (await attr("#crack-view", "data-faces")) > 20 && attr("#crack-view", "data-faces"), "broken faces in the 3D view", 30000);
+  const faces = await until(async () => (await attr("#crack-view", "data-faces")) > 60 && attr("#crack-view", "data-faces"), "broken faces in the 3D view", 30000);
   await sleep(500);
-  // Pixels of the faces' Mode I red in the WebGL canvas (drawn, not only counted).
+  // Pixels of the faces' Mode I red in the WebGL canvas (drawn, not only counted;
+// the normal build measured about 10,000 of them for 88 faces).
   const red = await page.$eval(".crack-canvas", c => {
     const g = document.createElement("canvas"); g.width = c.width; g.height = c.height;
     const x = g.getContext("2d"); x.drawImage(c, 0, 0);
     const d = x.getImageData(0, 0, g.width, g.height).data; let n = 0;
-    for (let i = 0; i < d.length; i += 4) if (d[i] > 120 && d[i + 1] < 90 && d[i + 2] < 90) n++;
+    for (let i = 0; i < d.length; i += 4) if (d[i] > d[i + 1] + 50 && d[i] > d[i + 2] + 50) n++; /* red, however lit */
     return n;
   });
-  check(red > 200, `the 3D view drew ${faces} faces (${red} red pixels)`);
+  check(red > 2000, `the 3D view drew ${faces} faces (${red} red pixels)`);
   check(!(await page.$("#crack-view[data-error]")), "WebGL available");
   await page.$eval("#snapshot-slider", e => { e.value = 0; e.dispatchEvent(new Event("input")); });
   check((await attr("#crack-view", "data-faces")) === 0, "at the first snapshot (t = 0) no face is shown");

@@ -46,7 +46,7 @@ async function health() {
     const h = await api("/api/v1/health");
     el.textContent = `v${h.version} · workers ${h.workers.busy}/${h.workers.total} busy · queue ${h.queue.length}/${h.queue.max}`;
     el.dataset.busy = h.workers.busy;
-    healthProblem = h.status !== "ok" ? `fdemd is ${h.status}` : h.store && h.store !== "ok" ? "Job store " + h.store : null;
+    healthProblem = h.store && h.store !== "ok" ? "Job store degraded: " + h.store : h.status !== "ok" ? `fdemd is ${h.status}` : null;
   } catch (e) {
     el.textContent = "fdemd not reachable";
     healthProblem = "fdemd is not reachable: " + e.message;

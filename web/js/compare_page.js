@@ -14,9 +14,10 @@ export function mount(root, list) {
   root.append(h("section", {}, h("h2", {}, `Comparing ${ids.length} jobs`),
     ids.length < 2 ? h("p", { class: "muted" }, "Choose two or more jobs on the Jobs page (the boxes in the first column).") : null,
     table, plotBox), h("section", {}, h("h3", {}, "Scene parameters that differ"), diff));
-  let plot = null, stopped = false;
+  let plot = null, stopped = false, timer = null;
 
-  (async () => {
+  // Read again every 5 s while any of the jobs runs.
+  async function load() {
     const jobs = await Promise.all(ids.map(async id => {
       const base = `/api/v1/jobs/${id}`;
       try {
@@ -26,13 +27,14 @@ export function mount(root, list) {
     }));
     if (stopped) return;
     const ok = jobs.filter(j => !j.error);
-    table.replaceChildren(h("table", {}, h("thead", {}, h("tr", {}, ...["", "job", "scene", "status", "breakdown", "at", "broken", "final pressure"].map(t => h("th", {}, t)))),
+    table.replaceChildren(h("table", {}, h("thead", {}, h("tr", {}, ...["", "job", "scene", "status", "breakdown", "at", "broken", "pressure (latest)"].map(t => h("th", {}, t)))),
       h("tbody", {}, ...jobs.map((j, k) => j.error
         ? h("tr", {}, h("td", {}), h("td", { class: "mono" }, j.id.slice(0, 8)), h("td", { colspan: 6, class: "error" }, j.error))
         : h("tr", { "data-job": j.id }, h("td", {}, h("i", { class: "swatch", style: `background:${color(ok.indexOf(j))}` })),
             h("td", { class: "mono" }, link("/jobs/" + j.id, j.id.slice(0, 8))), h("td", {}, j.job.fdem.scene), h("td", {}, badge(j.job.status)),
             h("td", {}, fmt.mpa(j.job.fdem.breakdown_pressure)), h("td", {}, fmt.ms(j.job.fdem.breakdown_time)), h("td", {}, String(brokenTotal(j.job.fdem))),
             h("td", {}, fmt.mpa(j.job.fdem.pressure)))))));
+    if (plot) { plot.destroy(); plot = null; }
     if (ok.length) {
       const aligned = uPlot.join(ok.map(j => [j.hist.time.map(t => t * 1e3), j.hist.pressure.map(p => (p == null ? null : p / 1e6))]));
       plot = new uPlot({ title: "Cavity pressure", width: Math.max(320, plotBox.clientWidth || 640), height: 300, scales: { x: { time: false } },
@@ -48,6 +50,8 @@ export function mount(root, list) {
       ? h("table", { id: "diff-table" }, h("thead", {}, h("tr", {}, h("th", {}, "parameter"), ...ok.map(j => h("th", { class: "mono" }, j.id.slice(0, 8))))),
           h("tbody", {}, ...differing.map(p => h("tr", { "data-pointer": p }, h("td", {}, h("code", {}, p)), ...flat.map(f => h("td", {}, f.has(p) ? String(f.get(p)) : "(default)"))))))
       : h("p", { class: "muted" }, ok.length > 1 ? "The scenes are the same." : ""));
-  })();
-  return () => { stopped = true; if (plot) plot.destroy(); };
+    if (!stopped && ok.some(j => j.job.status === "accepted" || j.job.status === "running")) timer = setTimeout(load, 5000);
+  }
+  load();
+  return () => { stopped = true; clearTimeout(timer); if (plot) plot.destroy(); };
 }

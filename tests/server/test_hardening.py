@@ -1,0 +1,337 @@
+#!/usr/bin/env python3
+"""fdemd under hostile clients and faults (issue 20), against a real daemon.
+
+usage: test_hardening.py FDEMD FDEM GROUP    (GROUP: inputs faults process)
+
+inputs: media types, Host and Origin, early 413, a second daemon on the
+        port, the queue limit under concurrent submits, log forging, names
+        cut on UTF-8 boundaries, a scene past HDF5's attribute limit, paged
+        history, result files replaced or changed, file modes.
+faults: a finished job whose stream lost its "done" (closed at start-up),
+        a store that refuses writes (/health degraded, the job commits once
+        it can), the stream cut back when a killed job resumes.
+process: each job's solver in its own process: a SIGSEGV fails that job
+        only, SIGKILL of the daemon leaves no solver behind, a job past its
+        memory limit fails alone, a crash-looping job is not restarted."""
+import json
+import os
+import shutil
+import socket
+import sqlite3
+import stat
+import subprocess
+import sys
+import threading
+import time
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from fdemd_harness import CONTRACT, Daemon, raw_exchange, read_sse, scene  # noqa: E402
+
+FDEMD, FDEM, GROUP = sys.argv[1], sys.argv[2], sys.argv[3]
+failures = 0
+checks = 0
+
+
+def check(cond, what, detail=""):
+    global failures, checks
+    checks += 1
+    print(("ok   " if cond else "FAIL ") + what + ("" if cond else " %s" % (detail,)), flush=True)
+    if not cond:
+        failures += 1
+
+
+def post_raw(d, body, ctype, extra=None):
+    h = {} if ctype is None else {"Content-Type": ctype}
+    h.update(extra or {})
+    return d.request("POST", "/api/v1/jobs", body=json.dumps(body).encode(), headers=h)
+
+
+def test_inputs():
+    d = Daemon(FDEMD, args=["--workers", "1", "--queue-max", "2"]).start()
+    try:
+        s = scene()
+        # Media types: exactly application/json (parameters allowed).
+        st = post_raw(d, s, None)[0]
+        check(st == 415, "a POST without Content-Type is refused (415)", st)
+        st = post_raw(d, s, "application/jsonx")[0]
+        check(st == 415, "application/jsonx is refused (415)", st)
+        st, _, doc, _ = post_raw(d, s, "application/json; charset=utf-8")
+        check(st == 201, "application/json; charset=utf-8 is accepted", st)
+        first = doc["jobID"] if doc else None
+
+        # Host and Origin: a page of another site, or a DNS name rebound to 127.0.0.1.
+        port = d.port
+        for hdrs, what in (({"Host": "evil.example:%d" % port}, "a foreign Host"),
+                           ({"Host": "127.0.0.1:%d" % (port + 1)}, "another port in Host"),
+                           ({"Origin": "http://evil.example"}, "a foreign Origin"),
+                           ({"Origin": "null"}, "Origin null (a sandboxed page)")):
+            st, _, doc, _ = d.request("GET", "/api/v1/jobs", headers=hdrs)
+            check(st == 403 and doc and "forbidden-origin" in doc["type"], "GET with %s: 403" % what, st)
+            st = post_raw(d, s, "application/json", hdrs)[0]
+            check(st == 403, "POST with %s: 403" % what, st)
+        for hdrs, what in (({"Host": "localhost:%d" % port, "Origin": "http://localhost:%d" % port}, "localhost, same origin"),
+                           ({"Origin": "http://127.0.0.1:%d" % port}, "the daemon's own origin")):
+            st = d.request("GET", "/api/v1/jobs", headers=hdrs)[0]
+            check(st == 200, "GET with %s: 200" % what, st)
+
+        # An oversized Content-Length is answered from the headers: no 100 Continue, no body read.
+        t0 = time.time()
+        out = raw_exchange(d, ("POST /api/v1/jobs HTTP/1.1\r\nHost: 127.0.0.1:%d\r\nContent-Type: application/json\r\n"
+                               "Content-Length: %d\r\nExpect: 100-continue\r\n\r\n" % (port, 64 << 20)).encode(), timeout=10)
+        head = out.split(b"\r\n", 1)[0]
+        check(b" 413 " in head and b"100 Continue" not in out and time.time() - t0 < 5,
+              "64 MiB announced: 413 at once, without 100 Continue", (head, time.time() - t0))
+
+        # A second daemon cannot take the same port.
+        other = Daemon(FDEMD, args=["--listen", "127.0.0.1:%d" % port])
+        log = open(other.log_path, "a")
+        p = subprocess.run([FDEMD, "--listen", "127.0.0.1:%d" % port, "--data-dir", other.data_dir], stdout=log,
+                           stderr=log, timeout=30)
+        check(p.returncode != 0 and "in use" in other.log(), "a second fdemd on the port fails, saying so",
+              (p.returncode, other.log()[-300:]))
+        shutil.rmtree(other.data_dir)
+        st, _, h, _ = d.request("GET", "/api/v1/health")
+        check(st == 200 and h["status"] == "ok", "the first daemon still answers")
+
+        # The queue limit holds under 40 concurrent submits (1 worker, queue 2).
+        long_scene = scene(end_time=0.05)
+        d.wait(first, states=("running", "successful", "failed"))
+        results = []
+
+        def submit_one():
+            results.append(d.request("POST", "/api/v1/jobs", long_scene)[0])
+        threads = [threading.Thread(target=submit_one) for _ in range(40)]
+        for t in threads:
+            t.start()
+        for t in threads:
+            t.join()
+        accepted = results.count(201)
+        check(accepted <= 3 and results.count(503) == 40 - accepted and accepted >= 2,
+              "40 concurrent submits, queue-max 2: %d accepted, the rest 503" % accepted, sorted(set(results)))
+        for j in d.request("GET", "/api/v1/jobs")[2]["jobs"]:
+            if j["status"] in ("accepted", "running"):
+                d.request("DELETE", "/api/v1/jobs/" + j["jobID"])
+
+        # A name cannot forge a log line or a field; a long name is cut on a character boundary.
+        forged = scene()
+        forged["name"] = 'x" status=forged\n2026-01-01T00:00:00.000Z info fake'
+        jid = d.submit(forged)
+        time.sleep(0.3)
+        lines = d.log().splitlines()
+        check(not any(line.startswith("2026-01-01T00:00:00.000Z") for line in lines) and
+              any("\\x0a" in line and 'x\\" status=forged' in line for line in lines),
+              "a scene name with a newline and a quote stays inside its log field")
+        d.request("DELETE", "/api/v1/jobs/" + jid)
+        named = scene()
+        named["name"] = "a" * 63 + "\u00e9"
+        jid = d.submit(named)
+        st, _, _, raw = d.request("GET", "/api/v1/jobs")
+        try:
+            listing = json.loads(raw.decode("utf-8"))
+            names = [j["fdem"]["scene"] for j in listing["jobs"] if j["jobID"] == jid]
+            ok = names == ["a" * 63]
+        except (UnicodeDecodeError, ValueError) as e:
+            ok, names = False, str(e)
+        check(ok, "a 64-character name ending in a 2-byte character: cut before it, the listing valid UTF-8", names)
+        d.request("DELETE", "/api/v1/jobs/" + jid)
+
+        # A valid scene past HDF5's 64 KiB attribute limit runs.
+        big = scene()  # the same constant rate, written as a 4,000-point table
+        n = 4000
+        big["fluid"]["injection"]["rate"] = {"times": [1e-3 * k / (n - 1) for k in range(n)],
+                                             "values": [big["fluid"]["injection"]["rate"]] * n}
+        check(len(json.dumps(big)) > 70000, "the table scene is past 64 KiB", len(json.dumps(big)))
+        jid = d.submit(big)
+        j = d.wait(jid, timeout=180)
+        check(j["status"] == "successful", "a scene past 64 KiB runs to the end (the scene is a dataset)", j["message"])
+
+        # History in pages.
+        full = d.request("GET", "/api/v1/jobs/%s/history" % jid)[2]
+        idx, after = [], -1
+        while True:
+            page = d.request("GET", "/api/v1/jobs/%s/history?limit=7&after=%d" % (jid, after))[2]
+            idx += page["data"]["idx"]
+            if page["count"] < 7:
+                break
+            after = page["data"]["idx"][-1]
+        check(full["count"] > 7 and idx == full["data"]["idx"], "history paged by limit and after gives every row once",
+              (full["count"], len(idx)))
+        st = d.request("GET", "/api/v1/jobs/%s/history?limit=0" % jid)[0]
+        check(st == 400, "history limit=0: 400", st)
+
+        # Result files: modes, a file changed after the end, a file replaced by a symlink.
+        job_dir = os.path.join(d.data_dir, "jobs", jid)
+        mode = lambda p: stat.S_IMODE(os.stat(p).st_mode)  # noqa: E731
+        check(mode(d.data_dir) == 0o700 and mode(job_dir) == 0o700, "data and job folders 0700",
+              (oct(mode(d.data_dir)), oct(mode(job_dir))))
+        check(mode(os.path.join(d.data_dir, "fdemd.sqlite3")) == 0o600 and mode(os.path.join(job_dir, "summary.json")) == 0o600,
+              "database and result files 0600")
+        with open(os.path.join(job_dir, "events.csv"), "a") as f:
+            f.write("tampered\n")
+        st, _, doc, _ = d.request("GET", "/api/v1/jobs/%s/results/events.csv" % jid)
+        check(st == 409 and doc and "result-changed" in doc["type"], "a result file changed after the end: 409", st)
+        os.unlink(os.path.join(job_dir, "history.csv"))
+        os.symlink("/etc/passwd", os.path.join(job_dir, "history.csv"))
+        st, _, _, raw = d.request("GET", "/api/v1/jobs/%s/results/history.csv" % jid)
+        check(st == 404 and b"root:" not in raw, "a result file replaced by a symlink is not followed", st)
+    finally:
+        d.stop()
+        shutil.rmtree(d.data_dir, ignore_errors=True)
+
+
+def stream_of(d, jid):
+    st, events = read_sse(d, jid, timeout=60)
+    return st, events
+
+
+def test_faults():
+    # 1. A finished job whose "done" never made it into the stream gets one at start-up.
+    d = Daemon(FDEMD, args=["--workers", "1"]).start()
+    jid = d.submit(scene())
+    d.wait(jid)
+    d.stop()
+    db = sqlite3.connect(os.path.join(d.data_dir, "fdemd.sqlite3"))
+    db.execute("DELETE FROM stream WHERE job = ? AND event = 'done'", (jid,))
+    db.commit()
+    db.close()
+    d.start()
+    st, events = stream_of(d, jid)
+    check(st == 200 and events and events[-1][1] == "done" and events[-1][2]["status"] == "successful",
+          "a finished job without its done event gets one at start-up", events[-1:] if events else st)
+
+    # 2. A store that refuses writes: /health degraded while the job's final commit waits, then the job ends.
+    jid = d.submit(scene(end_time=0.004))
+    d.wait(jid, states=("running",))
+    while d.job(jid)["fdem"].get("time", 0) < 0.003:
+        time.sleep(0.02)
+    db = sqlite3.connect(os.path.join(d.data_dir, "fdemd.sqlite3"), timeout=1, isolation_level=None)
+    db.execute("BEGIN EXCLUSIVE")  # every writer now waits its busy timeout (10 s), then fails
+    degraded = False
+    deadline = time.time() + 45
+    while time.time() < deadline and not degraded:
+        try:
+            h = json.loads(raw_exchange(d, ("GET /api/v1/health HTTP/1.0\r\nHost: 127.0.0.1:%d\r\n\r\n" % d.port).encode())
+                           .split(b"\r\n\r\n", 1)[1])
+            degraded = h["status"] == "degraded" and h["store"] != "ok"
+        except (ValueError, IndexError):
+            pass
+        time.sleep(0.5)
+    check(degraded, "/health says degraded while a finished job cannot be committed")
+    db.execute("ROLLBACK")
+    db.close()
+    j = d.wait(jid, timeout=90)
+    st, _, h, _ = d.request("GET", "/api/v1/health")
+    # Its rows could not be written while it ran, so it failed (saying why); what matters is
+    # that it reached a final state once the store took writes again.
+    check(j["status"] in ("successful", "failed") and (j["status"] == "successful" or "store" in j["message"]) and
+          h["status"] == "ok", "the job reaches its final state once the store takes writes; health ok again",
+          (j["status"], j["message"], h["status"]))
+    check("job_commit_failed" in d.log() and "store=recovered" in d.log(), "the log says the commit failed and recovered")
+    d.stop()
+    shutil.rmtree(d.data_dir)
+
+    # 3. Killed mid-run and resumed: the stream is cut back with history and events.
+    d = Daemon(FDEMD, args=["--workers", "1"]).start()
+    jid = d.submit(scene(end_time=0.004, output_interval=0.0002))
+    d.wait(jid, states=("running",))
+    while d.job(jid)["fdem"].get("time", 0) < 0.0015:
+        time.sleep(0.02)
+    d.stop(__import__("signal").SIGKILL)
+    d.start()
+    d.wait(jid, timeout=180)
+    st, events = stream_of(d, jid)
+    fr = [e[2] for e in events if e[1] == "fracture"]
+    total = d.request("GET", "/api/v1/jobs/%s/fractures" % jid)[2]["total"]
+    contiguous = all(b["first"] == a["first"] + a["count"] for a, b in zip(fr, fr[1:])) and (not fr or fr[0]["first"] == 0)
+    check(sum(f["count"] for f in fr) == total and contiguous, "after a resume the stream's fracture events count each break once",
+          (sum(f["count"] for f in fr), total))
+    times = [e[2]["fdem"].get("time", 0) for e in events if e[1] == "progress"]
+    check(all(b >= a for a, b in zip(times, times[1:])), "after a resume the stream's progress time never goes back")
+    ids = [int(e[0]) for e in events]
+    check(ids == sorted(set(ids)), "stream event numbers increase, none reused")
+    d.stop()
+    shutil.rmtree(d.data_dir)
+
+
+def child_pids(job_id):
+    """The simulation processes of a job (fdemd --run-job .../jobs/ID ...)."""
+    out = subprocess.run(["pgrep", "-f", "--", "--run-job .*jobs/%s " % job_id], capture_output=True, text=True).stdout
+    return [int(p) for p in out.split()]
+
+
+def wait_child(job_id, timeout=30):
+    deadline = time.time() + timeout
+    while time.time() < deadline:
+        pids = child_pids(job_id)
+        if pids:
+            return pids[0]
+        time.sleep(0.05)
+    return None
+
+
+def test_process():
+    sig = __import__("signal")
+    # 1. A crash of one job's solver costs that job only.
+    d = Daemon(FDEMD, args=["--workers", "2"]).start()
+    a, b = d.submit(scene(end_time=0.004)), d.submit(scene(end_time=0.002))
+    pid = wait_child(a)
+    check(pid is not None, "each job runs in its own process")
+    d.wait(a, states=("running",))
+    os.kill(pid, sig.SIGSEGV)
+    ja, jb = d.wait(a), d.wait(b)
+    check(ja["status"] == "failed" and "crashed" in ja["message"] and "11" in ja["message"],
+          "a solver killed by SIGSEGV fails its job, saying so", ja["message"])
+    check(jb["status"] == "successful", "the other job runs to its end", jb["message"])
+    st, _, h, _ = d.request("GET", "/api/v1/health")
+    check(st == 200 and h["status"] == "ok" and d.proc.poll() is None, "the daemon is still up and healthy")
+    _, events = read_sse(d, a, timeout=30)
+    check(events and events[-1][1] == "done" and events[-1][2]["status"] == "failed", "the crashed job's stream ends with done")
+
+    # 2. kill -9 of the daemon takes its simulations with it; the next daemon resumes the job.
+    c = d.submit(scene(end_time=0.004, output_interval=0.0002))
+    pid = wait_child(c)
+    d.wait(c, states=("running",))
+    while d.job(c)["fdem"].get("time", 0) < 0.0012:
+        time.sleep(0.02)
+    d.stop(sig.SIGKILL)
+    deadline = time.time() + 5
+    while time.time() < deadline and child_pids(c):
+        time.sleep(0.05)
+    check(not child_pids(c), "no simulation outlives a daemon killed with SIGKILL")
+    d.start()
+    jc = d.wait(c, timeout=180)
+    check(jc["status"] == "successful" and "resumed" in d.log(), "the next daemon resumes the job to its end", jc["message"])
+    d.stop()
+
+    # 3. A job past its memory limit fails alone.
+    d2 = Daemon(FDEMD, data_dir=d.data_dir, args=["--workers", "1", "--job-memory", "150"]).start()
+    heavy = scene()
+    heavy["mesh"]["size_near"] = heavy["mesh"]["size_far"] = 0.002
+    jm = d2.wait(d2.submit(heavy), timeout=120)
+    check(jm["status"] == "failed" and ("memory" in jm["message"] or "crashed" in jm["message"]),
+          "a job past --job-memory fails, saying why", jm["message"])
+    st, _, h, _ = d2.request("GET", "/api/v1/health")
+    check(st == 200 and h["status"] == "ok", "the daemon is healthy after it")
+    d2.stop()
+
+    # 4. A job the daemon died during --max-starts times is not started again.
+    d3 = Daemon(FDEMD, data_dir=d.data_dir, args=["--workers", "1", "--max-starts", "1"]).start()
+    e = d3.submit(scene(end_time=0.004, output_interval=0.0002))
+    d3.wait(e, states=("running",))
+    d3.stop(sig.SIGKILL)
+    d3.start()
+    je = d3.wait(e, timeout=30)
+    check(je["status"] == "failed" and "not started again" in je["message"], "a crash-looping job fails at the next start",
+          je["message"])
+    _, events = read_sse(d3, e, timeout=30)
+    check(events and events[-1][1] == "done", "and its stream ends with done")
+    d3.stop()
+    shutil.rmtree(d.data_dir)
+
+
+{"inputs": test_inputs, "faults": test_faults, "process": test_process}[GROUP]()
+checks += CONTRACT.checked
+failures += len(CONTRACT.violations)
+print("fdemd hardening %s: %d checks, %d failed (%d answers checked against api/openapi.yaml, %d disagreed)"
+      % (GROUP, checks, failures, CONTRACT.checked, len(CONTRACT.violations)))
+sys.exit(1 if failures else 0)

@@ -186,7 +186,11 @@ paths:
         "401": {$ref: "#/components/responses/unauthorized"}
         "403": {$ref: "#/components/responses/forbidden"}
         "404": {$ref: "#/components/responses/problem"}
-        "503": {$ref: "#/components/responses/storeUnavailable"}
+        "503":
+          description: The job store could not be reached (store-unavailable), or fdemd serves as many stream clients as it allows (too-many-streams; --max-streams, --max-streams-per-job)
+          content:
+            application/problem+json:
+              schema: {$ref: "#/components/schemas/problem"}
   /api/v1/jobs/{jobId}/results:
     parameters:
       - $ref: "#/components/parameters/jobId"

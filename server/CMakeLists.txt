@@ -15,6 +15,7 @@ add_executable(fdemd
   job_process.c
   sha256.c
   http.c
+  http_guard.c
   routes.c
   routes_jobs.c
   routes_results.c

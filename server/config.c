@@ -10,7 +10,8 @@ void config_usage(FILE *out)
   fprintf(out,
           "usage: fdemd [--listen HOST:PORT] [--data-dir DIR] [--workers N] [--threads-per-job M]\n"
           "             [--token TOKEN] [--max-body BYTES] [--queue-max N] [--timeout S]\n"
-          "             [--max-connections N] [--job-memory MB] [--max-starts N] [--verbose]\n\n"
+          "             [--max-connections N] [--request-deadline S] [--max-streams N]\n"
+          "             [--max-streams-per-job N] [--job-memory MB] [--max-starts N] [--verbose]\n\n"
           "The fdem job service: scenes in over HTTP, simulations in worker threads, results in\n"
           "DIR (SQLite database fdemd.sqlite3 and one folder per job). API: api/openapi.yaml.\n\n"
           "  --listen HOST:PORT   address to serve (FDEMD_LISTEN; default 127.0.0.1:8080; port 0: any)\n"
@@ -23,6 +24,11 @@ void config_usage(FILE *out)
           "  --queue-max N        jobs waiting for a worker before 503 (FDEMD_QUEUE_MAX; default 64)\n"
           "  --timeout S          idle connection timeout in seconds (FDEMD_TIMEOUT; default 60)\n"
           "  --max-connections N  open connections at once (FDEMD_MAX_CONNECTIONS; default 256)\n"
+          "  --request-deadline S a request's headers and body must arrive within S seconds, however\n"
+          "                       slowly they trickle (FDEMD_REQUEST_DEADLINE; default 30)\n"
+          "  --max-streams N      event-stream clients at once, at most half the connections\n"
+          "                       (FDEMD_MAX_STREAMS; default max-connections / 2)\n"
+          "  --max-streams-per-job N  of those, on one job (FDEMD_MAX_STREAMS_PER_JOB; default: all)\n"
           "  --job-memory MB      memory (heap) of each job's simulation process, which runs apart from\n"
           "                       the daemon (FDEMD_JOB_MEMORY; default: memory / workers; 0: no limit)\n"
           "  --max-starts N       a job started N times without finishing, the daemon dying each time,\n"
@@ -89,6 +95,9 @@ static int set_option(fdemd_config *c, const char *name, const char *val)
   if (!strcmp(name, "--queue-max")) return parse_int(name, val, 1, 100000, &v) ? -1 : (c->queue_max = (int)v, 0);
   if (!strcmp(name, "--timeout")) return parse_int(name, val, 1, 3600, &v) ? -1 : (c->timeout_s = (int)v, 0);
   if (!strcmp(name, "--max-connections")) return parse_int(name, val, 4, 100000, &v) ? -1 : (c->max_connections = (int)v, 0);
+  if (!strcmp(name, "--request-deadline")) return parse_int(name, val, 1, 3600, &v) ? -1 : (c->request_deadline_s = (int)v, 0);
+  if (!strcmp(name, "--max-streams")) return parse_int(name, val, 1, 100000, &v) ? -1 : (c->max_streams = (int)v, 0);
+  if (!strcmp(name, "--max-streams-per-job")) return parse_int(name, val, 1, 100000, &v) ? -1 : (c->max_streams_per_job = (int)v, 0);
   if (!strcmp(name, "--job-memory")) return parse_int(name, val, 0, 1L << 30, &v) ? -1 : (c->job_memory_mb = v, 0);
   if (!strcmp(name, "--max-starts")) return parse_int(name, val, 1, 1000, &v) ? -1 : (c->max_starts = (int)v, 0);
   fprintf(stderr, "fdemd: unknown option %s (see fdemd --help)\n", name);
@@ -106,6 +115,7 @@ int config_parse(fdemd_config *c, int argc, char **argv)
   c->timeout_s = 60;
   c->max_connections = 256;
   c->job_memory_mb = -1; /* physical memory / workers, below */
+  c->request_deadline_s = 30;
   c->max_starts = 8;
   const char *home = getenv("HOME");
   snprintf(c->data_dir, sizeof c->data_dir, "%s/.local/share/fdemd", home && *home ? home : ".");
@@ -115,7 +125,8 @@ int config_parse(fdemd_config *c, int argc, char **argv)
       {"FDEMD_THREADS_PER_JOB", "--threads-per-job"}, {"FDEMD_TOKEN", "--token"}, {"FDEMD_SHARE_DIR", "--share-dir"},
       {"FDEMD_MAX_BODY", "--max-body"}, {"FDEMD_QUEUE_MAX", "--queue-max"}, {"FDEMD_TIMEOUT", "--timeout"},
       {"FDEMD_MAX_CONNECTIONS", "--max-connections"}, {"FDEMD_JOB_MEMORY", "--job-memory"},
-      {"FDEMD_MAX_STARTS", "--max-starts"}};
+      {"FDEMD_MAX_STARTS", "--max-starts"}, {"FDEMD_REQUEST_DEADLINE", "--request-deadline"},
+      {"FDEMD_MAX_STREAMS", "--max-streams"}, {"FDEMD_MAX_STREAMS_PER_JOB", "--max-streams-per-job"}};
   for (size_t i = 0; i < sizeof envs / sizeof envs[0]; i++) {
     const char *v = getenv(envs[i].env);
     if (v && *v && set_option(c, envs[i].opt, v)) {
@@ -143,10 +154,16 @@ int config_parse(fdemd_config *c, int argc, char **argv)
     long cores = sysconf(_SC_NPROCESSORS_ONLN);
     c->workers = cores > c->threads_per_job ? (int)(cores / c->threads_per_job) : 1;
   }
+  /* Streams may hold at most half the connections, so the rest of the API stays reachable. */
+  if (!c->max_streams || c->max_streams > c->max_connections / 2) c->max_streams = c->max_connections / 2;
+  if (!c->max_streams_per_job || c->max_streams_per_job > c->max_streams) c->max_streams_per_job = c->max_streams;
   if (c->job_memory_mb < 0) { /* each simulation may use its share of the machine's memory */
     long pages = sysconf(_SC_PHYS_PAGES), page = sysconf(_SC_PAGE_SIZE);
     c->job_memory_mb = pages > 0 && page > 0 ? (long)((double)pages * (double)page / 1048576.0 / c->workers) : 0;
   }
+#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
+  c->job_memory_mb = 0; /* a sanitizer maps terabytes of shadow memory: no limit in such a build (logged at start) */
+#endif
   if (!c->token[0] && !config_host_is_loopback(c->host)) {
     fprintf(stderr, "fdemd: refusing to serve %s without a token: anyone who can reach it could run jobs.\n"
                     "       Give --token (or FDEMD_TOKEN), or listen on 127.0.0.1.\n", c->host);

@@ -19,6 +19,8 @@ typedef struct fdemd_config {
   int queue_max;           /* accepted jobs waiting for a worker */
   int timeout_s;           /* idle connection timeout */
   int max_connections;     /* open connections at once */
+  int request_deadline_s;  /* a request's headers and body must arrive within this */
+  int max_streams, max_streams_per_job; /* event-stream clients at once: in all, and on one job */
   long job_memory_mb;      /* heap of each job's simulation process (RLIMIT_DATA); 0: no limit */
   int max_starts;          /* a job started this often without finishing (the daemon died each time) fails */
   int verbose;

@@ -8,6 +8,7 @@
 #include <unistd.h>
 
 #include "http.h"
+#include "http_guard.h"
 #include "log.h"
 
 #define PROBLEM_BASE "https://fdem.dev/problems/"
@@ -209,6 +210,7 @@ static enum MHD_Result on_request(void *cls, struct MHD_Connection *conn, const 
     *upload_size = 0; /* consumed (or discarded, when too large) */
     return MHD_YES;
   }
+  http_guard_request_read(a->guard, conn); /* read whole: its answer may take as long as it needs */
   const char *q = strchr(url, '?'); /* MHD gives the path without the query already; be safe */
   char path[512];
   snprintf(path, sizeof path, "%.*s", q ? (int)(q - url) : (int)strlen(url), url);
@@ -220,7 +222,8 @@ static enum MHD_Result on_request(void *cls, struct MHD_Connection *conn, const 
 
 static void on_completed(void *cls, struct MHD_Connection *conn, void **con_cls, enum MHD_RequestTerminationCode toe)
 {
-  (void)cls;
+  app *a = cls;
+  http_guard_request_done(a->guard, conn);
   conn_ctx *c = *con_cls;
   if (!c) return;
   const union MHD_ConnectionInfo *ci = MHD_get_connection_info(conn, MHD_CONNECTION_INFO_CLIENT_ADDRESS);
@@ -251,8 +254,12 @@ int http_start(app *a, char *why, size_t why_len)
 {
   struct sockaddr_storage ss;
   memset(&ss, 0, sizeof ss);
-  unsigned flags = MHD_USE_THREAD_PER_CONNECTION | MHD_USE_INTERNAL_POLLING_THREAD | MHD_USE_ERROR_LOG |
+  /* A pool of threads on epoll (no limit of 1024 sockets as with select);
+   * event streams suspend their connection while they wait (routes_stream.c). */
+  unsigned flags = MHD_USE_INTERNAL_POLLING_THREAD | MHD_USE_EPOLL | MHD_ALLOW_SUSPEND_RESUME | MHD_USE_ERROR_LOG |
                    MHD_USE_ITC; /* MHD_quiesce_daemon needs it */
+  long cores = sysconf(_SC_NPROCESSORS_ONLN);
+  unsigned pool = (unsigned)(cores > 2 ? 2 * cores : 4); /* handlers may block briefly (SQLite, parsing a scene) */
   const char *host = strcmp(a->cfg->host, "localhost") ? a->cfg->host : "127.0.0.1";
   struct sockaddr_in *v4 = (struct sockaddr_in *)&ss;
   struct sockaddr_in6 *v6 = (struct sockaddr_in6 *)&ss;
@@ -267,17 +274,32 @@ int http_start(app *a, char *why, size_t why_len)
     snprintf(why, why_len, "--listen: '%s' is not an IPv4 or IPv6 address", a->cfg->host);
     return -1;
   }
+  a->guard = http_guard_create(a->cfg->request_deadline_s, a->cfg->max_streams, a->cfg->max_streams_per_job);
+  a->hub = a->guard ? stream_hub_start(a) : NULL;
+  if (!a->hub) {
+    http_guard_destroy(a->guard);
+    a->guard = NULL;
+    snprintf(why, why_len, "out of memory (connection guard, stream hub)");
+    return -1;
+  }
+  /* On a loopback address every client is this machine's user: one client,
+   * bounded by the total only. Elsewhere no address may take over half. */
+  unsigned per_ip = (unsigned)(config_host_is_loopback(a->cfg->host) ? a->cfg->max_connections : a->cfg->max_connections / 2);
   a->mhd = MHD_start_daemon(flags, (uint16_t)a->cfg->port, NULL, NULL, on_request, a,
                             MHD_OPTION_EXTERNAL_LOGGER, on_mhd_error, a, /* first, or MHD logs its own way */
                             MHD_OPTION_SOCK_ADDR, (struct sockaddr *)&ss,
                             MHD_OPTION_CONNECTION_TIMEOUT, (unsigned)a->cfg->timeout_s,
                             MHD_OPTION_CONNECTION_LIMIT, (unsigned)a->cfg->max_connections,
-                            MHD_OPTION_PER_IP_CONNECTION_LIMIT, (unsigned)(a->cfg->max_connections / 2),
+                            MHD_OPTION_PER_IP_CONNECTION_LIMIT, per_ip,
                             MHD_OPTION_NOTIFY_COMPLETED, on_completed, a,
+                            MHD_OPTION_NOTIFY_CONNECTION, http_guard_on_connection, a->guard,
+                            MHD_OPTION_THREAD_POOL_SIZE, pool,
                             /* No SO_REUSEPORT: a second fdemd on the same port must fail, not share it. */
                             MHD_OPTION_LISTENING_ADDRESS_REUSE, 0u,
                             MHD_OPTION_END);
   if (!a->mhd) {
+    http_guard_destroy(a->guard);
+    a->guard = NULL; /* the hub's thread ends with jobs_stop; http_stop joins it */
     snprintf(why, why_len, "cannot listen on %s:%d: the port is in use (another fdemd?) or the address is not this machine's",
              a->cfg->host, a->cfg->port);
     return -1;
@@ -289,9 +311,18 @@ int http_start(app *a, char *why, size_t why_len)
 
 void http_stop(app *a)
 {
-  if (!a->mhd) return;
+  if (!a->mhd) { /* it never started (the hub may have) */
+    stream_hub_free(a->hub);
+    a->hub = NULL;
+    return;
+  }
   MHD_socket s = MHD_quiesce_daemon(a->mhd); /* no new connections while the open ones finish */
+  stream_hub_stop(a->hub); /* jobs_stop came first: its last wake ends every stream */
   MHD_stop_daemon(a->mhd);
+  stream_hub_free(a->hub);
+  a->hub = NULL;
   if (s != MHD_INVALID_SOCKET) close(s);
   a->mhd = NULL;
+  http_guard_destroy(a->guard);
+  a->guard = NULL;
 }

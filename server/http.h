@@ -1,6 +1,7 @@
-/* The HTTP side of fdemd: libmicrohttpd in thread-per-connection mode (so
- * that an event stream may block its own thread while it waits for new
- * events), request bodies capped, every error an RFC 7807 problem document. */
+/* The HTTP side of fdemd: libmicrohttpd with a pool of threads on epoll;
+ * an event stream with nothing to send suspends its connection rather than
+ * hold a thread; request bodies capped; every error an RFC 7807 problem
+ * document. */
 #ifndef FDEMD_HTTP_H
 #define FDEMD_HTTP_H
 
@@ -18,7 +19,9 @@ typedef struct app {
   store *store;
   jobs *jobs;
   struct MHD_Daemon *mhd;
-  int port; /* bound port */
+  struct http_guard *guard; /* deadlines and stream caps (http_guard.h) */
+  struct stream_hub *hub;   /* parked stream readers (routes_stream.c) */
+  _Atomic int port; /* bound port: set once started, read by every request (the Host check) */
 } app;
 
 typedef struct request {
@@ -69,6 +72,12 @@ enum MHD_Result handle_job_history(const request *rq, const char *id);
 enum MHD_Result handle_job_events(const request *rq, const char *id);
 enum MHD_Result handle_job_results(const request *rq, const char *id, const char *name);
 enum MHD_Result handle_job_stream(const request *rq, const char *id);
+/* The thread that resumes parked stream readers; stop it after jobs_stop
+ * and before the HTTP daemon. */
+typedef struct stream_hub stream_hub;
+stream_hub *stream_hub_start(app *a);
+void stream_hub_stop(stream_hub *h); /* joins the thread, resumes every parked stream */
+void stream_hub_free(stream_hub *h); /* after the HTTP daemon stopped (its streams are freed by then) */
 enum MHD_Result handle_job_scene(const request *rq, const char *id);
 enum MHD_Result handle_job_geometry(const request *rq, const char *id);
 enum MHD_Result handle_job_fractures(const request *rq, const char *id);

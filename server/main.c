@@ -1,5 +1,6 @@
 /* fdemd: the fdem job service. Start-up, signals, shutdown. */
 #include <errno.h>
+#include <malloc.h>
 #include <fcntl.h>
 #include <signal.h>
 #include <stdio.h>
@@ -45,6 +46,10 @@ int main(int argc, char **argv)
 {
   /* A job's simulation: fdemd started again by its worker (job_process.h). */
   if (argc > 1 && !strcmp(argv[1], "--run-job")) return job_process_child_main(argc, argv);
+  /* Few malloc arenas: with one per busy thread (glibc's default, up to 8
+   * per core), memory freed after parsing a large scene stays held in each
+   * connection thread's arena, and 64 uploads at once held 700 MB. */
+  mallopt(M_ARENA_MAX, 2);
   fdemd_config cfg;
   int rc = config_parse(&cfg, argc, argv);
   if (rc) return rc > 0 ? 0 : 2;
@@ -89,12 +94,13 @@ int main(int argc, char **argv)
   if (http_start(&a, why, sizeof why) != 0) {
     log_event(LOG_ERROR, "startup_failed", "error=\"%s\"", why);
     jobs_stop(a.jobs);
+    http_stop(&a);
     return 4;
   }
-  write_url_file(cfg.data_dir, cfg.host, a.port);
-  log_event(LOG_INFO, "listening", "url=http://%s:%d data_dir=%s workers=%d threads_per_job=%d auth=%s version=%s",
-            cfg.host, a.port, cfg.data_dir, cfg.workers, cfg.threads_per_job, cfg.token[0] ? "token" : "none",
-            FDEM_VERSION);
+  write_url_file(cfg.data_dir, cfg.host, (int)a.port);
+  log_event(LOG_INFO, "listening", "url=http://%s:%d data_dir=%s workers=%d threads_per_job=%d job_memory_mb=%ld auth=%s version=%s",
+            cfg.host, (int)a.port, cfg.data_dir, cfg.workers, cfg.threads_per_job, cfg.job_memory_mb,
+            cfg.token[0] ? "token" : "none", FDEM_VERSION);
 
   int sig = 0;
   sigwait(&sigs, &sig);

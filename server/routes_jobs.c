@@ -4,6 +4,7 @@
 
 #include "fdem/scene.h"
 #include "http.h"
+#include "http_guard.h"
 #include "log.h"
 
 static void add_link(cJSON *links, const char *href, const char *rel, const char *type, const char *title)
@@ -116,7 +117,10 @@ static enum MHD_Result submit(const request *rq)
   fdem_diagnostics diag = {0};
   fdem_limits lim = fdem_limits_default();
   fdem_scene scene;
+  if (http_guard_parse_enter(rq->app->guard, 10000) != 0)
+    return respond_problem(rq, 503, "busy", "Busy", "fdemd is reading other scenes; retry shortly", NULL);
   fdem_status st = rq->body_len ? fdem_scene_load(&scene, rq->body, rq->body_len, NULL, &lim, &diag) : FDEM_ERR_INVALID_SCENE;
+  http_guard_parse_leave(rq->app->guard);
   if (!rq->body_len) fdem_diagnostics_add(&diag, "", "the request has no body: send a scene (see GET /api/v1/examples)");
   int loaded = st == FDEM_OK;
   if (st == FDEM_OK && scene.geometry.type == FDEM_GEOM_MSH_FILE) {

@@ -1,14 +1,18 @@
 /* /jobs/{id}/stream: the job's event log as Server-Sent Events.
  *
  * Every event has the id of its row in the stream table, so a client that
- * reconnects with Last-Event-ID gets what it missed, then live events. The
- * reader runs in its connection's own thread (thread-per-connection mode)
- * and blocks there until the workers commit more, or a heartbeat is due:
- * readers never hold a lock or a transaction the workers need. */
+ * reconnects with Last-Event-ID gets what it missed, then live events.
+ * A reader with nothing to send parks: its connection is suspended
+ * (libmicrohttpd's suspend/resume), holding no thread, until the stream
+ * hub's thread sees the workers commit more, or a heartbeat is due, and
+ * resumes it. Readers never hold a lock or a transaction the workers need. */
+#include <pthread.h>
 #include <stdlib.h>
 #include <string.h>
+#include <time.h>
 
 #include "http.h"
+#include "http_guard.h"
 #include "job_store.h"
 #include "series_store.h"
 
@@ -17,13 +21,122 @@
 
 typedef struct stream_ctx {
   app *app;
+  struct MHD_Connection *conn;
   char id[JOB_ID_LEN + 1];
   int64_t cursor;   /* last seq sent */
   uint64_t gen;     /* commit generation last seen */
   char *out;        /* formatted, not yet sent */
   size_t out_len, out_off, out_cap;
   int done;         /* the "done" event is formatted: end after it */
+  double last_sent; /* s (monotonic): when the last bytes went out, for the heartbeat */
+  struct stream_ctx *next_parked;
+  int parked;
 } stream_ctx;
+
+/* The parked readers, and the thread that resumes them. */
+struct stream_hub {
+  app *app;
+  pthread_mutex_t lock;
+  stream_ctx *parked;
+  pthread_t thread;
+  int started;
+};
+
+static double now_s(void)
+{
+  struct timespec t;
+  clock_gettime(CLOCK_MONOTONIC, &t);
+  return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
+}
+
+static void resume_all(stream_hub *h)
+{
+  pthread_mutex_lock(&h->lock);
+  /* Once resumed, a stream may run (and end, and be freed) on a pool
+   * thread at once: nothing of it is read after its resume. */
+  for (stream_ctx *s = h->parked, *next; s; s = next) {
+    next = s->next_parked;
+    s->parked = 0;
+    MHD_resume_connection(s->conn);
+  }
+  h->parked = NULL;
+  pthread_mutex_unlock(&h->lock);
+}
+
+/* Wakes every parked reader at each commit of stream events and every
+ * second (a reader whose heartbeat is due then sends it); at the daemon's
+ * stop, once more, so that each sees the stop and ends. */
+static void *hub_main(void *arg)
+{
+  stream_hub *h = arg;
+  uint64_t seen = jobs_stream_generation(h->app->jobs);
+  for (;;) {
+    int w = jobs_wait_stream(h->app->jobs, &seen, 1000);
+    resume_all(h);
+    if (w < 0) break;
+  }
+  return NULL;
+}
+
+stream_hub *stream_hub_start(app *a)
+{
+  stream_hub *h = calloc(1, sizeof *h);
+  if (!h) return NULL;
+  h->app = a;
+  pthread_mutex_init(&h->lock, NULL);
+  h->started = pthread_create(&h->thread, NULL, hub_main, h) == 0;
+  if (!h->started) {
+    pthread_mutex_destroy(&h->lock);
+    free(h);
+    return NULL;
+  }
+  return h;
+}
+
+void stream_hub_stop(stream_hub *h)
+{
+  if (!h || !h->started) return;
+  pthread_join(h->thread, NULL); /* it ends once jobs_stop has been called */
+  h->started = 0;
+  resume_all(h); /* none parks after the stop (park() checks it) */
+}
+
+void stream_hub_free(stream_hub *h)
+{
+  if (!h) return;
+  stream_hub_stop(h);
+  pthread_mutex_destroy(&h->lock);
+  free(h);
+}
+
+/* Parks s unless a commit came since it last looked (then 0: look again). */
+static int park(stream_ctx *s)
+{
+  stream_hub *h = s->app->hub;
+  pthread_mutex_lock(&h->lock);
+  int moved = jobs_stream_generation(s->app->jobs) != s->gen || jobs_stopping(s->app->jobs);
+  if (!moved) {
+    s->next_parked = h->parked;
+    h->parked = s;
+    s->parked = 1;
+    MHD_suspend_connection(s->conn);
+  }
+  pthread_mutex_unlock(&h->lock);
+  return !moved;
+}
+
+static void unpark(stream_ctx *s)
+{
+  stream_hub *h = s->app->hub;
+  pthread_mutex_lock(&h->lock);
+  for (stream_ctx **p = &h->parked; *p; p = &(*p)->next_parked)
+    if (*p == s) {
+      *p = s->next_parked;
+      break;
+    }
+  s->parked = 0;
+  pthread_mutex_unlock(&h->lock);
+}
 
 static void out_append(stream_ctx *s, const char *text, size_t n)
 {
@@ -72,6 +185,7 @@ static ssize_t read_stream(void *cls, uint64_t pos, char *buf, size_t max)
   while (s->out_off == s->out_len) {
     s->out_len = s->out_off = 0;
     if (s->done) return MHD_CONTENT_READER_END_OF_STREAM;
+    if (jobs_stopping(s->app->jobs)) return MHD_CONTENT_READER_END_OF_STREAM; /* the client reconnects */
     uint64_t gen = jobs_stream_generation(s->app->jobs);
     int n = fetch(s);
     if (n < 0) return MHD_CONTENT_READER_END_WITH_ERROR;
@@ -80,19 +194,24 @@ static ssize_t read_stream(void *cls, uint64_t pos, char *buf, size_t max)
       s->gen = gen;
       continue;
     }
-    int w = jobs_wait_stream(s->app->jobs, &s->gen, HEARTBEAT_MS);
-    if (w < 0) return MHD_CONTENT_READER_END_OF_STREAM; /* daemon stopping; the client reconnects */
-    if (w == 0) out_append(s, ": heartbeat\n\n", 13);
+    if (now_s() - s->last_sent >= HEARTBEAT_MS / 1000.0) {
+      out_append(s, ": heartbeat\n\n", 13);
+      break;
+    }
+    if (park(s)) return 0; /* suspended: called again once resumed */
   }
   size_t n = s->out_len - s->out_off < max ? s->out_len - s->out_off : max;
   memcpy(buf, s->out + s->out_off, n);
   s->out_off += n;
+  s->last_sent = now_s();
   return (ssize_t)n;
 }
 
 static void free_stream(void *cls)
 {
   stream_ctx *s = cls;
+  unpark(s); /* under the hub's lock: a resume_all may be walking the list */
+  http_guard_stream_release(s->app->guard, s->id);
   free(s->out);
   free(s);
 }
@@ -119,9 +238,18 @@ enum MHD_Result handle_job_stream(const request *rq, const char *id)
   job_row_free(&r);
   /* A finished job whose whole log the client has: tell it to stop reconnecting. */
   if (final && after >= last_seq) return respond_text(rq, 204, "text/plain", "", 0);
+  if (http_guard_stream_acquire(rq->app->guard, id) != 0)
+    return respond_problem(rq, 503, "too-many-streams", "Too many stream clients",
+                           "fdemd serves a limited number of event streams (--max-streams, --max-streams-per-job); "
+                           "poll GET /api/v1/jobs/ID, or retry later", NULL);
   stream_ctx *s = calloc(1, sizeof *s);
-  if (!s) return MHD_NO;
+  if (!s) {
+    http_guard_stream_release(rq->app->guard, id);
+    return MHD_NO;
+  }
   s->app = rq->app;
+  s->conn = rq->conn;
+  s->last_sent = now_s();
   memcpy(s->id, id, sizeof s->id);
   s->cursor = after;
   s->gen = jobs_stream_generation(rq->app->jobs);

@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """fdemd under hostile clients and faults (issue 20), against a real daemon.
 
-usage: test_hardening.py FDEMD FDEM GROUP    (GROUP: inputs faults process)
+usage: test_hardening.py FDEMD FDEM GROUP    (GROUP: inputs faults process connections)
 
 inputs: media types, Host and Origin, early 413, a second daemon on the
         port, the queue limit under concurrent submits, log forging, names
@@ -12,7 +12,10 @@ faults: a finished job whose stream lost its "done" (closed at start-up),
         it can), the stream cut back when a killed job resumes.
 process: each job's solver in its own process: a SIGSEGV fails that job
         only, SIGKILL of the daemon leaves no solver behind, a job past its
-        memory limit fails alone, a crash-looping job is not restarted."""
+        memory limit fails alone, a crash-looping job is not restarted.
+connections: clients trickling requests that never end are cut at the
+        request deadline; event streams capped per job and in total, and
+        exempt from the deadline."""
 import json
 import os
 import shutil
@@ -112,6 +115,30 @@ def test_inputs():
             if j["status"] in ("accepted", "running"):
                 d.request("DELETE", "/api/v1/jobs/" + j["jobID"])
 
+        # 64 concurrent bodies of 1 MiB each (numbers, which parse to many times their text):
+        # a few scenes are parsed at a time, so the daemon's memory stays bounded.
+        def vm(key):
+            for line in open("/proc/%d/status" % d.proc.pid):
+                if line.startswith(key):
+                    return int(line.split()[1]) / 1024.0
+        blob = ('{"name": "big", "padding": [' + ",".join(["1"] * 500000) + "]}").encode()
+        base = vm("VmRSS:")
+        codes = []
+
+        def post_big():
+            codes.append(d.request("POST", "/api/v1/jobs", body=blob, headers={"Content-Type": "application/json"}, timeout=120)[0])
+        threads = [threading.Thread(target=post_big) for _ in range(64)]
+        for t in threads:
+            t.start()
+        for t in threads:
+            t.join()
+        peak = vm("VmHWM:")
+        if "job_memory_mb=0 " in d.log():  # a sanitizer build: its allocator keeps freed memory in quarantine
+            peak = base
+        check(set(codes) <= {400, 503} and codes.count(400) > 0 and peak - base < 450,  # measured 289 MB; 710 with a malloc arena per thread, GBs with no parse gate
+              "64 concurrent 1 MiB scenes: refused, the daemon's peak memory %.0f MB above its start" % (peak - base),
+              (sorted(set(codes)), base, peak))
+
         # A name cannot forge a log line or a field; a long name is cut on a character boundary.
         forged = scene()
         forged["name"] = 'x" status=forged\n2026-01-01T00:00:00.000Z info fake'
@@ -207,7 +234,7 @@ def test_faults():
     db = sqlite3.connect(os.path.join(d.data_dir, "fdemd.sqlite3"), timeout=1, isolation_level=None)
     db.execute("BEGIN EXCLUSIVE")  # every writer now waits its busy timeout (10 s), then fails
     degraded = False
-    deadline = time.time() + 45
+    deadline = time.time() + 150  # each refused write waits the store's 10 s busy timeout: several before the end
     while time.time() < deadline and not degraded:
         try:
             h = json.loads(raw_exchange(d, ("GET /api/v1/health HTTP/1.0\r\nHost: 127.0.0.1:%d\r\n\r\n" % d.port).encode())
@@ -216,7 +243,7 @@ def test_faults():
         except (ValueError, IndexError):
             pass
         time.sleep(0.5)
-    check(degraded, "/health says degraded while a finished job cannot be committed")
+    check(degraded, "/health says degraded while a finished job cannot be committed", d.log()[-3000:])
     db.execute("ROLLBACK")
     db.close()
     j = d.wait(jid, timeout=90)
@@ -272,7 +299,9 @@ def wait_child(job_id, timeout=30):
 def test_process():
     sig = __import__("signal")
     # 1. A crash of one job's solver costs that job only.
-    d = Daemon(FDEMD, args=["--workers", "2"]).start()
+    # A sanitizer build would catch the SIGSEGV and report it: let it kill, as in a normal build.
+    no_catch = {k: (os.environ.get(k, "") + ":handle_segv=0").lstrip(":") for k in ("ASAN_OPTIONS", "TSAN_OPTIONS")}
+    d = Daemon(FDEMD, args=["--workers", "2"], env=no_catch).start()
     a, b = d.submit(scene(end_time=0.004)), d.submit(scene(end_time=0.002))
     pid = wait_child(a)
     check(pid is not None, "each job runs in its own process")
@@ -307,9 +336,12 @@ def test_process():
     d2 = Daemon(FDEMD, data_dir=d.data_dir, args=["--workers", "1", "--job-memory", "150"]).start()
     heavy = scene()
     heavy["mesh"]["size_near"] = heavy["mesh"]["size_far"] = 0.002
-    jm = d2.wait(d2.submit(heavy), timeout=120)
-    check(jm["status"] == "failed" and ("memory" in jm["message"] or "crashed" in jm["message"]),
-          "a job past --job-memory fails, saying why", jm["message"])
+    if "job_memory_mb=0 " in d2.log():
+        print("skip a job past --job-memory: a sanitizer build runs without the limit", flush=True)
+    else:
+        jm = d2.wait(d2.submit(heavy), timeout=120)
+        check(jm["status"] == "failed" and ("memory" in jm["message"] or "crashed" in jm["message"]),
+              "a job past --job-memory fails, saying why", jm["message"])
     st, _, h, _ = d2.request("GET", "/api/v1/health")
     check(st == 200 and h["status"] == "ok", "the daemon is healthy after it")
     d2.stop()
@@ -329,7 +361,88 @@ def test_process():
     shutil.rmtree(d.data_dir)
 
 
-{"inputs": test_inputs, "faults": test_faults, "process": test_process}[GROUP]()
+def test_connections():
+    d = Daemon(FDEMD, args=["--workers", "1", "--max-connections", "64", "--request-deadline", "3",
+                            "--max-streams", "4", "--max-streams-per-job", "3"]).start()
+    try:
+        # 100 clients from other loopback addresses trickle a request that never ends.
+        socks = []
+        for k in range(100):
+            try:
+                sk = socket.socket()
+                sk.bind(("127.0.0.%d" % (2 + k % 3), 0))
+                sk.settimeout(5)
+                sk.connect((d.host, d.port))
+                sk.sendall(b"GET /api/v1/health HTTP/1.1\r\nHost: x")
+                socks.append(sk)
+            except OSError:
+                pass
+        t_end = time.time() + 6
+        while time.time() < t_end:  # a byte a second: never idle long enough for the idle timeout
+            for sk in socks:
+                try:
+                    sk.send(b"x")
+                except OSError:
+                    pass
+            time.sleep(1)
+        t0 = time.time()
+        st, _, h, _ = d.request("GET", "/api/v1/health", timeout=5)
+        check(st == 200 and time.time() - t0 < 2, "after the request deadline, /health answers at once despite 100 trickling clients",
+              (st, time.time() - t0))
+        closed = 0
+        for sk in socks:
+            try:
+                sk.settimeout(0.2)
+                closed += sk.recv(100) == b""
+            except OSError:
+                closed += 1
+            sk.close()
+        check(closed == len(socks), "every trickling connection was cut", (closed, len(socks)))
+
+        # Event streams: capped per job and in total, and no deadline while they stream.
+        a = d.submit(scene(end_time=0.05))
+        b = d.submit(scene(end_time=0.05))
+        d.wait(a, states=("running",))
+
+        def open_stream(jid):
+            sk = socket.create_connection((d.host, d.port), timeout=5)
+            sk.sendall(("GET /api/v1/jobs/%s/stream HTTP/1.1\r\nHost: 127.0.0.1:%d\r\n\r\n" % (jid, d.port)).encode())
+            head = sk.recv(200)
+            return sk, head
+        streams = [open_stream(a) for _ in range(3)]
+        check(all(b" 200 " in hd.split(b"\r\n")[0] for _, hd in streams), "three streams on one job")
+        sk, hd = open_stream(a)
+        check(b" 503 " in hd.split(b"\r\n")[0], "a fourth on that job: 503 (--max-streams-per-job 3)", hd[:40])
+        sk.close()
+        streams.append(open_stream(b))
+        sk, hd = open_stream(b)
+        check(b" 503 " in hd.split(b"\r\n")[0], "a fifth in all: 503 (--max-streams 4)", hd[:40])
+        sk.close()
+        time.sleep(4.5)  # past the request deadline
+        alive = 0
+        for sk, _ in streams:
+            try:
+                sk.settimeout(0.3)
+                alive += sk.recv(65536) != b""
+            except socket.timeout:
+                alive += 1
+        check(alive == 4, "streams outlive the request deadline", alive)
+        st = d.request("GET", "/api/v1/health")[0]
+        check(st == 200, "with the streams open, the API answers")
+        for sk, _ in streams:
+            sk.close()
+        time.sleep(0.5)
+        sk, hd = open_stream(b)
+        check(b" 200 " in hd.split(b"\r\n")[0], "closed streams give their places back")
+        sk.close()
+        for j in (a, b):
+            d.request("DELETE", "/api/v1/jobs/" + j)
+    finally:
+        d.stop()
+        shutil.rmtree(d.data_dir, ignore_errors=True)
+
+
+{"inputs": test_inputs, "faults": test_faults, "process": test_process, "connections": test_connections}[GROUP]()
 checks += CONTRACT.checked
 failures += len(CONTRACT.violations)
 print("fdemd hardening %s: %d checks, %d failed (%d answers checked against api/openapi.yaml, %d disagreed)"

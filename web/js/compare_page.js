@@ -21,8 +21,15 @@ export function mount(root, list) {
     const jobs = await Promise.all(ids.map(async id => {
       const base = `/api/v1/jobs/${id}`;
       try {
-        const [job, hist, scene] = await Promise.all([api(base), api(base + "/history?every=1"), api(base + "/scene")]);
-        return { id, job, hist: hist.data, scene };
+        const [job, scene] = await Promise.all([api(base), api(base + "/scene")]);
+        const hist = { time: [], pressure: [] };
+        for (let after = -1; ;) { // in pages (GET /history: limit and after)
+          const page = await api(`${base}/history?limit=20000&after=${after}`);
+          hist.time.push(...page.data.time); hist.pressure.push(...page.data.pressure);
+          if (page.count < 20000) break;
+          after = page.data.idx.at(-1);
+        }
+        return { id, job, hist, scene };
       } catch (e) { return { id, error: e.message }; }
     }));
     if (stopped) return;

@@ -42,7 +42,7 @@ export function mount(root, id) {
   const view = new CrackView(viewBox);
   colorBy.onchange = () => view.setColorBy(colorBy.value);
 
-  let job = null, stopped = false, source = null, outputInterval = null, lastHistoryTime = -1, facesBusy = false, facesAgain = false;
+  let job = null, stopped = false, source = null, outputInterval = null, lastHistoryIdx = -1, facesBusy = false, facesAgain = false;
   let snapshots = [0];
   const timers = [];
 
@@ -95,18 +95,23 @@ export function mount(root, id) {
     } catch (e) { files.replaceChildren(h("p", { class: "muted" }, "The files come when the job ends.")); }
   }
 
-  // The history: everything on open, then (while running) what is new.
+  // The history: everything on open, then (while running) what is new,
+  // in pages of HISTORY_PAGE rows after the last row read.
+  const HISTORY_PAGE = 20000;
   async function readHistory() {
-    const q = lastHistoryTime >= 0 ? `?since=${lastHistoryTime}` : "?every=1";
-    let d;
-    try { d = (await api(base + "/history" + q)).data; } catch (e) { return; }
-    if (stopped) return;
-    for (let k = 0; k < d.time.length; k++) {
-      const t = d.time[k] * 1e3;
-      if (d.pressure[k] != null) pressure.push(t, d.pressure[k] / 1e6, d.volume[k] * 1e6);
-      broken.push(t, d.broken_I[k], d.broken_II[k], d.broken_mixed[k]);
-      energy.push(t, ...ENERGY_TERMS.map(c => d[c][k]));
-      lastHistoryTime = d.time[k];
+    for (;;) {
+      let page;
+      try { page = await api(`${base}/history?limit=${HISTORY_PAGE}&after=${lastHistoryIdx}`); } catch (e) { return; }
+      if (stopped) return;
+      const d = page.data;
+      for (let k = 0; k < d.time.length; k++) {
+        const t = d.time[k] * 1e3;
+        if (d.pressure[k] != null) pressure.push(t, d.pressure[k] / 1e6, d.volume[k] * 1e6);
+        broken.push(t, d.broken_I[k], d.broken_II[k], d.broken_mixed[k]);
+        energy.push(t, ...ENERGY_TERMS.map(c => d[c][k]));
+        lastHistoryIdx = d.idx[k];
+      }
+      if (page.count < HISTORY_PAGE) return;
     }
   }
   // Broken faces after those the view has.

@@ -366,6 +366,8 @@ fdem_status job_process_run(const job_process_options *opt, const fdem_run_obser
     if (opt->memory_limit) setrlimit(RLIMIT_DATA, &lim);
     int a = dup(to_child[0]), b = dup(from_child[1]); /* above 4 or not, they survive the dup2 below */
     if (a < 0 || b < 0 || dup2(a, 3) != 3 || dup2(b, 4) != 4) _exit(126);
+    if (a > 4) close(a);
+    if (b > 4) close(b);
     sigset_t none;
     sigemptyset(&none);
     sigprocmask(SIG_SETMASK, &none, NULL); /* the daemon blocks SIGTERM in its threads; the child starts clean */

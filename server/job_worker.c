@@ -224,6 +224,9 @@ static void on_started(const fdem_run_start *s, void *user)
 static int on_history(const fdem_status_report *r, int64_t row, int64_t first_event, void *user)
 {
   job_run *c = user;
+  /* Once the store has refused a batch the run is stopping: each further
+   * try would wait the store's busy timeout again (finish() tries once more). */
+  if (c->store_failed) return 1;
   if (c->n_rows == c->cap_rows) {
     int cap = c->cap_rows ? 2 * c->cap_rows : 256;
     pending_history *p = realloc(c->rows, (size_t)cap * sizeof *p);
@@ -259,6 +262,7 @@ static int on_history(const fdem_status_report *r, int64_t row, int64_t first_ev
 static int on_checkpoint(void *user)
 {
   job_run *c = user;
+  if (c->store_failed) return 1;
   c->at_checkpoint = 1;
   return flush(c) != 0;
 }
@@ -273,6 +277,7 @@ static int should_stop(void *user)
 static int on_progress(const fdem_status_report *r, void *user)
 {
   job_run *c = user;
+  if (c->store_failed) return 1;
   c->live = *r;
   c->have_live = 1;
   if (now_seconds() - c->last_flush >= FLUSH_SECONDS && flush(c) != 0) return 1;

@@ -1,5 +1,5 @@
 # Tests: plain C programs and shell scripts registered with ctest.
-# Labels: quick (seconds), slow (meshes the full seed case).
+# Labels: quick (seconds), slow (long, or nothing the ASan+UBSan stage adds to: deploy/test.sh runs it with -LE slow), server.
 
 function(fdem_test name)
   cmake_parse_arguments(T "" "LABEL;TIMEOUT" "SOURCES" ${ARGN})
@@ -107,7 +107,7 @@ if(TARGET fdemd)
   # docs/tutorial.md's ```sh blocks, run in order against a real fdemd (the doc cannot go stale).
   add_test(NAME tutorial_test
            COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/tutorial_test.sh $<TARGET_FILE:fdemd> $<TARGET_FILE:fdem_cli> ${CMAKE_SOURCE_DIR})
-  set_tests_properties(tutorial_test PROPERTIES LABELS "server" TIMEOUT 300)
+  set_tests_properties(tutorial_test PROPERTIES LABELS "server;slow" TIMEOUT 300)
   # The dashboard in headless Chromium (tests/web/): needs node, Debian's
   # chromium and web/node_modules (deploy/install-deps.sh installs all three).
   find_program(FDEM_NODE node)
@@ -116,7 +116,7 @@ if(TARGET fdemd)
     add_test(NAME dashboard_browser
              COMMAND ${FDEM_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/web/dashboard_test.mjs $<TARGET_FILE:fdemd> ${CMAKE_SOURCE_DIR}
                      ${CMAKE_BINARY_DIR}/test-artifacts/dashboard)
-    set_tests_properties(dashboard_browser PROPERTIES LABELS "server;browser" TIMEOUT 600 ENVIRONMENT "CHROMIUM=${FDEM_CHROMIUM}")
+    set_tests_properties(dashboard_browser PROPERTIES LABELS "server;browser;slow" TIMEOUT 600 ENVIRONMENT "CHROMIUM=${FDEM_CHROMIUM}")
   else()
     message(WARNING "dashboard_browser test left out: needs node, chromium and web/node_modules (run deploy/install-deps.sh)")
   endif()

@@ -58,17 +58,17 @@ static int split_host(const char *h, char *name, size_t cap, long *port)
  * to a daemon on the loopback address: directly (its Origin then names
  * that site) or through a DNS name it rebinds to 127.0.0.1 (its Host then
  * names it). So a loopback daemon answers only Host names of this machine
- * at its own port, and any daemon only an Origin equal to its Host (the
- * dashboard's own pages). Clients without a browser (curl, scripts) send no
- * Origin. 0 when allowed; else the reason, for a 403. */
+ * (any port: an SSH tunnel from another port is the same machine's user),
+ * and any daemon only an Origin equal to its Host (the dashboard's own
+ * pages). Clients without a browser (curl, scripts) send no Origin. 0 when
+ * allowed; else the reason, for a 403. */
 static const char *foreign_request(const request *rq)
 {
   const char *host = header(rq, "Host"), *origin = header(rq, "Origin");
   if (host && config_host_is_loopback(rq->app->cfg->host)) {
     char name[256];
     long port;
-    if (!split_host(host, name, sizeof name, &port) || port != rq->app->port ||
-        !(config_host_is_loopback(name) || !strcmp(name, rq->app->cfg->host)))
+    if (!split_host(host, name, sizeof name, &port) || !(config_host_is_loopback(name) || !strcmp(name, rq->app->cfg->host)))
       return "the Host header does not name this daemon (fdemd answers only its own address on a loopback listen)";
   }
   if (origin) {

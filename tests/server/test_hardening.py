@@ -65,7 +65,6 @@ def test_inputs():
         # Host and Origin: a page of another site, or a DNS name rebound to 127.0.0.1.
         port = d.port
         for hdrs, what in (({"Host": "evil.example:%d" % port}, "a foreign Host"),
-                           ({"Host": "127.0.0.1:%d" % (port + 1)}, "another port in Host"),
                            ({"Origin": "http://evil.example"}, "a foreign Origin"),
                            ({"Origin": "null"}, "Origin null (a sandboxed page)")):
             st, _, doc, _ = d.request("GET", "/api/v1/jobs", headers=hdrs)
@@ -73,6 +72,7 @@ def test_inputs():
             st = post_raw(d, s, "application/json", hdrs)[0]
             check(st == 403, "POST with %s: 403" % what, st)
         for hdrs, what in (({"Host": "localhost:%d" % port, "Origin": "http://localhost:%d" % port}, "localhost, same origin"),
+                           ({"Host": "localhost:9000", "Origin": "http://localhost:9000"}, "an SSH tunnel's port"),
                            ({"Origin": "http://127.0.0.1:%d" % port}, "the daemon's own origin")):
             st = d.request("GET", "/api/v1/jobs", headers=hdrs)[0]
             check(st == 200, "GET with %s: 200" % what, st)

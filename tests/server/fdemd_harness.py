@@ -3,6 +3,7 @@
 Every answer to Daemon.request (and read_sse's status) is checked against api/openapi.yaml
 (CONTRACT below): its path, method and status must be documented, its media type too, and a
 JSON body must match the documented schema (python3-yaml, python3-jsonschema)."""
+import atexit
 import http.client
 import json
 import os
@@ -28,6 +29,18 @@ def scene(end_time=None, **run):
     return s
 
 
+_started = []
+
+
+@atexit.register
+def _kill_leftovers():
+    """A test that raised before stopping its daemon must not leave it running."""
+    for p in _started:
+        if p.poll() is None:
+            p.kill()
+            p.wait()
+
+
 class Daemon:
     def __init__(self, binary, data_dir=None, args=(), env=None):
         self.binary = binary
@@ -48,6 +61,7 @@ class Daemon:
             env.update(self.env)
         self.proc = subprocess.Popen([self.binary, "--listen", "127.0.0.1:0", "--data-dir", self.data_dir] + self.args,
                                      stdout=log, stderr=log, env=env)
+        _started.append(self.proc)  # killed at exit if a test dies before stopping it
         deadline = time.time() + timeout
         while time.time() < deadline:
             if os.path.exists(url_file):

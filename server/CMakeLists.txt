@@ -14,6 +14,7 @@ add_executable(fdemd
   job_worker.c
   job_process.c
   sha256.c
+  text_buf.c
   http.c
   http_guard.c
   routes.c

@@ -3,7 +3,6 @@
  * faces) are written as JSON text here with 7 significant digits: cJSON
  * prints 17, which makes a fine cavity megabytes for no visible gain. */
 #include <math.h>
-#include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -11,47 +10,16 @@
 #include "http.h"
 #include "job_store.h"
 #include "series_store.h"
-
-/* A growing JSON text; `bad` once out of memory (the answer is then a 500). */
-typedef struct json_buf {
-  char *p;
-  size_t len, cap;
-  int bad;
-} json_buf;
-
-static void jb_put(json_buf *b, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
-static void jb_put(json_buf *b, const char *fmt, ...)
-{
-  for (int tries = 0; !b->bad && tries < 2; tries++) {
-    va_list ap;
-    va_start(ap, fmt);
-    size_t room = b->cap - b->len;
-    int n = b->p ? vsnprintf(b->p + b->len, room, fmt, ap) : 0;
-    va_end(ap);
-    if (b->p && n >= 0 && (size_t)n < room) {
-      b->len += (size_t)n;
-      return;
-    }
-    if (n < 0) {
-      b->bad = 1;
-      return;
-    }
-    size_t cap = b->cap ? 2 * b->cap : 65536;
-    while (cap < b->len + (size_t)n + 1) cap *= 2;
-    char *q = realloc(b->p, cap);
-    if (!q) b->bad = 1;
-    else b->p = q, b->cap = cap;
-  }
-}
+#include "text_buf.h"
 
 /* One number of an array, comma first unless it is the array's first. */
-static void jb_num(json_buf *b, int first, double v)
+static void jb_num(text_buf *b, int first, double v)
 {
-  if (isfinite(v)) jb_put(b, "%s%.7g", first ? "" : ",", v);
-  else jb_put(b, "%snull", first ? "" : ",");
+  if (isfinite(v)) tb_printf(b, "%s%.7g", first ? "" : ",", v);
+  else tb_printf(b, "%snull", first ? "" : ",");
 }
 
-static enum MHD_Result answer(const request *rq, json_buf *b)
+static enum MHD_Result answer(const request *rq, text_buf *b)
 {
   enum MHD_Result res = b->bad ? respond_text(rq, 500, "text/plain", "out of memory\n", 14)
                                : respond_text(rq, 200, "application/json", b->p, b->len);
@@ -73,12 +41,12 @@ enum MHD_Result handle_job_scene(const request *rq, const char *id)
 }
 
 /* Writes "cavity": {...} from the stored float64 blob (9 per triangle). */
-static void cavity_json(json_buf *b, const unsigned char *blob, int bytes)
+static void cavity_json(text_buf *b, const unsigned char *blob, int bytes)
 {
   int64_t n = blob && bytes > 0 ? bytes / 72 : 0;
-  jb_put(b, ",\"cavity\":{\"triangles\":%lld,\"positions\":[", (long long)n);
+  tb_printf(b, ",\"cavity\":{\"triangles\":%lld,\"positions\":[", (long long)n);
   for (int64_t i = 0; i < 9 * n; i++) jb_num(b, i == 0, series_unpack_f64(blob + 8 * i));
-  jb_put(b, "]}");
+  tb_printf(b, "]}");
 }
 
 enum MHD_Result handle_job_geometry(const request *rq, const char *id)
@@ -92,14 +60,14 @@ enum MHD_Result handle_job_geometry(const request *rq, const char *id)
     return store_unavailable(rq);
   }
   sqlite3_bind_text(st, 1, id, -1, SQLITE_STATIC);
-  json_buf b = {0};
+  text_buf b = {0};
   if (sqlite3_step(st) == SQLITE_ROW) {
     /* The bounds are stored as a JSON array already (17 digits: they must enclose every vertex). */
-    jb_put(&b, "{\"built\":true,\"bounds\":%s", (const char *)sqlite3_column_text(st, 0));
+    tb_printf(&b, "{\"built\":true,\"bounds\":%s", (const char *)sqlite3_column_text(st, 0));
     cavity_json(&b, sqlite3_column_blob(st, 1), sqlite3_column_bytes(st, 1));
-    jb_put(&b, "}");
+    tb_printf(&b, "}");
   } else {
-    jb_put(&b, "{\"built\":false}"); /* queued, or still meshing */
+    tb_printf(&b, "{\"built\":false}"); /* queued, or still meshing */
   }
   sqlite3_finalize(st);
   store_release(rq->app->store, db);
@@ -108,7 +76,7 @@ enum MHD_Result handle_job_geometry(const request *rq, const char *id)
 
 /* The columns of /fractures, filled row by row. */
 typedef struct fracture_columns {
-  json_buf time, step, mode, element, faces;
+  text_buf time, step, mode, element, faces;
   int64_t n;
 } fracture_columns;
 
@@ -116,11 +84,11 @@ static void add_fracture(fracture_columns *c, sqlite3_stmt *st)
 {
   int first = c->n == 0;
   jb_num(&c->time, first, sqlite3_column_double(st, 0));
-  jb_put(&c->step, "%s%lld", first ? "" : ",", (long long)sqlite3_column_int64(st, 1));
-  jb_put(&c->element, "%s%lld", first ? "" : ",", (long long)sqlite3_column_int64(st, 2));
+  tb_printf(&c->step, "%s%lld", first ? "" : ",", (long long)sqlite3_column_int64(st, 1));
+  tb_printf(&c->element, "%s%lld", first ? "" : ",", (long long)sqlite3_column_int64(st, 2));
   const char *mode = (const char *)sqlite3_column_text(st, 3);
   int known = mode && (!strcmp(mode, "I") || !strcmp(mode, "II") || !strcmp(mode, "mixed"));
-  jb_put(&c->mode, "%s\"%s\"", first ? "" : ",", known ? mode : "");
+  tb_printf(&c->mode, "%s\"%s\"", first ? "" : ",", known ? mode : "");
   const unsigned char *face = sqlite3_column_blob(st, 4);
   int has_face = face && sqlite3_column_bytes(st, 4) == 72;
   /* Rows of an fdemd older than the faces: the centroid three times (a
@@ -142,16 +110,16 @@ static int64_t count_events(sqlite3 *db, const char *id)
 
 static enum MHD_Result fractures_answer(const request *rq, long from, int64_t total, fracture_columns *c)
 {
-  json_buf b = {0};
-  jb_put(&b, "{\"first\":%ld,\"count\":%lld,\"total\":%lld", from, (long long)c->n, (long long)total);
-  json_buf *cols[] = {&c->time, &c->step, &c->mode, &c->element, &c->faces};
+  text_buf b = {0};
+  tb_printf(&b, "{\"first\":%ld,\"count\":%lld,\"total\":%lld", from, (long long)c->n, (long long)total);
+  text_buf *cols[] = {&c->time, &c->step, &c->mode, &c->element, &c->faces};
   const char *names[] = {"time", "step", "mode", "element", "faces"};
   for (int i = 0; i < 5; i++) {
     b.bad |= cols[i]->bad;
-    jb_put(&b, ",\"%s\":[%.*s]", names[i], (int)cols[i]->len, cols[i]->p ? cols[i]->p : "");
+    tb_printf(&b, ",\"%s\":[%.*s]", names[i], (int)cols[i]->len, cols[i]->p ? cols[i]->p : "");
     free(cols[i]->p);
   }
-  jb_put(&b, "}");
+  tb_printf(&b, "}");
   return answer(rq, &b);
 }
 

@@ -1,10 +1,10 @@
 /* /jobs/{id}/history, /events, /results[/{name}]: what a job produced. */
-#include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
 #include "http.h"
+#include "text_buf.h"
 #include "job_store.h"
 
 static const char *HISTORY_COLUMNS[] = {"idx", "step", "time", "dt", "pressure", "volume", "mass", "kinetic", "strain",
@@ -37,34 +37,6 @@ static int wants_csv(const request *rq)
   const char *acc = header(rq, "Accept");
   const char *fmt = query_text(rq, "format");
   return (fmt && !strcmp(fmt, "csv")) || (acc && strstr(acc, "text/csv"));
-}
-
-/* A growing text buffer for CSV answers. */
-typedef struct text_buf {
-  char *p;
-  size_t len, cap;
-} text_buf;
-
-static void tb_printf(text_buf *b, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
-static void tb_printf(text_buf *b, const char *fmt, ...)
-{
-  for (;;) {
-    va_list ap;
-    va_start(ap, fmt);
-    size_t room = b->cap - b->len;
-    int n = b->p ? vsnprintf(b->p + b->len, room, fmt, ap) : -1;
-    va_end(ap);
-    if (n >= 0 && (size_t)n < room) {
-      b->len += (size_t)n;
-      return;
-    }
-    size_t cap = b->cap ? 2 * b->cap : 65536;
-    while (n >= 0 && cap < b->len + (size_t)n + 1) cap *= 2;
-    char *q = realloc(b->p, cap);
-    if (!q) return; /* answer what fits */
-    b->p = q;
-    b->cap = cap;
-  }
 }
 
 enum MHD_Result handle_job_history(const request *rq, const char *id)

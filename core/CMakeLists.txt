@@ -28,6 +28,7 @@ add_library(fdem STATIC
   src/crack.c
   src/crack_intact.c
   src/crack_insertion.c
+  src/group_gather.c
   src/stress_recovery.c
   src/fluid.c
   src/fluid_surface.c

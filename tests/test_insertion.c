@@ -197,17 +197,21 @@ static void traction_at_insertion(void)
   free_world(&w);
 }
 
-/* The pulled bar of test_world.h, adaptive, on 1 and 2 threads: the same
+/* A bar torn apart from a fixed end, adaptive, with an interior (groups that only their
+ * tets read: group_gather.c). */
+#define TORN_BAR                                                                                                     \
+  "{\"geometry\": {\"type\": \"box\", \"size\": [0.06, 0.03, 0.03]}, \"mesh\": {\"size_far\": 0.005},"             \
+  " \"material\": {" ROCK ", \"damping_ratio\": 0.5},"                                                                 \
+  " \"boundary_conditions\": [{\"type\": \"fixed\", \"surface\": \"box_xmin\"},"                                       \
+  "   {\"type\": \"velocity\", \"surface\": \"box_xmax\", \"component\": \"x\", \"value\": 0.5}], " ADAPTIVE ","     \
+  " \"run\": {\"end_time\": 1e-4}}"
+
+/* The torn bar, adaptive, on 1 and 2 threads: the same
  * elements inserted and broken, the same positions and energies, bit for bit. */
 static void threads_agree(void)
 {
 #ifdef _OPENMP
-  const char *json =
-      "{\"geometry\": {\"type\": \"box\", \"size\": [0.06, 0.03, 0.03]}, \"mesh\": {\"size_far\": 0.01},"
-      " \"material\": {" ROCK ", \"damping_ratio\": 0.5},"
-      " \"boundary_conditions\": [{\"type\": \"fixed\", \"surface\": \"box_xmin\"},"
-      "   {\"type\": \"velocity\", \"surface\": \"box_xmax\", \"component\": \"x\", \"value\": 0.5}], " ADAPTIVE ","
-      " \"run\": {\"end_time\": 1e-4}}";
+  const char *json = TORN_BAR;
   double *x[2] = {NULL, NULL}, energy[2][3];
   int64_t n[2] = {0, 0}, inserted[2], events[2];
   for (int th = 1; th <= 2; th++) {
@@ -225,7 +229,7 @@ static void threads_agree(void)
     energy[th - 1][0] = s->energy.kinetic, energy[th - 1][1] = s->energy.strain, energy[th - 1][2] = s->energy.initial;
     inserted[th - 1] = s->ins.inserted, events[th - 1] = s->n_events;
     if (th == 2)
-      printf("pulled bar, adaptive, 1 and 2 threads: %lld inserted, %lld broken\n", (long long)inserted[1], (long long)events[1]);
+      printf("torn bar, adaptive, 1 and 2 threads: %lld inserted, %lld broken\n", (long long)inserted[1], (long long)events[1]);
     free_world(&w);
   }
   CHECK(inserted[0] > 0 && events[0] > 0, "elements inserted (%lld) and broken (%lld)", (long long)inserted[0], (long long)events[0]);
@@ -236,6 +240,54 @@ static void threads_agree(void)
   free(x[1]);
   omp_set_num_threads(2);
 #endif
+}
+
+/* The members of a group that only its tets read are not written every
+ * step (group_gather.c): the tets read the leader. Were anything in the
+ * step to read such a member, it would read a stale state in a run left
+ * alone and the right one in a run handed back to its caller after every
+ * step (that syncs every member): the two must be the same bits, with
+ * elements inserted, groups split and elements broken on the way. */
+static void lazy_members_never_read(void)
+{
+  const char *json = TORN_BAR;
+  double *x[2] = {NULL, NULL}, energy[2][3];
+  int64_t n[2] = {0, 0}, events[2] = {0, 0}, inserted = 0, lagging = 0;
+  for (int stepwise = 0; stepwise < 2; stepwise++) {
+    world w;
+    CHECK(make_world(&w, json), "bar world");
+    if (!w.sim) return;
+    fdem_sim *s = w.sim;
+    fdem_error err = {0};
+    if (stepwise) {
+      while (!fdem_sim_done(s)) {
+        CHECK(fdem_sim_advance(s, 1, NULL, &err) == FDEM_OK, "step: %s", err.message);
+        /* After each call every member holds its leader's state. */
+        for (int64_t i = 0; i < s->n_nodes; i++) {
+          int64_t L = s->ins.leader[i];
+          lagging += s->x[i] != s->x[L] || s->y[i] != s->y[L] || s->z[i] != s->z[L] || s->vx[i] != s->vx[L];
+        }
+      }
+    } else {
+      CHECK(fdem_sim_run(s, NULL, &err) == FDEM_OK, "run: %s", err.message);
+    }
+    n[stepwise] = s->n_nodes;
+    x[stepwise] = malloc((size_t)s->n_nodes * 3 * sizeof(double));
+    for (int64_t i = 0; i < s->n_nodes; i++)
+      x[stepwise][3 * i] = s->x[i], x[stepwise][3 * i + 1] = s->y[i], x[stepwise][3 * i + 2] = s->z[i];
+    energy[stepwise][0] = s->energy.kinetic, energy[stepwise][1] = s->energy.strain, energy[stepwise][2] = s->energy.initial;
+    events[stepwise] = s->n_events, inserted = s->ins.inserted;
+    free_world(&w);
+  }
+  printf("torn bar, adaptive, in one call and step by step: %lld inserted, %lld broken\n", (long long)inserted,
+         (long long)events[1]);
+  CHECK(inserted > 0 && events[1] > 0, "elements inserted (%lld) and broken (%lld)", (long long)inserted, (long long)events[1]);
+  CHECK(lagging == 0, "%lld members did not hold their leader's state after a call", (long long)lagging);
+  CHECK(events[0] == events[1], "broken counts differ: %lld and %lld", (long long)events[0], (long long)events[1]);
+  CHECK(n[0] == n[1] && !memcmp(x[0], x[1], (size_t)n[0] * 3 * sizeof(double)), "positions differ");
+  CHECK(!memcmp(energy[0], energy[1], sizeof energy[0]), "energies differ");
+  free(x[0]);
+  free(x[1]);
 }
 
 /* The bar stretched to about 0.65 f_t and let back to rest: faces are
@@ -361,5 +413,6 @@ int main(void)
   traction_at_insertion();
   rise_and_fall();
   threads_agree();
+  lazy_members_never_read();
   return test_finish("test_insertion");
 }

@@ -187,6 +187,7 @@ void boundary_mark_loaded(fdem_sim *s, int64_t n)
   if (s->is_loaded[n]) return;
   s->is_loaded[n] = 1;
   s->loaded[s->n_loaded++] = n;
+  groups_mark_slow(s, n);
 }
 
 void add_face_force(fdem_sim *s, const int64_t nd[3], const double f[3])

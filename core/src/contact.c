@@ -643,8 +643,9 @@ static double inside_face_tet(const fdem_sim *s, int64_t n, int64_t f)
 {
   const contact_state *c = &s->contact;
   const int64_t *tet = &s->model->tet[4 * c->face_tet[f]], *nd = &c->face_node[3 * f];
+  const int32_t *at = &s->tet_node[4 * c->face_tet[f]]; /* where its corners are (a group's leader) */
   double p[4][3], q[3] = {s->x[n], s->y[n], s->z[n]};
-  for (int k = 0; k < 4; k++) p[k][0] = s->x[tet[k]], p[k][1] = s->y[tet[k]], p[k][2] = s->z[tet[k]];
+  for (int k = 0; k < 4; k++) p[k][0] = s->x[at[k]], p[k][1] = s->y[at[k]], p[k][2] = s->z[at[k]];
   double e[3][3];
   for (int k = 0; k < 3; k++)
     for (int d = 0; d < 3; d++) e[k][d] = p[k + 1][d] - p[0][d];

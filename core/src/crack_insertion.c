@@ -135,6 +135,7 @@ void insertion_free(fdem_sim *s)
                in->leader, in->perm, in->gstart, in->gcount, in->has_live, in->quiet_bound,
                in->face_slot, in->active_flag, in->checking, in->check, in->label, in->stack, in->members, in->comp_last};
   for (size_t i = 0; i < sizeof p / sizeof *p; i++) free(p[i]);
+  groups_free(s);
   recovery_free(s);
 }
 
@@ -171,6 +172,7 @@ void insertion_rebuild(fdem_sim *s)
   for (int64_t n = 0; n < s->n_nodes; n++)
     if (in->leader[n] == n) in->gstart[n] = at, at += in->gcount[n], in->comp_last[n] = in->gstart[n];
   for (int64_t n = 0; n < s->n_nodes; n++) in->perm[in->comp_last[in->leader[n]]++] = (int32_t)n;
+  for (int64_t i = 0; i < 4 * s->n_tets; i++) s->tet_node[i] = in->leader[m->tet[i]];
   /* The active elements: the planes', and the released ones that groups no
    * longer hold together (a released element is activated the step a split
    * first parts it, and groups only ever split). */
@@ -181,6 +183,7 @@ void insertion_rebuild(fdem_sim *s)
     in->active[in->n_active++] = c;
     for (int k = 0; k < 6; k++) in->has_live[m->cracks[c].node[k / 3][k % 3]] = 1;
   }
+  groups_layout(s, 0, (int32_t)s->n_nodes, 0);
 }
 
 /* Splits the group led by L into the sets of its members that dormant
@@ -217,6 +220,13 @@ static void split_group(fdem_sim *s, int32_t L)
     comps++;
   }
   if (comps == 1) return;
+  /* The members that nothing but their tets read have not been written
+   * since the group formed (group_gather.c): they take the leader's state. */
+  for (int32_t i = 0; i < count; i++) {
+    int32_t n = range[i];
+    s->x[n] = s->x[L], s->y[n] = s->y[L], s->z[n] = s->z[L];
+    s->vx[n] = s->vx[L], s->vy[n] = s->vy[L], s->vz[n] = s->vz[L];
+  }
   /* A stable counting sort of the range by part: each part keeps its
    * members in increasing order, and the parts come in order of their
    * leaders (the roots were taken in increasing order). */
@@ -244,13 +254,22 @@ static void split_group(fdem_sim *s, int32_t L)
     }
     in->leader[n] = lead;
   }
+  /* Each member's tets now read its part's leader. */
+  const int32_t *start = s->corner_start, *list = s->corner_list;
+  const int64_t tet_slots = 4 * s->n_tets;
+  for (int32_t i = 0; i < count; i++) {
+    int32_t n = range[i];
+    for (int32_t e = start[n]; e < start[n + 1] && (list[e] >> 1) < tet_slots; e++) s->tet_node[list[e] >> 1] = in->leader[n];
+  }
+  groups_layout(s, first_at, count, in->goff[L]);
 }
 
 /* The current unit normal of element c (side 0 to side 1) and its
  * in-plane edge direction. */
 static void face_frame(const fdem_sim *s, int64_t c, double n[3], double e1[3])
 {
-  const int64_t *nd = s->model->cracks[c].node[0];
+  const int64_t *copy = s->model->cracks[c].node[0];
+  const int64_t nd[3] = {s->ins.leader[copy[0]], s->ins.leader[copy[1]], s->ins.leader[copy[2]]}; /* where they are */
   double u[3] = {s->x[nd[1]] - s->x[nd[0]], s->y[nd[1]] - s->y[nd[0]], s->z[nd[1]] - s->z[nd[0]]};
   double v[3] = {s->x[nd[2]] - s->x[nd[0]], s->y[nd[2]] - s->y[nd[0]], s->z[nd[2]] - s->z[nd[0]]};
   n[0] = u[1] * v[2] - u[2] * v[1], n[1] = u[2] * v[0] - u[0] * v[2], n[2] = u[0] * v[1] - u[1] * v[0];
@@ -347,7 +366,11 @@ static void activate_element(fdem_sim *s, int64_t c)
   face_traction(s, c, t, n, e1);
   int late = offset_for_traction(&s->crack_par[c], t, n, e1, &in->offset[3 * c]);
   in->active_flag[c] = 1;
-  for (int k = 0; k < 6; k++) in->has_live[s->model->cracks[c].node[k / 3][k % 3]] = 1;
+  for (int k = 0; k < 6; k++) {
+    int64_t nd = s->model->cracks[c].node[k / 3][k % 3];
+    in->has_live[nd] = 1;
+    groups_mark_slow(s, nd);
+  }
   in->new_list[in->n_new++] = c;
   in->inserted++;
   in->late += late;

@@ -90,6 +90,7 @@ fdem_status fdem_sim_create(const fdem_scene *scene, const fdem_model *model, fd
   if (st == FDEM_OK) st = boundary_init(s, err);
   if (st == FDEM_OK) st = fluid_init(s, err);
   if (st == FDEM_OK) st = contact_init(s, err);
+  if (st == FDEM_OK) st = groups_init(s, err);
   if (st == FDEM_OK) quality_init(s);
   if (st != FDEM_OK) {
     fdem_sim_destroy(s);
@@ -138,6 +139,7 @@ void fdem_sim_destroy(fdem_sim *s)
   free(s->events);
   free(s->corner_start);
   free(s->corner_list);
+  free(s->tet_node);
   boundary_free(s);
   insertion_free(s);
   fluid_free(s);
@@ -192,12 +194,11 @@ static inline void gather_node_force(const int32_t *restrict list, int64_t i0, i
  * work of the loads, added to acc[0..2], and on a step where the step falls
  * m_eff dv . vo and m_eff dv . vn to acc[3..4] (finish_step); then its
  * position and velocity. */
-static inline void finish_node(fdem_sim *s, int64_t n, const double vo[3], const double vn[3], double dt_prev,
-                               double loss_rate, int loaded, double acc[5])
+static inline void node_energy(const fdem_sim *s, double meff, const double vo[3], const double vn[3],
+                               double loss_rate, double acc[5])
 {
-  const double dt = s->dt, meff = s->mass_eff[n];
   acc[0] += 0.5 * meff * (vo[0] * vn[0] + vo[1] * vn[1] + vo[2] * vn[2]);
-  if (s->dt_vel != dt) {
+  if (s->dt_vel != s->dt) {
     double d[3] = {vn[0] - vo[0], vn[1] - vo[1], vn[2] - vo[2]};
     acc[3] += meff * (d[0] * vo[0] + d[1] * vo[1] + d[2] * vo[2]);
     acc[4] += meff * (d[0] * vn[0] + d[1] * vn[1] + d[2] * vn[2]);
@@ -205,6 +206,13 @@ static inline void finish_node(fdem_sim *s, int64_t n, const double vo[3], const
   double va[3] = {0.5 * (vo[0] + vn[0]), 0.5 * (vo[1] + vn[1]), 0.5 * (vo[2] + vn[2])};
   /* The decay acts on the velocity of the effective mass (m + dt d). */
   acc[2] += loss_rate * meff * (va[0] * va[0] + va[1] * va[1] + va[2] * va[2]);
+}
+
+static inline void finish_node(fdem_sim *s, int64_t n, double meff, const double vo[3], const double vn[3],
+                               double dt_prev, double loss_rate, int loaded, double acc[5])
+{
+  const double dt = s->dt;
+  node_energy(s, meff, vo, vn, loss_rate, acc);
   if (loaded) {
     acc[1] += 0.5 * dt_prev *
               ((s->prev_x[n] + s->ext_x[n]) * vo[0] + (s->prev_y[n] + s->ext_y[n]) * vo[1] +
@@ -252,7 +260,37 @@ static void advance_group(fdem_sim *s, int32_t L, double decay, double dt_prev, 
     s->wx[L] = vn[0], s->wy[L] = vn[1], s->wz[L] = vn[2];
     return;
   }
-  for (int32_t i = 0; i < count; i++) finish_node(s, member[i], vo, vn, dt_prev, loss_rate, s->is_loaded[member[i]], acc);
+  for (int32_t i = 0; i < count; i++)
+    finish_node(s, member[i], s->mass_eff[member[i]], vo, vn, dt_prev, loss_rate, s->is_loaded[member[i]], acc);
+}
+
+/* A group with nothing but tet corners to gather and no load, constraint
+ * or contact on any member (group_gather.c): its slots from one list, its
+ * precomputed masses, the same sums in the same order as advance_group.
+ * Only the leader's position and velocity are written: nothing but the
+ * tets reads such a group's members, and they read the leader (tet_node);
+ * groups_sync and a split give the members their state. */
+static void advance_group_fast(fdem_sim *s, int32_t L, double decay, double dt_prev, double loss_rate, double acc[5])
+{
+  const insertion_state *in = &s->ins;
+  const int64_t off = in->goff[L], total = s->corner_start[s->n_nodes];
+  const int32_t *e = &in->glist[off], ne = in->glen[L];
+  const double *cf = s->corner_force;
+  double f[3] = {0, 0, 0};
+  for (int32_t i = 0; i < ne; i++) {
+    if (off + i + GATHER_AHEAD < total) __builtin_prefetch(&cf[3 * (e[i + GATHER_AHEAD] >> 1)]);
+    const double *c = &cf[3 * (e[i] >> 1)];
+    f[0] += c[0], f[1] += c[1], f[2] += c[2];
+  }
+  double k = s->dt_vel / in->gmass[L];
+  double vo[3] = {s->vx[L], s->vy[L], s->vz[L]};
+  double vn[3] = {decay * (vo[0] + k * f[0]), decay * (vo[1] + k * f[1]), decay * (vo[2] + k * f[2])};
+  const double *meff = &in->pmeff[in->gstart[L]];
+  for (int32_t i = 0; i < in->gcount[L]; i++) node_energy(s, meff[i], vo, vn, loss_rate, acc);
+  const double dt = s->dt;
+  s->x[L] += dt * vn[0], s->y[L] += dt * vn[1], s->z[L] += dt * vn[2];
+  s->vx[L] = vn[0], s->vy[L] = vn[1], s->vz[L] = vn[2];
+  (void)dt_prev;
 }
 
 /* The step of every free node in one pass: gather its corner forces in
@@ -275,13 +313,24 @@ static void advance_free_nodes(fdem_sim *s)
   const int64_t total = start[nn];
   double *bke = s->node_scratch, *bwork = bke + nb, *bloss = bwork + nb, *bold = bloss + nb, *bnew = bold + nb;
   const int32_t *leader = s->ins.leader, *gcount = s->ins.gcount; /* NULL unless adaptive insertion */
-#pragma omp parallel for schedule(static)
-  for (int64_t blk = 0; blk < nb; blk++) {
+  /* With adaptive insertion the first copies of the mesh nodes, the
+   * groups' leaders that do most of the work, are numbered first
+   * (topology.c): their blocks and the others' are shared out separately,
+   * each half to half, so that the threads' loads match and each thread
+   * steps the nodes of the tets it computed (their data stay in its
+   * cache). Each block's sums are its own: the same bits either way. */
+  const int64_t nb_first = s->ins.lists_ready ? (s->ins.n_first + SUM_BLOCK_NODES - 1) / SUM_BLOCK_NODES : nb;
+#pragma omp parallel
+  for (int part = 0; part < 2; part++) {
+#pragma omp for schedule(static) nowait
+  for (int64_t blk = part ? nb_first : 0; blk < (part ? nb : nb_first); blk++) {
     double acc[5] = {0, 0, 0, 0, 0}; /* kinetic, work, loss, and where the step falls m dv.vo, m dv.vn */
     int64_t end = (blk + 1) * SUM_BLOCK_NODES < nn ? (blk + 1) * SUM_BLOCK_NODES : nn;
     for (int64_t n = blk * SUM_BLOCK_NODES; n < end; n++) {
       if (leader && (leader[n] != n || gcount[n] > 1)) { /* a group: its leader makes every member's step */
-        if (leader[n] == n) advance_group(s, (int32_t)n, decay, dt_prev, loss_rate, acc);
+        if (leader[n] != n) continue;
+        if (s->ins.gslow[n]) advance_group(s, (int32_t)n, decay, dt_prev, loss_rate, acc);
+        else advance_group_fast(s, (int32_t)n, decay, dt_prev, loss_rate, acc);
         continue;
       }
       int loaded = s->is_loaded[n];
@@ -293,9 +342,10 @@ static void advance_free_nodes(fdem_sim *s)
       double vo[3] = {s->vx[n], s->vy[n], s->vz[n]};
       double vn[3] = {decay * (vo[0] + k * f[0]), decay * (vo[1] + k * f[1]), decay * (vo[2] + k * f[2])};
       if (s->constrained[n]) s->wx[n] = vn[0], s->wy[n] = vn[1], s->wz[n] = vn[2];
-      else finish_node(s, n, vo, vn, dt_prev, loss_rate, loaded, acc);
+      else finish_node(s, n, s->mass_eff[n], vo, vn, dt_prev, loss_rate, loaded, acc);
     }
     bke[blk] = acc[0], bwork[blk] = acc[1], bloss[blk] = acc[2], bold[blk] = acc[3], bnew[blk] = acc[4];
+  }
   }
 }
 
@@ -366,13 +416,14 @@ static void finish_step(fdem_sim *s)
     double vo[3] = {s->vx[L], s->vy[L], s->vz[L]}, vn[3] = {s->wx[L], s->wy[L], s->wz[L]};
     double acc[5] = {bke[b], bwork[b], bloss[b], bold[b], bnew[b]};
     if (L == n && (!gcount || gcount[n] == 1)) {
-      finish_node(s, n, vo, vn, dt_prev, loss_rate, 1, acc); /* a constrained node is loaded (its reaction) */
+      finish_node(s, n, s->mass_eff[n], vo, vn, dt_prev, loss_rate, 1, acc); /* a constrained node is loaded (its reaction) */
     } else { /* a group, once: at its first constrained member, into its leader's block as the node pass does */
       const int32_t *member = &s->ins.perm[s->ins.gstart[L]];
       int32_t k = 0;
       while (!s->constrained[member[k]]) k++;
       if (member[k] != n) continue;
-      for (k = 0; k < gcount[L]; k++) finish_node(s, member[k], vo, vn, dt_prev, loss_rate, s->is_loaded[member[k]], acc);
+      for (k = 0; k < gcount[L]; k++)
+        finish_node(s, member[k], s->mass_eff[member[k]], vo, vn, dt_prev, loss_rate, s->is_loaded[member[k]], acc);
     }
     bke[b] = acc[0], bwork[b] = acc[1], bloss[b] = acc[2], bold[b] = acc[3], bnew[b] = acc[4];
   }
@@ -599,6 +650,7 @@ static fdem_status emit(fdem_sim *s, const fdem_hooks *h, int snapshot, fdem_err
     s->balance_error_max = s->energy.balance_error;
   if (!hook) return FDEM_OK;
   double t0 = fdem_now();
+  groups_sync(s);
   fdem_status_report r;
   fdem_sim_report(s, &r);
   int bad = hook(s, &r, h->user);
@@ -608,7 +660,7 @@ static fdem_status emit(fdem_sim *s, const fdem_hooks *h, int snapshot, fdem_err
              : FDEM_OK;
 }
 
-fdem_status fdem_sim_advance(fdem_sim *s, int64_t n, const fdem_hooks *h, fdem_error *err)
+static fdem_status advance(fdem_sim *s, int64_t n, const fdem_hooks *h, fdem_error *err)
 {
   fdem_status st = FDEM_OK;
   if (s->step == 0) {
@@ -625,6 +677,7 @@ fdem_status fdem_sim_advance(fdem_sim *s, int64_t n, const fdem_hooks *h, fdem_e
       double now = fdem_now();
       if (now >= s->next_progress_wall) {
         s->next_progress_wall = now + (h->progress_seconds > 0 ? h->progress_seconds : 1.0);
+        groups_sync(s);
         fdem_status_report r;
         fdem_sim_report(s, &r);
         if (h->progress(s, &r, h->user))
@@ -634,6 +687,13 @@ fdem_status fdem_sim_advance(fdem_sim *s, int64_t n, const fdem_hooks *h, fdem_e
   }
   s->wall_seconds = fdem_now() - s->wall_start;
   return FDEM_OK;
+}
+
+fdem_status fdem_sim_advance(fdem_sim *s, int64_t n, const fdem_hooks *h, fdem_error *err)
+{
+  fdem_status st = advance(s, n, h, err);
+  groups_sync(s); /* the caller may read every node */
+  return st;
 }
 
 fdem_status fdem_sim_run(fdem_sim *s, const fdem_hooks *h, fdem_error *err) { return fdem_sim_advance(s, 0, h, err); }

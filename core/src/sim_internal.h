@@ -148,6 +148,20 @@ typedef struct insertion_state {
   uint8_t *freed;            /* per element: its traction reached the threshold, every face at its vertices inserted */
   int64_t *vertex_start, *vertex_elems; /* per mesh node: the breakable region's elements with a vertex there (CSR) */
   int32_t *label, *stack, *members, *comp_last; /* scratch of a split */
+  /* The node pass's view of the groups (group_gather.c): each group's tet
+   * corner slots in member order, in a region of glist laid out in perm
+   * order (a split only reorders a group's own range), its summed effective
+   * mass, and each member's effective mass by perm position. A group with
+   * a member that is loaded, constrained, a vertex of a live element or of
+   * a contact face is "slow": the node pass takes it member by member. */
+  int lists_ready;           /* set once contact exists (sim.c) */
+  int64_t n_first;           /* nodes [0, n_first) are the mesh nodes' first copies (topology.c) */
+  int32_t *glist, *glen;     /* glen per leader */
+  int64_t *goff;             /* per leader: where its slots start in glist */
+  double *gmass;             /* per leader: the members' effective masses summed in member order */
+  double *pmeff;             /* per perm position: that member's effective mass */
+  uint8_t *gslow;            /* per leader */
+  uint8_t *contact_fixed;    /* per node: a vertex of a boundary face that contact can touch */
   int64_t n_new, *new_list;  /* activated this step */
   uint8_t *active_flag;      /* per element: evaluated (in `active`) */
   uint8_t *checking;         /* per element: in `check` */
@@ -217,6 +231,11 @@ struct fdem_sim {
    * vertex k takes the same slot negated (the element's forces balance), which
    * halves what crack elements write and nodes read. */
   int32_t *corner_start, *corner_list; /* 32-bit: half the bytes the node pass reads */
+  /* 4 per tet: the node whose position and velocity each corner reads, its
+   * own copy, or with adaptive insertion its group's leader (the members of
+   * a group that nothing but its tets reads are not written every step:
+   * group_gather.c). */
+  int32_t *tet_node;
 
   /* tets */
   tet_constants tc;
@@ -331,6 +350,21 @@ void insertion_rebuild(fdem_sim *s);
 fdem_status recovery_init(fdem_sim *s, fdem_error *err);
 void recovery_free(fdem_sim *s);
 void recovery_update(fdem_sim *s);
+/* group_gather.c */
+fdem_status groups_init(fdem_sim *s, fdem_error *err); /* after contact_init */
+void groups_free(fdem_sim *s);
+/* Lays out and fills the groups of perm[first_at .. first_at + count), whole groups, from glist offset off. */
+void groups_layout(fdem_sim *s, int32_t first_at, int32_t count, int64_t off);
+void groups_refresh_masses(fdem_sim *s); /* after the effective masses change */
+/* Gives every member of every group its leader's position and velocity
+ * (before anything reads all nodes: outputs, checkpoints, the caller). */
+void groups_sync(fdem_sim *s);
+/* The node whose velocity node n has (its group's leader). */
+static inline int64_t moving_node(const fdem_sim *s, int64_t n) { return s->ins.lists_ready ? s->ins.leader[n] : n; }
+/* Node n's group must take the slow path (a load reached n, or n joined a
+ * live element): its members get the leader's state, and are written from
+ * now on. */
+void groups_mark_slow(fdem_sim *s, int64_t n);
 /* The sum of a group's effective masses, in member order. */
 static inline double group_mass_eff(const fdem_sim *s, int64_t leader)
 {

@@ -188,7 +188,8 @@ fdem_status solid_init(fdem_sim *s, fdem_error *err)
   s->corner_force = calloc((size_t)(nt * 12 + s->model->n_cracks * 9 + 1), sizeof(double)); /* + 1: the gather reads 4 */
   s->tet_energy = malloc((size_t)nt * sizeof(double));
   s->tet_power = malloc((size_t)nt * sizeof(double));
-  if (!tc->dm_inv || !tc->volume0 || !tc->mu || !tc->lambda || !tc->eta || !tc->dt_element ||
+  s->tet_node = malloc((size_t)(nt > 0 ? 4 * nt : 1) * sizeof(int32_t));
+  if (!s->tet_node || !tc->dm_inv || !tc->volume0 || !tc->mu || !tc->lambda || !tc->eta || !tc->dt_element ||
       !s->corner_force || !s->tet_energy || !s->tet_power)
     return fdem_fail(err, FDEM_ERR_NOMEM, "out of memory for %lld tetrahedra", (long long)nt);
   for (int64_t t = 0; t < nt; t++) {
@@ -196,6 +197,7 @@ fdem_status solid_init(fdem_sim *s, fdem_error *err)
     if (st != FDEM_OK) return st;
   }
   set_prestress(s);
+  for (int64_t i = 0; i < 4 * nt; i++) s->tet_node[i] = (int32_t)s->model->tet[i]; /* < 2^30: build_gather checks */
   return build_gather(s, err);
 }
 
@@ -276,7 +278,7 @@ static int tet_block(const fdem_sim *s, int64_t t0, int nl, double *restrict out
   }
   for (int l = 0; l < TET_LANES; l++) {
     int64_t t = t0 + (l < nl ? l : nl - 1); /* pad with the last tet; its lanes are discarded */
-    const int64_t *n = &s->model->tet[4 * t];
+    const int32_t *n = &s->tet_node[4 * t];
     if (t + TET_LANES < s->n_tets) /* the next block's nodes, requested while this one computes */
       for (int k = 0; k < 4; k++) {
         int64_t p = n[4 * TET_LANES + k];
@@ -383,7 +385,7 @@ void solid_tet_stress(const fdem_sim *s, int64_t t, double sigma[6])
 {
   /* Cauchy stress = P F^T / J, from the corner forces' definition. */
   double out[12 * TET_LANES], e[TET_LANES], pw[TET_LANES];
-  const int64_t *n = &s->model->tet[4 * t];
+  const int32_t *n = &s->tet_node[4 * t];
   const double *inv = &s->tc.dm_inv[9 * t];
   double F[9];
   for (int r = 0; r < 3; r++)

@@ -143,12 +143,14 @@ double viscous_inertia_set(fdem_sim *s, double budget)
     double need = budget + (!s->contact_node || s->contact_node[n] ? kappa : 0.0);
     double meff = minimal ? fmax(m, need * m + 0.5 * dd) : m + dd, inv = 1.0 / meff;
     meff = 1.0 / inv; /* the node pass's energies: no divide there */
-    added += 0.5 * (meff - s->mass_eff[n]) * (s->vx[n] * s->vx[n] + s->vy[n] * s->vy[n] + s->vz[n] * s->vz[n]);
+    int64_t v = moving_node(s, n); /* a group's members move with its leader (group_gather.c) */
+    added += 0.5 * (meff - s->mass_eff[n]) * (s->vx[v] * s->vx[v] + s->vy[v] * s->vy[v] + s->vz[v] * s->vz[v]);
     s->inv_mass_eff[n] = inv;
     s->mass_eff[n] = meff;
     if (m > 0) factor = fmax(factor, meff / m);
   }
   s->inertia_budget = budget;
   s->quality.damping_mass_factor = factor;
+  groups_refresh_masses(s);
   return added;
 }

@@ -457,10 +457,14 @@ static fdem_status match_faces(const fdem_mesh *m, const fdem_scene *s, build_sc
 }
 
 /* Model nodes in order of first use by the (Z-ordered) tets. With adaptive
- * insertion the copies of one mesh node are numbered together instead (in
- * the order of the mesh node's first use, then of their own): dormant
- * crack elements tie them into groups that the node pass steps as one, and
- * a group's members then lie side by side in memory. */
+ * insertion, dormant crack elements tie the copies of a mesh node into a
+ * group that moves as one node, led by its lowest copy, and the tets read
+ * the leader's position (group_gather.c). So the first copy of every mesh
+ * node is numbered first, in the order of the mesh nodes' first use: until
+ * faces are released the leaders form one compact block, the continuum's
+ * nodes, and the tets read no more memory than the continuum's would. The
+ * other copies follow, those of one mesh node together (in the same order,
+ * then of their own first use). */
 static fdem_status number_nodes(const fdem_mesh *m, const fdem_scene *s, build_scratch *b, fdem_model *out,
                                 fdem_error *err)
 {
@@ -468,26 +472,32 @@ static fdem_status number_nodes(const fdem_mesh *m, const fdem_scene *s, build_s
   for (int64_t i = 0; i < nc; i++) b->node_of_root[i] = -1;
   if (s->breakable.adaptive) {
     int64_t nv = m->n_nodes, *rank = malloc((size_t)(nv + 1) * sizeof *rank), *start = calloc((size_t)nv + 2, sizeof *start);
-    if (!rank || !start) {
+    uint8_t *first_copy = calloc((size_t)nv + 1, 1);
+    if (!rank || !start || !first_copy) {
       free(rank);
       free(start);
+      free(first_copy);
       return fdem_fail(err, FDEM_ERR_NOMEM, "out of memory numbering nodes");
     }
     int64_t used = 0;
     for (int64_t v = 0; v < nv; v++) rank[v] = -1;
-    for (int64_t i = 0; i < nc; i++) { /* the rank of each mesh node's first use; its copies counted */
+    for (int64_t i = 0; i < nc; i++) { /* the rank of each mesh node's first use; its copies after the first counted */
       int64_t r = find_root(b->parent, i), v = b->corner[i];
-      if (rank[v] < 0) rank[v] = used++;
+      if (rank[v] < 0) rank[v] = used++, b->node_of_root[r] = 1;
       if (b->node_of_root[r] < 0) b->node_of_root[r] = 0, start[rank[v] + 1]++;
     }
+    start[0] = used;
     for (int64_t k = 0; k < used; k++) start[k + 1] += start[k];
     for (int64_t i = 0; i < nc; i++) b->node_of_root[i] = -1;
     for (int64_t i = 0; i < nc; i++) {
-      int64_t r = find_root(b->parent, i);
-      if (b->node_of_root[r] < 0) b->node_of_root[r] = start[rank[b->corner[i]]]++, n++;
+      int64_t r = find_root(b->parent, i), k = rank[b->corner[i]];
+      if (b->node_of_root[r] >= 0) continue;
+      b->node_of_root[r] = first_copy[k] ? start[k]++ : k;
+      first_copy[k] = 1, n++;
     }
     free(rank);
     free(start);
+    free(first_copy);
   } else {
     for (int64_t i = 0; i < nc; i++) {
       int64_t r = find_root(b->parent, i);

@@ -541,7 +541,7 @@ components:
         columns: {type: array, items: {type: string}}
         data:
           type: object
-          description: "one array per column: idx, step, time, dt, pressure, volume, mass, kinetic, strain, external_work, damping, fracture, balance_error, broken_I, broken_II, broken_mixed, wet_cracks, contact (J taken by contact), contacts (node-face pairs touching); null where a row stored by an older fdemd lacks the column"
+          description: "one array per column: idx, step, time, dt, pressure, volume, mass, kinetic, strain, external_work, damping, fracture, balance_error, broken_I, broken_II, broken_mixed, wet_cracks, contact (J taken by contact), contacts (node-face pairs touching), crack_elements (crack elements that exist: all of them with initial insertion, those inserted so far with adaptive); null where a row stored by an older fdemd lacks the column"
           additionalProperties: {type: array, items: {type: [number, "null"]}}
         count: {type: integer}
     events:

@@ -9,8 +9,9 @@
 
 static const char *HISTORY_COLUMNS[] = {"idx", "step", "time", "dt", "pressure", "volume", "mass", "kinetic", "strain",
                                         "external_work", "damping", "fracture", "balance_error", "broken_I",
-                                        "broken_II", "broken_mixed", "wet_cracks", "contact", "contacts"};
-#define N_HISTORY_COLUMNS 19
+                                        "broken_II", "broken_mixed", "wet_cracks", "contact", "contacts",
+                                        "crack_elements"};
+#define N_HISTORY_COLUMNS 20
 
 enum MHD_Result store_unavailable(const request *rq)
 {
@@ -50,8 +51,8 @@ enum MHD_Result handle_job_history(const request *rq, const char *id)
   sqlite3 *db = open_job(rq, id, 0, NULL, &res);
   if (!db) return res;
   sqlite3_stmt *st = store_prepare(db, "SELECT idx, step, time, dt, pressure, volume, mass, kinetic, strain, external_work,"
-                                       " damping, fracture, balance_error, broken_I, broken_II, broken_mixed, wet_cracks, contact, contacts"
-                                       " FROM history WHERE job = ?1 AND time > ?2 AND idx % ?3 = 0 AND idx > ?4"
+                                       " damping, fracture, balance_error, broken_I, broken_II, broken_mixed, wet_cracks, contact, contacts,"
+                                       " crack_elements FROM history WHERE job = ?1 AND time > ?2 AND idx % ?3 = 0 AND idx > ?4"
                                        " ORDER BY idx LIMIT ?5");
   if (!st) {
     store_release(rq->app->store, db);

@@ -9,8 +9,8 @@ int series_add_history(sqlite3 *db, const char *job, int64_t idx, const fdem_sta
 {
   sqlite3_stmt *st = store_prepare(db, "INSERT OR REPLACE INTO history (job, idx, step, time, dt, pressure, volume, mass,"
                                        " kinetic, strain, external_work, damping, fracture, balance_error, broken_I,"
-                                       " broken_II, broken_mixed, wet_cracks, contact, contacts)"
-                                       " VALUES (?1,?2,?3,?4,?5,?6,?7,?8,?9,?10,?11,?12,?13,?14,?15,?16,?17,?18,?19,?20)");
+                                       " broken_II, broken_mixed, wet_cracks, contact, contacts, crack_elements)"
+                                       " VALUES (?1,?2,?3,?4,?5,?6,?7,?8,?9,?10,?11,?12,?13,?14,?15,?16,?17,?18,?19,?20,?21)");
   if (!st) return -1;
   const fdem_energy *e = &r->energy;
   const double reals[] = {r->time, r->dt, r->pressure, r->volume, r->mass, e->kinetic, e->strain,
@@ -23,6 +23,7 @@ int series_add_history(sqlite3 *db, const char *job, int64_t idx, const fdem_sta
   sqlite3_bind_int64(st, 18, r->wet_cracks);
   sqlite3_bind_double(st, 19, r->energy.contact);
   sqlite3_bind_int64(st, 20, r->contacts);
+  sqlite3_bind_int64(st, 21, r->crack_elements_live);
   return store_run(st);
 }
 

@@ -29,7 +29,7 @@ static const char *SCHEMA =
     "  job TEXT NOT NULL, idx INTEGER NOT NULL, step INTEGER, time REAL, dt REAL, pressure REAL, volume REAL,"
     "  mass REAL, kinetic REAL, strain REAL, external_work REAL, damping REAL, fracture REAL, balance_error REAL,"
     "  broken_I INTEGER, broken_II INTEGER, broken_mixed INTEGER, wet_cracks INTEGER,"
-    "  contact REAL, contacts INTEGER,"
+    "  contact REAL, contacts INTEGER, crack_elements INTEGER,"
     "  PRIMARY KEY (job, idx)) WITHOUT ROWID;"
     "CREATE TABLE IF NOT EXISTS events("
     "  job TEXT NOT NULL, idx INTEGER NOT NULL, time REAL, step INTEGER, element INTEGER, x REAL, y REAL, z REAL,"
@@ -47,9 +47,11 @@ static const char *SCHEMA =
  * float64 little-endian, NULL for rows of older versions) and the geometry
  * table (a job's bounds and cavity, for viewers), jobs.checkpoint_seq
  * (the stream's position at the last checkpoint) and jobs.crashes (daemon
- * starts that found the job running: the daemon died during its run). A database of an older
- * fdemd is upgraded in place; SCHEMA has already created missing tables. */
-#define SCHEMA_VERSION 3
+ * starts that found the job running: the daemon died during its run), 4
+ * history.crack_elements (the crack elements that exist: adaptive insertion
+ * adds them as the rock approaches failure). A database of an older fdemd is
+ * upgraded in place; SCHEMA has already created missing tables. */
+#define SCHEMA_VERSION 4
 
 static int has_column(sqlite3 *db, const char *table, const char *column)
 {
@@ -73,14 +75,15 @@ static int migrate(sqlite3 *db, char **msg)
   sqlite3_finalize(st);
   if (version >= SCHEMA_VERSION) return 0;
   /* A new database got the current tables from SCHEMA; an old one lacks columns. */
-  char sql[512];
-  snprintf(sql, sizeof sql, "BEGIN IMMEDIATE;%s%s%s%s PRAGMA user_version = %d; COMMIT;",
+  char sql[640];
+  snprintf(sql, sizeof sql, "BEGIN IMMEDIATE;%s%s%s%s%s PRAGMA user_version = %d; COMMIT;",
            has_column(db, "history", "contact") ? ""
                                                 : " ALTER TABLE history ADD COLUMN contact REAL;"
                                                   " ALTER TABLE history ADD COLUMN contacts INTEGER;",
            has_column(db, "events", "face") ? "" : " ALTER TABLE events ADD COLUMN face BLOB;",
            has_column(db, "jobs", "checkpoint_seq") ? "" : " ALTER TABLE jobs ADD COLUMN checkpoint_seq INTEGER;",
            has_column(db, "jobs", "crashes") ? "" : " ALTER TABLE jobs ADD COLUMN crashes INTEGER NOT NULL DEFAULT 0;",
+           has_column(db, "history", "crack_elements") ? "" : " ALTER TABLE history ADD COLUMN crack_elements INTEGER;",
            SCHEMA_VERSION);
   if (sqlite3_exec(db, sql, NULL, NULL, msg) == SQLITE_OK) return 0;
   sqlite3_exec(db, "ROLLBACK", NULL, NULL, NULL);

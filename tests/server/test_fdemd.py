@@ -561,10 +561,12 @@ def test_upgrade():
         st, _, h2, _ = d.request("GET", "/api/v1/jobs/%s/history" % jid)
         check(st == 200 and h2["count"] > 0 and all(c is not None for c in h2["data"]["contacts"]),
               "new rows carry the contact columns", st)
+        check(h["data"]["crack_elements"] == [None] and h2["data"]["crack_elements"][-1] > 0,
+              "old rows lack crack_elements, new ones count the crack elements", (h["data"]["crack_elements"], h2["data"]["crack_elements"][-1:]))
     finally:
         d.stop()
     v = sqlite3.connect(os.path.join(dd, "fdemd.sqlite3")).execute("PRAGMA user_version").fetchone()[0]
-    check(v == 3, "schema version 3 after the upgrade", v)
+    check(v == 4, "schema version 4 after the upgrade", v)
     upgrade_from_v2()
 
 
@@ -618,8 +620,8 @@ def upgrade_from_v2():
     cols = [r[1] for r in db.execute("PRAGMA table_info(events)")]
     geo_cols = [r[1] for r in db.execute("PRAGMA table_info(geometry)")]
     db.close()
-    check(v == 3 and cols[-1] == "face" and geo_cols == ["job", "bounds", "cavity"],
-          "v2 upgraded to 3: events.face and the geometry table", (v, cols, geo_cols))
+    check(v == 4 and cols[-1] == "face" and geo_cols == ["job", "bounds", "cavity"],
+          "v2 upgraded to 4: events.face and the geometry table", (v, cols, geo_cols))
     shutil.rmtree(dd)
 
 

@@ -398,7 +398,11 @@ static void event_face(const fdem_sim *s, const fdem_crack_element *ce, double f
 void crack_collect_events(fdem_sim *s)
 {
   const fdem_model *m = s->model;
-  for (int64_t c = 0; c < s->n_cracks; c++) {
+  /* Only an element that was evaluated can have broken: adaptive
+   * insertion's live ones (in index order, as all of them otherwise). */
+  const int64_t *list = s->ins.adaptive ? s->ins.active : NULL, n = list ? s->ins.n_active : s->n_cracks;
+  for (int64_t i = 0; i < n; i++) {
+    int64_t c = list ? list[i] : i;
     if (s->crack_state[c] != CRACK_BREAKING) continue;
     s->crack_state[c] = CRACK_BROKEN;
     /* The element's mode: the failure mode of most of its failed points. */

@@ -471,8 +471,14 @@ void insertion_step(fdem_sim *s)
     int64_t c = in->active[i];
     if (!in->freed[c] && s->crack_tracking[c]) in->want[c] = 1;
   }
-  for (int64_t c = 0; c < nc; c++)
+  for (int64_t c = 0; c < nc; c++) {
+    uint64_t word; /* eight flags at a time: almost all are 0 */
+    if (c % 8 == 0 && c + 8 <= nc && (memcpy(&word, &in->want[c], 8), word == 0)) {
+      c += 7;
+      continue;
+    }
     if (in->want[c]) free_vertices(s, c), in->want[c] = 0;
+  }
   if (!in->n_cut) return;
   /* Each cut group split once, after all of the step's releases: its parts
    * are the connected sets under the final dormant flags. */

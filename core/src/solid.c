@@ -279,12 +279,6 @@ static int tet_block(const fdem_sim *s, int64_t t0, int nl, double *restrict out
   for (int l = 0; l < TET_LANES; l++) {
     int64_t t = t0 + (l < nl ? l : nl - 1); /* pad with the last tet; its lanes are discarded */
     const int32_t *n = &s->tet_node[4 * t];
-    if (t + TET_LANES < s->n_tets) /* the next block's nodes, requested while this one computes */
-      for (int k = 0; k < 4; k++) {
-        int64_t p = n[4 * TET_LANES + k];
-        __builtin_prefetch(&s->x[p]), __builtin_prefetch(&s->y[p]), __builtin_prefetch(&s->z[p]);
-        __builtin_prefetch(&s->vx[p]), __builtin_prefetch(&s->vy[p]), __builtin_prefetch(&s->vz[p]);
-      }
     for (int c = 0; c < 3; c++) {
       int64_t a = n[c + 1], o = n[0];
       ds[c][l] = s->x[a] - s->x[o], ds[3 + c][l] = s->y[a] - s->y[o], ds[6 + c][l] = s->z[a] - s->z[o];

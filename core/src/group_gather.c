@@ -15,8 +15,9 @@
  * its members' slot ranges together: a split reorders members only within
  * the group's own range of perm, so its parts' regions tile the group's.
  * Only the tet corners are listed: a member that is a vertex of a live
- * element (its crack slots count), loaded, constrained, or on a face that
- * contact can touch makes the group "slow", taken member by member.
+ * element (its crack slots count), loaded, constrained, or on a boundary
+ * face or named surface (the fluid, contact and loads read those) makes
+ * the group "slow", taken member by member.
  */
 #include <stdlib.h>
 
@@ -36,7 +37,7 @@ static void fill_group(fdem_sim *s, int32_t L)
     for (int32_t e = start[m]; e < start[m + 1] && (list[e] >> 1) < tet_slots; e++) in->glist[at++] = list[e];
     M += s->mass_eff[m];
     in->pmeff[first + i] = s->mass_eff[m];
-    slow |= s->is_loaded[m] | s->constrained[m] | in->has_live[m] | in->contact_fixed[m];
+    slow |= s->is_loaded[m] | s->constrained[m] | in->has_live[m] | in->on_surface[m];
   }
   in->glen[L] = (int32_t)(at - in->goff[L]);
   in->gmass[L] = M;
@@ -83,12 +84,17 @@ fdem_status groups_init(fdem_sim *s, fdem_error *err)
   in->gmass = malloc((size_t)(nn > 0 ? nn : 1) * sizeof(double));
   in->pmeff = malloc((size_t)(nn > 0 ? nn : 1) * sizeof(double));
   in->gslow = calloc((size_t)nn + 1, 1);
-  in->contact_fixed = calloc((size_t)nn + 1, 1);
-  if (!in->glist || !in->glen || !in->goff || !in->gmass || !in->pmeff || !in->gslow || !in->contact_fixed)
+  in->on_surface = calloc((size_t)nn + 1, 1);
+  if (!in->glist || !in->glen || !in->goff || !in->gmass || !in->pmeff || !in->gslow || !in->on_surface)
     return fdem_fail(err, FDEM_ERR_NOMEM, "out of memory for the node groups");
-  const contact_state *c = &s->contact;
-  for (int64_t f = 0; c->enabled && f < c->n_boundary; f++)
-    for (int k = 0; k < 3; k++) in->contact_fixed[c->face_node[3 * f + k]] = 1;
+  /* What lies on a surface, the fluid's, contact's or a load's, may be read
+   * before any load marks it (the cavity at zero pressure): stepped member
+   * by member from the start. */
+  const fdem_model *m = s->model;
+  for (int64_t f = 0; f < m->n_boundary_faces; f++)
+    for (int k = 0; k < 3; k++) in->on_surface[m->boundary[f].node[k]] = 1;
+  for (int64_t f = 0; f < m->surface_offset[m->n_surfaces]; f++)
+    for (int k = 0; k < 3; k++) in->on_surface[m->faces[f].node[k]] = 1;
   /* The first copies are numbered first (topology.c): as many as mesh nodes in use. */
   const int64_t *origin = s->model->node_origin;
   int64_t n_mesh = 0;
@@ -135,6 +141,6 @@ void groups_sync(fdem_sim *s)
 void groups_free(fdem_sim *s)
 {
   insertion_state *in = &s->ins;
-  void *p[] = {in->glist, in->glen, in->goff, in->gmass, in->pmeff, in->gslow, in->contact_fixed};
+  void *p[] = {in->glist, in->glen, in->goff, in->gmass, in->pmeff, in->gslow, in->on_surface};
   for (size_t i = 0; i < sizeof p / sizeof *p; i++) free(p[i]);
 }

@@ -152,8 +152,8 @@ typedef struct insertion_state {
    * corner slots in member order, in a region of glist laid out in perm
    * order (a split only reorders a group's own range), its summed effective
    * mass, and each member's effective mass by perm position. A group with
-   * a member that is loaded, constrained, a vertex of a live element or of
-   * a contact face is "slow": the node pass takes it member by member. */
+   * a member that is loaded, constrained, a vertex of a live element or on
+   * a surface is "slow": the node pass takes it member by member. */
   int lists_ready;           /* set once contact exists (sim.c) */
   int64_t n_first;           /* nodes [0, n_first) are the mesh nodes' first copies (topology.c) */
   int32_t *glist, *glen;     /* glen per leader */
@@ -161,7 +161,7 @@ typedef struct insertion_state {
   double *gmass;             /* per leader: the members' effective masses summed in member order */
   double *pmeff;             /* per perm position: that member's effective mass */
   uint8_t *gslow;            /* per leader */
-  uint8_t *contact_fixed;    /* per node: a vertex of a boundary face that contact can touch */
+  uint8_t *on_surface;       /* per node: a vertex of a boundary face or a named surface (the fluid, contact, loads read it) */
   int64_t n_new, *new_list;  /* activated this step */
   uint8_t *active_flag;      /* per element: evaluated (in `active`) */
   uint8_t *checking;         /* per element: in `check` */

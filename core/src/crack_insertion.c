@@ -222,11 +222,7 @@ static void split_group(fdem_sim *s, int32_t L)
   if (comps == 1) return;
   /* The members that nothing but their tets read have not been written
    * since the group formed (group_gather.c): they take the leader's state. */
-  for (int32_t i = 0; i < count; i++) {
-    int32_t n = range[i];
-    s->x[n] = s->x[L], s->y[n] = s->y[L], s->z[n] = s->z[L];
-    s->vx[n] = s->vx[L], s->vy[n] = s->vy[L], s->vz[n] = s->vz[L];
-  }
+  for (int32_t i = 0; i < count; i++) take_leader_state(s, range[i], L);
   /* A stable counting sort of the range by part: each part keeps its
    * members in increasing order, and the parts come in order of their
    * leaders (the roots were taken in increasing order). */

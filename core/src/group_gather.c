@@ -109,13 +109,6 @@ fdem_status groups_init(fdem_sim *s, fdem_error *err)
   return FDEM_OK;
 }
 
-/* Member m takes its leader L's position and velocity. */
-static void sync_member(fdem_sim *s, int64_t m, int64_t L)
-{
-  s->x[m] = s->x[L], s->y[m] = s->y[L], s->z[m] = s->z[L];
-  s->vx[m] = s->vx[L], s->vy[m] = s->vy[L], s->vz[m] = s->vz[L];
-}
-
 void groups_mark_slow(fdem_sim *s, int64_t n)
 {
   insertion_state *in = &s->ins;
@@ -124,7 +117,7 @@ void groups_mark_slow(fdem_sim *s, int64_t n)
   if (in->gslow[L]) return;
   in->gslow[L] = 1;
   const int32_t *member = &in->perm[in->gstart[L]];
-  for (int32_t i = 1; i < in->gcount[L]; i++) sync_member(s, member[i], L);
+  for (int32_t i = 1; i < in->gcount[L]; i++) take_leader_state(s, member[i], L);
 }
 
 void groups_sync(fdem_sim *s)
@@ -134,7 +127,7 @@ void groups_sync(fdem_sim *s)
   const int32_t *leader = in->leader;
 #pragma omp parallel for schedule(static)
   for (int64_t n = 0; n < s->n_nodes; n++) {
-    if (leader[n] != n) sync_member(s, n, leader[n]);
+    if (leader[n] != n) take_leader_state(s, n, leader[n]);
   }
 }
 

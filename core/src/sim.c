@@ -264,13 +264,13 @@ static void advance_group(fdem_sim *s, int32_t L, double decay, double dt_prev, 
     finish_node(s, member[i], s->mass_eff[member[i]], vo, vn, dt_prev, loss_rate, s->is_loaded[member[i]], acc);
 }
 
-/* A group with nothing but tet corners to gather and no load, constraint
- * or contact on any member (group_gather.c): its slots from one list, its
+/* A group with nothing but tet corners to gather, no member loaded,
+ * constrained or on a surface (group_gather.c): its slots from one list, its
  * precomputed masses, the same sums in the same order as advance_group.
  * Only the leader's position and velocity are written: nothing but the
  * tets reads such a group's members, and they read the leader (tet_node);
  * groups_sync and a split give the members their state. */
-static void advance_group_fast(fdem_sim *s, int32_t L, double decay, double dt_prev, double loss_rate, double acc[5])
+static void advance_group_fast(fdem_sim *s, int32_t L, double decay, double loss_rate, double acc[5])
 {
   const insertion_state *in = &s->ins;
   const int64_t off = in->goff[L], total = s->corner_start[s->n_nodes];
@@ -290,7 +290,6 @@ static void advance_group_fast(fdem_sim *s, int32_t L, double decay, double dt_p
   const double dt = s->dt;
   s->x[L] += dt * vn[0], s->y[L] += dt * vn[1], s->z[L] += dt * vn[2];
   s->vx[L] = vn[0], s->vy[L] = vn[1], s->vz[L] = vn[2];
-  (void)dt_prev;
 }
 
 /* The step of every free node in one pass: gather its corner forces in
@@ -323,29 +322,29 @@ static void advance_free_nodes(fdem_sim *s)
 #pragma omp parallel
   for (int part = 0; part < 2; part++) {
 #pragma omp for schedule(static) nowait
-  for (int64_t blk = part ? nb_first : 0; blk < (part ? nb : nb_first); blk++) {
-    double acc[5] = {0, 0, 0, 0, 0}; /* kinetic, work, loss, and where the step falls m dv.vo, m dv.vn */
-    int64_t end = (blk + 1) * SUM_BLOCK_NODES < nn ? (blk + 1) * SUM_BLOCK_NODES : nn;
-    for (int64_t n = blk * SUM_BLOCK_NODES; n < end; n++) {
-      if (leader && (leader[n] != n || gcount[n] > 1)) { /* a group: its leader makes every member's step */
-        if (leader[n] != n) continue;
-        if (s->ins.gslow[n]) advance_group(s, (int32_t)n, decay, dt_prev, loss_rate, acc);
-        else advance_group_fast(s, (int32_t)n, decay, dt_prev, loss_rate, acc);
-        continue;
+    for (int64_t blk = part ? nb_first : 0; blk < (part ? nb : nb_first); blk++) {
+      double acc[5] = {0, 0, 0, 0, 0}; /* kinetic, work, loss, and where the step falls m dv.vo, m dv.vn */
+      int64_t end = (blk + 1) * SUM_BLOCK_NODES < nn ? (blk + 1) * SUM_BLOCK_NODES : nn;
+      for (int64_t n = blk * SUM_BLOCK_NODES; n < end; n++) {
+        if (leader && (leader[n] != n || gcount[n] > 1)) { /* a group: its leader makes every member's step */
+          if (leader[n] != n) continue;
+          if (s->ins.gslow[n]) advance_group(s, (int32_t)n, decay, dt_prev, loss_rate, acc);
+          else advance_group_fast(s, (int32_t)n, decay, loss_rate, acc);
+          continue;
+        }
+        int loaded = s->is_loaded[n];
+        double f[3] = {0, 0, 0}; /* ext is exactly 0 away from loaded nodes: the same sum */
+        if (loaded) f[0] = s->ext_x[n], f[1] = s->ext_y[n], f[2] = s->ext_z[n];
+        gather_node_force(list, start[n], start[n + 1], total, cf, f);
+        if (contact && s->contact.node_row[n] >= 0) contact_gather(s, n, f);
+        double k = dt * s->inv_mass_eff[n];
+        double vo[3] = {s->vx[n], s->vy[n], s->vz[n]};
+        double vn[3] = {decay * (vo[0] + k * f[0]), decay * (vo[1] + k * f[1]), decay * (vo[2] + k * f[2])};
+        if (s->constrained[n]) s->wx[n] = vn[0], s->wy[n] = vn[1], s->wz[n] = vn[2];
+        else finish_node(s, n, s->mass_eff[n], vo, vn, dt_prev, loss_rate, loaded, acc);
       }
-      int loaded = s->is_loaded[n];
-      double f[3] = {0, 0, 0}; /* ext is exactly 0 away from loaded nodes: the same sum */
-      if (loaded) f[0] = s->ext_x[n], f[1] = s->ext_y[n], f[2] = s->ext_z[n];
-      gather_node_force(list, start[n], start[n + 1], total, cf, f);
-      if (contact && s->contact.node_row[n] >= 0) contact_gather(s, n, f);
-      double k = dt * s->inv_mass_eff[n];
-      double vo[3] = {s->vx[n], s->vy[n], s->vz[n]};
-      double vn[3] = {decay * (vo[0] + k * f[0]), decay * (vo[1] + k * f[1]), decay * (vo[2] + k * f[2])};
-      if (s->constrained[n]) s->wx[n] = vn[0], s->wy[n] = vn[1], s->wz[n] = vn[2];
-      else finish_node(s, n, s->mass_eff[n], vo, vn, dt_prev, loss_rate, loaded, acc);
+      bke[blk] = acc[0], bwork[blk] = acc[1], bloss[blk] = acc[2], bold[blk] = acc[3], bnew[blk] = acc[4];
     }
-    bke[blk] = acc[0], bwork[blk] = acc[1], bloss[blk] = acc[2], bold[blk] = acc[3], bnew[blk] = acc[4];
-  }
   }
 }
 

@@ -359,6 +359,12 @@ void groups_refresh_masses(fdem_sim *s); /* after the effective masses change */
 /* Gives every member of every group its leader's position and velocity
  * (before anything reads all nodes: outputs, checkpoints, the caller). */
 void groups_sync(fdem_sim *s);
+/* Copy m of a group takes its leader L's position and velocity. */
+static inline void take_leader_state(fdem_sim *s, int64_t m, int64_t L)
+{
+  s->x[m] = s->x[L], s->y[m] = s->y[L], s->z[m] = s->z[L];
+  s->vx[m] = s->vx[L], s->vy[m] = s->vy[L], s->vz[m] = s->vz[L];
+}
 /* The node whose velocity node n has (its group's leader). */
 static inline int64_t moving_node(const fdem_sim *s, int64_t n) { return s->ins.lists_ready ? s->ins.leader[n] : n; }
 /* Node n's group must take the slow path (a load reached n, or n joined a

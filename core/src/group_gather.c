@@ -95,15 +95,6 @@ fdem_status groups_init(fdem_sim *s, fdem_error *err)
     for (int k = 0; k < 3; k++) in->on_surface[m->boundary[f].node[k]] = 1;
   for (int64_t f = 0; f < m->surface_offset[m->n_surfaces]; f++)
     for (int k = 0; k < 3; k++) in->on_surface[m->faces[f].node[k]] = 1;
-  /* The first copies are numbered first (topology.c): as many as mesh nodes in use. */
-  const int64_t *origin = s->model->node_origin;
-  int64_t n_mesh = 0;
-  for (int64_t n = 0; n < nn; n++) n_mesh = origin[n] + 1 > n_mesh ? origin[n] + 1 : n_mesh;
-  in->n_first = 0;
-  uint8_t *used = calloc((size_t)n_mesh + 1, 1);
-  if (!used) return fdem_fail(err, FDEM_ERR_NOMEM, "out of memory for the node groups");
-  for (int64_t n = 0; n < nn; n++) in->n_first += !used[origin[n]], used[origin[n]] = 1;
-  free(used);
   in->lists_ready = 1;
   groups_layout(s, 0, (int32_t)nn, 0);
   return FDEM_OK;

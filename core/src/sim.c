@@ -18,6 +18,9 @@
 #include <stdlib.h>
 #include <string.h>
 #include <time.h>
+#ifdef _OPENMP
+#include <omp.h>
+#endif
 
 #include "sim_internal.h"
 
@@ -57,6 +60,8 @@ static fdem_status initial_energy(fdem_sim *s, fdem_error *err)
   return FDEM_OK;
 }
 
+static fdem_status node_split_init(fdem_sim *s, fdem_error *err);
+
 fdem_status fdem_sim_create(const fdem_scene *scene, const fdem_model *model, fdem_sim **out, fdem_error *err)
 {
   *out = NULL;
@@ -91,6 +96,7 @@ fdem_status fdem_sim_create(const fdem_scene *scene, const fdem_model *model, fd
   if (st == FDEM_OK) st = fluid_init(s, err);
   if (st == FDEM_OK) st = contact_init(s, err);
   if (st == FDEM_OK) st = groups_init(s, err);
+  if (st == FDEM_OK) st = node_split_init(s, err);
   if (st == FDEM_OK) quality_init(s);
   if (st != FDEM_OK) {
     fdem_sim_destroy(s);
@@ -131,6 +137,7 @@ void fdem_sim_destroy(fdem_sim *s)
                       s->crack_damage, s->crack_prev_force, s->crack_work, s->crack_friction};
   for (size_t i = 0; i < sizeof arrays / sizeof *arrays; i++) free(arrays[i]);
   free(s->constrained);
+  free(s->node_block_work);
   free(s->contact_node);
   free(s->crack_par);
   free(s->crack_point_mode);
@@ -292,6 +299,52 @@ static void advance_group_fast(fdem_sim *s, int32_t L, double decay, double loss
   s->vx[L] = vn[0], s->vy[L] = vn[1], s->vz[L] = vn[2];
 }
 
+/* The node pass's blocks are shared out by work, not by count: a node
+ * costs its slots (with adaptive insertion its tet corners: a group
+ * gathers its crack slots only once it is slow) and one for its update.
+ * With adaptive insertion a mesh node's work falls on its groups' leaders
+ * and its other copies cost nothing, so equal counts gave one thread most
+ * of the breakable region. Each block's sums are its own: the same bits
+ * for any split. */
+static fdem_status node_split_init(fdem_sim *s, fdem_error *err)
+{
+  const int64_t nn = s->n_nodes, nb = (nn + SUM_BLOCK_NODES - 1) / SUM_BLOCK_NODES, tet_slots = 4 * s->n_tets;
+  int64_t *w = s->node_block_work = malloc((size_t)(nb + 1) * sizeof *w);
+  if (!w) return fdem_fail(err, FDEM_ERR_NOMEM, "out of memory for the node pass");
+  w[0] = 0;
+  for (int64_t blk = 0; blk < nb; blk++) {
+    int64_t end = (blk + 1) * SUM_BLOCK_NODES < nn ? (blk + 1) * SUM_BLOCK_NODES : nn, work = 0;
+    for (int64_t n = blk * SUM_BLOCK_NODES; n < end; n++) {
+      work++;
+      for (int32_t e = s->corner_start[n]; e < s->corner_start[n + 1]; e++)
+        work += !s->ins.adaptive || (s->corner_list[e] >> 1) < tet_slots;
+    }
+    w[blk + 1] = w[blk] + work;
+  }
+  return FDEM_OK;
+}
+
+/* This thread's blocks [b0, b1): the first block at or past its share of the work. */
+static void node_blocks_of_thread(const fdem_sim *s, int64_t nb, int64_t *b0, int64_t *b1)
+{
+  int64_t tid = 0, nth = 1;
+#ifdef _OPENMP
+  tid = omp_get_thread_num(), nth = omp_get_num_threads();
+#endif
+  const int64_t *w = s->node_block_work;
+  int64_t at[2];
+  for (int k = 0; k < 2; k++) {
+    int64_t target = w[nb] * (tid + k) / nth, lo = 0, hi = nb; /* the first b with w[b] >= target */
+    while (lo < hi) {
+      int64_t mid = (lo + hi) / 2;
+      if (w[mid] < target) lo = mid + 1;
+      else hi = mid;
+    }
+    at[k] = lo;
+  }
+  *b0 = at[0], *b1 = at[1];
+}
+
 /* The step of every free node in one pass: gather its corner forces in
  * slot order, the half-step velocity, its share of the energies (summed per
  * fixed block of SUM_BLOCK_NODES nodes: the same bits on any thread count),
@@ -312,17 +365,11 @@ static void advance_free_nodes(fdem_sim *s)
   const int64_t total = start[nn];
   double *bke = s->node_scratch, *bwork = bke + nb, *bloss = bwork + nb, *bold = bloss + nb, *bnew = bold + nb;
   const int32_t *leader = s->ins.leader, *gcount = s->ins.gcount; /* NULL unless adaptive insertion */
-  /* With adaptive insertion the first copies of the mesh nodes, the
-   * groups' leaders that do most of the work, are numbered first
-   * (topology.c): their blocks and the others' are shared out separately,
-   * each half to half, so that the threads' loads match and each thread
-   * steps the nodes of the tets it computed (their data stay in its
-   * cache). Each block's sums are its own: the same bits either way. */
-  const int64_t nb_first = s->ins.lists_ready ? (s->ins.n_first + SUM_BLOCK_NODES - 1) / SUM_BLOCK_NODES : nb;
 #pragma omp parallel
-  for (int part = 0; part < 2; part++) {
-#pragma omp for schedule(static) nowait
-    for (int64_t blk = part ? nb_first : 0; blk < (part ? nb : nb_first); blk++) {
+  {
+    int64_t b0, b1;
+    node_blocks_of_thread(s, nb, &b0, &b1);
+    for (int64_t blk = b0; blk < b1; blk++) {
       double acc[5] = {0, 0, 0, 0, 0}; /* kinetic, work, loss, and where the step falls m dv.vo, m dv.vn */
       int64_t end = (blk + 1) * SUM_BLOCK_NODES < nn ? (blk + 1) * SUM_BLOCK_NODES : nn;
       for (int64_t n = blk * SUM_BLOCK_NODES; n < end; n++) {

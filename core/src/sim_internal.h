@@ -155,7 +155,6 @@ typedef struct insertion_state {
    * a member that is loaded, constrained, a vertex of a live element or on
    * a surface is "slow": the node pass takes it member by member. */
   int lists_ready;           /* set once contact exists (sim.c) */
-  int64_t n_first;           /* nodes [0, n_first) are the mesh nodes' first copies (topology.c) */
   int32_t *glist, *glen;     /* glen per leader */
   int64_t *goff;             /* per leader: where its slots start in glist */
   double *gmass;             /* per leader: the members' effective masses summed in member order */
@@ -308,6 +307,7 @@ struct fdem_sim {
   double energy_floor;      /* J: below this, energies are round-off */
   double *node_scratch;     /* per-node values for deterministic sums */
   double *block_sums;       /* partial sums of fixed blocks */
+  int64_t *node_block_work; /* the node pass's work before each block of nodes (sim.c): its split */
 
   /* timing */
   double wall_start, wall_seconds;

@@ -459,45 +459,57 @@ static fdem_status match_faces(const fdem_mesh *m, const fdem_scene *s, build_sc
 /* Model nodes in order of first use by the (Z-ordered) tets. With adaptive
  * insertion, dormant crack elements tie the copies of a mesh node into a
  * group that moves as one node, led by its lowest copy, and the tets read
- * the leader's position (group_gather.c). So the first copy of every mesh
- * node is numbered first, in the order of the mesh nodes' first use: until
- * faces are released the leaders form one compact block, the continuum's
- * nodes, and the tets read no more memory than the continuum's would. The
- * other copies follow, those of one mesh node together (in the same order,
- * then of their own first use). */
+ * the leader's position (group_gather.c). So the mesh nodes are numbered
+ * in chunks of NUMBER_CHUNK, in the order of their first use: a chunk's
+ * first copies, then its other copies, those of one mesh node together.
+ * Until faces are released the leaders fill whole cache lines, as the
+ * continuum's nodes would, and a group stepped member by member (one on a
+ * surface, or at a live element) finds its members a few kilobytes from its
+ * leader. With one block of all the first copies and one of all the
+ * others the members lay a whole array apart: the Brazilian disc, whose
+ * groups are nearly all on a surface, spent twice as long in the node pass
+ * on two threads (docs/performance.md). */
+#define NUMBER_CHUNK 256 /* mesh nodes: 16 to 1,024 measured alike */
+
 static fdem_status number_nodes(const fdem_mesh *m, const fdem_scene *s, build_scratch *b, fdem_model *out,
                                 fdem_error *err)
 {
   int64_t nc = 4 * m->n_tets, n = 0;
   for (int64_t i = 0; i < nc; i++) b->node_of_root[i] = -1;
   if (s->breakable.adaptive) {
-    int64_t nv = m->n_nodes, *rank = malloc((size_t)(nv + 1) * sizeof *rank), *start = calloc((size_t)nv + 2, sizeof *start);
-    uint8_t *first_copy = calloc((size_t)nv + 1, 1);
-    if (!rank || !start || !first_copy) {
+    int64_t nv = m->n_nodes, *rank = malloc((size_t)(nv + 1) * sizeof *rank);
+    int64_t *first = malloc((size_t)(nv + 1) * sizeof *first), *other = calloc((size_t)nv + 1, sizeof *other);
+    if (!rank || !first || !other) {
       free(rank);
-      free(start);
-      free(first_copy);
+      free(first);
+      free(other);
       return fdem_fail(err, FDEM_ERR_NOMEM, "out of memory numbering nodes");
     }
     int64_t used = 0;
     for (int64_t v = 0; v < nv; v++) rank[v] = -1;
-    for (int64_t i = 0; i < nc; i++) { /* the rank of each mesh node's first use; its copies after the first counted */
+    for (int64_t i = 0; i < nc; i++) { /* the rank of each mesh node's first use; its other copies counted */
       int64_t r = find_root(b->parent, i), v = b->corner[i];
       if (rank[v] < 0) rank[v] = used++, b->node_of_root[r] = 1;
-      if (b->node_of_root[r] < 0) b->node_of_root[r] = 0, start[rank[v] + 1]++;
+      if (b->node_of_root[r] < 0) b->node_of_root[r] = 0, other[rank[v]]++;
     }
-    start[0] = used;
-    for (int64_t k = 0; k < used; k++) start[k + 1] += start[k];
+    for (int64_t c0 = 0, at = 0; c0 < used; c0 += NUMBER_CHUNK) { /* where each rank's copies go */
+      int64_t c1 = c0 + NUMBER_CHUNK < used ? c0 + NUMBER_CHUNK : used, next = at + (c1 - c0);
+      for (int64_t k = c0; k < c1; k++) {
+        int64_t count = other[k];
+        first[k] = at + (k - c0), other[k] = next, next += count;
+      }
+      at = next;
+    }
     for (int64_t i = 0; i < nc; i++) b->node_of_root[i] = -1;
     for (int64_t i = 0; i < nc; i++) {
       int64_t r = find_root(b->parent, i), k = rank[b->corner[i]];
       if (b->node_of_root[r] >= 0) continue;
-      b->node_of_root[r] = first_copy[k] ? start[k]++ : k;
-      first_copy[k] = 1, n++;
+      b->node_of_root[r] = first[k] >= 0 ? first[k] : other[k]++;
+      first[k] = -1, n++;
     }
     free(rank);
-    free(start);
-    free(first_copy);
+    free(first);
+    free(other);
   } else {
     for (int64_t i = 0; i < nc; i++) {
       int64_t r = find_root(b->parent, i);

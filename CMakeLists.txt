@@ -57,6 +57,8 @@ pkg_check_modules(CJSON REQUIRED IMPORTED_TARGET libcjson)
 pkg_check_modules(HDF5 REQUIRED IMPORTED_TARGET hdf5)
 find_library(GMSH_LIBRARY NAMES gmsh REQUIRED)
 find_path(GMSH_INCLUDE_DIR NAMES gmshc.h REQUIRED)
+find_library(METIS_LIBRARY NAMES metis REQUIRED) # the domain decomposition's partitioner
+find_path(METIS_INCLUDE_DIR NAMES metis.h REQUIRED)
 find_package(Threads REQUIRED)
 if(FDEM_OPENMP)
   find_package(OpenMP REQUIRED COMPONENTS C)

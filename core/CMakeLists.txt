@@ -44,10 +44,11 @@ add_library(fdem STATIC
   src/run_summary.c
   src/quality.c
   src/quality_json.c
+  src/partition.c
   ${SCHEMA_C})
 target_include_directories(fdem PUBLIC include PRIVATE src)
-target_include_directories(fdem SYSTEM PRIVATE ${GMSH_INCLUDE_DIR})
-target_link_libraries(fdem PUBLIC PkgConfig::CJSON PkgConfig::HDF5 ${GMSH_LIBRARY} Threads::Threads m)
+target_include_directories(fdem SYSTEM PRIVATE ${GMSH_INCLUDE_DIR} ${METIS_INCLUDE_DIR})
+target_link_libraries(fdem PUBLIC PkgConfig::CJSON PkgConfig::HDF5 ${GMSH_LIBRARY} ${METIS_LIBRARY} Threads::Threads m)
 if(FDEM_OPENMP)
   target_link_libraries(fdem PUBLIC OpenMP::OpenMP_C)
 endif()
@@ -59,6 +60,7 @@ add_executable(fdem_cli
   cli/cmd_mesh.c
   cli/cmd_run.c
   cli/cmd_bench.c
+  cli/cmd_partition.c
   cli/cmd_inspect.c
   cli/cmd_verify.c
   cli/verify_cases.c

@@ -16,7 +16,7 @@ rows_over() { test "$(wc -l <"$1")" -gt "$2"; }
 
 check "--version names the version" bash -c "'$fdem' --version | grep -Eq '^fdem [0-9]+\.[0-9]+\.[0-9]+$'"
 check "--help exits 0" exit_is 0 "$fdem" --help
-for c in validate mesh run inspect bench; do
+for c in validate mesh run inspect bench partition; do
   check "$c --help exits 0 and shows usage" bash -c "'$fdem' $c --help | grep -q 'usage: fdem $c'"
 done
 check "unknown command exits 1" exit_is 1 "$fdem" frobnicate
@@ -61,6 +61,10 @@ json.dump(s, open(sys.argv[2], "w"))
 PY
 check "msh_file scene meshes the same" bash -c "'$fdem' mesh '$tmp/from_file.json' | python3 -c 'import json,sys; a=json.load(sys.stdin); b=json.load(open(\"$tmp/stats.json\")); assert a[\"tets\"]==b[\"tets\"] and a[\"crack_elements\"]==b[\"crack_elements\"], (a, b)'"
 sed 's/"c.msh"/"missing.msh"/' "$tmp/from_file.json" >"$tmp/missing.json"
+check "partition prints a row per part count" bash -c "'$fdem' partition '$src/api/examples/cavity_injection_coarse.json' --parts 1,3 > '$tmp/part.csv' && test \$(wc -l < '$tmp/part.csv') -eq 3 && grep -q '^3,4429,' '$tmp/part.csv'"
+check "partition --parts 0 exits 1" exit_is 1 "$fdem" partition "$src/api/examples/cavity_injection_coarse.json" --parts 0
+check "partition names --parts" bash -c "'$fdem' partition '$src/api/examples/cavity_injection_coarse.json' --parts 2,x 2>&1 | grep -q -- '--parts takes a list of counts'"
+check "partition beyond 4096 parts is refused with the range" bash -c "'$fdem' partition '$src/api/examples/cavity_injection_coarse.json' --parts 5000 2>&1 | grep -q 'from 1 to 4096, got \"5000\"'"
 check "msh_file that does not exist exits 4" exit_is 4 "$fdem" mesh "$tmp/missing.json"
 python3 -c "
 import json; s=json.load(open('$tmp/from_file.json')); s['boundary_conditions'][0]['surface']='packer'; json.dump(s,open('$tmp/badname.json','w'))"

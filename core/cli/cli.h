@@ -25,6 +25,8 @@ int cmd_bench(int argc, char **argv);
 void usage_bench(FILE *out);
 int cmd_verify(int argc, char **argv);
 void usage_verify(FILE *out);
+int cmd_partition(int argc, char **argv);
+void usage_partition(FILE *out);
 
 /* True when argv holds -h or --help. */
 int cli_wants_help(int argc, char **argv);

@@ -11,6 +11,7 @@ static const cli_command commands[] = {
     {"inspect", "list what a run's output folder holds", cmd_inspect, usage_inspect},
     {"bench", "time the step on a scene's mesh for 1 and 2 threads", cmd_bench, usage_bench},
     {"verify", "run the verification cases: error against cost, docs/accuracy.md", cmd_verify, usage_verify},
+    {"partition", "cut a scene's model for N processes: balance, ghosts, bytes per step", cmd_partition, usage_partition},
 };
 static const int n_commands = sizeof commands / sizeof *commands;
 

@@ -1,0 +1,114 @@
+/* fdem partition: how a scene's model would be cut for N processes, and
+ * what each would compute and receive per step (docs/scaling.md). */
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "cli.h"
+#include "fdem/mesh.h"
+#include "fdem/partition.h"
+#include "fdem/sim.h"
+
+void usage_partition(FILE *out)
+{
+  fprintf(out, "usage: fdem partition SCENE.json [--parts LIST] [--insertion initial|adaptive] [--ranks]\n\n"
+               "Cuts the scene's model with METIS for each part count in LIST (default\n"
+               "2,4,8,16), weighted by each tet's work in a step, and prints one CSV row each:\n"
+               "  parts,tets,nodes,edge_cut,imbalance,redundancy,max_ghost_nodes,mean_ghost_nodes,\n"
+               "  max_bytes_in,mean_bytes_in,max_ghost_mesh_nodes,max_neighbours,seconds\n"
+               "imbalance: the largest rank's estimated step cost (its owned and ghost elements\n"
+               "and its nodes) over the mean; redundancy: the tets computed\n"
+               "on all ranks (owned and ghost) over the tets; bytes_in: what a rank receives per\n"
+               "step (position and velocity of its ghost nodes, %d bytes each); ghost mesh nodes:\n"
+               "the mesh nodes of those, what adaptive insertion needs while its groups are whole.\n"
+               "--insertion weighs the crack faces as elements (initial) or as dormant faces\n"
+               "(adaptive; default: the scene's breakable.insertion). --ranks adds one row per\n"
+               "rank: rank,owned_tets,owned_nodes,owned_mesh_nodes,weight,work_ns,local_tets,\n"
+               "local_cracks,ghost_nodes,ghost_mesh_nodes,sent_nodes,neighbours.\n",
+          FDEM_GHOST_NODE_BYTES);
+}
+
+static void print_rows(const fdem_partition *p, double seconds, int ranks)
+{
+  int64_t most = 0, sum = 0, local = 0, most_mesh = 0;
+  int nbr = 0;
+  for (int r = 0; r < p->parts; r++) {
+    const fdem_partition_part *q = &p->part[r];
+    most = q->ghost_nodes > most ? q->ghost_nodes : most;
+    sum += q->ghost_nodes, local += q->local_tets;
+    most_mesh = q->ghost_mesh_nodes > most_mesh ? q->ghost_mesh_nodes : most_mesh;
+    nbr = q->neighbours > nbr ? q->neighbours : nbr;
+  }
+  double mean = (double)sum / p->parts;
+  printf("%d,%lld,%lld,%lld,%.4f,%.4f,%lld,%.1f,%lld,%.0f,%lld,%d,%.3f\n", p->parts, (long long)p->n_tets,
+         (long long)p->n_nodes, (long long)p->edge_cut, p->imbalance, (double)local / (double)p->n_tets,
+         (long long)most, mean, (long long)most * FDEM_GHOST_NODE_BYTES, mean * FDEM_GHOST_NODE_BYTES,
+         (long long)most_mesh, nbr, seconds);
+  if (!ranks) return;
+  printf("rank,owned_tets,owned_nodes,owned_mesh_nodes,weight,work_ns,local_tets,local_cracks,ghost_nodes,"
+         "ghost_mesh_nodes,sent_nodes,neighbours\n");
+  for (int r = 0; r < p->parts; r++) {
+    const fdem_partition_part *q = &p->part[r];
+    printf("%d,%lld,%lld,%lld,%lld,%.0f,%lld,%lld,%lld,%lld,%lld,%d\n", r, (long long)q->owned_tets,
+           (long long)q->owned_nodes, (long long)q->owned_mesh_nodes, (long long)q->weight, q->work_ns,
+           (long long)q->local_tets, (long long)q->local_cracks, (long long)q->ghost_nodes, (long long)q->ghost_mesh_nodes,
+           (long long)q->sent_nodes, q->neighbours);
+  }
+}
+
+int cmd_partition(int argc, char **argv)
+{
+  const char *path = NULL, *list = "2,4,8,16", *mode = NULL;
+  int ranks = 0;
+  for (int i = 0; i < argc; i++) {
+    if (!strcmp(argv[i], "--parts") && i + 1 < argc) list = argv[++i];
+    else if (!strcmp(argv[i], "--insertion") && i + 1 < argc) mode = argv[++i];
+    else if (!strcmp(argv[i], "--ranks")) ranks = 1;
+    else if (!path && argv[i][0] != '-') path = argv[i];
+    else {
+      usage_partition(stderr);
+      return 1;
+    }
+  }
+  if (!path || (mode && strcmp(mode, "initial") && strcmp(mode, "adaptive"))) {
+    if (mode) fprintf(stderr, "partition: --insertion takes initial or adaptive, got \"%s\"\n", mode);
+    usage_partition(stderr);
+    return 1;
+  }
+  int counts[64], n_counts = 0;
+  for (const char *c = list; *c && n_counts < 64;) {
+    char *end;
+    long v = strtol(c, &end, 10);
+    if (end == c || (*end && *end != ',') || v < 1 || v > FDEM_MAX_PARTS) {
+      fprintf(stderr, "partition: --parts takes a list of counts from 1 to %d, got \"%s\"\n", FDEM_MAX_PARTS, list);
+      return 1;
+    }
+    counts[n_counts++] = (int)v;
+    c = *end ? end + 1 : end;
+  }
+  fdem_scene scene;
+  int rc = cli_load_scene(path, &scene);
+  if (rc) return rc;
+  int adaptive = mode ? !strcmp(mode, "adaptive") : scene.breakable.adaptive;
+  fdem_error err = {0};
+  fdem_mesh mesh = {0};
+  fdem_model model = {0};
+  fdem_status st = fdem_mesh_for_scene(&scene, &mesh, &err);
+  if (st == FDEM_OK) st = fdem_model_build(&mesh, &scene, &model, &err);
+  if (st == FDEM_OK)
+    printf("parts,tets,nodes,edge_cut,imbalance,redundancy,max_ghost_nodes,mean_ghost_nodes,max_bytes_in,"
+           "mean_bytes_in,max_ghost_mesh_nodes,max_neighbours,seconds\n");
+  for (int i = 0; st == FDEM_OK && i < n_counts; i++) {
+    fdem_partition p;
+    double t0 = fdem_now();
+    st = fdem_partition_build(&model, counts[i], adaptive, &p, &err);
+    if (st != FDEM_OK) break;
+    print_rows(&p, fdem_now() - t0, ranks);
+    fdem_partition_free(&p);
+  }
+  if (st != FDEM_OK) fprintf(stderr, "%s: %s: %s\n", path, fdem_status_text(st), err.message);
+  fdem_model_free(&model);
+  fdem_mesh_free(&mesh);
+  fdem_scene_free(&scene);
+  return fdem_status_exit_code(st);
+}

@@ -1,0 +1,319 @@
+/* Domain decomposition of a model: METIS over the tets' face graph, node
+ * ownership by mesh node, and each rank's ghost elements and ghost nodes
+ * (fdem/partition.h, docs/scaling.md). */
+#include "fdem/partition.h"
+
+#include <math.h>
+#include <metis.h>
+#include <stdlib.h>
+#include <string.h>
+
+/* Work weights in nanoseconds of one thread, from `fdem bench` on the seed
+ * mesh (docs/performance.md, 2026-12-22, one thread, initial insertion: tets
+ * 6.4 ms for 203,408, crack elements 8.7 ms for 215,205, nodes 5.6 ms for
+ * 444,457; adaptive insertion's check of a dormant face 1.7 ms for 215,205).
+ * A crack element's cost is split between its two tets, a node's between
+ * the tets at its mesh node. */
+#define NS_TET 31.5
+#define NS_CRACK 40.4
+#define NS_DORMANT_FACE 7.9
+#define NS_NODE 12.6
+
+typedef struct {
+  int64_t v[3]; /* sorted mesh node ids */
+  int64_t tet;
+} face_entry;
+
+static int cmp_face_entry(const void *a, const void *b)
+{
+  const face_entry *x = a, *y = b;
+  for (int k = 0; k < 3; k++)
+    if (x->v[k] != y->v[k]) return x->v[k] < y->v[k] ? -1 : 1;
+  return (x->tet > y->tet) - (x->tet < y->tet);
+}
+
+static int cmp_u64(const void *a, const void *b)
+{
+  uint64_t x = *(const uint64_t *)a, y = *(const uint64_t *)b;
+  return (x > y) - (x < y);
+}
+
+static int64_t mesh_node_count(const fdem_model *m)
+{
+  int64_t n = 0;
+  for (int64_t i = 0; i < m->n_nodes; i++) n = m->node_origin[i] + 1 > n ? m->node_origin[i] + 1 : n;
+  return n;
+}
+
+/* A node's cost falls on its tets: with initial insertion every copy is
+ * stepped, with adaptive insertion a mesh node's group moves as one node
+ * (its leader) until its faces are released. */
+static fdem_status tet_weights(const fdem_model *m, int adaptive, int64_t *w, fdem_error *err)
+{
+  const int64_t nt = m->n_tets, nv = adaptive ? mesh_node_count(m) : m->n_nodes;
+  const int64_t *origin = adaptive ? m->node_origin : NULL;
+  int32_t *at_node = calloc((size_t)nv + 1, sizeof *at_node), *crack_faces = calloc((size_t)nt + 1, sizeof *crack_faces);
+  double *live_faces = calloc((size_t)nt + 1, sizeof *live_faces);
+  if (!at_node || !crack_faces || !live_faces) {
+    free(at_node), free(crack_faces), free(live_faces);
+    return fdem_fail(err, FDEM_ERR_NOMEM, "out of memory for the partition's weights");
+  }
+  for (int64_t i = 0; i < 4 * nt; i++) at_node[origin ? origin[m->tet[i]] : m->tet[i]]++;
+  for (int64_t c = 0; c < m->n_cracks; c++) {
+    /* Planes (initial cracks, joints) are elements from the start in either mode. */
+    int live = !adaptive || m->cracks[c].initial >= 0;
+    for (int k = 0; k < 2; k++) crack_faces[m->cracks[c].tet[k]]++, live_faces[m->cracks[c].tet[k]] += live;
+  }
+  for (int64_t t = 0; t < nt; t++) {
+    double ns = NS_TET + 0.5 * NS_CRACK * live_faces[t] + 0.5 * NS_DORMANT_FACE * (crack_faces[t] - live_faces[t]);
+    for (int k = 0; k < 4; k++) {
+      int64_t n = m->tet[4 * t + k];
+      ns += NS_NODE / at_node[origin ? origin[n] : n];
+    }
+    w[t] = llround(ns);
+  }
+  free(at_node), free(crack_faces), free(live_faces);
+  return FDEM_OK;
+}
+
+/* The tets' face graph in METIS's compressed rows: tets sharing a mesh
+ * face, glued or across a crack element. */
+static fdem_status face_graph(const fdem_model *m, idx_t **xadj_out, idx_t **adj_out, fdem_error *err)
+{
+  const int64_t nt = m->n_tets, nf = 4 * nt;
+  if (nt < 1) return fdem_fail(err, FDEM_ERR_TOPOLOGY, "the model has no tets to partition");
+  face_entry *f = malloc((size_t)nf * sizeof *f);
+  idx_t *xadj = calloc((size_t)nt + 1, sizeof *xadj), *adj = NULL;
+  if (!f || !xadj) goto oom;
+  for (int64_t i = 0; i < nf; i++) {
+    int64_t t = i / 4, *v = f[i].v;
+    for (int k = 0; k < 3; k++) v[k] = m->node_origin[m->tet[4 * t + fdem_tet_face_corners[i % 4][k]]];
+    for (int a = 0; a < 2; a++) /* sort the three */
+      for (int b = 0; b < 2 - a; b++)
+        if (v[b] > v[b + 1]) {
+          int64_t tmp = v[b];
+          v[b] = v[b + 1], v[b + 1] = tmp;
+        }
+    f[i].tet = t;
+  }
+  qsort(f, (size_t)nf, sizeof *f, cmp_face_entry);
+  for (int64_t i = 0; i + 1 < nf; i++)
+    if (!memcmp(f[i].v, f[i + 1].v, sizeof f[i].v)) xadj[f[i].tet + 1]++, xadj[f[i + 1].tet + 1]++, i++;
+  for (int64_t t = 0; t < nt; t++) xadj[t + 1] += xadj[t];
+  adj = malloc((size_t)(xadj[nt] + 1) * sizeof *adj);
+  idx_t *fill = malloc((size_t)(nt + 1) * sizeof *fill);
+  if (!adj || !fill) {
+    free(fill);
+    goto oom;
+  }
+  for (int64_t t = 0; t < nt; t++) fill[t] = xadj[t];
+  for (int64_t i = 0; i + 1 < nf; i++)
+    if (!memcmp(f[i].v, f[i + 1].v, sizeof f[i].v)) {
+      adj[fill[f[i].tet]++] = (idx_t)f[i + 1].tet, adj[fill[f[i + 1].tet]++] = (idx_t)f[i].tet;
+      i++;
+    }
+  free(fill);
+  free(f);
+  *xadj_out = xadj, *adj_out = adj;
+  return FDEM_OK;
+oom:
+  free(f), free(xadj), free(adj);
+  return fdem_fail(err, FDEM_ERR_NOMEM, "out of memory for the tets' face graph");
+}
+
+static fdem_status cut_tets(const fdem_model *m, int parts, const int64_t *w, int32_t *tet_part, int64_t *edge_cut,
+                            fdem_error *err)
+{
+  const int64_t nt = m->n_tets;
+  if (parts == 1) {
+    memset(tet_part, 0, (size_t)nt * sizeof *tet_part);
+    *edge_cut = 0;
+    return FDEM_OK;
+  }
+  idx_t *xadj = NULL, *adj = NULL;
+  fdem_status st = face_graph(m, &xadj, &adj, err);
+  if (st != FDEM_OK) return st;
+  idx_t *vw = malloc((size_t)nt * sizeof *vw), *part = malloc((size_t)nt * sizeof *part);
+  if (!vw || !part) {
+    free(xadj), free(adj), free(vw), free(part);
+    return fdem_fail(err, FDEM_ERR_NOMEM, "out of memory for the partition");
+  }
+  for (int64_t t = 0; t < nt; t++) vw[t] = (idx_t)w[t];
+  idx_t options[METIS_NOPTIONS], n = (idx_t)nt, ncon = 1, np = parts, cut = 0;
+  METIS_SetDefaultOptions(options);
+  options[METIS_OPTION_SEED] = 1; /* METIS's own generator, seeded: the same partition every time */
+  options[METIS_OPTION_NUMBERING] = 0;
+  int rc = METIS_PartGraphKway(&n, &ncon, xadj, adj, vw, NULL, NULL, &np, NULL, NULL, options, &cut, part);
+  for (int64_t t = 0; t < nt; t++) tet_part[t] = (int32_t)part[t];
+  *edge_cut = cut;
+  free(xadj), free(adj), free(vw), free(part);
+  if (rc != METIS_OK)
+    return fdem_fail(err, rc == METIS_ERROR_MEMORY ? FDEM_ERR_NOMEM : FDEM_ERR_INTERNAL,
+                     "METIS could not cut %lld tets into %d parts (code %d)", (long long)nt, parts, rc);
+  return FDEM_OK;
+}
+
+/* Every copy of a mesh node goes to the rank that owns most of the tets at
+ * it (the lowest such rank on a tie): the fewest of its tets are then
+ * computed a second time as ghosts. */
+static fdem_status own_nodes(const fdem_model *m, const int32_t *tet_part, int32_t *node_part, fdem_error *err)
+{
+  const int64_t nv = mesh_node_count(m), nc = 4 * m->n_tets;
+  int64_t *start = calloc((size_t)nv + 2, sizeof *start);
+  int32_t *rank_at = malloc((size_t)(nc + 1) * sizeof *rank_at), *owner = malloc((size_t)(nv + 1) * sizeof *owner);
+  if (!start || !rank_at || !owner) {
+    free(start), free(rank_at), free(owner);
+    return fdem_fail(err, FDEM_ERR_NOMEM, "out of memory for the node owners");
+  }
+  for (int64_t i = 0; i < nc; i++) start[m->node_origin[m->tet[i]] + 2]++;
+  for (int64_t v = 0; v < nv; v++) start[v + 2] += start[v + 1];
+  for (int64_t i = 0; i < nc; i++) rank_at[start[m->node_origin[m->tet[i]] + 1]++] = tet_part[i / 4];
+  for (int64_t v = 0; v < nv; v++) { /* the tets at v: rank_at[start[v] .. start[v + 1]) */
+    int32_t best = -1;
+    int64_t best_count = 0;
+    for (int64_t i = start[v]; i < start[v + 1]; i++) {
+      int64_t count = 0;
+      for (int64_t j = start[v]; j < start[v + 1]; j++) count += rank_at[j] == rank_at[i];
+      if (count > best_count || (count == best_count && rank_at[i] < best)) best = rank_at[i], best_count = count;
+    }
+    owner[v] = best;
+  }
+  for (int64_t n = 0; n < m->n_nodes; n++) node_part[n] = owner[m->node_origin[n]];
+  free(start), free(rank_at), free(owner);
+  return FDEM_OK;
+}
+
+/* Adds (rank, node) for every node of an element that the element's
+ * owning ranks (those of its nodes) do not own; counts the element on each. */
+static int64_t element_ghosts(const int64_t *nodes, int count, const int32_t *node_part, int64_t *local,
+                              uint64_t *pairs, int64_t np)
+{
+  int32_t ranks[6];
+  int nr = 0;
+  for (int k = 0; k < count; k++) {
+    int32_t r = node_part[nodes[k]], seen = 0;
+    for (int j = 0; j < nr; j++) seen |= ranks[j] == r;
+    if (!seen) ranks[nr++] = r;
+  }
+  for (int j = 0; j < nr; j++) {
+    local[ranks[j]]++;
+    if (nr > 1)
+      for (int k = 0; k < count; k++)
+        if (node_part[nodes[k]] != ranks[j]) pairs[np++] = (uint64_t)ranks[j] << 48 | (uint64_t)nodes[k];
+  }
+  return np;
+}
+
+static fdem_status count_ghosts(const fdem_model *m, int adaptive, fdem_partition *p, fdem_error *err)
+{
+  /* An element adds at most (count - 1) pairs for each of at most count ranks. */
+  int64_t cap = 12 * m->n_tets + 30 * m->n_cracks + 1, np = 0;
+  uint64_t *pairs = malloc((size_t)cap * sizeof *pairs);
+  int64_t *tets = calloc((size_t)p->parts, sizeof *tets), *cracks = calloc((size_t)p->parts, sizeof *cracks);
+  int32_t *mark = malloc((size_t)p->parts * sizeof *mark);
+  if (!pairs || !tets || !cracks || !mark) {
+    free(pairs), free(tets), free(cracks), free(mark);
+    return fdem_fail(err, FDEM_ERR_NOMEM, "out of memory counting ghost nodes");
+  }
+  for (int64_t t = 0; t < m->n_tets; t++) np = element_ghosts(&m->tet[4 * t], 4, p->node_part, tets, pairs, np);
+  for (int r = 0; r < p->parts; r++) p->part[r].work_ns = NS_TET * (double)tets[r];
+  for (int64_t c = 0; c < m->n_cracks; c++) {
+    int64_t before[6];
+    int nr = 0;
+    for (int k = 0; k < 6; k++) { /* the ranks this element is local on, before it is counted */
+      int32_t r = p->node_part[m->cracks[c].node[k / 3][k % 3]], seen = 0;
+      for (int j = 0; j < nr; j++) seen |= before[j] == r;
+      if (!seen) before[nr++] = r;
+    }
+    double ns = !adaptive || m->cracks[c].initial >= 0 ? NS_CRACK : NS_DORMANT_FACE;
+    for (int j = 0; j < nr; j++) p->part[before[j]].work_ns += ns;
+    np = element_ghosts(&m->cracks[c].node[0][0], 6, p->node_part, cracks, pairs, np);
+  }
+  qsort(pairs, (size_t)np, sizeof *pairs, cmp_u64);
+  for (int r = 0; r < p->parts; r++) mark[r] = -1;
+  int64_t nu = 0;
+  for (int64_t i = 0; i < np; i++) {
+    if (i > 0 && pairs[i] == pairs[i - 1]) continue;
+    pairs[nu++] = pairs[i]; /* kept, unique, for the mesh-node count below */
+    int32_t r = (int32_t)(pairs[i] >> 48), s = p->node_part[pairs[i] & ((1ULL << 48) - 1)];
+    p->part[r].ghost_nodes++;
+    p->part[s].sent_nodes++;
+    if (mark[s] != r) mark[s] = r, p->part[r].neighbours++;
+  }
+  for (int64_t i = 0; i < nu; i++) pairs[i] = (pairs[i] >> 48) << 48 | (uint64_t)m->node_origin[pairs[i] & ((1ULL << 48) - 1)];
+  qsort(pairs, (size_t)nu, sizeof *pairs, cmp_u64);
+  for (int64_t i = 0; i < nu; i++)
+    if (i == 0 || pairs[i] != pairs[i - 1]) p->part[pairs[i] >> 48].ghost_mesh_nodes++;
+  for (int r = 0; r < p->parts; r++) p->part[r].local_tets = tets[r], p->part[r].local_cracks = cracks[r];
+  free(pairs), free(tets), free(cracks), free(mark);
+  return FDEM_OK;
+}
+
+/* Owned and ghost nodes counted as mesh nodes: what a rank steps and
+ * receives with adaptive insertion while every group is whole (one leader
+ * per mesh node). */
+static fdem_status count_mesh_nodes(const fdem_model *m, fdem_partition *p, fdem_error *err)
+{
+  const int64_t nv = mesh_node_count(m);
+  uint8_t *seen = calloc((size_t)nv + 1, 1);
+  if (!seen) return fdem_fail(err, FDEM_ERR_NOMEM, "out of memory counting mesh nodes");
+  for (int64_t n = 0; n < m->n_nodes; n++) {
+    int64_t v = m->node_origin[n];
+    if (!seen[v]) seen[v] = 1, p->part[p->node_part[n]].owned_mesh_nodes++;
+  }
+  free(seen);
+  return FDEM_OK;
+}
+
+fdem_status fdem_partition_build(const fdem_model *m, int parts, int adaptive, fdem_partition *out, fdem_error *err)
+{
+  memset(out, 0, sizeof *out);
+  if (parts < 1 || parts > FDEM_MAX_PARTS || parts > m->n_tets)
+    return fdem_fail(err, FDEM_ERR_LIMIT, "parts: %d is outside 1..%lld (at most %d, and one tet per part)", parts,
+                     (long long)(m->n_tets < FDEM_MAX_PARTS ? m->n_tets : FDEM_MAX_PARTS), FDEM_MAX_PARTS);
+  if (m->n_tets > INT32_MAX / 4 || m->n_nodes >= (int64_t)1 << 48)
+    return fdem_fail(err, FDEM_ERR_LIMIT, "the model's %lld tets are more than METIS's 32-bit indices hold",
+                     (long long)m->n_tets);
+  out->parts = parts, out->n_tets = m->n_tets, out->n_nodes = m->n_nodes;
+  out->tet_part = malloc((size_t)(m->n_tets + 1) * sizeof *out->tet_part);
+  out->node_part = malloc((size_t)(m->n_nodes + 1) * sizeof *out->node_part);
+  out->tet_weight = malloc((size_t)(m->n_tets + 1) * sizeof *out->tet_weight);
+  out->part = calloc((size_t)parts, sizeof *out->part);
+  if (!out->tet_part || !out->node_part || !out->tet_weight || !out->part) {
+    fdem_partition_free(out);
+    return fdem_fail(err, FDEM_ERR_NOMEM, "out of memory for the partition");
+  }
+  fdem_status st = tet_weights(m, adaptive, out->tet_weight, err);
+  int64_t total = 0;
+  for (int64_t t = 0; st == FDEM_OK && t < m->n_tets; t++) total += out->tet_weight[t];
+  if (st == FDEM_OK && total > INT32_MAX)
+    st = fdem_fail(err, FDEM_ERR_LIMIT, "the model's work (%lld) is more than METIS's 32-bit weights hold",
+                   (long long)total);
+  if (st == FDEM_OK) st = cut_tets(m, parts, out->tet_weight, out->tet_part, &out->edge_cut, err);
+  if (st == FDEM_OK) st = own_nodes(m, out->tet_part, out->node_part, err);
+  if (st == FDEM_OK) {
+    for (int64_t t = 0; t < m->n_tets; t++)
+      out->part[out->tet_part[t]].owned_tets++, out->part[out->tet_part[t]].weight += out->tet_weight[t];
+    for (int64_t n = 0; n < m->n_nodes; n++) out->part[out->node_part[n]].owned_nodes++;
+    st = count_mesh_nodes(m, out, err);
+  }
+  if (st == FDEM_OK) st = count_ghosts(m, adaptive, out, err);
+  if (st != FDEM_OK) {
+    fdem_partition_free(out);
+    return st;
+  }
+  double most = 0, sum = 0;
+  for (int r = 0; r < parts; r++) {
+    fdem_partition_part *q = &out->part[r];
+    q->work_ns += NS_NODE * (double)(adaptive ? q->owned_mesh_nodes : q->owned_nodes);
+    most = q->work_ns > most ? q->work_ns : most, sum += q->work_ns;
+  }
+  out->imbalance = sum > 0 ? most * parts / sum : 1.0;
+  return FDEM_OK;
+}
+
+void fdem_partition_free(fdem_partition *p)
+{
+  free(p->tet_part), free(p->node_part), free(p->tet_weight), free(p->part);
+  memset(p, 0, sizeof *p);
+}

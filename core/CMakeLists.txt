@@ -45,6 +45,7 @@ add_library(fdem STATIC
   src/quality.c
   src/quality_json.c
   src/partition.c
+  src/partition_h5.c
   ${SCHEMA_C})
 target_include_directories(fdem PUBLIC include PRIVATE src)
 target_include_directories(fdem SYSTEM PRIVATE ${GMSH_INCLUDE_DIR} ${METIS_INCLUDE_DIR})

@@ -2,7 +2,9 @@
  * what each would compute and receive per step (docs/scaling.md). */
 #include <stdio.h>
 #include <stdlib.h>
+#include <errno.h>
 #include <string.h>
+#include <sys/stat.h>
 
 #include "cli.h"
 #include "fdem/mesh.h"
@@ -11,7 +13,8 @@
 
 void usage_partition(FILE *out)
 {
-  fprintf(out, "usage: fdem partition SCENE.json [--parts LIST] [--insertion initial|adaptive] [--ranks]\n\n"
+  fprintf(out, "usage: fdem partition SCENE.json [--parts LIST] [--insertion initial|adaptive] [--ranks]\n"
+               "                      [--write DIR]\n\n"
                "Cuts the scene's model with METIS for each part count in LIST (default\n"
                "2,4,8,16), weighted by each tet's work in a step, and prints one CSV row each:\n"
                "  parts,tets,nodes,edge_cut,imbalance,redundancy,max_ghost_nodes,mean_ghost_nodes,\n"
@@ -24,7 +27,9 @@ void usage_partition(FILE *out)
                "--insertion weighs the crack faces as elements (initial) or as dormant faces\n"
                "(adaptive; default: the scene's breakable.insertion). --ranks adds one row per\n"
                "rank: rank,owned_tets,owned_nodes,owned_mesh_nodes,weight,work_ns,local_tets,\n"
-               "local_cracks,ghost_nodes,ghost_mesh_nodes,sent_nodes,neighbours.\n",
+               "local_cracks,ghost_nodes,ghost_mesh_nodes,sent_nodes,neighbours.\n"
+               "--write DIR (one part count) saves DIR/partition.h5 and DIR/partition.xmf: the\n"
+               "model with each tet's and node's rank and each tet's weight, for ParaView.\n",
           FDEM_GHOST_NODE_BYTES);
 }
 
@@ -58,12 +63,13 @@ static void print_rows(const fdem_partition *p, double seconds, int ranks)
 
 int cmd_partition(int argc, char **argv)
 {
-  const char *path = NULL, *list = "2,4,8,16", *mode = NULL;
+  const char *path = NULL, *list = "2,4,8,16", *mode = NULL, *write_dir = NULL;
   int ranks = 0;
   for (int i = 0; i < argc; i++) {
     if (!strcmp(argv[i], "--parts") && i + 1 < argc) list = argv[++i];
     else if (!strcmp(argv[i], "--insertion") && i + 1 < argc) mode = argv[++i];
     else if (!strcmp(argv[i], "--ranks")) ranks = 1;
+    else if (!strcmp(argv[i], "--write") && i + 1 < argc) write_dir = argv[++i];
     else if (!path && argv[i][0] != '-') path = argv[i];
     else {
       usage_partition(stderr);
@@ -86,6 +92,10 @@ int cmd_partition(int argc, char **argv)
     counts[n_counts++] = (int)v;
     c = *end ? end + 1 : end;
   }
+  if (write_dir && n_counts != 1) {
+    fprintf(stderr, "partition: --write takes one part count in --parts, got \"%s\"\n", list);
+    return 1;
+  }
   fdem_scene scene;
   int rc = cli_load_scene(path, &scene);
   if (rc) return rc;
@@ -104,6 +114,9 @@ int cmd_partition(int argc, char **argv)
     st = fdem_partition_build(&model, counts[i], adaptive, &p, &err);
     if (st != FDEM_OK) break;
     print_rows(&p, fdem_now() - t0, ranks);
+    if (write_dir && mkdir(write_dir, 0777) != 0 && errno != EEXIST)
+      st = fdem_fail(&err, FDEM_ERR_IO, "%s: cannot create the folder: %s", write_dir, strerror(errno));
+    else if (write_dir) st = fdem_partition_write(&p, &model, write_dir, &err);
     fdem_partition_free(&p);
   }
   if (st != FDEM_OK) fprintf(stderr, "%s: %s: %s\n", path, fdem_status_text(st), err.message);

@@ -57,4 +57,9 @@ fdem_status fdem_partition_build(const fdem_model *model, int parts, int adaptiv
                                  fdem_error *err);
 void fdem_partition_free(fdem_partition *p);
 
+/* Writes dir/partition.h5 (the model's nodes and tets, each tet's and node's
+ * rank, the tets' weights) and dir/partition.xmf, which ParaView opens to
+ * show the cut (docs/scaling.md). */
+fdem_status fdem_partition_write(const fdem_partition *p, const fdem_model *model, const char *dir, fdem_error *err);
+
 #endif

@@ -63,11 +63,14 @@ check "msh_file scene meshes the same" bash -c "'$fdem' mesh '$tmp/from_file.jso
 sed 's/"c.msh"/"missing.msh"/' "$tmp/from_file.json" >"$tmp/missing.json"
 check "partition prints a row per part count" bash -c "'$fdem' partition '$src/api/examples/cavity_injection_coarse.json' --parts 1,3 > '$tmp/part.csv' && test \$(wc -l < '$tmp/part.csv') -eq 3 && grep -q '^3,4429,' '$tmp/part.csv'"
 check "partition --parts 0 exits 1" exit_is 1 "$fdem" partition "$src/api/examples/cavity_injection_coarse.json" --parts 0
-check "partition names --parts" bash -c "'$fdem' partition '$src/api/examples/cavity_injection_coarse.json' --parts 2,x 2>&1 | grep -q -- '--parts takes a list of counts'"
+check "partition names --parts" bash -c "'$fdem' partition '$src/api/examples/cavity_injection_coarse.json' --parts 2,x 2>&1 | grep -q -- '--parts takes a list of at most 64 counts'"
 check "partition beyond 4096 parts is refused with the range" bash -c "'$fdem' partition '$src/api/examples/cavity_injection_coarse.json' --parts 5000 2>&1 | grep -q 'from 1 to 4096, got \"5000\"'"
 check "partition --write saves each tet's rank in partition.h5" bash -c "'$fdem' partition '$src/api/examples/cavity_injection_coarse.json' --parts 3 --write '$tmp/part' > /dev/null && h5dump -d /tet_rank '$tmp/part/partition.h5' | grep -q '(0): [0-2]'"
 check "the partition's .xmf names only what its .h5 holds" bash -c "python3 -c 'import xml.etree.ElementTree as E; [print(d.text.split(\":\")[1]) for d in E.parse(\"$tmp/part/partition.xmf\").iter(\"DataItem\")]' > '$tmp/part_items' && h5ls '$tmp/part/partition.h5' | awk '{print \"/\" \$1}' > '$tmp/part_objects' && test -s '$tmp/part_items' && ! grep -vxFf '$tmp/part_objects' '$tmp/part_items'"
 check "partition --write with two part counts exits 1" exit_is 1 "$fdem" partition "$src/api/examples/cavity_injection_coarse.json" --parts 2,3 --write "$tmp/part2"
+check "partition --parts without a value is named" bash -c "'$fdem' partition '$src/api/examples/cavity_injection_coarse.json' --parts 2>&1 | grep -q -- '--parts needs a value'"
+check "partition with an unknown option names it" bash -c "'$fdem' partition '$src/api/examples/cavity_injection_coarse.json' --part 4 2>&1 | grep -q 'unknown option \"--part\"'"
+check "partition refuses an empty entry in --parts" exit_is 1 "$fdem" partition "$src/api/examples/cavity_injection_coarse.json" --parts 2,4,
 check "msh_file that does not exist exits 4" exit_is 4 "$fdem" mesh "$tmp/missing.json"
 python3 -c "
 import json; s=json.load(open('$tmp/from_file.json')); s['boundary_conditions'][0]['surface']='packer'; json.dump(s,open('$tmp/badname.json','w'))"

@@ -178,6 +178,7 @@ static void check_scene(const char *breakable, const char *label)
   fdem_partition p;
   CHECK(fdem_partition_build(&m, 0, 0, &p, &err) == FDEM_ERR_LIMIT && strstr(err.message, "parts"),
         "%s: 0 parts: %s", label, err.message);
+  fdem_error_clear(&err);
   CHECK(fdem_partition_build(&m, (int)m.n_tets + 1, 0, &p, &err) == FDEM_ERR_LIMIT && strstr(err.message, "parts"),
         "%s: more parts than tets: %s", label, err.message);
   fdem_model_free(&m);

@@ -11,6 +11,8 @@
 #include "fdem/partition.h"
 #include "fdem/sim.h"
 
+#define MAX_COUNTS 64
+
 void usage_partition(FILE *out)
 {
   fprintf(out, "usage: fdem partition SCENE.json [--parts LIST] [--insertion initial|adaptive] [--ranks]\n"
@@ -66,31 +68,45 @@ int cmd_partition(int argc, char **argv)
   const char *path = NULL, *list = "2,4,8,16", *mode = NULL, *write_dir = NULL;
   int ranks = 0;
   for (int i = 0; i < argc; i++) {
-    if (!strcmp(argv[i], "--parts") && i + 1 < argc) list = argv[++i];
-    else if (!strcmp(argv[i], "--insertion") && i + 1 < argc) mode = argv[++i];
-    else if (!strcmp(argv[i], "--ranks")) ranks = 1;
-    else if (!strcmp(argv[i], "--write") && i + 1 < argc) write_dir = argv[++i];
-    else if (!path && argv[i][0] != '-') path = argv[i];
-    else {
-      usage_partition(stderr);
+    const char *a = argv[i];
+    int takes_value = !strcmp(a, "--parts") || !strcmp(a, "--insertion") || !strcmp(a, "--write");
+    if (takes_value && i + 1 >= argc) {
+      fprintf(stderr, "partition: %s needs a value\n", a);
       return 1;
     }
+    if (!strcmp(a, "--parts")) list = argv[++i];
+    else if (!strcmp(a, "--insertion")) mode = argv[++i];
+    else if (!strcmp(a, "--write")) write_dir = argv[++i];
+    else if (!strcmp(a, "--ranks")) ranks = 1;
+    else if (a[0] == '-') {
+      fprintf(stderr, "partition: unknown option \"%s\" (fdem partition --help)\n", a);
+      return 1;
+    } else if (path) {
+      fprintf(stderr, "partition: one scene at a time, got \"%s\" and \"%s\"\n", path, a);
+      return 1;
+    } else path = a;
   }
-  if (!path || (mode && strcmp(mode, "initial") && strcmp(mode, "adaptive"))) {
-    if (mode) fprintf(stderr, "partition: --insertion takes initial or adaptive, got \"%s\"\n", mode);
+  if (!path) {
+    fprintf(stderr, "partition: missing SCENE.json\n");
     usage_partition(stderr);
     return 1;
   }
-  int counts[64], n_counts = 0;
-  for (const char *c = list; *c && n_counts < 64;) {
-    char *end;
-    long v = strtol(c, &end, 10);
-    if (end == c || (*end && *end != ',') || v < 1 || v > FDEM_MAX_PARTS) {
-      fprintf(stderr, "partition: --parts takes a list of counts from 1 to %d, got \"%s\"\n", FDEM_MAX_PARTS, list);
+  if (mode && strcmp(mode, "initial") && strcmp(mode, "adaptive")) {
+    fprintf(stderr, "partition: --insertion takes initial or adaptive, got \"%s\"\n", mode);
+    return 1;
+  }
+  int counts[MAX_COUNTS], n_counts = 0;
+  for (const char *c = list;;) { /* a comma-separated list of counts, no empty entry */
+    char *end = (char *)c;
+    long v = c[0] >= '0' && c[0] <= '9' ? strtol(c, &end, 10) : 0;
+    if (v < 1 || v > FDEM_MAX_PARTS || (*end && *end != ',') || n_counts == MAX_COUNTS) {
+      fprintf(stderr, "partition: --parts takes a list of at most %d counts from 1 to %d, got \"%s\"\n", MAX_COUNTS,
+              FDEM_MAX_PARTS, list);
       return 1;
     }
     counts[n_counts++] = (int)v;
-    c = *end ? end + 1 : end;
+    if (!*end) break;
+    c = end + 1;
   }
   if (write_dir && n_counts != 1) {
     fprintf(stderr, "partition: --write takes one part count in --parts, got \"%s\"\n", list);

@@ -138,13 +138,19 @@ static fdem_status cut_tets(const fdem_model *m, int parts, const int64_t *w, in
     free(xadj), free(adj), free(vw), free(part);
     return fdem_fail(err, FDEM_ERR_NOMEM, "out of memory for the partition");
   }
-  for (int64_t t = 0; t < nt; t++) vw[t] = (idx_t)w[t];
+  /* METIS's weights are 32-bit and it scales their sum by its tolerance:
+   * past 2^30 in all they are divided down (rounding up, so none is 0). */
+  int64_t total = 0;
+  for (int64_t t = 0; t < nt; t++) total += w[t];
+  int64_t scale = total / ((int64_t)1 << 30) + 1;
+  for (int64_t t = 0; t < nt; t++) vw[t] = (idx_t)((w[t] + scale - 1) / scale);
   idx_t options[METIS_NOPTIONS], n = (idx_t)nt, ncon = 1, np = parts, cut = 0;
   METIS_SetDefaultOptions(options);
   options[METIS_OPTION_SEED] = 1; /* METIS's own generator, seeded: the same partition every time */
   options[METIS_OPTION_NUMBERING] = 0;
   int rc = METIS_PartGraphKway(&n, &ncon, xadj, adj, vw, NULL, NULL, &np, NULL, NULL, options, &cut, part);
-  for (int64_t t = 0; t < nt; t++) tet_part[t] = (int32_t)part[t];
+  if (rc == METIS_OK)
+    for (int64_t t = 0; t < nt; t++) tet_part[t] = (int32_t)part[t];
   *edge_cut = cut;
   free(xadj), free(adj), free(vw), free(part);
   if (rc != METIS_OK)
@@ -271,7 +277,7 @@ fdem_status fdem_partition_build(const fdem_model *m, int parts, int adaptive, f
   if (parts < 1 || parts > FDEM_MAX_PARTS || parts > m->n_tets)
     return fdem_fail(err, FDEM_ERR_LIMIT, "parts: %d is outside 1..%lld (at most %d, and one tet per part)", parts,
                      (long long)(m->n_tets < FDEM_MAX_PARTS ? m->n_tets : FDEM_MAX_PARTS), FDEM_MAX_PARTS);
-  if (m->n_tets > INT32_MAX / 4 || m->n_nodes >= (int64_t)1 << 48)
+  if (m->n_tets > INT32_MAX / 4) /* the face graph's entries, 4 per tet, are 32-bit */
     return fdem_fail(err, FDEM_ERR_LIMIT, "the model's %lld tets are more than METIS's 32-bit indices hold",
                      (long long)m->n_tets);
   out->parts = parts, out->n_tets = m->n_tets, out->n_nodes = m->n_nodes;
@@ -284,11 +290,6 @@ fdem_status fdem_partition_build(const fdem_model *m, int parts, int adaptive, f
     return fdem_fail(err, FDEM_ERR_NOMEM, "out of memory for the partition");
   }
   fdem_status st = tet_weights(m, adaptive, out->tet_weight, err);
-  int64_t total = 0;
-  for (int64_t t = 0; st == FDEM_OK && t < m->n_tets; t++) total += out->tet_weight[t];
-  if (st == FDEM_OK && total > INT32_MAX)
-    st = fdem_fail(err, FDEM_ERR_LIMIT, "the model's work (%lld) is more than METIS's 32-bit weights hold",
-                   (long long)total);
   if (st == FDEM_OK) st = cut_tets(m, parts, out->tet_weight, out->tet_part, &out->edge_cut, err);
   if (st == FDEM_OK) st = own_nodes(m, out->tet_part, out->node_part, err);
   if (st == FDEM_OK) {

@@ -53,6 +53,7 @@ fdem_status fdem_partition_write(const fdem_partition *p, const fdem_model *m, c
   double *xyz = malloc((size_t)(3 * m->n_nodes + 1) * sizeof *xyz);
   if (!xyz) return fdem_fail(err, FDEM_ERR_NOMEM, "out of memory writing the partition");
   for (int64_t n = 0; n < m->n_nodes; n++) xyz[3 * n] = m->x0[n], xyz[3 * n + 1] = m->y0[n], xyz[3 * n + 2] = m->z0[n];
+  H5Eset_auto2(H5E_DEFAULT, NULL, NULL); /* our message, not HDF5's error stack */
   hid_t file = H5Fcreate(h5, H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
   int bad = file < 0;
   if (!bad) {
@@ -64,7 +65,8 @@ fdem_status fdem_partition_write(const fdem_partition *p, const fdem_model *m, c
     bad |= H5Fclose(file) < 0;
   }
   free(xyz);
-  if (bad) return fdem_fail(err, FDEM_ERR_IO, "%s: HDF5 failed writing the partition (disk full or unwritable?)", h5);
+  if (bad)
+    return fdem_fail(err, FDEM_ERR_IO, "%s: cannot write the partition (the folder unwritable, a folder of that name, or the disk full?)", h5);
   if (write_xmf(xmf, p)) return fdem_fail(err, FDEM_ERR_IO, "%s: cannot write", xmf);
   return FDEM_OK;
 }

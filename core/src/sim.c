@@ -302,10 +302,12 @@ static void advance_group_fast(fdem_sim *s, int32_t L, double decay, double loss
 /* The node pass's blocks are shared out by work, not by count: a node
  * costs its slots (with adaptive insertion its tet corners: a group
  * gathers its crack slots only once it is slow) and one for its update.
- * With adaptive insertion a mesh node's work falls on its groups' leaders
- * and its other copies cost nothing, so equal counts gave one thread most
- * of the breakable region. Each block's sums are its own: the same bits
- * for any split. */
+ * With adaptive insertion a group's leader gathers its members' slots and
+ * the members cost nothing, so an equal count of nodes gave the thread with
+ * the breakable region more work; counting each copy's slots where the copy
+ * is numbered is right to within a chunk (topology.c keeps a mesh node's
+ * copies in one chunk with its leader). Each block's sums are its own: the
+ * same bits for any split. */
 static fdem_status node_split_init(fdem_sim *s, fdem_error *err)
 {
   const int64_t nn = s->n_nodes, nb = (nn + SUM_BLOCK_NODES - 1) / SUM_BLOCK_NODES, tet_slots = 4 * s->n_tets;
@@ -342,7 +344,7 @@ static void node_blocks_of_thread(const fdem_sim *s, int64_t nb, int64_t *b0, in
     }
     at[k] = lo;
   }
-  *b0 = at[0], *b1 = at[1];
+  *b0 = at[0], *b1 = tid + 1 == nth ? nb : at[1]; /* the last thread ends at the end, whatever the weights */
 }
 
 /* The step of every free node in one pass: gather its corner forces in

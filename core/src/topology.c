@@ -464,8 +464,8 @@ static fdem_status match_faces(const fdem_mesh *m, const fdem_scene *s, build_sc
  * first copies, then its other copies, those of one mesh node together.
  * Until faces are released the leaders fill whole cache lines, as the
  * continuum's nodes would, and a group stepped member by member (one on a
- * surface, or at a live element) finds its members a few kilobytes from its
- * leader. With one block of all the first copies and one of all the
+ * surface, or at a live element) finds its members within a chunk of its
+ * leader (256 x 6-10 copies, 12-20 kB an array). With one block of all the first copies and one of all the
  * others the members lay a whole array apart: the Brazilian disc, whose
  * groups are nearly all on a surface, spent twice as long in the node pass
  * on two threads (docs/performance.md). */

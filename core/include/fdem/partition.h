@@ -5,9 +5,9 @@
  * process yet.
  *
  * The tets are cut by METIS over their face graph, weighted by the work
- * each brings to a step. Every copy of a mesh node is owned by the rank of
- * the lowest-numbered tet that holds one, so the copies tied into one group
- * by adaptive insertion's dormant faces stay on one rank. A rank computes
+ * each brings to a step. Every copy of a mesh node is owned by the rank that
+ * owns most of the tets at it (the lowest such rank on a tie), so the copies
+ * tied into one group by adaptive insertion's dormant faces stay on one rank. A rank computes
  * every tet and crack element at a node it owns (its ghost elements), so
  * each owned node's force is gathered locally, in the same order as in one
  * process; the other nodes of those elements (its ghost nodes) are

@@ -469,7 +469,7 @@ static fdem_status match_faces(const fdem_mesh *m, const fdem_scene *s, build_sc
  * others the members lay a whole array apart: the Brazilian disc, whose
  * groups are nearly all on a surface, spent twice as long in the node pass
  * on two threads (docs/performance.md). */
-#define NUMBER_CHUNK 256 /* mesh nodes: 16 to 1,024 measured alike */
+#define NUMBER_CHUNK 256 /* mesh nodes: 16 to 1,024 measured alike (docs/performance.md) */
 
 static fdem_status number_nodes(const fdem_mesh *m, const fdem_scene *s, build_scratch *b, fdem_model *out,
                                 fdem_error *err)

@@ -51,12 +51,14 @@ static int element_is_local(const int64_t *nodes, int count, const int32_t *node
   return 0;
 }
 
-/* Stamps the ghost nodes of an element local on r; returns how many were new. */
-static int64_t stamp_ghosts(const int64_t *nodes, int count, const int32_t *node_part, int r, int32_t *stamp)
+/* Stamps the ghost nodes of an element local on r, counting each new one
+ * as sent by its owner; returns how many were new. */
+static int64_t stamp_ghosts(const int64_t *nodes, int count, const int32_t *node_part, int r, int32_t *stamp,
+                            int64_t *sent)
 {
   int64_t added = 0;
   for (int k = 0; k < count; k++)
-    if (node_part[nodes[k]] != r && stamp[nodes[k]] != r) stamp[nodes[k]] = r, added++;
+    if (node_part[nodes[k]] != r && stamp[nodes[k]] != r) stamp[nodes[k]] = r, added++, sent[node_part[nodes[k]]]++;
   return added;
 }
 
@@ -105,15 +107,15 @@ static void check_partition(const fdem_model *m, int parts, int adaptive, const 
   int32_t *stamp = malloc((size_t)m->n_nodes * sizeof *stamp), *mesh_stamp = malloc((size_t)n_mesh * sizeof *mesh_stamp);
   for (int64_t n = 0; n < m->n_nodes; n++) stamp[n] = -1;
   for (int64_t v = 0; v < n_mesh; v++) mesh_stamp[v] = -1;
-  int64_t received = 0, sent = 0, local_total = 0;
+  int64_t received = 0, sent = 0, local_total = 0, *sent_by = calloc((size_t)parts, sizeof *sent_by);
   for (int r = 0; r < parts; r++) {
     int64_t tets = 0, cracks = 0, ghosts = 0, nodes = 0;
     for (int64_t t = 0; t < m->n_tets; t++)
       if (element_is_local(&m->tet[4 * t], 4, p.node_part, r))
-        tets++, ghosts += stamp_ghosts(&m->tet[4 * t], 4, p.node_part, r, stamp);
+        tets++, ghosts += stamp_ghosts(&m->tet[4 * t], 4, p.node_part, r, stamp, sent_by);
     for (int64_t c = 0; c < m->n_cracks; c++)
       if (element_is_local(&m->cracks[c].node[0][0], 6, p.node_part, r))
-        cracks++, ghosts += stamp_ghosts(&m->cracks[c].node[0][0], 6, p.node_part, r, stamp);
+        cracks++, ghosts += stamp_ghosts(&m->cracks[c].node[0][0], 6, p.node_part, r, stamp, sent_by);
     int64_t mesh_ghosts = 0, mesh_owned = 0;
     for (int64_t n = 0; n < m->n_nodes; n++) {
       nodes += p.node_part[n] == r;
@@ -133,13 +135,24 @@ static void check_partition(const fdem_model *m, int parts, int adaptive, const 
           "(reported/counted)",
           label, parts, r, (long long)pr->local_tets, (long long)tets, (long long)pr->local_cracks, (long long)cracks,
           (long long)pr->ghost_nodes, (long long)ghosts, (long long)pr->owned_nodes, (long long)nodes);
+    /* Its neighbours: the owners of its ghost nodes. */
+    int neighbours = 0;
+    for (int s = 0; s < parts; s++) {
+      int64_t from_s = 0;
+      for (int64_t n = 0; n < m->n_nodes; n++) from_s += stamp[n] == r && p.node_part[n] == s;
+      neighbours += from_s > 0;
+    }
+    CHECK(pr->neighbours == neighbours, "%s, %d parts: rank %d has %d neighbours, counted %d", label, parts, r,
+          pr->neighbours, neighbours);
     /* One connected body: every rank of several borders another. */
-    CHECK(parts == 1 ? pr->neighbours == 0 : pr->neighbours >= 1, "%s, %d parts: rank %d has %d neighbours", label,
-          parts, r, pr->neighbours);
+    CHECK(parts == 1 || neighbours >= 1, "%s, %d parts: rank %d has no neighbour", label, parts, r);
     received += pr->ghost_nodes, sent += pr->sent_nodes, local_total += tets;
   }
   CHECK(received == sent, "%s, %d parts: %lld ghost nodes received, %lld sent", label, parts, (long long)received,
         (long long)sent);
+  for (int r = 0; r < parts; r++)
+    CHECK(p.part[r].sent_nodes == sent_by[r], "%s, %d parts: rank %d sends %lld nodes, counted %lld", label, parts, r,
+          (long long)p.part[r].sent_nodes, (long long)sent_by[r]);
   CHECK(local_total >= m->n_tets, "%s, %d parts: %lld tets computed of %lld", label, parts, (long long)local_total,
         (long long)m->n_tets);
   if (parts == 1)
@@ -158,7 +171,7 @@ static void check_partition(const fdem_model *m, int parts, int adaptive, const 
           "%s, %d parts: a second partition differs", label, parts);
   fdem_partition_free(&q);
   fdem_partition_free(&p);
-  free(owned), free(weight), free(mesh_owner), free(stamp), free(mesh_stamp);
+  free(owned), free(weight), free(mesh_owner), free(stamp), free(mesh_stamp), free(sent_by);
 }
 
 static void check_scene(const char *breakable, const char *label)

@@ -433,6 +433,7 @@ components:
         step: {type: integer}
         time: {type: number, description: simulated time (s)}
         end_time: {type: number}
+        stopped_by: {type: string, enum: [end_time, max_steps, stop_after_broken, stop_after_breakdown], description: "the rule of the scene's run section that ended the simulation (a rule may end it before end_time); absent while it runs"}
         dt: {type: number, description: time step (s)}
         dt_limit: {type: string}
         pressure: {type: number, description: fluid pressure (Pa)}

@@ -65,6 +65,7 @@ static cJSON *live_json(const fdem_status_report *r)
   cJSON_AddNumberToObject(o, "step", (double)r->step);
   add_number(o, "time", r->time);
   add_number(o, "end_time", r->end_time);
+  if (r->stopped_by) cJSON_AddStringToObject(o, "stopped_by", fdem_stop_rule_name(r->stopped_by));
   add_number(o, "dt", r->dt);
   cJSON_AddStringToObject(o, "dt_limit", fdem_dt_limit_name(r->dt_limit));
   if (r->fluid_active) {

@@ -37,7 +37,8 @@ else:
     s["breakable"]["clip_box"] = {"min": [-0.05, -0.05, -0.015], "max": [0.05, 0.05, 0.015]}
     s["fluid"]["injection"] = {"type": "rate", "rate": 4e-6}
     end = 2.0e-3
-s["run"] = {"end_time": end, "safety_factor": 0.5, "history_interval": 1e-5, "output_interval": end}
+# Only the first break is measured: the run ends there (its pressure is final once it has broken).
+s["run"] = {"end_time": end, "safety_factor": 0.5, "history_interval": 1e-5, "output_interval": end, "stop_after_broken": 1}
 json.dump(s, open(sys.argv[2], "w"))
 PY
   "$fdem" run "$out/s$h.json" --out "$out/o$h" --quiet >/dev/null

@@ -120,6 +120,38 @@ else
 fi
 check "unwritable output folder exits 4" exit_is 4 "$fdem" run "$src/api/examples/cavity_injection_coarse.json" --out /proc/fdem-test --quiet
 
+# The run section's stop rules end a run early with what was computed before the stop unchanged
+# (the same bits as the run to end_time, up to that step), and say which rule ended it.
+python3 - "$src/tests/server/tiny_injection.json" "$tmp" <<'PY'
+import json, sys
+s = json.load(open(sys.argv[1]))
+s["run"].update(end_time=3e-4, output_interval=3e-4)  # breakdown at 0.2 ms, 0.6 of its peak by 0.3 ms
+for name, rule in (("to_end", {}), ("first_break", {"stop_after_broken": 1}), ("breakdown", {"stop_after_breakdown": 0.8})):
+    c = json.loads(json.dumps(s))
+    c["run"].update(rule)
+    json.dump(c, open("%s/%s.json" % (sys.argv[2], name), "w"))
+PY
+for name in to_end first_break breakdown; do "$fdem" run "$tmp/$name.json" --out "$tmp/$name" --quiet --threads 1 >/dev/null; done
+check "stop rules end the run early, what came before unchanged" python3 - "$tmp" <<'PY'
+import csv, json, sys
+d = sys.argv[1]
+S = {n: json.load(open("%s/%s/summary.json" % (d, n))) for n in ("to_end", "first_break", "breakdown")}
+H = {n: list(csv.DictReader(open("%s/%s/history.csv" % (d, n)))) for n in S}
+full, fb, bd = S["to_end"], S["first_break"], S["breakdown"]
+assert full["stopped_by"] == "end_time" and fb["stopped_by"] == "stop_after_broken" and bd["stopped_by"] == "stop_after_breakdown", \
+    [S[n]["stopped_by"] for n in S]
+assert all(S[n]["status"] == "successful" for n in S), [S[n]["status"] for n in S]
+assert sum(fb["broken"].values()) == 1 and fb["steps"] < bd["steps"] < full["steps"], (fb["broken"], fb["steps"], bd["steps"], full["steps"])
+assert fb["first_crack_pressure"] == full["first_crack_pressure"] and fb["first_crack_time"] == full["first_crack_time"], (fb, full)
+assert bd["breakdown_pressure"] == full["breakdown_pressure"] and bd["breakdown_time"] == full["breakdown_time"], (bd, full)
+assert bd["final_pressure"] < 0.8 * bd["breakdown_pressure"], bd["final_pressure"]
+for n in ("first_break", "breakdown"):
+    h, ref = H[n], {r["step"]: r for r in H["to_end"]}
+    assert int(h[-1]["step"]) == S[n]["steps"], "the stop's row is in the history"
+    # every row but the stop's matches the full run's row of that step (the stop's is written off the interval)
+    assert all(r == ref[r["step"]] for r in h[:-1]), n
+PY
+
 # The benchmark's output shape (no timing is asserted): a CSV row, then JSON
 # with the node phase split (a gather that ran and summed finite forces).
 "$fdem" bench "$src/api/examples/cavity_injection_coarse.json" --steps 4 --rounds 2 --threads 1 >"$tmp/bench.txt" 2>&1

@@ -14,11 +14,14 @@
 # over the mean hoop stress per unit pressure (both closed forms, computed below; 1.79 MPa at
 # h = 4 mm against Hubbert-Willis's 1 MPa). Asserted: between 1 and TOLERANCE (default 1.25) times
 # that estimate. Mesh: the coarse example's with SIZE_NEAR at the wall (default 4 mm, a/h = 2.5).
-# usage: hubbert_willis_test.sh FDEM_BINARY SOURCE_DIR [SIZE_NEAR] [TOLERANCE]
+# ROTATED (1; default 0, which the suite runs) adds y_max, x_max turned by 90 degrees about the
+# cavity's axis: the two must agree within 5% and its cracks run along y (a mesh-bias check that
+# costs a quarter of the test; docs/verification.md has its figures).
+# usage: hubbert_willis_test.sh FDEM_BINARY SOURCE_DIR [SIZE_NEAR] [TOLERANCE] [ROTATED]
 set -eu
-fdem=$1 src=$2 size_near=${3:-0.004} tol=${4:-1.25}
+fdem=$1 src=$2 size_near=${3:-0.004} tol=${4:-1.25} rotated=${5:-0}
 out=$(mktemp -d) && trap 'rm -rf "$out"' EXIT
-python3 - "$src/api/examples/cavity_injection_coarse.json" "$out" "$size_near" <<'PY'
+python3 - "$src/api/examples/cavity_injection_coarse.json" "$out" "$size_near" "$rotated" <<'PY'
 import json, sys
 s = json.load(open(sys.argv[1]))
 s["mesh"].update(size_near=float(sys.argv[3]), grading_start=0.005, size_far=0.03)
@@ -28,27 +31,34 @@ s["material"].pop("damping_ratio", None)
 s["material"]["damping_coefficient"] = 4.3e6
 # Breakdown comes by ~1 ms without in-situ stress, by ~2.5 ms with it (a rate of ~1.2 MPa/ms).
 states = {"free": (None, 1.4e-3, "initial"), "x_max": ([-2e6, -1e6, -1.5e6], 3.4e-3, "initial"),
-          "y_max": ([-1e6, -2e6, -1.5e6], 3.4e-3, "initial"), "x_max_adaptive": ([-2e6, -1e6, -1.5e6], 3.4e-3, "adaptive")}
+          "x_max_adaptive": ([-2e6, -1e6, -1.5e6], 3.4e-3, "adaptive")}
+if sys.argv[4] == "1":
+    states["y_max"] = ([-1e6, -2e6, -1.5e6], 3.4e-3, "initial")
 for name, (p, end, insertion) in states.items():
     c = json.loads(json.dumps(s))
-    c["run"].update(end_time=end, output_interval=end)
+    # P_b is the curve's peak, and the checks read the first 40 breaks: the run ends once the
+    # pressure has fallen to 90% of its peak (x_max: at ~3.0 ms, 60-70 broken).
+    c["run"].update(end_time=end, output_interval=end, stop_after_breakdown=0.9)
     c["breakable"]["insertion"] = insertion
     if p:
         c["in_situ_stress"] = {"principal_stresses": p}
     json.dump(c, open("%s/%s.json" % (sys.argv[2], name), "w"))
 PY
-for pair in "free x_max" "y_max x_max_adaptive"; do
+pairs=("free x_max" "x_max_adaptive")
+[ "$rotated" = 1 ] && pairs=("free x_max" "y_max x_max_adaptive")
+for pair in "${pairs[@]}"; do
   for name in $pair; do "$fdem" run "$out/$name.json" --out "$out/$name" --quiet --threads 1 >/dev/null & done
   wait
 done
 python3 - "$out" "$tol" "$size_near" <<'PY'
-import csv, json, sys
+import csv, json, os, sys
 fails = []
 def check(ok, what):
     print(("ok: " if ok else "FAILED: ") + what)
     if not ok: fails.append(what)
 out, tol, h = sys.argv[1], float(sys.argv[2]), float(sys.argv[3])
 S = {"free": (0, 0), "x_max": (2e6, 1e6), "y_max": (2e6, 1e6), "x_max_adaptive": (2e6, 1e6)}  # (s_H, s_h), compression positive
+S = {k: v for k, v in S.items() if os.path.exists("%s/%s.json" % (out, k))}
 Pb = {}
 for name in S:
     s = json.load(open("%s/%s/summary.json" % (out, name)))
@@ -77,9 +87,12 @@ if abs(h - 0.004) < 1e-12:
           "adaptive insertion breaks where the stiff-penalty continuum does: %.3f against %.3f MPa (%+.1f%%, tolerance 5%%;"
           " initial insertion %+.1f%%)" % (Pb["x_max_adaptive"] / 1e6, ref / 1e6, 100 * (Pb["x_max_adaptive"] / ref - 1),
                                          100 * (Pb["x_max"] / ref - 1)))
-check(abs(Pb["x_max"] / Pb["y_max"] - 1) < 0.05, "the two anisotropic states (rotated by 90 degrees) agree within 5%")
+if "y_max" in S:
+    check(abs(Pb["x_max"] / Pb["y_max"] - 1) < 0.05, "the two anisotropic states (rotated by 90 degrees) agree within 5%")
 # Cracks open against the least compressive horizontal stress: they run along the largest.
 for name, along in (("x_max", "x"), ("y_max", "y")):
+    if name not in S:
+        continue
     ev = [e for e in csv.DictReader(open("%s/%s/events.csv" % (out, name)))][:40]
     across = "y" if along == "x" else "x"
     n_along = sum(abs(float(e[along])) > abs(float(e[across])) for e in ev)

@@ -1,7 +1,8 @@
 /* The fluid coupling.
  *
  * A continuum sphere cavity (no fracture), injected at a rate ramped in and
- * then held until static:
+ * then held until static (--rate and --fine: slow tests, 10 times slower
+ * still under the sanitizers, which the quick part's runs cover):
  *  - the injected mass is the integral of rho0 Q (closed form);
  *  - energy is conserved with the fluid inside the balance, and the work
  *    the pressure loads do on the rock's nodes (the node pass, external
@@ -10,11 +11,12 @@
  *    that is not P dV/dx, or a volume that is not closed, breaks both;
  *  - the pressure rises with dP/d(ln m) = K Kc / (K + Kc), Kc = 4G/3 for a
  *    sphere in an infinite body, within the mesh error that
- *    test_cavity_static measures (8% at a/h = 2.5; with --fine, a slow
- *    test, 2.2 mm at the wall, a/h = 4.5: 3%).
+ *    test_cavity_static measures (--rate: 8% at a/h = 2.5; --fine: 2.2 mm
+ *    at the wall, a/h = 4.5, 3%).
  * A stiff fluid (K = 1e11 and 1e12 Pa) driving fractures that it then fills
  * either runs with a bounded energy balance or stops with the error that
- * names the fluid's stiffness: never NaN, never a silent blow-up.
+ * names the fluid's stiffness: never NaN, never a silent blow-up; a cavity
+ * turned inside out stops with an error (both quick).
  */
 #include <string.h>
 
@@ -73,17 +75,31 @@ static void stiff_fluid(double K)
   free_world(&w);
 }
 
-int main(int argc, char **argv)
+/* A cavity turned inside out (its wall's nodes mirrored through the centre)
+ * holds a negative volume: a numerical failure that says so, not a pressure
+ * silently held at P0. */
+static void inverted_cavity(fdem_sim *s)
 {
-  const int fine = argc > 1 && !strcmp(argv[1], "--fine");
-  const double h = fine ? 0.0022 : 0.004;
+  fdem_error err = {0};
+  for (int64_t i = 0; i < s->fluid.n_slots; i++) {
+    int64_t n = s->fluid.slot_node[i];
+    s->x[n] = -s->x[n], s->y[n] = -s->y[n], s->z[n] = -s->z[n];
+  }
+  fdem_status inside_out = fluid_loads(s, s->time, &err);
+  CHECK(inside_out == FDEM_ERR_NUMERICAL && strstr(err.message, "wetted volume is -"), "inverted cavity: %s", err.message);
+}
+
+/* Injection at a rate ramped in over 1 ms, then held until static, on a mesh
+ * of size h at the wall; the pressure rise within tol of the closed form. */
+static void rate_injection(double h, double tol)
+{
   char json[4096];
   const double K = 2.2e9, rho0 = 1000, E = 10e9, nu = 0.27, G = E / (2 * (1 + nu));
-  /* 1. Injection at a rate ramped in over 1 ms, then held until static. */
   snprintf(json, sizeof json, SCENE_FMT, h,
            "{\"type\": \"rate\", \"rate\": {\"times\": [0, 1e-3, 1.0001e-3], \"values\": [4e-9, 4e-9, 0]}}");
   world w;
   CHECK(make_world(&w, json), "rate world");
+  if (!w.sim) return;
   fdem_sim *s = w.sim;
   double m0 = s->fluid.mass, worst = 0;
   fdem_error err = {0};
@@ -102,27 +118,39 @@ int main(int argc, char **argv)
   CHECK(fabs(e->external_work) < 1e-5 * e->pressure_work, "pressure work at the nodes and P dV differ by %.3g J of %.3g J",
         e->external_work, e->pressure_work);
   CHECK(worst < 1e-4, "energy balance error %.3g with the fluid inside", worst);
-  /* A cavity turned inside out (its wall's nodes mirrored through the
-   * centre) holds a negative volume: a numerical failure that says so,
-   * not a pressure silently held at P0. */
-  for (int64_t i = 0; i < s->fluid.n_slots; i++) {
-    int64_t n = s->fluid.slot_node[i];
-    s->x[n] = -s->x[n], s->y[n] = -s->y[n], s->z[n] = -s->z[n];
-  }
-  fdem_status inside_out = fluid_loads(s, s->time, &err);
-  CHECK(inside_out == FDEM_ERR_NUMERICAL && strstr(err.message, "wetted volume is -"), "inverted cavity: %s", err.message);
+  inverted_cavity(s);
   free_world(&w);
 
   double slope = P_rate / lnm, Kc = 4 * G / 3, want = K * Kc / (K + Kc);
   printf("pressure rise: dP/dln(m) = %.5g Pa; closed form K Kc/(K+Kc) with Kc = 4G/3 = %.5g Pa: %.5g Pa (%+.2f%%)\n",
          slope, Kc, want, 100 * (slope / want - 1));
-  if (fine)
-    CHECK(fabs(slope / want - 1) < 0.03, "dP/d(ln m) %.4g vs closed form %.4g: more than 3%% at a/h = 4.5", slope, want);
-  else
-    CHECK(fabs(slope / want - 1) < 0.08, "dP/d(ln m) %.4g vs closed form %.4g: beyond the mesh error", slope, want);
-  if (!fine) {
+  CHECK(fabs(slope / want - 1) < tol, "dP/d(ln m) %.4g vs closed form %.4g: more than %g%% at a/h = %.3g", slope, want,
+        100 * tol, 0.01 / h);
+}
+
+/* No argument: the stiff fluids and the inverted cavity (quick, so that the
+ * sanitizer build runs the fluid's code); --rate: the rate injection on the
+ * 4 mm mesh (8%); --fine: on the 2.2 mm mesh (3%). */
+int main(int argc, char **argv)
+{
+  const char *mode = argc > 1 ? argv[1] : "";
+  if (!strcmp(mode, "--rate")) {
+    rate_injection(0.004, 0.08);
+  } else if (!strcmp(mode, "--fine")) {
+    rate_injection(0.0022, 0.03);
+  } else {
     stiff_fluid(1e11);
     stiff_fluid(1e12);
+    char json[4096];
+    snprintf(json, sizeof json, SCENE_FMT, 0.008, "{\"type\": \"rate\", \"rate\": 4e-9}");
+    world w;
+    CHECK(make_world(&w, json), "cavity world");
+    fdem_error err = {0};
+    if (w.sim) {
+      CHECK(fdem_sim_advance(w.sim, 50, NULL, &err) == FDEM_OK, "50 steps: %s", err.message);
+      inverted_cavity(w.sim);
+      free_world(&w);
+    }
   }
   return test_finish("test_fluid");
 }

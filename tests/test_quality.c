@@ -11,6 +11,7 @@
  *    so; the box untouched does not warn.
  */
 #include <cjson/cJSON.h>
+#include <string.h>
 
 #include "fdem/run.h"
 #include "fdem/sim.h"
@@ -145,12 +146,16 @@ static void check_step_outlier(int flatten)
   fdem_scene_free(&sc);
 }
 
-int main(void)
+/* --compliance: the bars (a slow test: the sanitizer build leaves it out). */
+int main(int argc, char **argv)
 {
-  check_step_outlier(0);
-  check_step_outlier(1);
-  check_compliance();
-  check_cavity(0.012, 1); /* a/h 2.5 */
-  check_cavity(0.005, 0); /* a/h 6 */
+  if (argc > 1 && !strcmp(argv[1], "--compliance")) {
+    check_compliance();
+  } else {
+    check_step_outlier(0);
+    check_step_outlier(1);
+    check_cavity(0.012, 1); /* a/h 2.5 */
+    check_cavity(0.005, 0); /* a/h 6 */
+  }
   return test_finish("test_quality");
 }

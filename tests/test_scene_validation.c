@@ -77,6 +77,8 @@ static const bad_case cases[] = {
     {"/geometry/type", "\"sphere\"", "/geometry/type", "must be \"box_with_cavity\""},
     {"/breakable/distance", "-0.01", "/breakable/distance", "must be > 0"},
     {"/run/safety_factor", "1.5", "/run/safety_factor", "must be <= 1"},
+    {"/run/stop_after_breakdown", "1", "/run/stop_after_breakdown", "must be < 1"},
+    {"/run/stop_after_broken", "-1", "/run/stop_after_broken", "must be >= 0"},
     {"/mesh/size_near", "1e-5", "/mesh/size_near", "tetrahedra, over the limit"},
     {"/material/density", "1e400", "/material/density", "must be"},
     {"/name", "123", "/name", "must be a string, got number"},
@@ -143,6 +145,18 @@ int main(void)
           c->where, c->says, d.count, d.count ? d.items[0].where : "", d.count ? d.items[0].message : "");
     cJSON_free(text);
     cJSON_Delete(doc);
+  }
+
+  /* A stop on the pressure's fall needs a fluid. */
+  {
+    cJSON *dry = cJSON_Parse(base);
+    set_pointer(dry, "/fluid", NULL);
+    set_pointer(dry, "/run/stop_after_breakdown", cJSON_CreateNumber(0.9));
+    char *text = cJSON_Print(dry);
+    CHECK(load_text(text, &d) == FDEM_ERR_INVALID_SCENE && has_diag(&d, "/run/stop_after_breakdown", "no fluid"),
+          "stop_after_breakdown without a fluid: %s", d.count ? d.items[0].message : "accepted");
+    cJSON_free(text);
+    cJSON_Delete(dry);
   }
 
   /* Several problems are all reported in one pass. */

@@ -1,5 +1,9 @@
-/* Dynamics: a P-wave in a laterally confined bar arrives at x / c_p (2%), and
- * an undamped body keeps its energy after a load pulse (0.1%). */
+/* Dynamics: a P-wave in a laterally confined bar arrives at x / c_p (2%), the
+ * same with adaptive insertion's dormant faces, and an undamped body keeps its
+ * energy after a load pulse (0.1%). --compliance: the bar with crack elements
+ * on every face, slower by the elements' compliance. */
+#include <string.h>
+
 #include "fdem/sim.h"
 #include "sim_internal.h"
 #include "test_util.h"
@@ -68,27 +72,16 @@ static double wave_speed(int cracks, double *cp_out)
   return c;
 }
 
+/* The continuum's front, and adaptive insertion's on the same bar. */
 static void test_p_wave(void)
 {
   double cp, c = wave_speed(0, &cp);
   printf("P-wave: %.1f m/s measured between x = -0.10 and 0.10 m, c_p = %.1f m/s (%.2f%%)\n", c, cp, 100 * (c / cp - 1));
   CHECK_REL(c, cp, 0.02, "P-wave speed");
-  /* Artificial compliance of intrinsic crack elements: springs p_f / h per
-   * area in series with the elements. In 1D with one crack per element
-   * length h, M_eff / M = 1 / (1 + M / p_f); on an unstructured mesh the
-   * number of faces a wave crosses per h is a mesh constant kappa, so
-   * (c / c_eff)^2 = 1 + kappa M / p_f. Measured here and reported. */
-  double cc = wave_speed(1, &cp);
-  double M = 10e9 * 0.73 / (1.27 * 0.46), kappa = ((cp / cc) * (cp / cc) - 1) * 100e9 / M;
-  printf("P-wave with crack elements on every face: %.1f m/s, %.2f%% below the continuum's %.1f m/s; "
-         "(c/c_eff)^2 - 1 = kappa M/p_f with kappa = %.2f (1D layering: kappa = 1)\n", cc, 100 * (1 - cc / c), c, kappa);
-  CHECK(cc < c, "crack elements make the rock more compliant");
-  /* Measured 3.74 on this 4 mm mesh (docs/formulation.md): faces of a tet mesh lie at all angles
-   * and a wave crosses several per edge length, so the 1D estimate is low by that factor. */
-  CHECK(kappa > 2 && kappa < 6, "compliance factor kappa = %.3g outside [2, 6]", kappa);
-  /* Adaptive insertion: the same breakable bar without the compliance. The
-   * model is still split, its copies moving in groups: the front must
-   * cross the stations on the same steps as in the plain continuum. */
+  /* Adaptive insertion: the same breakable bar without the compliance that
+   * crack elements on every face bring (test_wave --compliance). The model
+   * is still split, its copies moving in groups: the front must cross the
+   * stations on the same steps as in the plain continuum. */
   double ca = wave_speed(2, &cp);
   printf("P-wave with adaptive insertion (no element inserted): %.1f m/s (%+.3f%% from the continuum run's %.1f m/s)\n",
          ca, 100 * (ca / c - 1), c);
@@ -97,7 +90,24 @@ static void test_p_wave(void)
    * crossing is known to a step, 1.1e-7 of the 8.7e-5 s between the
    * stations: two steps are 0.26%. */
   CHECK_REL(ca, c, 0.003, "adaptive insertion's P-wave speed against the continuum's");
-  CHECK(ca > cc * 1.1, "adaptive insertion removed the crack elements' compliance");
+}
+
+/* Artificial compliance of intrinsic crack elements: springs p_f / h per
+ * area in series with the elements. In 1D with one crack per element length
+ * h, M_eff / M = 1 / (1 + M / p_f); on an unstructured mesh the number of
+ * faces a wave crosses per h is a mesh constant kappa, so
+ * (c / c_eff)^2 = 1 + kappa M / p_f. Measured here and reported. */
+static void test_compliance(void)
+{
+  double cp, c = wave_speed(0, &cp), cc = wave_speed(1, &cp);
+  double M = 10e9 * 0.73 / (1.27 * 0.46), kappa = ((cp / cc) * (cp / cc) - 1) * 100e9 / M;
+  printf("P-wave with crack elements on every face: %.1f m/s, %.2f%% below the continuum's %.1f m/s; "
+         "(c/c_eff)^2 - 1 = kappa M/p_f with kappa = %.2f (1D layering: kappa = 1)\n", cc, 100 * (1 - cc / c), c, kappa);
+  /* What adaptive insertion removes (test_p_wave: its front is the continuum's). */
+  CHECK(cc * 1.1 < c, "crack elements on every face slow the wave by more than 10%% (%.1f against %.1f m/s)", cc, c);
+  /* Measured 3.74 on this 4 mm mesh (docs/formulation.md): faces of a tet mesh lie at all angles
+   * and a wave crosses several per edge length, so the 1D estimate is low by that factor. */
+  CHECK(kappa > 2 && kappa < 6, "compliance factor kappa = %.3g outside [2, 6]", kappa);
 }
 
 static void test_energy_conservation(void)
@@ -130,8 +140,14 @@ static void test_energy_conservation(void)
   free_world(&w);
 }
 
-int main(void)
+/* --compliance: the bar full of crack elements (a slow test, which the
+ * sanitizer build leaves out). */
+int main(int argc, char **argv)
 {
+  if (argc > 1 && !strcmp(argv[1], "--compliance")) {
+    test_compliance();
+    return test_finish("test_wave");
+  }
   test_p_wave();
   test_energy_conservation();
   return test_finish("test_wave");

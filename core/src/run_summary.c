@@ -35,6 +35,9 @@ static void add_report(cJSON *sum, const fdem_status_report *r, const fdem_mesh_
 {
   cJSON_AddNumberToObject(sum, "steps", (double)r->step);
   cJSON_AddNumberToObject(sum, "sim_time", r->time);
+  /* null: stopped by an error or a cancel before any rule ended it */
+  if (r->stopped_by) cJSON_AddStringToObject(sum, "stopped_by", fdem_stop_rule_name(r->stopped_by));
+  else cJSON_AddNullToObject(sum, "stopped_by");
   cJSON_AddNumberToObject(sum, "wall_time", r->wall_seconds);
   cJSON_AddNumberToObject(sum, "dt", r->dt);
   cJSON_AddNumberToObject(sum, "dt_initial", r->dt_initial);

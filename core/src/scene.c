@@ -657,6 +657,11 @@ static void read_run(loader *L, const cJSON *r, fdem_scene *s)
   p->history_interval = num(L, r, rs, "history_interval", p->end_time / 1000);
   p->output_interval = num(L, r, rs, "output_interval", p->end_time / 20);
   p->max_steps = (int64_t)num(L, r, rs, "max_steps", 0);
+  p->stop_after_broken = (int64_t)num(L, r, rs, "stop_after_broken", 0);
+  p->stop_after_breakdown = num(L, r, rs, "stop_after_breakdown", 0);
+  /* The pressure it watches is the fluid's. */
+  if (p->stop_after_breakdown > 0 && !s->fluid.present)
+    fdem_diagnostics_add(L->diag, "/run/stop_after_breakdown", "watches the fluid's pressure: the scene has no fluid");
 }
 
 /* Rough step count: the smallest element's P-wave transit time, and the crack

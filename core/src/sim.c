@@ -598,11 +598,25 @@ static fdem_status step(fdem_sim *s, fdem_error *err)
   return FDEM_OK;
 }
 
-int fdem_sim_done(const fdem_sim *s)
+fdem_stop_rule fdem_sim_stop_rule(const fdem_sim *s)
 {
   const fdem_run_params *r = &s->scene->run;
-  return s->time >= r->end_time * (1 - 1e-12) || (r->max_steps > 0 && s->step >= r->max_steps);
+  if (s->time >= r->end_time * (1 - 1e-12)) return FDEM_STOP_END_TIME;
+  if (r->max_steps > 0 && s->step >= r->max_steps) return FDEM_STOP_MAX_STEPS;
+  if (r->stop_after_broken > 0 && s->n_events >= r->stop_after_broken) return FDEM_STOP_AFTER_BROKEN;
+  if (r->stop_after_breakdown > 0 && s->n_events > 0 && s->fluid.active &&
+      s->fluid.pressure < r->stop_after_breakdown * s->fluid.max_pressure)
+    return FDEM_STOP_AFTER_BREAKDOWN;
+  return FDEM_STOP_NONE;
 }
+
+const char *fdem_stop_rule_name(int rule)
+{
+  static const char *const names[] = {NULL, "end_time", "max_steps", "stop_after_broken", "stop_after_breakdown"};
+  return rule > 0 && rule < (int)(sizeof names / sizeof *names) ? names[rule] : NULL;
+}
+
+int fdem_sim_done(const fdem_sim *s) { return fdem_sim_stop_rule(s) != FDEM_STOP_NONE; }
 
 /* Where the element that sets the step is (its reference centroid). */
 static void dt_limit_position(const fdem_sim *s, double p[3])
@@ -627,6 +641,7 @@ void fdem_sim_report(const fdem_sim *s, fdem_status_report *r)
   r->step = s->step;
   r->time = s->time;
   r->end_time = s->scene->run.end_time;
+  r->stopped_by = fdem_sim_stop_rule(s);
   r->dt = s->dt;
   r->dt_initial = s->dt0;
   r->dt_changes = s->dt_changes;

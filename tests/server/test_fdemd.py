@@ -419,7 +419,7 @@ def test_concurrency():
     """50 stream clients and 4 concurrent submissions: all jobs finish right, every client sees done."""
     d = Daemon(FDEMD, args=["--workers", "2"]).start()
     try:
-        s = scene()
+        s = scene(end_time=0.0003)  # past breakdown (0.2 ms): the jobs break elements
         ref, _ = cli_reference(s)
         ids, lock = [], threading.Lock()
 
@@ -463,7 +463,7 @@ def test_concurrency():
 
 def test_recovery():
     """kill -9 mid-run and SIGTERM mid-run: the job resumes and ends exactly like a run never stopped."""
-    s = scene(end_time=0.004, output_interval=0.0002)
+    s = scene(end_time=0.002, output_interval=0.0002)  # breakdown at 0.2 ms
     ref, ref_rows = cli_reference(s)
     for sig in (signal.SIGKILL, signal.SIGTERM):
         d = Daemon(FDEMD, args=["--workers", "1"]).start()
@@ -472,7 +472,7 @@ def test_recovery():
         deadline = time.time() + 60
         while time.time() < deadline:  # past a few checkpoints
             j = d.job(jid)
-            if j["fdem"].get("time", 0) > 0.0012:
+            if j["fdem"].get("time", 0) > 0.0007:
                 break
             time.sleep(0.05)
         before = d.request("GET", "/api/v1/jobs/%s/history" % jid)[2]["count"]

@@ -259,9 +259,9 @@ def test_faults():
 
     # 3. Killed mid-run and resumed: the stream is cut back with history and events.
     d = Daemon(FDEMD, args=["--workers", "1"]).start()
-    jid = d.submit(scene(end_time=0.004, output_interval=0.0002))
+    jid = d.submit(scene(end_time=0.002, output_interval=0.0002))
     d.wait(jid, states=("running",))
-    while d.job(jid)["fdem"].get("time", 0) < 0.0015:
+    while d.job(jid)["fdem"].get("time", 0) < 0.0008:
         time.sleep(0.02)
     d.stop(__import__("signal").SIGKILL)
     d.start()
@@ -317,10 +317,10 @@ def test_process():
     check(events and events[-1][1] == "done" and events[-1][2]["status"] == "failed", "the crashed job's stream ends with done")
 
     # 2. kill -9 of the daemon takes its simulations with it; the next daemon resumes the job.
-    c = d.submit(scene(end_time=0.004, output_interval=0.0002))
+    c = d.submit(scene(end_time=0.002, output_interval=0.0002))
     pid = wait_child(c)
     d.wait(c, states=("running",))
-    while d.job(c)["fdem"].get("time", 0) < 0.0012:
+    while d.job(c)["fdem"].get("time", 0) < 0.0007:
         time.sleep(0.02)
     d.stop(sig.SIGKILL)
     deadline = time.time() + 5
@@ -348,7 +348,7 @@ def test_process():
 
     # 4. A job the daemon died during --max-starts times is not started again.
     d3 = Daemon(FDEMD, data_dir=d.data_dir, args=["--workers", "1", "--max-starts", "1"]).start()
-    e = d3.submit(scene(end_time=0.004, output_interval=0.0002))
+    e = d3.submit(scene(end_time=0.002, output_interval=0.0002))
     d3.wait(e, states=("running",))
     d3.stop(sig.SIGKILL)
     d3.start()

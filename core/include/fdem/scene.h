@@ -131,6 +131,8 @@ typedef struct fdem_joint {
 typedef struct fdem_run_params {
   double end_time, safety_factor, history_interval, output_interval;
   int64_t max_steps; /* 0: unlimited */
+  int64_t stop_after_broken;   /* end once this many crack elements have broken; 0: off */
+  double stop_after_breakdown; /* end once broken and the pressure < this fraction of its peak; 0: off */
 } fdem_run_params;
 
 typedef struct fdem_scene {

@@ -74,6 +74,7 @@ typedef struct fdem_reaction {
 typedef struct fdem_status_report {
   int64_t step;
   double time, end_time, dt;
+  int stopped_by; /* fdem_stop_rule: FDEM_STOP_NONE while it runs (a scalar: reports cross processes) */
   double dt_initial;    /* the step at creation: it falls from there as adaptive insertion adds crack elements */
   int64_t dt_changes;   /* how often it fell */
   double dt_first_change_time; /* s, NaN: never */
@@ -143,6 +144,18 @@ fdem_status fdem_sim_run(fdem_sim *sim, const fdem_hooks *hooks, fdem_error *err
 
 void fdem_sim_report(const fdem_sim *sim, fdem_status_report *out);
 int fdem_sim_done(const fdem_sim *sim);
+/* Which rule of the scene's run section ends the run now. */
+typedef enum fdem_stop_rule {
+  FDEM_STOP_NONE, /* it goes on */
+  FDEM_STOP_END_TIME,
+  FDEM_STOP_MAX_STEPS,
+  FDEM_STOP_AFTER_BROKEN,
+  FDEM_STOP_AFTER_BREAKDOWN
+} fdem_stop_rule;
+fdem_stop_rule fdem_sim_stop_rule(const fdem_sim *sim);
+/* "end_time", "max_steps", "stop_after_broken", "stop_after_breakdown" (the
+ * scene's keys); NULL for FDEM_STOP_NONE. */
+const char *fdem_stop_rule_name(int rule);
 
 /* Volume enclosed by a closed set of named surfaces whose faces point out of
  * the rock into the enclosed space (a cavity), at the current positions: m^3. */

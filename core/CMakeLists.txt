@@ -46,12 +46,17 @@ add_library(fdem STATIC
   src/quality_json.c
   src/partition.c
   src/partition_h5.c
+  src/halo.c
   ${SCHEMA_C})
 target_include_directories(fdem PUBLIC include PRIVATE src)
 target_include_directories(fdem SYSTEM PRIVATE ${GMSH_INCLUDE_DIR} ${METIS_INCLUDE_DIR})
 target_link_libraries(fdem PUBLIC PkgConfig::CJSON PkgConfig::HDF5 ${GMSH_LIBRARY} ${METIS_LIBRARY} Threads::Threads m)
 if(FDEM_OPENMP)
   target_link_libraries(fdem PUBLIC OpenMP::OpenMP_C)
+endif()
+if(FDEM_MPI)
+  target_link_libraries(fdem PUBLIC MPI::MPI_C)
+  target_compile_definitions(fdem PUBLIC FDEM_HAVE_MPI=1)
 endif()
 target_compile_definitions(fdem PUBLIC FDEM_VERSION="${PROJECT_VERSION}")
 

@@ -12,6 +12,7 @@ PACKAGES=(
   libsqlite3-dev         # fdemd job store
   nettle-dev             # SHA-256 of result files
   libmetis-dev           # mesh partitioning for domain decomposition (fdem partition)
+  libopenmpi-dev openmpi-bin # the domain decomposition's ranks (MPI; tests run them oversubscribed)
   libomp-14-dev clang    # clang builds (fuzzer, TSan) use LLVM's OpenMP
   curl python3 python3-yaml python3-jsonschema # integration tests drive the daemon (and check its answers against api/openapi.yaml)
   chromium               # the dashboard's browser tests (driven by playwright-core from npm)

@@ -17,7 +17,8 @@ echo "== build (ASan + UBSan)"
 ./deploy/build.sh build-asan -DFDEM_WERROR=ON -DFDEM_SANITIZE=ON -DCMAKE_BUILD_TYPE=RelWithDebInfo || exit 1
 
 echo "== build (clang libFuzzer target)"
-CC=clang FDEM_BUILD_TARGET=fuzz_scene ./deploy/build.sh build-fuzz -DFDEM_FUZZ=ON -DFDEM_OPENMP=OFF -DFDEM_WERROR=ON || exit 1
+# (No MPI in the fuzz and TSan trees: neither runs ranks, and Open MPI's own threads are not ours to check.)
+CC=clang FDEM_BUILD_TARGET=fuzz_scene ./deploy/build.sh build-fuzz -DFDEM_FUZZ=ON -DFDEM_OPENMP=OFF -DFDEM_MPI=OFF -DFDEM_WERROR=ON || exit 1
 
 echo "== fuzzing the scene loader for 30 s (seeds: the shipped scenes)"
 corpus=$(mktemp -d)
@@ -40,7 +41,7 @@ ctest --test-dir build-asan --output-on-failure -j "$jobs" -LE slow || status=1
 unset ASAN_OPTIONS LSAN_OPTIONS UBSAN_OPTIONS
 
 echo "== build (ThreadSanitizer: the daemon and the CLI, OpenMP off)"
-FDEM_BUILD_TARGET="fdemd fdem_cli" ./deploy/build.sh build-tsan -DFDEM_TSAN=ON -DFDEM_OPENMP=OFF -DFDEM_WERROR=ON || exit 1
+FDEM_BUILD_TARGET="fdemd fdem_cli" ./deploy/build.sh build-tsan -DFDEM_TSAN=ON -DFDEM_OPENMP=OFF -DFDEM_MPI=OFF -DFDEM_WERROR=ON || exit 1
 echo "== server tests under ThreadSanitizer"
 export TSAN_OPTIONS="suppressions=$PWD/tests/tsan.supp halt_on_error=0 report_signal_unsafe=0"
 ctest --test-dir build-tsan --output-on-failure -j "$jobs" -R '^fdemd_(lifecycle|errors|concurrency)$' || status=1

@@ -19,6 +19,13 @@ fdem_test(test_scene_validation LABEL quick)
 fdem_test(test_mesh_import LABEL quick)
 fdem_test(test_topology LABEL quick)
 fdem_test(test_partition LABEL quick)
+# The ghost exchange on 1 to 4 ranks (tests/test_halo.c), oversubscribed (OpenMPI's flags; root allowed for CI machines).
+if(FDEM_MPI)
+  # Under LeakSanitizer, Open MPI's leaks are found by full stacks (tests/lsan.supp).
+  set(mpi_env "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1;OMP_NUM_THREADS=1")
+  if(FDEM_SANITIZE)
+    list(APPEND mpi_env "LSAN_OPTIONS=suppressions=${CMAKE_SOURCE_DIR}/tests/lsan.supp:print_suppressions=0:fast_unwind_on_malloc=0")
+  endif()
   fdem_test(test_halo LABEL "quick;mpi") # a singleton: one rank without mpirun
   set_tests_properties(test_halo PROPERTIES ENVIRONMENT "${mpi_env}")
   foreach(np 2 3 4)

@@ -1,0 +1,223 @@
+/* The ghost-node exchange (fdem/halo.h). A rank computes every tet and crack
+ * element with a node it owns (partition.c); the other nodes of those
+ * elements are its ghosts, received from their owners. Each rank finds both
+ * directions itself from the shared partition: what it receives (the
+ * non-owned nodes of its elements) and what it sends (its nodes in elements
+ * that another rank computes), as (peer, node) pairs sorted once. */
+#include "fdem/halo.h"
+
+#include <stdlib.h>
+#include <string.h>
+
+#ifdef FDEM_HAVE_MPI
+#include <mpi.h>
+#endif
+
+static int cmp_u64(const void *a, const void *b)
+{
+  uint64_t x = *(const uint64_t *)a, y = *(const uint64_t *)b;
+  return (x > y) - (x < y);
+}
+
+#define PAIR(peer, node) ((uint64_t)(peer) << 40 | (uint64_t)(node))
+#define PAIR_PEER(p) ((int)((p) >> 40))
+#define PAIR_NODE(p) ((int64_t)((p) & ((1ULL << 40) - 1)))
+
+/* The pairs one element adds for rank `me`: its ghosts if it is local here,
+ * and for every other rank it is local on, the nodes of it that `me` owns. */
+static void element_pairs(const int64_t *nodes, int count, const int32_t *owner, int me, uint64_t *recv,
+                          int64_t *nr, uint64_t *send, int64_t *ns)
+{
+  int32_t ranks[6];
+  int n_ranks = 0, here = 0;
+  for (int k = 0; k < count; k++) {
+    int32_t r = owner[nodes[k]], seen = 0;
+    for (int j = 0; j < n_ranks; j++) seen |= ranks[j] == r;
+    if (!seen) ranks[n_ranks++] = r;
+    here |= r == me;
+  }
+  if (n_ranks == 1) return; /* all its nodes on one rank: nothing crosses */
+  for (int k = 0; k < count; k++) {
+    int32_t s = owner[nodes[k]];
+    if (here && s != me) recv[(*nr)++] = PAIR(s, nodes[k]);
+    if (s == me)
+      for (int j = 0; j < n_ranks; j++)
+        if (ranks[j] != me) send[(*ns)++] = PAIR(ranks[j], nodes[k]);
+  }
+}
+
+static int64_t sort_unique(uint64_t *v, int64_t n)
+{
+  qsort(v, (size_t)n, sizeof *v, cmp_u64);
+  int64_t u = 0;
+  for (int64_t i = 0; i < n; i++)
+    if (i == 0 || v[i] != v[i - 1]) v[u++] = v[i];
+  return u;
+}
+
+/* Counts the distinct peers of sorted pairs, into a rank-indexed mark. */
+static void mark_peers(const uint64_t *v, int64_t n, uint8_t *is_peer)
+{
+  for (int64_t i = 0; i < n; i++) is_peer[PAIR_PEER(v[i])] = 1;
+}
+
+fdem_status fdem_halo_build(const fdem_model *m, const fdem_partition *p, int rank, int max_fields, fdem_halo *h,
+                            fdem_error *err)
+{
+  memset(h, 0, sizeof *h);
+  if (rank < 0 || rank >= p->parts)
+    return fdem_fail(err, FDEM_ERR_LIMIT, "halo: rank %d of a %d-part partition", rank, p->parts);
+  if (max_fields < 1) return fdem_fail(err, FDEM_ERR_INTERNAL, "halo: max_fields must be at least 1");
+  if (m->n_nodes >= (int64_t)1 << 40) return fdem_fail(err, FDEM_ERR_LIMIT, "halo: more than 2^40 nodes");
+  h->rank = rank;
+  h->max_fields = max_fields;
+  /* An element adds at most count ghost pairs and count x (ranks - 1) sends. */
+  int64_t cap = 4 * 4 * m->n_tets + 6 * 6 * m->n_cracks + 1, nr = 0, ns = 0;
+  uint64_t *recv = malloc((size_t)cap * sizeof *recv), *send = malloc((size_t)cap * sizeof *send);
+  uint8_t *is_peer = calloc((size_t)p->parts, 1);
+  if (!recv || !send || !is_peer) {
+    free(recv), free(send), free(is_peer);
+    return fdem_fail(err, FDEM_ERR_NOMEM, "out of memory building the halo");
+  }
+  for (int64_t t = 0; t < m->n_tets; t++) element_pairs(&m->tet[4 * t], 4, p->node_part, rank, recv, &nr, send, &ns);
+  for (int64_t c = 0; c < m->n_cracks; c++)
+    element_pairs(&m->cracks[c].node[0][0], 6, p->node_part, rank, recv, &nr, send, &ns);
+  nr = sort_unique(recv, nr);
+  ns = sort_unique(send, ns);
+  mark_peers(recv, nr, is_peer);
+  mark_peers(send, ns, is_peer);
+  for (int r = 0; r < p->parts; r++) h->n_peers += is_peer[r];
+  h->n_send = ns, h->n_recv = nr;
+  h->peer = calloc((size_t)h->n_peers + 1, sizeof *h->peer);
+  h->index = malloc((size_t)(ns + nr + 1) * sizeof *h->index);
+  h->send_buf = malloc((size_t)(ns * max_fields + 1) * sizeof *h->send_buf);
+  h->recv_buf = malloc((size_t)(nr * max_fields + 1) * sizeof *h->recv_buf);
+#ifdef FDEM_HAVE_MPI
+  h->requests = malloc((size_t)(2 * h->n_peers + 1) * sizeof(MPI_Request));
+#endif
+  if (!h->peer || !h->index || !h->send_buf || !h->recv_buf) {
+    free(recv), free(send), free(is_peer);
+    fdem_halo_free(h);
+    return fdem_fail(err, FDEM_ERR_NOMEM, "out of memory building the halo");
+  }
+  int k = 0;
+  int64_t is = 0, ir = 0;
+  for (int r = 0; r < p->parts; r++) {
+    if (!is_peer[r]) continue;
+    fdem_halo_peer *q = &h->peer[k++];
+    q->rank = r;
+    q->send = h->index + is;
+    while (is < ns && PAIR_PEER(send[is]) == r) h->index[is] = PAIR_NODE(send[is]), is++;
+    q->n_send = h->index + is - q->send;
+    q->recv = h->index + ns + ir;
+    while (ir < nr && PAIR_PEER(recv[ir]) == r) h->index[ns + ir] = PAIR_NODE(recv[ir]), ir++;
+    q->n_recv = h->index + ns + ir - q->recv;
+  }
+  free(recv), free(send), free(is_peer);
+  return FDEM_OK;
+}
+
+void fdem_halo_free(fdem_halo *h)
+{
+  free(h->peer), free(h->index), free(h->send_buf), free(h->recv_buf), free(h->requests);
+  memset(h, 0, sizeof *h);
+}
+
+fdem_status fdem_halo_begin(fdem_halo *h, double *const *fields, int n_fields, fdem_error *err)
+{
+  if (h->open) return fdem_fail(err, FDEM_ERR_INTERNAL, "halo: an exchange is already open");
+  if (n_fields < 1 || n_fields > h->max_fields)
+    return fdem_fail(err, FDEM_ERR_INTERNAL, "halo: %d fields, built for 1 to %d", n_fields, h->max_fields);
+  if (h->n_peers == 0) {
+    h->open = n_fields;
+    return FDEM_OK;
+  }
+#ifdef FDEM_HAVE_MPI
+  MPI_Request *rq = h->requests;
+  MPI_Comm comm = MPI_COMM_WORLD;
+  double *sb = h->send_buf, *rb = h->recv_buf;
+  for (int k = 0; k < h->n_peers; k++) {
+    const fdem_halo_peer *q = &h->peer[k];
+    if (MPI_Irecv(rb, (int)(q->n_recv * n_fields), MPI_DOUBLE, q->rank, 0, comm, &rq[k]) != MPI_SUCCESS)
+      return fdem_fail(err, FDEM_ERR_IO, "halo: receive from rank %d failed", q->rank);
+    rb += q->n_recv * n_fields;
+  }
+  for (int k = 0; k < h->n_peers; k++) {
+    const fdem_halo_peer *q = &h->peer[k];
+    for (int f = 0; f < n_fields; f++)
+      for (int64_t i = 0; i < q->n_send; i++) sb[f * q->n_send + i] = fields[f][q->send[i]];
+    if (MPI_Isend(sb, (int)(q->n_send * n_fields), MPI_DOUBLE, q->rank, 0, comm, &rq[h->n_peers + k]) != MPI_SUCCESS)
+      return fdem_fail(err, FDEM_ERR_IO, "halo: send to rank %d failed", q->rank);
+    sb += q->n_send * n_fields;
+  }
+  h->open = n_fields;
+  return FDEM_OK;
+#else
+  (void)fields;
+  return fdem_fail(err, FDEM_ERR_INTERNAL, "halo: %d peers in a build without MPI", h->n_peers);
+#endif
+}
+
+fdem_status fdem_halo_end(fdem_halo *h, double *const *fields, fdem_error *err)
+{
+  int n_fields = h->open;
+  if (!n_fields) return fdem_fail(err, FDEM_ERR_INTERNAL, "halo: no exchange is open");
+  h->open = 0;
+  if (h->n_peers == 0) return FDEM_OK;
+#ifdef FDEM_HAVE_MPI
+  if (MPI_Waitall(2 * h->n_peers, h->requests, MPI_STATUSES_IGNORE) != MPI_SUCCESS)
+    return fdem_fail(err, FDEM_ERR_IO, "halo: the exchange failed");
+  const double *rb = h->recv_buf;
+  for (int k = 0; k < h->n_peers; k++) {
+    const fdem_halo_peer *q = &h->peer[k];
+    for (int f = 0; f < n_fields; f++)
+      for (int64_t i = 0; i < q->n_recv; i++) fields[f][q->recv[i]] = rb[f * q->n_recv + i];
+    rb += q->n_recv * n_fields;
+  }
+  return FDEM_OK;
+#else
+  (void)fields;
+  return fdem_fail(err, FDEM_ERR_INTERNAL, "halo: %d peers in a build without MPI", h->n_peers);
+#endif
+}
+
+fdem_status fdem_comm_gather_blocks(double *block_sums, int64_t n, fdem_error *err)
+{
+  for (int64_t i = 0; i < n; i++) block_sums[i] += 0.0; /* -0 + 0 = +0: the sign a sum across ranks gives */
+#ifdef FDEM_HAVE_MPI
+  if (fdem_comm_size() > 1) {
+    for (int64_t done = 0; done < n;) { /* counts are int */
+      int chunk = n - done > (1 << 30) ? 1 << 30 : (int)(n - done);
+      if (MPI_Allreduce(MPI_IN_PLACE, block_sums + done, chunk, MPI_DOUBLE, MPI_SUM, MPI_COMM_WORLD) != MPI_SUCCESS)
+        return fdem_fail(err, FDEM_ERR_IO, "the sum across ranks failed");
+      done += chunk;
+    }
+  }
+#endif
+  (void)err;
+  return FDEM_OK;
+}
+
+int fdem_comm_rank(void)
+{
+#ifdef FDEM_HAVE_MPI
+  int up = 0, r = 0;
+  MPI_Initialized(&up);
+  if (up) MPI_Comm_rank(MPI_COMM_WORLD, &r);
+  return r;
+#else
+  return 0;
+#endif
+}
+
+int fdem_comm_size(void)
+{
+#ifdef FDEM_HAVE_MPI
+  int up = 0, n = 1;
+  MPI_Initialized(&up);
+  if (up) MPI_Comm_size(MPI_COMM_WORLD, &n);
+  return n;
+#else
+  return 1;
+#endif
+}

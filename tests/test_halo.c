@@ -1,7 +1,8 @@
 /* The ghost-node exchange and the block sums across ranks (fdem/halo.h),
  * run under mpirun on 1 to 4 ranks (oversubscribed on this machine).
- *  - Every rank meshes the same scene and cuts it the same way: the model's
- *    and the partition's checksums agree on all ranks.
+ *  - Every rank meshes the same scene and cuts it the same way, with METIS
+ *    and with the block cut: the model's and the partition's checksums agree
+ *    on all ranks.
  *  - The lists agree with the partitioner's own counts (ghost nodes,
  *    neighbours) and between ranks (what one sends, the other receives).
  *  - After an exchange every node of every element computed here holds its
@@ -45,8 +46,10 @@ static int64_t sum_all(int64_t v)
 
 static double owner_value(int64_t n, int round, int field) { return (double)n * 1000.0 + round + 0.25 * field; }
 
-static int local_element(const int64_t *nodes, int count, const int32_t *owner, int me)
+/* block: the rank that sums the element's block (the block cut), or -1. */
+static int local_element(const int64_t *nodes, int count, const int32_t *owner, int32_t block, int me)
 {
+  if (block == me) return 1;
   for (int k = 0; k < count; k++)
     if (owner[nodes[k]] == me) return 1;
   return 0;
@@ -57,11 +60,12 @@ static void check_exchange(const fdem_model *m, const fdem_partition *p, fdem_ha
   const int64_t nn = m->n_nodes;
   double *f[2] = {malloc((size_t)nn * sizeof(double)), malloc((size_t)nn * sizeof(double))};
   uint8_t *needed = calloc((size_t)nn, 1);
+  const int blocks = p->method == FDEM_PARTITION_BLOCKS;
   for (int64_t t = 0; t < m->n_tets; t++)
-    if (local_element(&m->tet[4 * t], 4, p->node_part, me))
+    if (local_element(&m->tet[4 * t], 4, p->node_part, blocks ? p->tet_part[t] : -1, me))
       for (int k = 0; k < 4; k++) needed[m->tet[4 * t + k]] = 1;
   for (int64_t c = 0; c < m->n_cracks; c++)
-    if (local_element(&m->cracks[c].node[0][0], 6, p->node_part, me))
+    if (local_element(&m->cracks[c].node[0][0], 6, p->node_part, blocks ? p->crack_part[c] : -1, me))
       for (int k = 0; k < 6; k++) needed[m->cracks[c].node[k / 3][k % 3]] = 1;
   int64_t ghosts = 0;
   for (int64_t n = 0; n < nn; n++) ghosts += needed[n] && p->node_part[n] != me;
@@ -113,7 +117,8 @@ int main(int argc, char **argv)
   fdem_mesh mesh = {0};
   fdem_model m = {0};
   fdem_error err = {0};
-  CHECK(test_scene_cavity(&s, "sphere", 0.015, 0.04, "{\"type\": \"distance\", \"surfaces\": [\"cavity\"], \"distance\": 0.03}",
+  /* 7,457 tets: 4 blocks of 2,048, one a rank for the block cut on 4 ranks. */
+  CHECK(test_scene_cavity(&s, "sphere", 0.006, 0.025, "{\"type\": \"distance\", \"surfaces\": [\"cavity\"], \"distance\": 0.02}",
                           "") == FDEM_OK, "scene");
   CHECK(fdem_mesh_generate(&s, &mesh, &err) == FDEM_OK, "mesh: %s", err.message);
   CHECK(fdem_model_build(&mesh, &s, &m, &err) == FDEM_OK, "topology: %s", err.message);
@@ -122,46 +127,54 @@ int main(int argc, char **argv)
   for (int64_t i = 0; i < 4 * m.n_tets; i++) hm = mix(hm, (uint64_t)m.tet[i]);
   CHECK(same_on_all_ranks(hm), "rank %d: the model differs between ranks", me);
 
-  fdem_partition p;
-  CHECK(fdem_partition_build(&m, size, 0, &p, &err) == FDEM_OK, "partition: %s", err.message);
-  uint64_t hp = 0;
-  for (int64_t t = 0; t < m.n_tets; t++) hp = mix(hp, (uint64_t)p.tet_part[t]);
-  CHECK(same_on_all_ranks(hp), "rank %d: the partition differs between ranks", me);
+  for (int method = FDEM_PARTITION_METIS; method <= FDEM_PARTITION_BLOCKS; method++) {
+    if (me == 0) printf("%s cut:\n", method == FDEM_PARTITION_BLOCKS ? "block" : "METIS");
+    fdem_partition p;
+    CHECK(fdem_partition_build_method(&m, size, 0, method, &p, &err) == FDEM_OK, "partition: %s", err.message);
+    uint64_t hp = 0;
+    for (int64_t t = 0; t < m.n_tets; t++) hp = mix(hp, (uint64_t)p.tet_part[t]);
+    CHECK(same_on_all_ranks(hp), "rank %d: the partition differs between ranks", me);
 
-  fdem_halo h;
-  CHECK(fdem_halo_build(&m, &p, me, 2, &h, &err) == FDEM_OK, "halo: %s", err.message);
-  if (me == 0)
-    printf("%d ranks: %lld tets, %lld nodes, %lld crack elements\n", size, (long long)m.n_tets, (long long)m.n_nodes,
-           (long long)m.n_cracks);
-  printf("rank %d: %d peers, sends %lld, receives %lld\n", me, h.n_peers, (long long)h.n_send, (long long)h.n_recv);
-  CHECK(h.n_recv == p.part[me].ghost_nodes && h.n_send == p.part[me].sent_nodes,
-        "rank %d: receives %lld and sends %lld, the partitioner counted %lld and %lld", me, (long long)h.n_recv,
-        (long long)h.n_send, (long long)p.part[me].ghost_nodes, (long long)p.part[me].sent_nodes);
-  CHECK(h.n_peers == p.part[me].neighbours, "rank %d: %d peers, the partitioner counted %d neighbours", me, h.n_peers,
-        p.part[me].neighbours);
-  CHECK(sum_all(h.n_send) == sum_all(h.n_recv), "what the ranks send, they receive");
-  /* Pairwise: what I send to q is what q receives from me (the counts, through q). */
-  for (int k = 0; k < h.n_peers; k++) {
-    int64_t mine = h.peer[k].n_send, theirs = -1;
-    MPI_Sendrecv(&mine, 1, MPI_INT64_T, h.peer[k].rank, 1, &theirs, 1, MPI_INT64_T, h.peer[k].rank, 1, MPI_COMM_WORLD,
-                 MPI_STATUS_IGNORE);
-    int64_t expect = h.peer[k].n_recv;
-    CHECK(theirs == expect, "rank %d: receives %lld from rank %d, which sends %lld", me, (long long)expect,
-          h.peer[k].rank, (long long)theirs);
+    fdem_halo h;
+    CHECK(fdem_halo_build(&m, &p, me, 2, &h, &err) == FDEM_OK, "halo: %s", err.message);
+    if (me == 0)
+      printf("%d ranks: %lld tets, %lld nodes, %lld crack elements\n", size, (long long)m.n_tets, (long long)m.n_nodes,
+             (long long)m.n_cracks);
+    printf("rank %d: %d peers, sends %lld, receives %lld\n", me, h.n_peers, (long long)h.n_send, (long long)h.n_recv);
+    CHECK(h.n_recv == p.part[me].ghost_nodes && h.n_send == p.part[me].sent_nodes,
+          "rank %d: receives %lld and sends %lld, the partitioner counted %lld and %lld", me, (long long)h.n_recv,
+          (long long)h.n_send, (long long)p.part[me].ghost_nodes, (long long)p.part[me].sent_nodes);
+    /* The partitioner's neighbours are the ranks a rank receives from (the block cut may add a peer
+     * that is only sent to: an element of a block it sums with no node of its own). */
+    int from = 0;
+    for (int k = 0; k < h.n_peers; k++) from += h.peer[k].n_recv > 0;
+    CHECK(from == p.part[me].neighbours, "rank %d: receives from %d peers, the partitioner counted %d neighbours", me, from,
+          p.part[me].neighbours);
+    CHECK(sum_all(h.n_send) == sum_all(h.n_recv), "what the ranks send, they receive");
+    /* Pairwise: what I send to q is what q receives from me (the counts, through q). */
+    for (int k = 0; k < h.n_peers; k++) {
+      int64_t mine = h.peer[k].n_send, theirs = -1;
+      MPI_Sendrecv(&mine, 1, MPI_INT64_T, h.peer[k].rank, 1, &theirs, 1, MPI_INT64_T, h.peer[k].rank, 1, MPI_COMM_WORLD,
+                   MPI_STATUS_IGNORE);
+      int64_t expect = h.peer[k].n_recv;
+      CHECK(theirs == expect, "rank %d: receives %lld from rank %d, which sends %lld", me, (long long)expect,
+            h.peer[k].rank, (long long)theirs);
+    }
+    check_exchange(&m, &p, &h, me);
+
+    double *one[3] = {m.x0, m.y0, m.z0};
+    fdem_error_clear(&err);
+    CHECK(fdem_halo_end(&h, one, &err) != FDEM_OK && strstr(err.message, "no exchange"), "end without begin: %s",
+          err.message);
+    fdem_error_clear(&err);
+    CHECK(fdem_halo_begin(&h, one, 3, &err) != FDEM_OK && strstr(err.message, "3 fields"), "3 fields in a 2-field halo: %s",
+          err.message);
+    fdem_halo_free(&h);
+    fdem_partition_free(&p);
   }
-  check_exchange(&m, &p, &h, me);
-
-  double *one[3] = {m.x0, m.y0, m.z0};
-  CHECK(fdem_halo_end(&h, one, &err) != FDEM_OK && strstr(err.message, "no exchange"), "end without begin: %s",
-        err.message);
-  fdem_error_clear(&err);
-  CHECK(fdem_halo_begin(&h, one, 3, &err) != FDEM_OK && strstr(err.message, "3 fields"), "3 fields in a 2-field halo: %s",
-        err.message);
-  fdem_halo_free(&h);
   check_block_sum(m.n_nodes, me, size);
   check_block_sum(5, me, size); /* fewer blocks than ranks */
 
-  fdem_partition_free(&p);
   fdem_model_free(&m);
   fdem_mesh_free(&mesh);
   fdem_scene_free(&s);

@@ -44,8 +44,10 @@ static int64_t edge_cut(const fdem_model *m, const int32_t *part)
   return cut;
 }
 
-static int element_is_local(const int64_t *nodes, int count, const int32_t *node_part, int r)
+/* block: the rank that sums the element's block (the block method), or -1. */
+static int element_is_local(const int64_t *nodes, int count, const int32_t *node_part, int32_t block, int r)
 {
+  if (block == r) return 1;
   for (int k = 0; k < count; k++)
     if (node_part[nodes[k]] == r) return 1;
   return 0;
@@ -62,12 +64,49 @@ static int64_t stamp_ghosts(const int64_t *nodes, int count, const int32_t *node
   return added;
 }
 
-static void check_partition(const fdem_model *m, int parts, int adaptive, const char *label)
+/* The block method's promise: every sum block (2,048 tets, nodes or crack
+ * elements) owned whole, the tet blocks in contiguous runs in rank order,
+ * and each node and crack block with the rank that has most of its elements. */
+static void check_blocks(const fdem_model *m, const fdem_partition *p, const char *label)
+{
+  const int B = 2048;
+  int whole = 1, ordered = 1, majority = 1;
+  for (int64_t t = 0; t < m->n_tets; t++) {
+    whole &= p->tet_part[t] == p->tet_part[t / B * B];
+    ordered &= t == 0 || p->tet_part[t] >= p->tet_part[t - 1];
+  }
+  int64_t *count = calloc((size_t)p->parts, sizeof *count);
+  for (int64_t b = 0; b * B < m->n_nodes; b++) {
+    memset(count, 0, (size_t)p->parts * sizeof *count);
+    for (int64_t i = 0; i < 4 * m->n_tets; i++)
+      if (m->tet[i] / B == b) count[p->tet_part[i / 4]]++;
+    for (int64_t n = b * B; n < m->n_nodes && n < (b + 1) * B; n++) {
+      whole &= p->node_part[n] == p->node_part[b * B];
+      for (int r = 0; r < p->parts; r++) majority &= count[r] < count[p->node_part[n]] || (count[r] == count[p->node_part[n]] && r >= p->node_part[n]);
+    }
+  }
+  for (int64_t b = 0; b * B < m->n_cracks; b++) {
+    memset(count, 0, (size_t)p->parts * sizeof *count);
+    for (int64_t c = b * B; c < m->n_cracks && c < (b + 1) * B; c++) count[p->tet_part[m->cracks[c].tet[0]]]++;
+    for (int64_t c = b * B; c < m->n_cracks && c < (b + 1) * B; c++) {
+      whole &= p->crack_part[c] == p->crack_part[b * B];
+      for (int r = 0; r < p->parts; r++) majority &= count[r] < count[p->crack_part[c]] || (count[r] == count[p->crack_part[c]] && r >= p->crack_part[c]);
+    }
+  }
+  CHECK(whole && ordered && majority, "%s, %d parts: blocks whole %d, tet blocks in rank order %d, owners by majority %d",
+        label, p->parts, whole, ordered, majority);
+  free(count);
+}
+
+static void check_partition(const fdem_model *m, int parts, int adaptive, fdem_partition_method method, const char *label)
 {
   fdem_partition p, q;
   fdem_error err = {0};
-  CHECK(fdem_partition_build(m, parts, adaptive, &p, &err) == FDEM_OK, "%s, %d parts: %s", label, parts, err.message);
+  const int blocks = method == FDEM_PARTITION_BLOCKS;
+  CHECK(fdem_partition_build_method(m, parts, adaptive, method, &p, &err) == FDEM_OK, "%s, %d parts: %s", label, parts,
+        err.message);
   if (!p.part) return;
+  if (blocks) check_blocks(m, &p, label);
 
   int64_t *owned = calloc((size_t)parts, sizeof *owned), *weight = calloc((size_t)parts, sizeof *weight);
   int bad_tet = 0;
@@ -83,10 +122,17 @@ static void check_partition(const fdem_model *m, int parts, int adaptive, const 
           label, parts, r, (long long)owned[r], (long long)p.part[r].owned_tets);
     total_weight += weight[r], most_weight = weight[r] > most_weight ? weight[r] : most_weight;
   }
-  /* METIS's default tolerance is 3% over the mean; one tet's weight on top of it. */
-  double mean = (double)total_weight / parts;
-  CHECK(most_weight <= 1.03 * mean + 200, "%s, %d parts: the heaviest rank holds %.4f of the mean weight", label, parts,
-        most_weight / mean);
+  /* METIS's default tolerance is 3% over the mean; one tet's weight on top of it. Blocks: a run
+   * ends at the block whose middle passes its share, so it holds at most one block over it. */
+  double mean = (double)total_weight / parts, slack = 200;
+  if (blocks)
+    for (int64_t b = 0; b * 2048 < m->n_tets; b++) {
+      double bw = 0;
+      for (int64_t t = b * 2048; t < m->n_tets && t < (b + 1) * 2048; t++) bw += (double)p.tet_weight[t];
+      slack = fmax(slack, bw);
+    }
+  CHECK(most_weight <= (blocks ? mean : 1.03 * mean) + slack, "%s, %d parts: the heaviest rank holds %.4f of the mean weight",
+        label, parts, most_weight / mean);
   CHECK(edge_cut(m, p.tet_part) == p.edge_cut, "%s, %d parts: edge cut %lld, counted %lld", label, parts,
         (long long)p.edge_cut, (long long)edge_cut(m, p.tet_part));
 
@@ -101,7 +147,8 @@ static void check_partition(const fdem_model *m, int parts, int adaptive, const 
     if (*o >= 0 && *o != p.node_part[n]) split = 1;
     *o = p.node_part[n];
   }
-  CHECK(!split, "%s, %d parts: the copies of a mesh node lie on different ranks", label, parts);
+  /* (The block method keeps node blocks whole instead.) */
+  CHECK(blocks || !split, "%s, %d parts: the copies of a mesh node lie on different ranks", label, parts);
 
   /* Each rank's local elements and ghost nodes, by stamps. */
   int32_t *stamp = malloc((size_t)m->n_nodes * sizeof *stamp), *mesh_stamp = malloc((size_t)n_mesh * sizeof *mesh_stamp);
@@ -111,10 +158,10 @@ static void check_partition(const fdem_model *m, int parts, int adaptive, const 
   for (int r = 0; r < parts; r++) {
     int64_t tets = 0, cracks = 0, ghosts = 0, nodes = 0;
     for (int64_t t = 0; t < m->n_tets; t++)
-      if (element_is_local(&m->tet[4 * t], 4, p.node_part, r))
+      if (element_is_local(&m->tet[4 * t], 4, p.node_part, blocks ? p.tet_part[t] : -1, r))
         tets++, ghosts += stamp_ghosts(&m->tet[4 * t], 4, p.node_part, r, stamp, sent_by);
     for (int64_t c = 0; c < m->n_cracks; c++)
-      if (element_is_local(&m->cracks[c].node[0][0], 6, p.node_part, r))
+      if (element_is_local(&m->cracks[c].node[0][0], 6, p.node_part, blocks ? p.crack_part[c] : -1, r))
         cracks++, ghosts += stamp_ghosts(&m->cracks[c].node[0][0], 6, p.node_part, r, stamp, sent_by);
     int64_t mesh_ghosts = 0, mesh_owned = 0;
     for (int64_t n = 0; n < m->n_nodes; n++) {
@@ -164,7 +211,7 @@ static void check_partition(const fdem_model *m, int parts, int adaptive, const 
     CHECK(received > 0 && p.edge_cut > 0, "%s, %d parts: no ghost node or no cut face", label, parts);
 
   /* The same model gives the same partition. */
-  CHECK(fdem_partition_build(m, parts, adaptive, &q, &err) == FDEM_OK, "%s: again: %s", label, err.message);
+  CHECK(fdem_partition_build_method(m, parts, adaptive, method, &q, &err) == FDEM_OK, "%s: again: %s", label, err.message);
   if (q.tet_part)
     CHECK(!memcmp(p.tet_part, q.tet_part, (size_t)m->n_tets * sizeof *p.tet_part) &&
               !memcmp(p.node_part, q.node_part, (size_t)m->n_nodes * sizeof *p.node_part),
@@ -186,7 +233,8 @@ static void check_scene(const char *breakable, const char *label)
   printf("%s: %lld tets, %lld nodes, %lld crack elements\n", label, (long long)m.n_tets, (long long)m.n_nodes,
          (long long)m.n_cracks);
   int counts[] = {1, 2, 3, 4, 7};
-  for (size_t i = 0; i < sizeof counts / sizeof *counts; i++) check_partition(&m, counts[i], s.breakable.adaptive, label);
+  for (size_t i = 0; i < sizeof counts / sizeof *counts; i++)
+    check_partition(&m, counts[i], s.breakable.adaptive, FDEM_PARTITION_METIS, label);
 
   fdem_partition p;
   CHECK(fdem_partition_build(&m, 0, 0, &p, &err) == FDEM_ERR_LIMIT && strstr(err.message, "parts"),
@@ -199,8 +247,34 @@ static void check_scene(const char *breakable, const char *label)
   fdem_scene_free(&s);
 }
 
+/* The block method on a model of several blocks (about 14k tets, 7 tet blocks). */
+static void check_block_method(void)
+{
+  fdem_scene s;
+  fdem_mesh mesh = {0};
+  fdem_model m = {0};
+  fdem_error err = {0};
+  CHECK(test_scene_cavity(&s, "sphere", 0.006, 0.025, "{\"type\": \"distance\", \"surfaces\": [\"cavity\"], \"distance\": 0.02}",
+                          "") == FDEM_OK, "blocks: scene");
+  CHECK(fdem_mesh_generate(&s, &mesh, &err) == FDEM_OK, "blocks: mesh: %s", err.message);
+  CHECK(fdem_model_build(&mesh, &s, &m, &err) == FDEM_OK, "blocks: topology: %s", err.message);
+  int64_t nb = (m.n_tets + 2047) / 2048;
+  printf("blocks: %lld tets (%lld blocks), %lld nodes, %lld crack elements\n", (long long)m.n_tets, (long long)nb,
+         (long long)m.n_nodes, (long long)m.n_cracks);
+  CHECK(nb >= 4, "blocks: %lld tet blocks, the test needs 4", (long long)nb);
+  for (int parts = 1; parts <= 4; parts++) check_partition(&m, parts, 0, FDEM_PARTITION_BLOCKS, "blocks");
+  fdem_partition p;
+  CHECK(fdem_partition_build_method(&m, (int)nb + 1, 0, FDEM_PARTITION_BLOCKS, &p, &err) == FDEM_ERR_LIMIT &&
+            strstr(err.message, "block of 2048 tets"),
+        "blocks: more parts than blocks: %s", err.message);
+  fdem_model_free(&m);
+  fdem_mesh_free(&mesh);
+  fdem_scene_free(&s);
+}
+
 int main(void)
 {
+  check_block_method();
   check_scene("{\"type\": \"distance\", \"surfaces\": [\"cavity\"], \"distance\": 0.03}", "partly breakable");
   check_scene("{\"type\": \"distance\", \"surfaces\": [\"cavity\"], \"distance\": 0.03, \"insertion\": \"adaptive\"}",
               "partly breakable, adaptive");

@@ -15,10 +15,13 @@
 
 void usage_partition(FILE *out)
 {
-  fprintf(out, "usage: fdem partition SCENE.json [--parts LIST] [--insertion initial|adaptive] [--ranks]\n"
-               "                      [--write DIR]\n\n"
-               "Cuts the scene's model with METIS for each part count in LIST (default\n"
-               "2,4,8,16), weighted by each tet's work in a step, and prints one CSV row each:\n"
+  fprintf(out, "usage: fdem partition SCENE.json [--parts LIST] [--method metis|blocks]\n"
+               "                      [--insertion initial|adaptive] [--ranks] [--write DIR]\n\n"
+               "Cuts the scene's model for each part count in LIST (default 2,4,8,16), weighted\n"
+               "by each tet's work in a step, and prints one CSV row each. --method metis (the\n"
+               "default): METIS over the tets' face graph; blocks: contiguous runs of the sums'\n"
+               "whole blocks of 2,048 tets along the Z-order, so that every block is summed on\n"
+               "one rank (docs/scaling.md). The row:\n"
                "  parts,tets,nodes,edge_cut,imbalance,redundancy,max_ghost_nodes,mean_ghost_nodes,\n"
                "  max_bytes_in,mean_bytes_in,max_ghost_mesh_nodes,max_neighbours,seconds\n"
                "imbalance: the largest rank's estimated step cost (its owned and ghost elements\n"
@@ -65,11 +68,11 @@ static void print_rows(const fdem_partition *p, double seconds, int ranks)
 
 int cmd_partition(int argc, char **argv)
 {
-  const char *path = NULL, *list = "2,4,8,16", *mode = NULL, *write_dir = NULL;
+  const char *path = NULL, *list = "2,4,8,16", *mode = NULL, *write_dir = NULL, *method = "metis";
   int ranks = 0;
   for (int i = 0; i < argc; i++) {
     const char *a = argv[i];
-    int takes_value = !strcmp(a, "--parts") || !strcmp(a, "--insertion") || !strcmp(a, "--write");
+    int takes_value = !strcmp(a, "--parts") || !strcmp(a, "--insertion") || !strcmp(a, "--write") || !strcmp(a, "--method");
     if (takes_value && i + 1 >= argc) {
       fprintf(stderr, "partition: %s needs a value\n", a);
       return 1;
@@ -77,6 +80,7 @@ int cmd_partition(int argc, char **argv)
     if (!strcmp(a, "--parts")) list = argv[++i];
     else if (!strcmp(a, "--insertion")) mode = argv[++i];
     else if (!strcmp(a, "--write")) write_dir = argv[++i];
+    else if (!strcmp(a, "--method")) method = argv[++i];
     else if (!strcmp(a, "--ranks")) ranks = 1;
     else if (a[0] == '-') {
       fprintf(stderr, "partition: unknown option \"%s\" (fdem partition --help)\n", a);
@@ -95,6 +99,11 @@ int cmd_partition(int argc, char **argv)
     fprintf(stderr, "partition: --insertion takes initial or adaptive, got \"%s\"\n", mode);
     return 1;
   }
+  if (strcmp(method, "metis") && strcmp(method, "blocks")) {
+    fprintf(stderr, "partition: --method takes metis or blocks, got \"%s\"\n", method);
+    return 1;
+  }
+  fdem_partition_method how = !strcmp(method, "blocks") ? FDEM_PARTITION_BLOCKS : FDEM_PARTITION_METIS;
   int counts[MAX_COUNTS], n_counts = 0;
   for (const char *c = list;;) { /* a comma-separated list of counts, no empty entry */
     char *end = (char *)c;
@@ -127,7 +136,7 @@ int cmd_partition(int argc, char **argv)
   for (int i = 0; st == FDEM_OK && i < n_counts; i++) {
     fdem_partition p;
     double t0 = fdem_now();
-    st = fdem_partition_build(&model, counts[i], adaptive, &p, &err);
+    st = fdem_partition_build_method(&model, counts[i], adaptive, how, &p, &err);
     if (st != FDEM_OK) break;
     print_rows(&p, fdem_now() - t0, ranks);
     if (write_dir && mkdir(write_dir, 0777) != 0 && errno != EEXIST)

@@ -3,7 +3,8 @@
  * elements are its ghosts, received from their owners. Each rank finds both
  * directions itself from the shared partition: what it receives (the
  * non-owned nodes of its elements) and what it sends (its nodes in elements
- * that another rank computes), as (peer, node) pairs sorted once. */
+ * that another rank computes), as (peer, node) pairs sorted once. With the
+ * block cut a rank also computes the elements of the blocks it sums. */
 #include "fdem/halo.h"
 
 #include <stdlib.h>
@@ -24,12 +25,15 @@ static int cmp_u64(const void *a, const void *b)
 #define PAIR_NODE(p) ((int64_t)((p) & ((1ULL << 40) - 1)))
 
 /* The pairs one element adds for rank `me`: its ghosts if it is local here,
- * and for every other rank it is local on, the nodes of it that `me` owns. */
-static void element_pairs(const int64_t *nodes, int count, const int32_t *owner, int me, uint64_t *recv,
+ * and for every other rank it is local on, the nodes of it that `me` owns.
+ * It is local on the owners of its nodes and on `block` (the rank that sums
+ * its block, with the block cut; -1: none). */
+static void element_pairs(const int64_t *nodes, int count, const int32_t *owner, int32_t block, int me, uint64_t *recv,
                           int64_t *nr, uint64_t *send, int64_t *ns)
 {
-  int32_t ranks[6];
+  int32_t ranks[7];
   int n_ranks = 0, here = 0;
+  if (block >= 0) ranks[n_ranks++] = block, here = block == me;
   for (int k = 0; k < count; k++) {
     int32_t r = owner[nodes[k]], seen = 0;
     for (int j = 0; j < n_ranks; j++) seen |= ranks[j] == r;
@@ -72,16 +76,18 @@ fdem_status fdem_halo_build(const fdem_model *m, const fdem_partition *p, int ra
   h->rank = rank;
   h->max_fields = max_fields;
   /* An element adds at most count ghost pairs and count x (ranks - 1) sends. */
-  int64_t cap = 4 * 4 * m->n_tets + 6 * 6 * m->n_cracks + 1, nr = 0, ns = 0;
+  int64_t cap = 4 * 5 * m->n_tets + 6 * 7 * m->n_cracks + 1, nr = 0, ns = 0;
   uint64_t *recv = malloc((size_t)cap * sizeof *recv), *send = malloc((size_t)cap * sizeof *send);
   uint8_t *is_peer = calloc((size_t)p->parts, 1);
   if (!recv || !send || !is_peer) {
     free(recv), free(send), free(is_peer);
     return fdem_fail(err, FDEM_ERR_NOMEM, "out of memory building the halo");
   }
-  for (int64_t t = 0; t < m->n_tets; t++) element_pairs(&m->tet[4 * t], 4, p->node_part, rank, recv, &nr, send, &ns);
+  const int blocks = p->method == FDEM_PARTITION_BLOCKS;
+  for (int64_t t = 0; t < m->n_tets; t++)
+    element_pairs(&m->tet[4 * t], 4, p->node_part, blocks ? p->tet_part[t] : -1, rank, recv, &nr, send, &ns);
   for (int64_t c = 0; c < m->n_cracks; c++)
-    element_pairs(&m->cracks[c].node[0][0], 6, p->node_part, rank, recv, &nr, send, &ns);
+    element_pairs(&m->cracks[c].node[0][0], 6, p->node_part, blocks ? p->crack_part[c] : -1, rank, recv, &nr, send, &ns);
   nr = sort_unique(recv, nr);
   ns = sort_unique(send, ns);
   mark_peers(recv, nr, is_peer);

@@ -8,6 +8,11 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "sim_internal.h" /* SUM_BLOCK, SUM_BLOCK_NODES: the blocks the block method keeps whole */
+
+#define FDEM_STR_(x) #x
+#define FDEM_STR(x) FDEM_STR_(x)
+
 /* Work weights in nanoseconds of one thread, from `fdem bench` on the seed
  * mesh (docs/performance.md, 2026-12-22, one thread, initial insertion: tets
  * 6.4 ms for 203,408, crack elements 8.7 ms for 215,205, nodes 5.6 ms for
@@ -189,18 +194,27 @@ static fdem_status own_nodes(const fdem_model *m, const int32_t *tet_part, int32
   return FDEM_OK;
 }
 
-/* Adds (rank, node) for every node of an element that the element's
- * owning ranks (those of its nodes) do not own; counts the element on each. */
-static int64_t element_ghosts(const int64_t *nodes, int count, const int32_t *node_part, int64_t *local,
-                              uint64_t *pairs, int64_t np)
+/* The ranks an element is computed on: those of its nodes, and `extra` (the
+ * owner of its sum block with the block method; -1: none). */
+static int element_ranks(const int64_t *nodes, int count, const int32_t *node_part, int32_t extra, int32_t ranks[7])
 {
-  int32_t ranks[6];
   int nr = 0;
+  if (extra >= 0) ranks[nr++] = extra;
   for (int k = 0; k < count; k++) {
     int32_t r = node_part[nodes[k]], seen = 0;
     for (int j = 0; j < nr; j++) seen |= ranks[j] == r;
     if (!seen) ranks[nr++] = r;
   }
+  return nr;
+}
+
+/* Adds (rank, node) for every node of an element that a rank computing it
+ * does not own; counts the element on each. */
+static int64_t element_ghosts(const int64_t *nodes, int count, const int32_t *node_part, int32_t extra, int64_t *local,
+                              uint64_t *pairs, int64_t np)
+{
+  int32_t ranks[7];
+  int nr = element_ranks(nodes, count, node_part, extra, ranks);
   for (int j = 0; j < nr; j++) {
     local[ranks[j]]++;
     if (nr > 1)
@@ -210,10 +224,13 @@ static int64_t element_ghosts(const int64_t *nodes, int count, const int32_t *no
   return np;
 }
 
-static fdem_status count_ghosts(const fdem_model *m, int adaptive, fdem_partition *p, fdem_error *err)
+/* tet_extra / crack_extra: per element, a further rank that computes it
+ * (its sum block's owner with the block method), or NULL. */
+static fdem_status count_ghosts(const fdem_model *m, int adaptive, fdem_partition *p, const int32_t *tet_extra,
+                                const int32_t *crack_extra, fdem_error *err)
 {
-  /* An element adds at most (count - 1) pairs for each of at most count ranks. */
-  int64_t cap = 12 * m->n_tets + 30 * m->n_cracks + 1, np = 0;
+  /* An element adds at most count pairs for each of at most count + 1 ranks. */
+  int64_t cap = 20 * m->n_tets + 42 * m->n_cracks + 1, np = 0;
   uint64_t *pairs = malloc((size_t)cap * sizeof *pairs);
   int64_t *tets = calloc((size_t)p->parts, sizeof *tets), *cracks = calloc((size_t)p->parts, sizeof *cracks);
   int32_t *mark = malloc((size_t)p->parts * sizeof *mark);
@@ -221,19 +238,15 @@ static fdem_status count_ghosts(const fdem_model *m, int adaptive, fdem_partitio
     free(pairs), free(tets), free(cracks), free(mark);
     return fdem_fail(err, FDEM_ERR_NOMEM, "out of memory counting ghost nodes");
   }
-  for (int64_t t = 0; t < m->n_tets; t++) np = element_ghosts(&m->tet[4 * t], 4, p->node_part, tets, pairs, np);
+  for (int64_t t = 0; t < m->n_tets; t++)
+    np = element_ghosts(&m->tet[4 * t], 4, p->node_part, tet_extra ? tet_extra[t] : -1, tets, pairs, np);
   for (int r = 0; r < p->parts; r++) p->part[r].work_ns = NS_TET * (double)tets[r];
   for (int64_t c = 0; c < m->n_cracks; c++) {
-    int64_t before[6];
-    int nr = 0;
-    for (int k = 0; k < 6; k++) { /* the ranks this element is local on, before it is counted */
-      int32_t r = p->node_part[m->cracks[c].node[k / 3][k % 3]], seen = 0;
-      for (int j = 0; j < nr; j++) seen |= before[j] == r;
-      if (!seen) before[nr++] = r;
-    }
+    int32_t ranks[7], extra = crack_extra ? crack_extra[c] : -1;
+    int nr = element_ranks(&m->cracks[c].node[0][0], 6, p->node_part, extra, ranks);
     double ns = !adaptive || m->cracks[c].initial >= 0 ? NS_CRACK : NS_DORMANT_FACE;
-    for (int j = 0; j < nr; j++) p->part[before[j]].work_ns += ns;
-    np = element_ghosts(&m->cracks[c].node[0][0], 6, p->node_part, cracks, pairs, np);
+    for (int j = 0; j < nr; j++) p->part[ranks[j]].work_ns += ns;
+    np = element_ghosts(&m->cracks[c].node[0][0], 6, p->node_part, extra, cracks, pairs, np);
   }
   qsort(pairs, (size_t)np, sizeof *pairs, cmp_u64);
   for (int r = 0; r < p->parts; r++) mark[r] = -1;
@@ -255,50 +268,120 @@ static fdem_status count_ghosts(const fdem_model *m, int adaptive, fdem_partitio
   return FDEM_OK;
 }
 
-/* Owned and ghost nodes counted as mesh nodes: what a rank steps and
- * receives with adaptive insertion while every group is whole (one leader
- * per mesh node). */
+/* Owned nodes counted as mesh nodes: what a rank steps with adaptive
+ * insertion while every group is whole (one leader per mesh node). A mesh
+ * node counts on every rank that owns a copy of it (one, with METIS). */
 static fdem_status count_mesh_nodes(const fdem_model *m, fdem_partition *p, fdem_error *err)
 {
-  const int64_t nv = mesh_node_count(m);
-  uint8_t *seen = calloc((size_t)nv + 1, 1);
-  if (!seen) return fdem_fail(err, FDEM_ERR_NOMEM, "out of memory counting mesh nodes");
-  for (int64_t n = 0; n < m->n_nodes; n++) {
-    int64_t v = m->node_origin[n];
-    if (!seen[v]) seen[v] = 1, p->part[p->node_part[n]].owned_mesh_nodes++;
-  }
-  free(seen);
+  uint64_t *pairs = malloc((size_t)(m->n_nodes + 1) * sizeof *pairs);
+  if (!pairs) return fdem_fail(err, FDEM_ERR_NOMEM, "out of memory counting mesh nodes");
+  for (int64_t n = 0; n < m->n_nodes; n++) pairs[n] = (uint64_t)p->node_part[n] << 48 | (uint64_t)m->node_origin[n];
+  qsort(pairs, (size_t)m->n_nodes, sizeof *pairs, cmp_u64);
+  for (int64_t i = 0; i < m->n_nodes; i++)
+    if (i == 0 || pairs[i] != pairs[i - 1]) p->part[pairs[i] >> 48].owned_mesh_nodes++;
+  free(pairs);
   return FDEM_OK;
 }
 
-fdem_status fdem_partition_build(const fdem_model *m, int parts, int adaptive, fdem_partition *out, fdem_error *err)
+/* The sum blocks' owners with the block method: each tet is in its block's
+ * rank (tet_part), each crack element's block goes to the rank that owns most
+ * of its elements' first tets, each node block to the rank that owns most
+ * of the tet corners at its nodes (the lowest on a tie), whole. */
+static fdem_status own_blocks(const fdem_model *m, int parts, const int32_t *tet_part, int32_t *node_part,
+                              int32_t *crack_part, fdem_error *err)
+{
+  const int64_t nnb = (m->n_nodes + SUM_BLOCK_NODES - 1) / SUM_BLOCK_NODES, ncb = (m->n_cracks + SUM_BLOCK - 1) / SUM_BLOCK;
+  const int64_t most = nnb > ncb ? nnb : ncb;
+  int64_t *count = calloc((size_t)(most * parts + 1), sizeof *count);
+  if (!count) return fdem_fail(err, FDEM_ERR_NOMEM, "out of memory for the block owners");
+  for (int64_t i = 0; i < 4 * m->n_tets; i++) count[m->tet[i] / SUM_BLOCK_NODES * parts + tet_part[i / 4]]++;
+  for (int64_t b = 0; b < nnb; b++) {
+    int32_t best = 0;
+    for (int r = 1; r < parts; r++) best = count[b * parts + r] > count[b * parts + best] ? r : best;
+    for (int64_t n = b * SUM_BLOCK_NODES; n < m->n_nodes && n < (b + 1) * SUM_BLOCK_NODES; n++) node_part[n] = best;
+  }
+  memset(count, 0, (size_t)(most * parts) * sizeof *count);
+  for (int64_t c = 0; c < m->n_cracks; c++) count[c / SUM_BLOCK * parts + tet_part[m->cracks[c].tet[0]]]++;
+  for (int64_t b = 0; b < ncb; b++) {
+    int32_t best = 0;
+    for (int r = 1; r < parts; r++) best = count[b * parts + r] > count[b * parts + best] ? r : best;
+    for (int64_t c = b * SUM_BLOCK; c < m->n_cracks && c < (b + 1) * SUM_BLOCK; c++) crack_part[c] = best;
+  }
+  free(count);
+  return FDEM_OK;
+}
+
+/* Contiguous runs of whole tet blocks along the tets' Z-order, a run's
+ * weight as near its share as block boundaries allow: a block goes to the
+ * rank in whose share its middle falls. */
+static void cut_blocks(const fdem_model *m, int parts, const int64_t *w, int32_t *tet_part)
+{
+  int64_t total = 0, before = 0;
+  for (int64_t t = 0; t < m->n_tets; t++) total += w[t];
+  for (int64_t b = 0; b * SUM_BLOCK < m->n_tets; b++) {
+    int64_t end = (b + 1) * SUM_BLOCK < m->n_tets ? (b + 1) * SUM_BLOCK : m->n_tets, bw = 0;
+    for (int64_t t = b * SUM_BLOCK; t < end; t++) bw += w[t];
+    double mid = ((double)before + 0.5 * (double)bw) / (double)(total > 0 ? total : 1);
+    int32_t r = (int32_t)(mid * parts);
+    r = r < parts ? r : parts - 1;
+    for (int64_t t = b * SUM_BLOCK; t < end; t++) tet_part[t] = r;
+    before += bw;
+  }
+}
+
+static int64_t count_edge_cut(const fdem_model *m, const int32_t *tet_part, fdem_error *err, fdem_status *st)
+{
+  idx_t *xadj = NULL, *adj = NULL;
+  *st = face_graph(m, &xadj, &adj, err);
+  if (*st != FDEM_OK) return 0;
+  int64_t cut = 0;
+  for (int64_t t = 0; t < m->n_tets; t++)
+    for (idx_t k = xadj[t]; k < xadj[t + 1]; k++) cut += adj[k] > t && tet_part[adj[k]] != tet_part[t];
+  free(xadj), free(adj);
+  return cut;
+}
+
+fdem_status fdem_partition_build_method(const fdem_model *m, int parts, int adaptive, fdem_partition_method method,
+                                        fdem_partition *out, fdem_error *err)
 {
   memset(out, 0, sizeof *out);
-  if (parts < 1 || parts > FDEM_MAX_PARTS || parts > m->n_tets)
-    return fdem_fail(err, FDEM_ERR_LIMIT, "parts: %d is outside 1..%lld (at most %d, and one tet per part)", parts,
-                     (long long)(m->n_tets < FDEM_MAX_PARTS ? m->n_tets : FDEM_MAX_PARTS), FDEM_MAX_PARTS);
+  const int64_t tet_blocks = (m->n_tets + SUM_BLOCK - 1) / SUM_BLOCK;
+  const int64_t most_parts = method == FDEM_PARTITION_BLOCKS ? tet_blocks : m->n_tets;
+  if (parts < 1 || parts > FDEM_MAX_PARTS || parts > most_parts)
+    return fdem_fail(err, FDEM_ERR_LIMIT, "parts: %d is outside 1..%lld (at most %d, and one %s per part)", parts,
+                     (long long)(most_parts < FDEM_MAX_PARTS ? most_parts : FDEM_MAX_PARTS), FDEM_MAX_PARTS,
+                     method == FDEM_PARTITION_BLOCKS ? "block of " FDEM_STR(SUM_BLOCK) " tets" : "tet");
   if (m->n_tets > INT32_MAX / 4) /* the face graph's entries, 4 per tet, are 32-bit */
     return fdem_fail(err, FDEM_ERR_LIMIT, "the model's %lld tets are more than METIS's 32-bit indices hold",
                      (long long)m->n_tets);
-  out->parts = parts, out->n_tets = m->n_tets, out->n_nodes = m->n_nodes;
+  out->parts = parts, out->method = method, out->n_tets = m->n_tets, out->n_nodes = m->n_nodes;
   out->tet_part = malloc((size_t)(m->n_tets + 1) * sizeof *out->tet_part);
   out->node_part = malloc((size_t)(m->n_nodes + 1) * sizeof *out->node_part);
   out->tet_weight = malloc((size_t)(m->n_tets + 1) * sizeof *out->tet_weight);
   out->part = calloc((size_t)parts, sizeof *out->part);
-  if (!out->tet_part || !out->node_part || !out->tet_weight || !out->part) {
+  int32_t *crack_part = NULL;
+  if (method == FDEM_PARTITION_BLOCKS) crack_part = out->crack_part = malloc((size_t)(m->n_cracks + 1) * sizeof *crack_part);
+  if (!out->tet_part || !out->node_part || !out->tet_weight || !out->part ||
+      (method == FDEM_PARTITION_BLOCKS && !crack_part)) {
     fdem_partition_free(out);
     return fdem_fail(err, FDEM_ERR_NOMEM, "out of memory for the partition");
   }
   fdem_status st = tet_weights(m, adaptive, out->tet_weight, err);
-  if (st == FDEM_OK) st = cut_tets(m, parts, out->tet_weight, out->tet_part, &out->edge_cut, err);
-  if (st == FDEM_OK) st = own_nodes(m, out->tet_part, out->node_part, err);
+  if (st == FDEM_OK && method == FDEM_PARTITION_BLOCKS) {
+    cut_blocks(m, parts, out->tet_weight, out->tet_part);
+    out->edge_cut = count_edge_cut(m, out->tet_part, err, &st);
+    if (st == FDEM_OK) st = own_blocks(m, parts, out->tet_part, out->node_part, crack_part, err);
+  } else if (st == FDEM_OK) {
+    st = cut_tets(m, parts, out->tet_weight, out->tet_part, &out->edge_cut, err);
+    if (st == FDEM_OK) st = own_nodes(m, out->tet_part, out->node_part, err);
+  }
   if (st == FDEM_OK) {
     for (int64_t t = 0; t < m->n_tets; t++)
       out->part[out->tet_part[t]].owned_tets++, out->part[out->tet_part[t]].weight += out->tet_weight[t];
     for (int64_t n = 0; n < m->n_nodes; n++) out->part[out->node_part[n]].owned_nodes++;
     st = count_mesh_nodes(m, out, err);
   }
-  if (st == FDEM_OK) st = count_ghosts(m, adaptive, out, err);
+  if (st == FDEM_OK) st = count_ghosts(m, adaptive, out, crack_part ? out->tet_part : NULL, crack_part, err);
   if (st != FDEM_OK) {
     fdem_partition_free(out);
     return st;
@@ -313,8 +396,13 @@ fdem_status fdem_partition_build(const fdem_model *m, int parts, int adaptive, f
   return FDEM_OK;
 }
 
+fdem_status fdem_partition_build(const fdem_model *m, int parts, int adaptive, fdem_partition *out, fdem_error *err)
+{
+  return fdem_partition_build_method(m, parts, adaptive, FDEM_PARTITION_METIS, out, err);
+}
+
 void fdem_partition_free(fdem_partition *p)
 {
-  free(p->tet_part), free(p->node_part), free(p->tet_weight), free(p->part);
+  free(p->tet_part), free(p->node_part), free(p->crack_part), free(p->tet_weight), free(p->part);
   memset(p, 0, sizeof *p);
 }

@@ -3,8 +3,6 @@
  * add in an order that depends on the thread count.) */
 #include "sim_internal.h"
 
-#define SUM_BLOCK 2048
-
 double det_sum(const double *v, int64_t n, double *block_sums)
 {
   int64_t nb = (n + SUM_BLOCK - 1) / SUM_BLOCK;

@@ -43,8 +43,6 @@ const char *fdem_phase_name(fdem_phase p)
   return (unsigned)p < FDEM_PHASE_COUNT ? names[p] : "unknown";
 }
 
-#define SUM_BLOCK_NODES 2048
-
 static double *zeros(int64_t n) { return calloc((size_t)(n > 0 ? n : 1), sizeof(double)); }
 
 /* Initial state: forces at the current positions give the energy stored at t = 0. */

@@ -11,6 +11,12 @@
 
 #include "fdem/sim.h"
 
+/* The deterministic sums' blocks (reduce.c, sim.c's node pass): each block
+ * is summed in index order, then the blocks in block order. A decomposition
+ * that sums every block whole on one rank keeps these bits (partition.c). */
+#define SUM_BLOCK 2048       /* elements: tets, crack elements */
+#define SUM_BLOCK_NODES 2048 /* nodes */
+
 /* Constant per-tet data, precomputed once. */
 typedef struct tet_constants {
   double *dm_inv;      /* 9 per tet: inverse of [X1-X0, X2-X0, X3-X0], row-major */

@@ -227,9 +227,9 @@ def test_faults():
           "a finished job without its done event gets one at start-up", events[-1:] if events else st)
 
     # 2. A store that refuses writes: /health degraded while the job's final commit waits, then the job ends.
-    jid = d.submit(scene(end_time=0.004))
+    jid = d.submit(scene(end_time=0.002))
     d.wait(jid, states=("running",))
-    while d.job(jid)["fdem"].get("time", 0) < 0.003:
+    while d.job(jid)["fdem"].get("time", 0) < 0.0015:
         time.sleep(0.02)
     db = sqlite3.connect(os.path.join(d.data_dir, "fdemd.sqlite3"), timeout=1, isolation_level=None)
     db.execute("BEGIN EXCLUSIVE")  # every writer now waits its busy timeout (10 s), then fails
@@ -302,7 +302,7 @@ def test_process():
     # A sanitizer build would catch the SIGSEGV and report it: let it kill, as in a normal build.
     no_catch = {k: (os.environ.get(k, "") + ":handle_segv=0").lstrip(":") for k in ("ASAN_OPTIONS", "TSAN_OPTIONS")}
     d = Daemon(FDEMD, args=["--workers", "2"], env=no_catch).start()
-    a, b = d.submit(scene(end_time=0.004)), d.submit(scene(end_time=0.002))
+    a, b = d.submit(scene(end_time=0.002)), d.submit(scene(end_time=0.001))
     pid = wait_child(a)
     check(pid is not None, "each job runs in its own process")
     d.wait(a, states=("running",))

@@ -39,11 +39,23 @@ typedef struct fdem_partition_part {
   int neighbours;               /* ranks it receives from */
 } fdem_partition_part;
 
+/* How the tets are cut (docs/scaling.md):
+ *  METIS:  METIS over the face graph, each mesh node's copies owned together
+ *          by the rank with most of its tets (the smallest ghost layer);
+ *  BLOCKS: contiguous runs of the sums' whole blocks (2,048 tets along the
+ *          Z-order) per rank, each block of nodes and of crack elements
+ *          owned whole by the rank with most of its elements; every rank also
+ *          computes the elements of the blocks it owns, so that every block is
+ *          summed whole on one rank: the one-process bits on any rank count. */
+typedef enum fdem_partition_method { FDEM_PARTITION_METIS, FDEM_PARTITION_BLOCKS } fdem_partition_method;
+
 typedef struct fdem_partition {
   int parts;
+  fdem_partition_method method;
   int64_t n_tets, n_nodes;
   int32_t *tet_part;            /* n_tets: the owning rank */
   int32_t *node_part;           /* n_nodes */
+  int32_t *crack_part;          /* BLOCKS: n_cracks, the rank that sums each crack element's block; METIS: NULL */
   int64_t *tet_weight;          /* n_tets: the work weight METIS balanced (docs/scaling.md) */
   fdem_partition_part *part;    /* parts entries */
   int64_t edge_cut;             /* faces between tets of different ranks */
@@ -55,6 +67,10 @@ typedef struct fdem_partition {
  * than as elements. The same model gives the same partition every time. */
 fdem_status fdem_partition_build(const fdem_model *model, int parts, int adaptive, fdem_partition *out,
                                  fdem_error *err);
+/* The same with the method named (fdem_partition_build: METIS). With
+ * BLOCKS, parts is at most the number of tet blocks. */
+fdem_status fdem_partition_build_method(const fdem_model *model, int parts, int adaptive, fdem_partition_method method,
+                                        fdem_partition *out, fdem_error *err);
 void fdem_partition_free(fdem_partition *p);
 
 /* Writes dir/partition.h5 (the model's nodes and tets, each tet's and node's

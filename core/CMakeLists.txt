@@ -47,6 +47,7 @@ add_library(fdem STATIC
   src/partition.c
   src/partition_h5.c
   src/halo.c
+  src/rank_plan.c
   ${SCHEMA_C})
 target_include_directories(fdem PUBLIC include PRIVATE src)
 target_include_directories(fdem SYSTEM PRIVATE ${GMSH_INCLUDE_DIR} ${METIS_INCLUDE_DIR})

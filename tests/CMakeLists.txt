@@ -33,6 +33,10 @@ if(FDEM_MPI)
              $<TARGET_FILE:test_halo>)
     set_tests_properties(test_halo_np${np} PROPERTIES LABELS "quick;mpi" TIMEOUT 300 ENVIRONMENT "${mpi_env}")
   endforeach()
+  # fdem run over 1-4 ranks: the same bits; killed on 2, resumed on 3.
+  add_test(NAME mpi_run_test COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/mpi_run_test.sh $<TARGET_FILE:fdem_cli> ${CMAKE_SOURCE_DIR}
+           ${MPIEXEC_EXECUTABLE})
+  set_tests_properties(mpi_run_test PROPERTIES LABELS "slow;mpi" TIMEOUT 600)
 endif()
 fdem_test(test_seed_mesh LABEL quick)
 add_test(NAME test_seed_mesh_full COMMAND test_seed_mesh --full)

@@ -1,6 +1,11 @@
 /* fdem: run the FDEM core from a shell, without the daemon. */
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
+
+#ifdef FDEM_HAVE_MPI
+#include <mpi.h>
+#endif
 
 #include "cli.h"
 
@@ -27,6 +32,37 @@ static void usage(FILE *out)
                "exit codes: 0 ok, 1 usage, 2 invalid input, 3 numerical failure, 4 I/O error, 6 stopped by a signal.\n");
 }
 
+/* Open MPI's, MPICH's and PMIx's launchers say so in the environment. */
+static int launched_by_mpirun(void)
+{
+  return getenv("OMPI_COMM_WORLD_SIZE") || getenv("PMI_SIZE") || getenv("PMIX_RANK");
+}
+
+static int start_mpi(int *argc, char ***argv)
+{
+#ifdef FDEM_HAVE_MPI
+  MPI_Init(argc, argv);
+  return 0;
+#else
+  (void)argc, (void)argv;
+  fprintf(stderr, "fdem: started by mpirun, but this fdem is built without MPI (FDEM_MPI); run it alone\n");
+  return 1;
+#endif
+}
+
+/* A rank that failed takes the others with it: they would wait for it at the next step. */
+static void stop_mpi(int rc)
+{
+#ifdef FDEM_HAVE_MPI
+  int size = 1;
+  MPI_Comm_size(MPI_COMM_WORLD, &size);
+  if (rc != 0 && size > 1) MPI_Abort(MPI_COMM_WORLD, rc);
+  MPI_Finalize();
+#else
+  (void)rc;
+#endif
+}
+
 int main(int argc, char **argv)
 {
   if (argc < 2) {
@@ -47,7 +83,12 @@ int main(int argc, char **argv)
         commands[i].usage(stdout);
         return 0;
       }
-      return commands[i].run(argc - 2, argv + 2);
+      /* Started by mpirun: one simulation over the ranks (fdem run; docs/scaling.md). */
+      int mpi = launched_by_mpirun() && !strcmp(commands[i].name, "run");
+      if (mpi && start_mpi(&argc, &argv)) return 1;
+      int rc = commands[i].run(argc - 2, argv + 2);
+      if (mpi) stop_mpi(rc);
+      return rc;
     }
   fprintf(stderr, "fdem: unknown command '%s'\n\n", argv[1]);
   usage(stderr);

@@ -204,6 +204,31 @@ fdem_status fdem_comm_gather_blocks(double *block_sums, int64_t n, fdem_error *e
   return FDEM_OK;
 }
 
+fdem_status fdem_comm_allgather(double *buf, const int *counts, const int *displs, fdem_error *err)
+{
+#ifdef FDEM_HAVE_MPI
+  if (fdem_comm_size() > 1 &&
+      MPI_Allgatherv(MPI_IN_PLACE, 0, MPI_DATATYPE_NULL, buf, counts, displs, MPI_DOUBLE, MPI_COMM_WORLD) != MPI_SUCCESS)
+    return fdem_fail(err, FDEM_ERR_IO, "sharing the state between ranks failed");
+#else
+  (void)buf, (void)counts, (void)displs;
+#endif
+  (void)err;
+  return FDEM_OK;
+}
+
+fdem_status fdem_comm_min_i64(int64_t *v, fdem_error *err)
+{
+#ifdef FDEM_HAVE_MPI
+  if (fdem_comm_size() > 1 && MPI_Allreduce(MPI_IN_PLACE, v, 1, MPI_INT64_T, MPI_MIN, MPI_COMM_WORLD) != MPI_SUCCESS)
+    return fdem_fail(err, FDEM_ERR_IO, "the minimum across ranks failed");
+#else
+  (void)v;
+#endif
+  (void)err;
+  return FDEM_OK;
+}
+
 int fdem_comm_rank(void)
 {
 #ifdef FDEM_HAVE_MPI

@@ -10,6 +10,7 @@
 #endif
 
 #include "fdem/checkpoint.h"
+#include "fdem/halo.h"
 #include "run_internal.h"
 
 int fdem_make_dirs(const char *path)
@@ -225,6 +226,15 @@ static fdem_status announce_start(run_state *c, int resume, fdem_error *err)
   return FDEM_OK;
 }
 
+/* Over MPI ranks, a rank other than 0 writes nothing: it only needs the
+ * checkpoint's state to resume. */
+static fdem_status follower_resumed(run_state *c, fdem_error *err)
+{
+  run_marks mk;
+  size_t got = 0;
+  return fdem_checkpoint_read(c->sim, c->checkpoint_path, &mk, sizeof mk, &got, err);
+}
+
 /* Mesh, model, simulation, outputs: everything before the first step. */
 static fdem_status prepare(run_state *c, int resume, fdem_error *err)
 {
@@ -234,6 +244,8 @@ static fdem_status prepare(run_state *c, int resume, fdem_error *err)
   if (st == FDEM_OK) fdem_model_stats(&c->model, &mesh, &c->stats);
   fdem_mesh_free(&mesh); /* the model holds all the run needs */
   if (st == FDEM_OK) st = fdem_sim_create(c->scene, &c->model, &c->sim, err);
+  if (st == FDEM_OK) st = fdem_sim_distribute(c->sim, err); /* over MPI ranks: this rank's share */
+  if (st == FDEM_OK && c->follower) return resume ? follower_resumed(c, err) : FDEM_OK;
   if (st == FDEM_OK) st = resume ? open_resumed(c, err) : open_fresh(c, err);
   if (st == FDEM_OK && c->obs && c->obs->started) st = announce_start(c, resume, err);
   return st;
@@ -267,7 +279,9 @@ fdem_status fdem_run(const fdem_scene *scene, const fdem_run_options *opt, const
 #endif
   snprintf(c.dir, sizeof c.dir, "%s", opt->dir);
   snprintf(c.checkpoint_path, sizeof c.checkpoint_path, "%s/checkpoint.bin", c.dir);
-  if (fdem_make_dirs(c.dir) != 0) return fdem_fail(err, FDEM_ERR_IO, "%s: cannot create the folder: %s", c.dir, strerror(errno));
+  c.ranks = fdem_comm_size(), c.follower = fdem_comm_rank() > 0;
+  if (!c.follower && fdem_make_dirs(c.dir) != 0)
+    return fdem_fail(err, FDEM_ERR_IO, "%s: cannot create the folder: %s", c.dir, strerror(errno));
   if (opt->resume) {
     char path[1200];
     fdem_diagnostics diag = {0};
@@ -291,10 +305,17 @@ fdem_status fdem_run(const fdem_scene *scene, const fdem_run_options *opt, const
 #endif
     fdem_hooks hooks = {.user = &c, .history = on_history, .snapshot = on_snapshot, .progress = on_progress,
                         .progress_seconds = obs ? obs->progress_seconds : 1.0};
-    st = fdem_sim_run(c.sim, &hooks, err);
+    st = fdem_sim_run(c.sim, c.follower ? NULL : &hooks, err);
     if (st == FDEM_ERR_IO && c.output_err.status != FDEM_OK) *err = c.output_err;
-    /* Stopped on request: keep the state, so that the run can go on later. */
-    if (st == FDEM_ERR_CANCELLED && write_checkpoint(&c) != 0) fdem_error_clear(&c.output_err);
+    /* Stopped on request: keep the state, so that the run can go on later (over MPI ranks the
+     * other ranks' nodes are not here: the last snapshot's checkpoint stands). */
+    if (st == FDEM_ERR_CANCELLED && c.ranks == 1 && write_checkpoint(&c) != 0) fdem_error_clear(&c.output_err);
+  }
+  if (c.follower) {
+    fdem_sim_destroy(c.sim);
+    fdem_model_free(&c.model);
+    if (opt->resume) fdem_scene_free(&loaded);
+    return st;
   }
   st = finish_outputs(&c, st, err);
   char *text = run_summary_json(&c, st, err);

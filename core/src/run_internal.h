@@ -27,6 +27,7 @@ typedef struct run_state {
   char checkpoint_path[1100];
   int64_t events_written, history_rows;
   int header_done;
+  int ranks, follower;   /* MPI ranks of the run; follower: a rank other than 0 (writes nothing) */
   int threads;
 } run_state;
 

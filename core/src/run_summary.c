@@ -136,6 +136,7 @@ char *run_summary_json(const run_state *rs, fdem_status st, const fdem_error *er
     if (rs->scene && rs->scene->joint_count) cJSON_AddItemToObject(sum, "joints", joints_json(rs->scene, rs->sim));
   }
   cJSON_AddNumberToObject(sum, "threads", rs->threads);
+  cJSON_AddNumberToObject(sum, "ranks", rs->ranks > 0 ? rs->ranks : 1); /* MPI processes (threads are per rank) */
   if (rs->model.n_tets) cJSON_AddItemToObject(sum, "mesh", mesh_json(&rs->model, &rs->stats));
   char *text = cJSON_Print(sum);
   cJSON_Delete(sum);

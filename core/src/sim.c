@@ -127,6 +127,7 @@ fdem_status fdem_sim_create(const fdem_scene *scene, const fdem_model *model, fd
 void fdem_sim_destroy(fdem_sim *s)
 {
   if (!s) return;
+  rank_plan_free(s->rank);
   double *arrays[] = {s->x, s->y, s->z, s->vx, s->vy, s->vz, s->wx, s->wy, s->wz, s->mass, s->damp_diag,
                       s->inv_mass_eff, s->mass_eff, s->ext_x, s->ext_y, s->ext_z, s->prev_x, s->prev_y, s->prev_z,
                       s->crack_node_stiff, s->node_scratch, s->block_sums, s->corner_force, s->tet_energy, s->tet_power,
@@ -372,6 +373,7 @@ static void advance_free_nodes(fdem_sim *s)
     for (int64_t blk = b0; blk < b1; blk++) {
       double acc[5] = {0, 0, 0, 0, 0}; /* kinetic, work, loss, and where the step falls m dv.vo, m dv.vn */
       int64_t end = (blk + 1) * SUM_BLOCK_NODES < nn ? (blk + 1) * SUM_BLOCK_NODES : nn;
+      if (s->rank && !s->rank->node_block_own[blk]) end = blk * SUM_BLOCK_NODES; /* another rank's: its sums 0 here */
       for (int64_t n = blk * SUM_BLOCK_NODES; n < end; n++) {
         if (leader && (leader[n] != n || gcount[n] > 1)) { /* a group: its leader makes every member's step */
           if (leader[n] != n) continue;
@@ -425,6 +427,8 @@ static void apply_constraints(fdem_sim *s)
 {
   double th = s->time + 0.5 * s->dt; /* velocities live at half steps */
   double *w[3] = {s->wx, s->wy, s->wz}, *ext[3] = {s->ext_x, s->ext_y, s->ext_z};
+  rank_plan *rp = s->rank; /* over MPI ranks: each node's term from its owner, added here in order */
+  int64_t term = 0;
   for (int r = 0; r < s->n_reactions; r++) {
     const bc_runtime *b = &s->bcs[s->reaction_bc[r]];
     double *R = s->reactions[r].force;
@@ -437,12 +441,29 @@ static void apply_constraints(fdem_sim *s)
         /* A node in a group (adaptive insertion) holds the whole group; a
          * second member on the condition finds it held (no reaction). */
         int64_t n = b->nodes.node[k], L = s->ins.leader ? s->ins.leader[n] : n;
+        if (rp && !rank_owns_node(s, n)) { /* another rank's node: its term comes from there */
+          rp->react_buf[term++] = 0;
+          continue;
+        }
         double meff = L == n && (!s->ins.gcount || s->ins.gcount[n] == 1) ? s->mass_eff[n] : group_mass_eff(s, L);
         double react = meff * (target - w[c][L]) / s->dt_vel;
         w[c][L] = target;
         ext[c][n] += react;
-        R[c] += react;
+        if (rp) rp->react_buf[term++] = react;
+        else R[c] += react;
       }
+    }
+  }
+  if (!rp) return;
+  fdem_error err = {0};
+  (void)fdem_comm_gather_blocks(rp->react_buf, rp->n_react, &err); /* MPI's errors abort the run */
+  term = 0;
+  for (int r = 0; r < s->n_reactions; r++) {
+    const bc_runtime *b = &s->bcs[s->reaction_bc[r]];
+    for (int c = 0; c < 3; c++) {
+      int on = b->bc->type == FDEM_BC_FIXED ? b->bc->fixed[c] : b->bc->component == c;
+      if (!on) continue;
+      for (int64_t k = 0; k < b->nodes.count; k++) s->reactions[r].force[c] += rp->react_buf[term++];
     }
   }
 }
@@ -459,6 +480,7 @@ static void finish_step(fdem_sim *s)
   const int32_t *leader = s->ins.leader, *gcount = s->ins.gcount;
   for (int64_t i = 0; i < s->n_constrained_nodes; i++) {
     int64_t n = s->constrained_nodes[i], L = leader ? leader[n] : n, b = L / SUM_BLOCK_NODES;
+    if (!rank_owns_node(s, n)) continue;
     double vo[3] = {s->vx[L], s->vy[L], s->vz[L]}, vn[3] = {s->wx[L], s->wy[L], s->wz[L]};
     double acc[5] = {bke[b], bwork[b], bloss[b], bold[b], bnew[b]};
     if (L == n && (!gcount || gcount[n] == 1)) {
@@ -473,6 +495,8 @@ static void finish_step(fdem_sim *s)
     }
     bke[b] = acc[0], bwork[b] = acc[1], bloss[b] = acc[2], bold[b] = acc[3], bnew[b] = acc[4];
   }
+  fdem_error err = {0};
+  if (s->rank) (void)fdem_comm_gather_blocks(bke, 5 * nb, &err); /* each block from its rank; MPI's errors abort */
   double ke = 0, work = 0, loss = 0;
   for (int64_t blk = 0; blk < nb; blk++) ke += bke[blk], work += bwork[blk], loss += bloss[blk];
   fdem_energy *e = &s->energy;
@@ -500,7 +524,11 @@ static void finish_step(fdem_sim *s)
   /* Stored energies, viscous power and fracture dissipation (work done on a
    * crack element less what it stores), two sums a pass. */
   double tet_strain, tet_power, crack_strain, fracture_dissipated;
-  det_sum2(s->tet_energy, s->tet_power, s->n_tets, 0, s->block_sums, &tet_strain, &tet_power);
+  if (s->rank)
+    (void)det_sum2_ranks(s->tet_energy, s->tet_power, s->n_tets, 0, s->block_sums, s->rank->tet_block_own, &tet_strain,
+                         &tet_power, &err);
+  else
+    det_sum2(s->tet_energy, s->tet_power, s->n_tets, 0, s->block_sums, &tet_strain, &tet_power);
   det_sum2(s->crack_energy, s->crack_work, s->n_cracks, 1, s->block_sums, &crack_strain, &fracture_dissipated);
   e->damping += loss + s->dt_prev * tet_power; /* the viscous power of v_{n-1/2} */
   e->strain = tet_strain + crack_strain;
@@ -547,6 +575,12 @@ static fdem_status step(fdem_sim *s, fdem_error *err)
   fdem_status cst = contact_step(s, s->n_events > first_new, err);
   if (cst != FDEM_OK) return cst;
   double t1 = fdem_now();
+  if (s->rank) { /* a tet inverted on one rank stops every rank at the same step */
+    int64_t first = bad >= 0 ? bad : INT64_MAX;
+    fdem_status mst = fdem_comm_min_i64(&first, err);
+    if (mst != FDEM_OK) return mst;
+    bad = first == INT64_MAX ? -1 : first;
+  }
   if (bad >= 0)
     return fdem_fail(err, FDEM_ERR_NUMERICAL,
                      "tetrahedron %lld inverted (J <= 0) at step %lld, t = %.6g s: the rock there is crushed "
@@ -569,6 +603,10 @@ static fdem_status step(fdem_sim *s, fdem_error *err)
   apply_constraints(s);
   double t3 = fdem_now();
   finish_step(s);
+  if (s->rank) {
+    fdem_status xst = rank_exchange_ghosts(s, err);
+    if (xst != FDEM_OK) return xst;
+  }
   double t4 = fdem_now();
   s->phase_seconds[FDEM_PHASE_ELEMENTS] += t05 - t0;
   s->phase_seconds[FDEM_PHASE_CRACKS] += t06 - t05;
@@ -709,6 +747,10 @@ static fdem_status emit(fdem_sim *s, const fdem_hooks *h, int snapshot, fdem_err
   /* not fmax: a NaN error must reach the maximum, not vanish in it */
   if (!snapshot && s->step > 0 && !(s->energy.balance_error <= s->balance_error_max))
     s->balance_error_max = s->energy.balance_error;
+  if (s->rank && snapshot) { /* every rank alike (outputs are due on the same steps): rank 0 writes */
+    fdem_status st = rank_share_state(s, err);
+    if (st != FDEM_OK) return st;
+  }
   if (!hook) return FDEM_OK;
   double t0 = fdem_now();
   groups_sync(s);

@@ -9,6 +9,8 @@
 #ifndef FDEM_SIM_INTERNAL_H
 #define FDEM_SIM_INTERNAL_H
 
+#include "fdem/halo.h"
+#include "fdem/partition.h"
 #include "fdem/sim.h"
 
 /* The deterministic sums' blocks (reduce.c, sim.c's node pass): each block
@@ -16,6 +18,7 @@
  * that sums every block whole on one rank keeps these bits (partition.c). */
 #define SUM_BLOCK 2048       /* elements: tets, crack elements */
 #define SUM_BLOCK_NODES 2048 /* nodes */
+#define TET_LANES 8          /* solid.c: tets computed side by side in SIMD lanes */
 
 /* Constant per-tet data, precomputed once. */
 typedef struct tet_constants {
@@ -205,6 +208,23 @@ typedef struct bc_runtime {
   node_set nodes;   /* distinct nodes of the surface (constraints) */
 } bc_runtime;
 
+/* A rank's share of a simulation run over MPI ranks (rank_plan.c); NULL in
+ * one process. */
+typedef struct rank_plan {
+  int rank, size;
+  fdem_partition cut;        /* the block cut (every rank computes the same) */
+  fdem_halo halo;            /* positions and velocities of the ghost nodes */
+  uint8_t *tet_local;        /* n_tets: computed here */
+  int64_t *lanes, n_lanes;   /* solid.c's lane blocks with a local tet, increasing */
+  uint8_t *node_block_own;   /* per block of SUM_BLOCK_NODES nodes: stepped and summed here */
+  uint8_t *tet_block_own;    /* per block of SUM_BLOCK tets: summed here */
+  int *share_count, *share_displ; /* per rank: its owned blocks' state, packed (outputs) */
+  int64_t *share_at;
+  double *share_buf;
+  double *react_buf;         /* one term per (reaction, component, node) in order: zero where not owned */
+  int64_t n_react;
+} rank_plan;
+
 struct fdem_sim {
   const fdem_scene *scene;
   const fdem_model *model;
@@ -314,6 +334,7 @@ struct fdem_sim {
   double *node_scratch;     /* per-node values for deterministic sums */
   double *block_sums;       /* partial sums of fixed blocks */
   int64_t *node_block_work; /* the node pass's work before each block of nodes (sim.c): its split */
+  rank_plan *rank;          /* the rank's share over MPI ranks (rank_plan.c); NULL: one process */
 
   /* timing */
   double wall_start, wall_seconds;
@@ -438,6 +459,14 @@ int stable_step_follow(fdem_sim *s, const int64_t *added, int64_t n_added);
  * allocate (at creation), later ones do not. */
 double viscous_inertia_set(fdem_sim *s, double budget); /* returns the kinetic energy the change adds */
 
+/* rank_plan.c: a run over MPI ranks */
+void rank_plan_free(rank_plan *p);
+/* The ghosts' positions and velocities from their owners (after the node pass). */
+fdem_status rank_exchange_ghosts(fdem_sim *s, fdem_error *err);
+/* Every owned node's state to every rank (before an output reads it). */
+fdem_status rank_share_state(fdem_sim *s, fdem_error *err);
+int rank_owns_node(const fdem_sim *s, int64_t n);
+
 /* sorted_list.c: sorts a list of indices in place (no allocation) */
 void sort_indices(int64_t *a, int64_t n);
 
@@ -447,5 +476,9 @@ double det_sum(const double *v, int64_t n, double *block_sums);
  * diff, sum b - a); block_sums holds two blocks' worth. The same bits as two
  * det_sum calls (of b - a written out first, with diff). */
 void det_sum2(const double *a, const double *b, int64_t n, int diff, double *block_sums, double *sum_a, double *sum_b);
+/* The same over MPI ranks: each rank sums the blocks it owns (own[block]),
+ * the block sums are gathered, and every rank adds them in block order. */
+fdem_status det_sum2_ranks(const double *a, const double *b, int64_t n, int diff, double *block_sums, const uint8_t *own,
+                           double *sum_a, double *sum_b, fdem_error *err);
 
 #endif

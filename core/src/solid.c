@@ -208,8 +208,8 @@ fdem_status solid_init(fdem_sim *s, fdem_error *err)
  * strain is not lost to cancellation: J - 1 = tr H + I2(H) + det H,
  * ln J = log1p(J - 1), I1 - 3 = 2 tr H + |H|^2. ln J comes from a series
  * that vectorizes (tet_block), the library's log1p only for large strains.
- * Returns a bit mask of the lanes whose tet is inverted (J <= 0). */
-#define TET_LANES 8
+ * Returns a bit mask of the lanes whose tet is inverted (J <= 0). TET_LANES:
+ * sim_internal.h. */
 
 /* Stress, energy, viscous power and the 12 corner forces (h[3 k + r]: corner
  * k, component r) of a block, from F, its rate and inverse, J and ln J. */
@@ -355,10 +355,13 @@ static int tet_block(const fdem_sim *s, int64_t t0, int nl, double *restrict out
 int64_t solid_forces(fdem_sim *s)
 {
   int64_t first_bad = INT64_MAX;
-  int64_t nt = s->n_tets, nb = (nt + TET_LANES - 1) / TET_LANES;
+  /* Over MPI ranks, the lane blocks with a local tet; a lane's other tets
+   * may read stale positions: only a local tet is inverted. */
+  const rank_plan *rp = s->rank;
+  int64_t nt = s->n_tets, nb = rp ? rp->n_lanes : (nt + TET_LANES - 1) / TET_LANES;
 #pragma omp parallel for schedule(static) reduction(min : first_bad)
-  for (int64_t b = 0; b < nb; b++) {
-    int64_t t0 = b * TET_LANES;
+  for (int64_t i = 0; i < nb; i++) {
+    int64_t b = rp ? rp->lanes[i] : i, t0 = b * TET_LANES;
     int nl = (int)(nt - t0 < TET_LANES ? nt - t0 : TET_LANES);
     double out[12 * TET_LANES], e[TET_LANES], pw[TET_LANES];
     int bad = tet_block(s, t0, nl, out, e, pw);
@@ -366,7 +369,7 @@ int64_t solid_forces(fdem_sim *s)
     memcpy(&s->tet_energy[t0], e, (size_t)nl * sizeof(double));
     memcpy(&s->tet_power[t0], pw, (size_t)nl * sizeof(double));
     for (int l = 0; l < nl; l++)
-      if (bad >> l & 1) {
+      if (bad >> l & 1 && (!rp || rp->tet_local[t0 + l])) {
         memset(&s->corner_force[12 * (t0 + l)], 0, 12 * sizeof(double));
         s->tet_energy[t0 + l] = s->tet_power[t0 + l] = 0;
         if (t0 + l < first_bad) first_bad = t0 + l;

@@ -53,6 +53,12 @@ fdem_status fdem_halo_end(fdem_halo *h, double *const *fields, fdem_error *err);
  * values. Without MPI: only the zeros' sign. */
 fdem_status fdem_comm_gather_blocks(double *block_sums, int64_t n, fdem_error *err);
 
+/* Every rank's segment of buf (counts[r] values at displs[r]) to every
+ * rank, in place. Without MPI: nothing to do. */
+fdem_status fdem_comm_allgather(double *buf, const int *counts, const int *displs, fdem_error *err);
+/* The smallest of every rank's v, in place. */
+fdem_status fdem_comm_min_i64(int64_t *v, fdem_error *err);
+
 /* This process's rank and the number of ranks (0 and 1 without MPI or
  * before MPI_Init). */
 int fdem_comm_rank(void);

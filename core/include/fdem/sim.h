@@ -143,6 +143,13 @@ fdem_status fdem_sim_advance(fdem_sim *sim, int64_t n, const fdem_hooks *hooks, 
 fdem_status fdem_sim_run(fdem_sim *sim, const fdem_hooks *hooks, fdem_error *err);
 
 void fdem_sim_report(const fdem_sim *sim, fdem_status_report *out);
+/* Under mpirun (more than one MPI rank): gives this rank its share of the
+ * simulation (core/src/rank_plan.c, docs/scaling.md), all ranks alike, after
+ * fdem_sim_create and before the first step. Every rank then steps; rank 0
+ * alone writes outputs; the history is the one-process run's. Scenes with
+ * what the ranks do not divide yet stop with FDEM_ERR_LIMIT, saying what. One
+ * rank: nothing to do. */
+fdem_status fdem_sim_distribute(fdem_sim *sim, fdem_error *err);
 int fdem_sim_done(const fdem_sim *sim);
 /* Which rule of the scene's run section ends the run now. */
 typedef enum fdem_stop_rule {

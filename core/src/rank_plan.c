@@ -1,0 +1,144 @@
+/* One simulation over MPI ranks, stage 1 (docs/scaling.md, "How the MPI run
+ * is to step"): every rank holds the whole model and state, and steps only
+ * its share of it, cut by the block cut so that every block of the step's
+ * sums is made whole on one rank and gathered in block order: the history
+ * is the one-process run's bits on any rank count.
+ *
+ * A rank computes its local tets (those of the tet blocks it owns and those
+ * at the nodes it owns), steps the nodes of the node blocks it owns, and
+ * receives its ghost nodes' positions and velocities after each step. At an
+ * output every rank gets every owned node's state, so that rank 0 writes
+ * what one process would. What this stage does not do yet (crack elements,
+ * the fluid, contact, adaptive insertion) stops with an error that says so. */
+#include <stdlib.h>
+#include <string.h>
+
+#include "fdem/halo.h"
+#include "fdem/partition.h"
+#include "sim_internal.h"
+
+/* The node state an output or a checkpoint reads (checkpoint.c's arrays). */
+static int node_state(fdem_sim *s, double **f)
+{
+  double *a[] = {s->x, s->y, s->z, s->vx, s->vy, s->vz, s->prev_x, s->prev_y, s->prev_z};
+  memcpy(f, a, sizeof a);
+  return (int)(sizeof a / sizeof *a);
+}
+
+static const char *unsupported(const fdem_sim *s)
+{
+  if (s->model->n_cracks > 0) return "crack elements (a breakable region, initial cracks or joints)";
+  if (s->fluid.active || s->scene->fluid.present) return "a fluid";
+  if (s->contact.enabled) return "contact";
+  return NULL;
+}
+
+fdem_status fdem_sim_distribute(fdem_sim *s, fdem_error *err)
+{
+  const int size = fdem_comm_size(), me = fdem_comm_rank();
+  if (size <= 1) return FDEM_OK;
+  const char *what = unsupported(s);
+  if (what)
+    return fdem_fail(err, FDEM_ERR_LIMIT,
+                     "a run on %d MPI ranks steps elastic scenes only so far; this one has %s (docs/scaling.md)", size,
+                     what);
+  rank_plan *p = s->rank = calloc(1, sizeof *p);
+  if (!p) return fdem_fail(err, FDEM_ERR_NOMEM, "out of memory for the rank's plan");
+  p->rank = me, p->size = size;
+  const int64_t nt = s->n_tets, nn = s->n_nodes;
+  fdem_status st = fdem_partition_build_method(s->model, size, 0, FDEM_PARTITION_BLOCKS, &p->cut, err);
+  if (st != FDEM_OK) return st;
+  st = fdem_halo_build(s->model, &p->cut, me, 6, &p->halo, err);
+  if (st != FDEM_OK) return st;
+  const int64_t n_lane_blocks = (nt + TET_LANES - 1) / TET_LANES, nnb = (nn + SUM_BLOCK_NODES - 1) / SUM_BLOCK_NODES;
+  const int64_t ntb = (nt + SUM_BLOCK - 1) / SUM_BLOCK;
+  p->tet_local = calloc((size_t)nt + 1, 1);
+  p->lanes = malloc((size_t)(n_lane_blocks + 1) * sizeof *p->lanes);
+  p->node_block_own = calloc((size_t)nnb + 1, 1);
+  p->tet_block_own = calloc((size_t)ntb + 1, 1);
+  p->share_count = calloc((size_t)size, sizeof *p->share_count);
+  p->share_displ = calloc((size_t)size, sizeof *p->share_displ);
+  p->share_buf = malloc((size_t)(9 * nn + 1) * sizeof *p->share_buf);
+  p->share_at = malloc((size_t)size * sizeof *p->share_at);
+  int64_t terms = 0;
+  for (int r = 0; r < s->n_reactions; r++) terms += 3 * s->bcs[s->reaction_bc[r]].nodes.count;
+  p->react_buf = calloc((size_t)terms + 1, sizeof *p->react_buf);
+  p->n_react = terms;
+  if (!p->tet_local || !p->lanes || !p->node_block_own || !p->tet_block_own || !p->share_count || !p->share_displ ||
+      !p->share_buf || !p->share_at || !p->react_buf)
+    return fdem_fail(err, FDEM_ERR_NOMEM, "out of memory for the rank's plan");
+  const int32_t *owner = p->cut.node_part;
+  for (int64_t t = 0; t < nt; t++) {
+    int local = p->cut.tet_part[t] == me;
+    for (int k = 0; k < 4; k++) local |= owner[s->tet_node[4 * t + k]] == me;
+    p->tet_local[t] = (uint8_t)local;
+  }
+  for (int64_t b = 0; b < n_lane_blocks; b++) {
+    int any = 0;
+    for (int64_t t = b * TET_LANES; t < nt && t < (b + 1) * TET_LANES; t++) any |= p->tet_local[t];
+    if (any) p->lanes[p->n_lanes++] = b;
+  }
+  for (int64_t b = 0; b < nnb; b++) p->node_block_own[b] = owner[b * SUM_BLOCK_NODES] == me;
+  for (int64_t b = 0; b < ntb; b++) p->tet_block_own[b] = p->cut.tet_part[b * SUM_BLOCK] == me;
+  /* The node pass's split between threads: only the blocks this rank steps weigh. */
+  for (int64_t b = 0, before = 0; b < nnb; b++) {
+    int64_t w = s->node_block_work[b + 1] - before;
+    before = s->node_block_work[b + 1];
+    s->node_block_work[b + 1] = s->node_block_work[b] + (p->node_block_own[b] ? w : 0);
+  }
+  /* Sharing the state: each rank's owned node blocks, packed in block order. */
+  for (int64_t b = 0; b < nnb; b++) {
+    int64_t end = (b + 1) * SUM_BLOCK_NODES < nn ? (b + 1) * SUM_BLOCK_NODES : nn;
+    p->share_count[owner[b * SUM_BLOCK_NODES]] += (int)(9 * (end - b * SUM_BLOCK_NODES));
+  }
+  for (int r = 1; r < size; r++) p->share_displ[r] = p->share_displ[r - 1] + p->share_count[r - 1];
+  return FDEM_OK;
+}
+
+void rank_plan_free(rank_plan *p)
+{
+  if (!p) return;
+  fdem_partition_free(&p->cut);
+  fdem_halo_free(&p->halo);
+  free(p->tet_local), free(p->lanes), free(p->node_block_own), free(p->tet_block_own);
+  free(p->share_count), free(p->share_displ), free(p->share_buf), free(p->share_at), free(p->react_buf);
+  free(p);
+}
+
+fdem_status rank_exchange_ghosts(fdem_sim *s, fdem_error *err)
+{
+  double *f[6] = {s->x, s->y, s->z, s->vx, s->vy, s->vz};
+  fdem_status st = fdem_halo_begin(&s->rank->halo, f, 6, err);
+  return st == FDEM_OK ? fdem_halo_end(&s->rank->halo, f, err) : st;
+}
+
+fdem_status rank_share_state(fdem_sim *s, fdem_error *err)
+{
+  rank_plan *p = s->rank;
+  const int64_t nn = s->n_nodes, nnb = (nn + SUM_BLOCK_NODES - 1) / SUM_BLOCK_NODES;
+  double *f[9];
+  const int nf = node_state(s, f);
+  /* Packed rank by rank, each rank's blocks in block order, a block's fields one after another. */
+  double *out = p->share_buf + p->share_displ[p->rank];
+  for (int64_t b = 0; b < nnb; b++) {
+    if (!p->node_block_own[b]) continue;
+    int64_t n0 = b * SUM_BLOCK_NODES, n1 = n0 + SUM_BLOCK_NODES < nn ? n0 + SUM_BLOCK_NODES : nn;
+    for (int k = 0; k < nf; k++)
+      for (int64_t n = n0; n < n1; n++) *out++ = f[k][n];
+  }
+  fdem_status st = fdem_comm_allgather(p->share_buf, p->share_count, p->share_displ, err);
+  if (st != FDEM_OK) return st;
+  int64_t *at = p->share_at;
+  for (int r = 0; r < p->size; r++) at[r] = p->share_displ[r];
+  for (int64_t b = 0; b < nnb; b++) {
+    int64_t n0 = b * SUM_BLOCK_NODES, n1 = n0 + SUM_BLOCK_NODES < nn ? n0 + SUM_BLOCK_NODES : nn;
+    int r = p->cut.node_part[n0];
+    const double *in = p->share_buf + at[r];
+    for (int k = 0; k < nf; k++)
+      for (int64_t n = n0; n < n1; n++) f[k][n] = *in++;
+    at[r] += nf * (n1 - n0);
+  }
+  return FDEM_OK;
+}
+
+int rank_owns_node(const fdem_sim *s, int64_t n) { return !s->rank || s->rank->cut.node_part[n] == s->rank->rank; }

@@ -1,0 +1,69 @@
+#!/usr/bin/env bash
+# One simulation over MPI ranks (docs/scaling.md): an elastic cavity (pressure on its wall, in-situ
+# stress, gravity, a fixed face and a moving one; 60,039 tets, 11,748 nodes: 6 node blocks) run
+# alone and with mpiexec on 2, 3 and 4 ranks (oversubscribed) gives the same history, byte for byte,
+# and the same snapshot positions and velocities, bit for bit; a run on 2 ranks killed mid-run and
+# resumed on 3 ends with the history of the run never stopped; a scene with crack elements is
+# refused with a message that names what the ranks do not divide yet.
+# usage: mpi_run_test.sh FDEM_BINARY SOURCE_DIR MPIEXEC
+set -u
+fdem=$1 src=$2 mpiexec=$3
+out=${KEEP:-$(mktemp -d)}; [ -n "${KEEP:-}" ] || trap 'rm -rf "$out"' EXIT
+export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 OMP_NUM_THREADS=1
+fails=0
+check() { local what=$1; shift; if "$@"; then echo "ok: $what"; else echo "FAILED: $what"; fails=$((fails + 1)); fi; }
+# Meshed once (each rank would mesh it again: the same mesh, but slower on oversubscribed cores).
+cat >"$out/gen.json" <<EOF
+{"name": "elastic_cavity",
+ "geometry": {"type": "box_with_cavity", "size": [0.2, 0.2, 0.2], "cavity": {"shape": "sphere", "radius": 0.03}},
+ "mesh": {"size_near": 0.004, "size_far": 0.01, "grading_end": 0.06},
+ "material": {"density": 2300, "youngs_modulus": 10e9, "poissons_ratio": 0.27}, "run": {"end_time": 1e-5}}
+EOF
+"$fdem" mesh "$out/gen.json" --write "$out/cavity.msh" >/dev/null
+for end in 4e-5 1e-4; do
+  cat >"$out/elastic_$end.json" <<EOF
+{"name": "elastic_cavity",
+ "geometry": {"type": "msh_file", "path": "$out/cavity.msh"},
+ "material": {"density": 2300, "youngs_modulus": 10e9, "poissons_ratio": 0.27, "damping_ratio": 0.2},
+ "in_situ_stress": {"principal_stresses": [-1e6, -2e6, -1.5e6]},
+ "boundary_conditions": [
+   {"type": "pressure", "surface": "cavity", "value": {"times": [0, 2e-5], "values": [0, 3e6]}},
+   {"type": "fixed", "surface": "box_zmin"},
+   {"type": "velocity", "surface": "box_xmax", "component": "x", "value": {"times": [0, 1e-5], "values": [0, 0.02]}}],
+ "gravity": [0, 0, -9.81],
+ "run": {"end_time": $end, "history_interval": 2e-6, "output_interval": 1e-5}}
+EOF
+done
+short=$out/elastic_4e-5.json long=$out/elastic_1e-4.json
+"$fdem" run "$short" --out "$out/one" --quiet --threads 1 >/dev/null
+for np in 2 3 4; do
+  "$mpiexec" --oversubscribe -n $np "$fdem" run "$short" --out "$out/np$np" --quiet --threads 1 >/dev/null 2>"$out/np$np.err"
+  check "$np ranks: the run ends (exit 0)" test $? -eq 0
+  check "$np ranks: the history is the one-process run's, byte for byte" cmp -s "$out/one/history.csv" "$out/np$np/history.csv"
+  for field in positions velocity; do
+    check "$np ranks: the last snapshot's $field, bit for bit" \
+      h5diff -d 0 "$out/one/results.h5" "$out/np$np/results.h5" "/snapshots/000004/$field"
+  done
+  check "$np ranks: the summary says so" python3 -c "import json,sys; assert json.load(open('$out/np$np/summary.json'))['ranks'] == $np"
+done
+
+# Killed on 2 ranks after a few snapshots, resumed on 3.
+"$fdem" run "$long" --out "$out/long_one" --quiet --threads 1 >/dev/null
+setsid "$mpiexec" --oversubscribe -n 2 "$fdem" run "$long" --out "$out/killed" --quiet --threads 1 >/dev/null 2>&1 &
+pid=$!
+for _ in $(seq 1 600); do grep -q "snapshots/000003" "$out/killed/results.xmf" 2>/dev/null && break; sleep 0.1; done
+kill -KILL -- -$pid 2>/dev/null
+wait $pid 2>/dev/null
+check "the 2-rank run was killed before its end" test ! -s "$out/killed/summary.json"
+"$mpiexec" --oversubscribe -n 3 "$fdem" run --resume "$out/killed" --quiet --threads 1 >/dev/null 2>"$out/resume.err"
+check "resumed on 3 ranks, it ends" test $? -eq 0
+check "the resumed history is the uninterrupted one's, byte for byte" cmp -s "$out/long_one/history.csv" "$out/killed/history.csv"
+check "and so are the final positions" h5diff -d 0 "$out/long_one/results.h5" "$out/killed/results.h5" /snapshots/000010/positions
+
+# What the ranks do not divide yet is refused, saying what.
+"$mpiexec" --oversubscribe -n 2 "$fdem" run "$src/api/examples/cavity_injection_coarse.json" --out "$out/cracks" --quiet \
+  >/dev/null 2>"$out/cracks.err"
+check "a scene with crack elements fails on 2 ranks" test $? -ne 0
+check "naming the crack elements and docs/scaling.md" grep -q "elastic scenes only so far; this one has crack elements.*docs/scaling.md" "$out/cracks.err"
+echo "mpi_run_test: $fails failed"
+test $fails -eq 0

@@ -26,13 +26,27 @@ if(FDEM_MPI)
   if(FDEM_SANITIZE)
     list(APPEND mpi_env "LSAN_OPTIONS=suppressions=${CMAKE_SOURCE_DIR}/tests/lsan.supp:print_suppressions=0:fast_unwind_on_malloc=0")
   endif()
-  fdem_test(test_halo LABEL "quick;mpi") # a singleton: one rank without mpirun
+  fdem_test(test_halo LABEL "slow;mpi") # a singleton: one rank without mpirun
   set_tests_properties(test_halo PROPERTIES ENVIRONMENT "${mpi_env}")
   foreach(np 2 3 4)
     add_test(NAME test_halo_np${np} COMMAND ${MPIEXEC_EXECUTABLE} --oversubscribe ${MPIEXEC_NUMPROC_FLAG} ${np}
              $<TARGET_FILE:test_halo>)
-    set_tests_properties(test_halo_np${np} PROPERTIES LABELS "quick;mpi" TIMEOUT 300 ENVIRONMENT "${mpi_env}")
+    set_tests_properties(test_halo_np${np} PROPERTIES LABELS "slow;mpi" TIMEOUT 300 ENVIRONMENT "${mpi_env}")
   endforeach()
+  set_tests_properties(test_halo_np2 PROPERTIES LABELS "quick;mpi") # the sanitizer build's (3 and 4: slow)
+  # A divided simulation against the undivided one in the same process, alone and on 2 and 3 ranks.
+  # (2 ranks quick, so that the sanitizer build runs it, without oversubscribing its 2 cores; 3 slow.)
+  add_executable(test_rank_plan test_rank_plan.c)
+  target_link_libraries(test_rank_plan PRIVATE fdem)
+  set_target_properties(test_rank_plan PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+  target_include_directories(test_rank_plan PRIVATE ${CMAKE_SOURCE_DIR}/core/src)
+  foreach(np 2 3)
+    add_test(NAME test_rank_plan_np${np} COMMAND ${MPIEXEC_EXECUTABLE} --oversubscribe ${MPIEXEC_NUMPROC_FLAG} ${np}
+             $<TARGET_FILE:test_rank_plan>)
+    set_tests_properties(test_rank_plan_np${np} PROPERTIES LABELS "mpi" TIMEOUT 300 ENVIRONMENT "${mpi_env}")
+  endforeach()
+  set_tests_properties(test_rank_plan_np2 PROPERTIES LABELS "quick;mpi")
+  set_tests_properties(test_rank_plan_np3 PROPERTIES LABELS "slow;mpi")
   # fdem run over 1-4 ranks: the same bits; killed on 2, resumed on 3.
   add_test(NAME mpi_run_test COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/mpi_run_test.sh $<TARGET_FILE:fdem_cli> ${CMAKE_SOURCE_DIR}
            ${MPIEXEC_EXECUTABLE})

@@ -155,6 +155,24 @@ for n in ("first_break", "breakdown"):
     assert all(r == ref[r["step"]] for r in h[:-1]), n
 PY
 
+# A scene that names its mesh file relative to its own folder resumes from its output folder: the
+# run's scene.json carries the path the mesh was found at.
+mkdir -p "$tmp/rel"
+"$fdem" mesh "$src/tests/server/tiny_injection.json" --write "$tmp/rel/m.msh" >/dev/null
+python3 - "$src/tests/server/tiny_injection.json" "$tmp/rel/s.json" <<'PY'
+import json, sys
+s = json.load(open(sys.argv[1]))
+s["geometry"] = {"type": "msh_file", "path": "m.msh"}
+s.pop("mesh", None)
+s["run"].update(end_time=2e-4, output_interval=1e-4)
+json.dump(s, open(sys.argv[2], "w"))
+PY
+fdem_abs=$(realpath "$fdem")
+(cd / && "$fdem_abs" run "$tmp/rel/s.json" --out "$tmp/rel_out" --quiet --threads 1 >/dev/null)
+check "a relative mesh path is kept absolute in the run's scene.json" python3 -c "
+import json; p = json.load(open('$tmp/rel_out/scene.json'))['geometry']['path']; assert p == '$(realpath "$tmp")/rel/m.msh', p"
+check "and the run resumes from its folder, elsewhere" bash -c "cd / && '$fdem_abs' run --resume '$tmp/rel_out' --quiet --threads 1 >/dev/null && grep -q '\"status\":[[:space:]]*\"successful\"' '$tmp/rel_out/summary.json'"
+
 # The benchmark's output shape (no timing is asserted): a CSV row, then JSON
 # with the node phase split (a gather that ran and summed finite forces).
 "$fdem" bench "$src/api/examples/cavity_injection_coarse.json" --steps 4 --rounds 2 --threads 1 >"$tmp/bench.txt" 2>&1

@@ -1,5 +1,7 @@
 /* fdem_run(): a scene from mesh to results folder (see fdem/run.h). */
+#include <cjson/cJSON.h>
 #include <errno.h>
+#include <limits.h>
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
@@ -132,6 +134,25 @@ static FILE *reopen_at(const char *path, int64_t bytes)
 {
   if (truncate(path, (off_t)bytes) != 0) return NULL;
   return fopen(path, "a");
+}
+
+/* The run's scene text (DIR/scene.json, the results' copy, the checkpoint's
+ * hash) is the scene as given, except that a mesh file's relative path
+ * becomes the absolute path it was found at: --resume reads the scene from
+ * DIR, where a path relative to the scene's own folder would not lead. NULL
+ * when nothing changes (or out of memory: the scene as given). */
+static char *scene_for_resume(const fdem_scene *sc)
+{
+  char abs[PATH_MAX];
+  if (sc->geometry.type != FDEM_GEOM_MSH_FILE || !realpath(sc->geometry.msh_path, abs)) return NULL;
+  cJSON *doc = cJSON_Parse(sc->source_json);
+  cJSON *geo = cJSON_GetObjectItemCaseSensitive(doc, "geometry");
+  const cJSON *p = cJSON_GetObjectItemCaseSensitive(geo, "path");
+  char *text = NULL;
+  if (cJSON_IsString(p) && p->valuestring[0] != '/' && cJSON_ReplaceItemInObjectCaseSensitive(geo, "path", cJSON_CreateString(abs)))
+    text = cJSON_Print(doc);
+  cJSON_Delete(doc);
+  return text;
 }
 
 static fdem_status open_fresh(run_state *c, fdem_error *err)
@@ -295,6 +316,13 @@ fdem_status fdem_run(const fdem_scene *scene, const fdem_run_options *opt, const
     if (st != FDEM_OK) return st;
     c.scene = &loaded;
   }
+  fdem_scene with_abs_path;
+  char *resumable = opt->resume ? NULL : scene_for_resume(c.scene);
+  if (resumable) { /* the same scene, its text with the mesh's absolute path (not freed: the caller's) */
+    with_abs_path = *c.scene;
+    with_abs_path.source_json = resumable;
+    c.scene = &with_abs_path;
+  }
   st = prepare(&c, opt->resume, err);
   if (st == FDEM_OK) {
 #ifdef _OPENMP
@@ -315,6 +343,7 @@ fdem_status fdem_run(const fdem_scene *scene, const fdem_run_options *opt, const
     fdem_sim_destroy(c.sim);
     fdem_model_free(&c.model);
     if (opt->resume) fdem_scene_free(&loaded);
+    cJSON_free(resumable);
     return st;
   }
   st = finish_outputs(&c, st, err);
@@ -326,5 +355,6 @@ fdem_status fdem_run(const fdem_scene *scene, const fdem_run_options *opt, const
   fdem_sim_destroy(c.sim);
   fdem_model_free(&c.model);
   if (opt->resume) fdem_scene_free(&loaded);
+  cJSON_free(resumable);
   return st;
 }

@@ -421,6 +421,12 @@ double fdem_sim_gather_only(const fdem_sim *s)
   return sum;
 }
 
+/* Whether a constraint prescribes component c. */
+static int prescribes(const bc_runtime *b, int c)
+{
+  return b->bc->type == FDEM_BC_FIXED ? b->bc->fixed[c] : b->bc->component == c;
+}
+
 /* Constraints, one thread in BC order: set the prescribed components and
  * book the force that did it as a reaction (and an external force). */
 static void apply_constraints(fdem_sim *s)
@@ -434,8 +440,7 @@ static void apply_constraints(fdem_sim *s)
     double *R = s->reactions[r].force;
     R[0] = R[1] = R[2] = 0;
     for (int c = 0; c < 3; c++) {
-      int on = b->bc->type == FDEM_BC_FIXED ? b->bc->fixed[c] : b->bc->component == c;
-      if (!on) continue;
+      if (!prescribes(b, c)) continue;
       double target = b->bc->type == FDEM_BC_FIXED ? 0.0 : fdem_time_function_eval(&b->bc->value[0], th);
       for (int64_t k = 0; k < b->nodes.count; k++) {
         /* A node in a group (adaptive insertion) holds the whole group; a
@@ -461,8 +466,7 @@ static void apply_constraints(fdem_sim *s)
   for (int r = 0; r < s->n_reactions; r++) {
     const bc_runtime *b = &s->bcs[s->reaction_bc[r]];
     for (int c = 0; c < 3; c++) {
-      int on = b->bc->type == FDEM_BC_FIXED ? b->bc->fixed[c] : b->bc->component == c;
-      if (!on) continue;
+      if (!prescribes(b, c)) continue;
       for (int64_t k = 0; k < b->nodes.count; k++) s->reactions[r].force[c] += rp->react_buf[term++];
     }
   }

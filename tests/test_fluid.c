@@ -17,8 +17,19 @@
  * either runs with a bounded energy balance or stops with the error that
  * names the fluid's stiffness: never NaN, never a silent blow-up; a cavity
  * turned inside out stops with an error (both quick).
+ * The closed surface's volume and gradient, computed in parallel a chunk of
+ * pieces at a time, are the same bits on 1 and 2 threads, and over a
+ * surface of several chunks equal the divergence theorem summed directly
+ * over the cavity's triangles (quick).
  */
+#include <math.h>
+#include <stdint.h>
+#include <stdlib.h>
 #include <string.h>
+
+#ifdef _OPENMP
+#include <omp.h>
+#endif
 
 #include "fdem/sim.h"
 #include "sim_internal.h"
@@ -131,6 +142,62 @@ static void rate_injection(double h, double tol)
 /* No argument: the stiff fluids and the inverted cavity (quick, so that the
  * sanitizer build runs the fluid's code); --rate: the rate injection on the
  * 4 mm mesh (8%); --fine: on the 2.2 mm mesh (3%). */
+/* A finely meshed sphere cavity (about 1,700 faces: over 3,000 pieces,
+ * several chunks), its nodes moved pseudo-randomly: the volume and every
+ * node's dV/dx on 1 and 2 threads bit for bit, and the volume against the
+ * plain sum of det(a, b, c) / 6 over the cavity's triangles (one copy per
+ * mesh node in the continuum: the closing pieces add nothing). */
+static void surface_threads(void)
+{
+#ifdef _OPENMP
+  const char *json =
+      "{\"geometry\": {\"type\": \"box_with_cavity\", \"size\": [0.06, 0.06, 0.06],"
+      "  \"cavity\": {\"shape\": \"sphere\", \"radius\": 0.01}},"
+      " \"mesh\": {\"size_near\": 0.0013, \"size_far\": 0.012, \"grading_start\": 0.001, \"grading_end\": 0.02},"
+      " \"material\": {\"density\": 2300, \"youngs_modulus\": 10e9, \"poissons_ratio\": 0.27},"
+      " \"fluid\": {\"bulk_modulus\": 2.2e9, \"reference_density\": 1000, \"wetted_surfaces\": [\"cavity\"],"
+      "   \"injection\": {\"type\": \"rate\", \"rate\": 4e-9}}, \"run\": {\"end_time\": 1e-4}}";
+  world w;
+  CHECK(make_world(&w, json), "fine cavity world");
+  if (!w.sim) return;
+  fdem_sim *s = w.sim;
+  const fdem_model *m = s->model;
+  uint64_t r = 88172645463325252ull;
+  for (int64_t n = 0; n < s->n_nodes; n++) {
+    double *x[3] = {&s->x[n], &s->y[n], &s->z[n]};
+    for (int d = 0; d < 3; d++) {
+      r ^= r << 13, r ^= r >> 7, r ^= r << 17;
+      *x[d] += 2e-5 * ((double)(r >> 11) / 9007199254740992.0 - 0.5);
+    }
+  }
+  fluid_state *f = &s->fluid;
+  size_t bytes = (size_t)(3 * f->n_slots) * sizeof(double);
+  double V[2], *g[2] = {malloc(bytes), malloc(bytes)};
+  for (int th = 1; th <= 2; th++) {
+    omp_set_num_threads(th);
+    V[th - 1] = fluid_surface_volume(s);
+    memcpy(g[th - 1], f->slot_grad, bytes);
+  }
+  omp_set_num_threads(2);
+  CHECK(2 * f->n_cavity_faces > 2 * 1024, "%lld cavity faces: fewer pieces than two chunks", (long long)f->n_cavity_faces);
+  CHECK(!memcmp(&V[0], &V[1], sizeof(double)), "volume on 1 and 2 threads: %.17g vs %.17g", V[0], V[1]);
+  CHECK(!memcmp(g[0], g[1], bytes), "dV/dx differs between 1 and 2 threads");
+  double direct = 0;
+  for (int64_t i = 0; i < f->n_cavity_faces; i++) { /* the faces point into the cavity: reversed */
+    const int64_t *nd = m->faces[f->cavity_face[i]].node;
+    double a[3] = {s->x[nd[0]], s->y[nd[0]], s->z[nd[0]]}, b[3] = {s->x[nd[2]], s->y[nd[2]], s->z[nd[2]]},
+           c[3] = {s->x[nd[1]], s->y[nd[1]], s->z[nd[1]]};
+    direct += (a[0] * (b[1] * c[2] - b[2] * c[1]) + a[1] * (b[2] * c[0] - b[0] * c[2]) + a[2] * (b[0] * c[1] - b[1] * c[0])) / 6;
+  }
+  CHECK(fabs(V[0] - direct) < 1e-12 * direct, "volume %.15g against the divergence theorem's %.15g", V[0], direct);
+  printf("closed surface: %lld cavity faces, V = %.9g m^3 (sphere 4.18879e-06), same bits on 1 and 2 threads\n",
+         (long long)f->n_cavity_faces, V[0]);
+  free(g[0]);
+  free(g[1]);
+  free_world(&w);
+#endif
+}
+
 int main(int argc, char **argv)
 {
   const char *mode = argc > 1 ? argv[1] : "";
@@ -139,6 +206,7 @@ int main(int argc, char **argv)
   } else if (!strcmp(mode, "--fine")) {
     rate_injection(0.0022, 0.03);
   } else {
+    surface_threads();
     stiff_fluid(1e11);
     stiff_fluid(1e12);
     char json[4096];

@@ -112,7 +112,9 @@ fdem_status insertion_init(fdem_sim *s, fdem_error *err)
   /* The same elements by mesh node (all copies of a vertex together). */
   in->vertex_start = calloc((size_t)n_mesh + 1, sizeof(int64_t));
   in->vertex_elems = malloc((size_t)(3 * nc + 1) * sizeof(int64_t));
-  if (!in->vertex_start || !in->vertex_elems) {
+  in->vertex_dormant = malloc((size_t)(n_mesh + 1) * sizeof(int32_t));
+  in->n_mesh_nodes = n_mesh;
+  if (!in->vertex_start || !in->vertex_elems || !in->vertex_dormant) {
     free(fill);
     return fdem_fail(err, FDEM_ERR_NOMEM, "out of memory for adaptive insertion");
   }
@@ -131,7 +133,7 @@ void insertion_free(fdem_sim *s)
 {
   insertion_state *in = &s->ins;
   void *p[] = {in->dormant, in->freed,  in->want,       in->cut,       in->split_stamp, in->vertex_start,
-               in->vertex_elems, in->offset, in->active, in->new_list, in->tie_start, in->tie,
+               in->vertex_elems, in->vertex_dormant, in->offset, in->active, in->new_list, in->tie_start, in->tie,
                in->leader, in->perm, in->gstart, in->gcount, in->has_live, in->quiet_bound,
                in->face_slot, in->active_flag, in->checking, in->check, in->label, in->stack, in->members, in->comp_last};
   for (size_t i = 0; i < sizeof p / sizeof *p; i++) free(p[i]);
@@ -177,6 +179,9 @@ void insertion_rebuild(fdem_sim *s)
    * longer hold together (a released element is activated the step a split
    * first parts it, and groups only ever split). */
   for (int64_t n = 0; n < s->n_nodes; n++) in->has_live[n] = 0;
+  for (int64_t v = 0; v < in->n_mesh_nodes; v++) in->vertex_dormant[v] = 0;
+  for (int64_t c = 0; c < s->n_cracks; c++)
+    for (int k = 0; in->dormant[c] && k < 3; k++) in->vertex_dormant[m->node_origin[m->cracks[c].node[0][k]]]++;
   for (int64_t c = 0; c < s->n_cracks; c++) {
     in->active_flag[c] = m->cracks[c].initial >= 0 || (!in->dormant[c] && !latent(s, c));
     if (!in->active_flag[c]) continue;
@@ -412,15 +417,32 @@ static int latent(const fdem_sim *s, int64_t c)
   return 1;
 }
 
-/* Face c no longer ties its copies; the groups at its vertices may split. */
+/* Whether any vertex of element c still has a dormant element. */
+static int near_dormant(const insertion_state *in, const fdem_model *m, int64_t c)
+{
+  const int64_t *nd = m->cracks[c].node[0];
+  return in->vertex_dormant[m->node_origin[nd[0]]] || in->vertex_dormant[m->node_origin[nd[1]]] ||
+         in->vertex_dormant[m->node_origin[nd[2]]];
+}
+
+/* Face c no longer ties its copies; the groups at its vertices may split.
+ * An element whose vertices keep no dormant element has nothing left to
+ * release: it is marked freed and no longer checked (its check could only
+ * free those vertices again). */
 static void release_face(fdem_sim *s, int64_t c)
 {
   insertion_state *in = &s->ins;
-  const fdem_crack_element *ce = &s->model->cracks[c];
+  const fdem_model *m = s->model;
+  const fdem_crack_element *ce = &m->cracks[c];
   in->dormant[c] = 0;
   in->released++;
-  for (int k = 0; k < 3; k++)
+  for (int k = 0; k < 3; k++) {
     if (tied_vertex(ce, k)) in->cut[in->n_cut++] = ce->node[0][k];
+    int64_t v = m->node_origin[ce->node[0][k]];
+    if (--in->vertex_dormant[v] > 0) continue;
+    for (int64_t j = in->vertex_start[v]; j < in->vertex_start[v + 1]; j++)
+      if (!near_dormant(in, m, in->vertex_elems[j])) in->freed[in->vertex_elems[j]] = 1;
+  }
 }
 
 /* Face c's traction reached the threshold: it and every dormant face at

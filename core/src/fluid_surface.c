@@ -26,12 +26,30 @@
  * The same pass gives dV/dx for every node: the fluid's force on it is
  * P dV/dx, exactly the force whose work is P dV, and K / V (dV/dx)^2 / m
  * bounds the frequency the fluid adds (its stiffness is K / V g g^T).
+ *
+ * The pieces (each cavity face's cap and polyhedron, each wet element's
+ * two polyhedra) are computed in parallel, a chunk at a time, each into its
+ * own record of terms; the records are then added up on one thread in the
+ * pieces' order, term by term, as one thread computing them would: the
+ * same bits for any thread count, and the serial part is the additions
+ * alone (after breakdown the surface had become 8% of a thread's step on
+ * the seed case, the other thread waiting).
  */
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
 
 #include "sim_internal.h"
+
+/* One piece's contribution: its volume and its gradient terms, in the
+ * order one thread would add them (a polyhedron has 8 triangles). */
+enum { PIECE_TERMS = 24, PIECE_CHUNK = 1024 };
+typedef struct surface_piece {
+  double volume;
+  int n;
+  double *g[PIECE_TERMS];
+  double d[PIECE_TERMS][3];
+} surface_piece;
 
 fdem_status fluid_surface_init(fdem_sim *s, fdem_error *err)
 {
@@ -52,6 +70,13 @@ fdem_status fluid_surface_init(fdem_sim *s, fdem_error *err)
   if (!f->node_slot || !f->slot_node || !f->slot_rep || !f->slot_grad || !f->mesh_rep || !f->rep_count ||
       !f->rep_pos || !f->rep_grad)
     return fdem_fail(err, FDEM_ERR_NOMEM, "out of memory (wetted surface)");
+  f->n_cavity_faces = 0;
+  for (int i = 0; i < f->n_surfaces; i++) f->n_cavity_faces += m->surface_offset[f->surface[i] + 1] - m->surface_offset[f->surface[i]];
+  f->cavity_face = malloc((size_t)(f->n_cavity_faces + 1) * sizeof *f->cavity_face);
+  f->pieces = malloc(PIECE_CHUNK * sizeof *f->pieces);
+  if (!f->cavity_face || !f->pieces) return fdem_fail(err, FDEM_ERR_NOMEM, "out of memory (wetted surface)");
+  for (int64_t i = 0, at = 0; i < f->n_surfaces; i++)
+    for (int64_t fc = m->surface_offset[f->surface[i]]; fc < m->surface_offset[f->surface[i] + 1]; fc++) f->cavity_face[at++] = fc;
   memset(f->node_slot, 0xff, nn * sizeof *f->node_slot); /* -1 */
   memset(f->mesh_rep, 0xff, nm * sizeof *f->mesh_rep);
   f->n_slots = f->n_reps = 0;
@@ -71,6 +96,8 @@ void fluid_surface_free(fluid_state *f)
   free(f->rep_count);
   free(f->rep_pos);
   free(f->rep_grad);
+  free(f->cavity_face);
+  free(f->pieces);
 }
 
 /* Puts the nodes of one surface triangle on the surface (one thread, in
@@ -100,22 +127,27 @@ typedef struct {
   double *g;
 } vertex;
 
-/* Adds triangle (a, b, c)'s term of the divergence theorem, det(a, b, c) / 6,
- * and its gradient. */
-static double triangle(const vertex *a, const vertex *b, const vertex *c)
+/* Records triangle (a, b, c)'s gradient terms and returns its term of the
+ * divergence theorem, det(a, b, c) / 6. */
+static double triangle(surface_piece *pc, const vertex *a, const vertex *b, const vertex *c)
 {
   const double *p = a->p, *q = b->p, *r = c->p;
   double qr[3] = {q[1] * r[2] - q[2] * r[1], q[2] * r[0] - q[0] * r[2], q[0] * r[1] - q[1] * r[0]};
   double rp[3] = {r[1] * p[2] - r[2] * p[1], r[2] * p[0] - r[0] * p[2], r[0] * p[1] - r[1] * p[0]};
   double pq[3] = {p[1] * q[2] - p[2] * q[1], p[2] * q[0] - p[0] * q[2], p[0] * q[1] - p[1] * q[0]};
-  for (int d = 0; d < 3; d++) a->g[d] += qr[d] / 6, b->g[d] += rp[d] / 6, c->g[d] += pq[d] / 6;
+  const vertex *v[3] = {a, b, c};
+  const double *t[3] = {qr, rp, pq};
+  for (int k = 0; k < 3; k++, pc->n++) {
+    pc->g[pc->n] = v[k]->g;
+    for (int d = 0; d < 3; d++) pc->d[pc->n][d] = t[k][d] / 6;
+  }
   return (p[0] * qr[0] + p[1] * qr[1] + p[2] * qr[2]) / 6;
 }
 
 /* The closed polyhedron of surface triangle nd (fluid-outward): the
  * triangle, its representative triangle reversed, and the three fins, about
  * the first representative point. */
-static double prism(fluid_state *f, const fdem_sim *s, const int64_t nd[3])
+static double prism(surface_piece *pc, const fluid_state *f, const fdem_sim *s, const int64_t nd[3])
 {
   vertex v[3], r[3];
   const double *ref = &f->rep_pos[3 * f->slot_rep[f->node_slot[nd[0]]]];
@@ -125,19 +157,20 @@ static double prism(fluid_state *f, const fdem_sim *s, const int64_t nd[3])
     const double *rp = &f->rep_pos[3 * rep];
     r[k] = (vertex){{rp[0] - ref[0], rp[1] - ref[1], rp[2] - ref[2]}, &f->rep_grad[3 * rep]};
   }
-  double vol = triangle(&v[0], &v[1], &v[2]) + triangle(&r[0], &r[2], &r[1]);
+  double a = triangle(pc, &v[0], &v[1], &v[2]), b = triangle(pc, &r[0], &r[2], &r[1]), vol = a + b;
   for (int k = 0; k < 3; k++) {
     int i = k, j = (k + 1) % 3; /* edge i -> j; its fin is (j, i, I, J) */
     if (s->model->node_origin[nd[i]] < s->model->node_origin[nd[j]])
-      vol += triangle(&v[j], &v[i], &r[j]) + triangle(&v[i], &r[i], &r[j]);
+      a = triangle(pc, &v[j], &v[i], &r[j]), b = triangle(pc, &v[i], &r[i], &r[j]);
     else
-      vol += triangle(&v[j], &v[i], &r[i]) + triangle(&v[j], &r[i], &r[j]);
+      a = triangle(pc, &v[j], &v[i], &r[i]), b = triangle(pc, &v[j], &r[i], &r[j]);
+    vol += a + b;
   }
   return vol;
 }
 
 /* The representative triangle of cavity face nd (fluid-outward) about ref. */
-static double cap(fluid_state *f, const int64_t nd[3], const double ref[3])
+static double cap(surface_piece *pc, const fluid_state *f, const int64_t nd[3], const double ref[3])
 {
   vertex r[3];
   for (int k = 0; k < 3; k++) {
@@ -145,13 +178,31 @@ static double cap(fluid_state *f, const int64_t nd[3], const double ref[3])
     const double *rp = &f->rep_pos[3 * rep];
     r[k] = (vertex){{rp[0] - ref[0], rp[1] - ref[1], rp[2] - ref[2]}, &f->rep_grad[3 * rep]};
   }
-  return triangle(&r[0], &r[1], &r[2]);
+  return triangle(pc, &r[0], &r[1], &r[2]);
+}
+
+/* Piece i: 2 per cavity face (its cap, then its polyhedron), then 2 per wet
+ * element (side 0's polyhedron, then side 1's). */
+static void compute_piece(const fluid_state *f, const fdem_sim *s, int64_t i, const double ref[3], surface_piece *pc)
+{
+  const fdem_model *m = s->model;
+  pc->n = 0;
+  if (i < 2 * f->n_cavity_faces) {
+    const int64_t *nd = m->faces[f->cavity_face[i / 2]].node; /* outward from the rock: into the fluid */
+    const int64_t out[3] = {nd[0], nd[2], nd[1]};
+    pc->volume = i % 2 == 0 ? cap(pc, f, out, ref) : prism(pc, f, s, out);
+    return;
+  }
+  const fdem_crack_element *ce = &m->cracks[f->wet_list[(i - 2 * f->n_cavity_faces) / 2]];
+  /* Both faces' vertex order gives the normal from side 0 to side 1: out
+   * of the fluid for side 1, into it for side 0. */
+  const int64_t side0[3] = {ce->node[0][0], ce->node[0][2], ce->node[0][1]};
+  pc->volume = i % 2 == 0 ? prism(pc, f, s, side0) : prism(pc, f, s, ce->node[1]);
 }
 
 double fluid_surface_volume(fdem_sim *s)
 {
   fluid_state *f = &s->fluid;
-  const fdem_model *m = s->model;
   memset(f->rep_pos, 0, (size_t)(3 * f->n_reps) * sizeof(double));
   memset(f->rep_grad, 0, (size_t)(3 * f->n_reps) * sizeof(double));
   memset(f->slot_grad, 0, (size_t)(3 * f->n_slots) * sizeof(double));
@@ -164,20 +215,21 @@ double fluid_surface_volume(fdem_sim *s)
     for (int d = 0; d < 3; d++) f->rep_pos[3 * r + d] /= f->rep_count[r];
   double v = 0;
   const double ref[3] = {f->rep_pos[0], f->rep_pos[1], f->rep_pos[2]};
-  for (int i = 0; i < f->n_surfaces; i++)
-    for (int64_t fc = m->surface_offset[f->surface[i]]; fc < m->surface_offset[f->surface[i] + 1]; fc++) {
-      const int64_t *nd = m->faces[fc].node; /* outward from the rock: into the fluid */
-      const int64_t out[3] = {nd[0], nd[2], nd[1]};
-      v += cap(f, out, ref) + prism(f, s, out);
+  const int64_t n_pieces = 2 * (f->n_cavity_faces + f->n_wet);
+  for (int64_t i0 = 0; i0 < n_pieces; i0 += PIECE_CHUNK) {
+    const int64_t n = n_pieces - i0 < PIECE_CHUNK ? n_pieces - i0 : PIECE_CHUNK; /* even: a face's pieces stay together */
+#pragma omp parallel for schedule(static) if (n > 64)
+    for (int64_t k = 0; k < n; k++) compute_piece(f, s, i0 + k, ref, &f->pieces[k]);
+    for (int64_t k = 0; k < n; k += 2) {
+      for (int h = 0; h < 2; h++) {
+        const surface_piece *pc = &f->pieces[k + h];
+        for (int t = 0; t < pc->n; t++) pc->g[t][0] += pc->d[t][0], pc->g[t][1] += pc->d[t][1], pc->g[t][2] += pc->d[t][2];
+      }
+      v += f->pieces[k].volume + f->pieces[k + 1].volume;
     }
-  for (int64_t i = 0; i < f->n_wet; i++) {
-    const fdem_crack_element *ce = &m->cracks[f->wet_list[i]];
-    /* Both faces' vertex order gives the normal from side 0 to side 1: out
-     * of the fluid for side 1, into it for side 0. */
-    const int64_t side0[3] = {ce->node[0][0], ce->node[0][2], ce->node[0][1]};
-    v += prism(f, s, side0) + prism(f, s, ce->node[1]);
   }
   /* A node's gradient: its own plus its share of its representative's. */
+#pragma omp parallel for schedule(static) if (f->n_slots > 4096)
   for (int64_t i = 0; i < f->n_slots; i++) {
     int32_t r = f->slot_rep[i];
     for (int d = 0; d < 3; d++) f->slot_grad[3 * i + d] += f->rep_grad[3 * r + d] / f->rep_count[r];

@@ -70,6 +70,8 @@ typedef struct fluid_state {
   int64_t n_reps;
   int32_t *rep_count;      /* copies on the surface */
   double *rep_pos, *rep_grad; /* 3 per representative */
+  int64_t n_cavity_faces, *cavity_face; /* the wetted surfaces' model faces, in order */
+  struct surface_piece *pieces; /* fluid_surface.c: one chunk of closed pieces, computed in parallel */
   double omega2;           /* bound on the squared frequency the fluid adds, 1/s^2 */
   /* energy (rate injection; a prescribed pressure is an external load) */
   double energy0, stored;  /* J: stored at t = 0, and stored now less that */
@@ -156,6 +158,8 @@ typedef struct insertion_state {
   int64_t *tie_start, *tie;  /* per node: the candidate elements it is a vertex of (CSR) */
   uint8_t *freed;            /* per element: its traction reached the threshold, every face at its vertices inserted */
   int64_t *vertex_start, *vertex_elems; /* per mesh node: the breakable region's elements with a vertex there (CSR) */
+  int64_t n_mesh_nodes;
+  int32_t *vertex_dormant;   /* per mesh node: its dormant elements (a face whose vertices have none is not checked) */
   int32_t *label, *stack, *members, *comp_last; /* scratch of a split */
   /* The node pass's view of the groups (group_gather.c): each group's tet
    * corner slots in member order, in a region of glist laid out in perm

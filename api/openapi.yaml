@@ -36,6 +36,11 @@ paths:
   /api/v1/jobs:
     post:
       summary: Submit a scene; the job is queued
+      parameters:
+        - name: ranks
+          in: query
+          description: "MPI ranks to run the job on (default 1: one process). fdemd starts it through its MPI launcher (fdemd --mpiexec, --mpiexec-args: a host file) and the history is the same bits on any count. At most fdemd --max-ranks; more than 1 takes an elastic scene so far (no breakable region, initial cracks, joints, fluid or contact: docs/scaling.md). A 400 names the parameter."
+          schema: {type: integer, minimum: 1, maximum: 4096, default: 1}
       requestBody:
         required: true
         content:
@@ -430,6 +435,8 @@ components:
       required: [scene]
       properties:
         scene: {type: string}
+        ranks: {type: integer, minimum: 1, description: "the MPI ranks the job runs on (POST ?ranks=N; 1: one process)"}
+        hosts: {type: array, items: {type: string}, description: "where it ran: each rank's host, in rank order (once it has ended)"}
         step: {type: integer}
         time: {type: number, description: simulated time (s)}
         end_time: {type: number}

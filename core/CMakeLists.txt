@@ -46,6 +46,7 @@ add_library(fdem STATIC
   src/quality_json.c
   src/partition.c
   src/partition_h5.c
+  src/comm.c
   src/halo.c
   src/rank_plan.c
   ${SCHEMA_C})

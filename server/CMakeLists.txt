@@ -29,6 +29,12 @@ target_link_libraries(fdemd PRIVATE fdem PkgConfig::MHD PkgConfig::SQLITE PkgCon
 # tree; deploy/install.sh passes the installed location.
 set(FDEMD_SHARE_DIR "${CMAKE_SOURCE_DIR}" CACHE PATH "fdemd's default share folder")
 target_compile_definitions(fdemd PRIVATE FDEMD_SHARE_DIR="${FDEMD_SHARE_DIR}")
+# The launcher of jobs over MPI ranks (POST /api/v1/jobs?ranks=N): the one CMake found with the MPI.
+if(FDEM_MPI AND MPIEXEC_EXECUTABLE)
+  target_compile_definitions(fdemd PRIVATE FDEMD_MPIEXEC="${MPIEXEC_EXECUTABLE}")
+else()
+  target_compile_definitions(fdemd PRIVATE FDEMD_MPIEXEC="mpiexec")
+endif()
 
 # cmake --install (deploy/install.sh): the daemon and its share folder,
 # PREFIX/share/fdemd, holding only what fdemd reads (server/routes_static.c):

@@ -11,7 +11,8 @@ void config_usage(FILE *out)
           "usage: fdemd [--listen HOST:PORT] [--data-dir DIR] [--workers N] [--threads-per-job M]\n"
           "             [--token TOKEN] [--max-body BYTES] [--queue-max N] [--timeout S]\n"
           "             [--max-connections N] [--request-deadline S] [--max-streams N]\n"
-          "             [--max-streams-per-job N] [--job-memory MB] [--max-starts N] [--verbose]\n\n"
+          "             [--max-streams-per-job N] [--job-memory MB] [--max-starts N]\n"
+          "             [--max-ranks N] [--mpiexec PATH] [--mpiexec-args ARGS] [--verbose]\n\n"
           "The fdem job service: scenes in over HTTP, simulations in worker threads, results in\n"
           "DIR (SQLite database fdemd.sqlite3 and one folder per job). API: api/openapi.yaml.\n\n"
           "  --listen HOST:PORT   address to serve (FDEMD_LISTEN; default 127.0.0.1:8080; port 0: any)\n"
@@ -33,6 +34,11 @@ void config_usage(FILE *out)
           "                       the daemon (FDEMD_JOB_MEMORY; default: memory / workers; 0: no limit)\n"
           "  --max-starts N       a job started N times without finishing, the daemon dying each time,\n"
           "                       fails instead of starting again (FDEMD_MAX_STARTS; default 8)\n"
+          "  --max-ranks N        MPI ranks a job may ask for (POST /api/v1/jobs?ranks=N; FDEMD_MAX_RANKS;\n"
+          "                       default: the cores, 1 in a build without MPI)\n"
+          "  --mpiexec PATH       the launcher of jobs over ranks (FDEMD_MPIEXEC; default: the build's)\n"
+          "  --mpiexec-args ARGS  its extra options, split on spaces, e.g. '--hostfile /etc/fdemd/hosts'\n"
+          "                       (FDEMD_MPIEXEC_ARGS; default none)\n"
           "  --share-dir DIR      shipped examples, API document and dashboard (FDEMD_SHARE_DIR)\n"
           "  --verbose            debug log lines\n");
 }
@@ -100,6 +106,26 @@ static int set_option(fdemd_config *c, const char *name, const char *val)
   if (!strcmp(name, "--max-streams-per-job")) return parse_int(name, val, 1, 100000, &v) ? -1 : (c->max_streams_per_job = (int)v, 0);
   if (!strcmp(name, "--job-memory")) return parse_int(name, val, 0, 1L << 30, &v) ? -1 : (c->job_memory_mb = v, 0);
   if (!strcmp(name, "--max-starts")) return parse_int(name, val, 1, 1000, &v) ? -1 : (c->max_starts = (int)v, 0);
+  if (!strcmp(name, "--max-ranks")) {
+    if (parse_int(name, val, 1, 4096, &v)) return -1;
+#ifndef FDEM_HAVE_MPI
+    if (v > 1) {
+      fprintf(stderr, "fdemd: --max-ranks %ld: this fdemd is built without MPI (FDEM_MPI)\n", v);
+      return -1;
+    }
+#endif
+    c->max_ranks = (int)v;
+    return 0;
+  }
+  if (!strcmp(name, "--mpiexec") || !strcmp(name, "--mpiexec-args")) {
+    char *dst = name[9] ? c->mpiexec_args : c->mpiexec; /* "--mpiexec" ends at 9 */
+    if (strlen(val) >= sizeof c->mpiexec) {
+      fprintf(stderr, "fdemd: %s: at most %zu characters\n", name, sizeof c->mpiexec - 1);
+      return -1;
+    }
+    snprintf(dst, sizeof c->mpiexec, "%s", val);
+    return 0;
+  }
   fprintf(stderr, "fdemd: unknown option %s (see fdemd --help)\n", name);
   return -1;
 }
@@ -120,13 +146,15 @@ int config_parse(fdemd_config *c, int argc, char **argv)
   const char *home = getenv("HOME");
   snprintf(c->data_dir, sizeof c->data_dir, "%s/.local/share/fdemd", home && *home ? home : ".");
   snprintf(c->share_dir, sizeof c->share_dir, "%s", FDEMD_SHARE_DIR);
+  snprintf(c->mpiexec, sizeof c->mpiexec, "%s", FDEMD_MPIEXEC);
   static const struct { const char *env, *opt; } envs[] = {
       {"FDEMD_LISTEN", "--listen"}, {"FDEMD_DATA_DIR", "--data-dir"}, {"FDEMD_WORKERS", "--workers"},
       {"FDEMD_THREADS_PER_JOB", "--threads-per-job"}, {"FDEMD_TOKEN", "--token"}, {"FDEMD_SHARE_DIR", "--share-dir"},
       {"FDEMD_MAX_BODY", "--max-body"}, {"FDEMD_QUEUE_MAX", "--queue-max"}, {"FDEMD_TIMEOUT", "--timeout"},
       {"FDEMD_MAX_CONNECTIONS", "--max-connections"}, {"FDEMD_JOB_MEMORY", "--job-memory"},
       {"FDEMD_MAX_STARTS", "--max-starts"}, {"FDEMD_REQUEST_DEADLINE", "--request-deadline"},
-      {"FDEMD_MAX_STREAMS", "--max-streams"}, {"FDEMD_MAX_STREAMS_PER_JOB", "--max-streams-per-job"}};
+      {"FDEMD_MAX_STREAMS", "--max-streams"}, {"FDEMD_MAX_STREAMS_PER_JOB", "--max-streams-per-job"},
+      {"FDEMD_MAX_RANKS", "--max-ranks"}, {"FDEMD_MPIEXEC", "--mpiexec"}, {"FDEMD_MPIEXEC_ARGS", "--mpiexec-args"}};
   for (size_t i = 0; i < sizeof envs / sizeof envs[0]; i++) {
     const char *v = getenv(envs[i].env);
     if (v && *v && set_option(c, envs[i].opt, v)) {
@@ -153,6 +181,14 @@ int config_parse(fdemd_config *c, int argc, char **argv)
   if (!c->workers) {
     long cores = sysconf(_SC_NPROCESSORS_ONLN);
     c->workers = cores > c->threads_per_job ? (int)(cores / c->threads_per_job) : 1;
+  }
+  if (!c->max_ranks) {
+#ifdef FDEM_HAVE_MPI
+    long cores = sysconf(_SC_NPROCESSORS_ONLN);
+    c->max_ranks = cores > 1 ? (int)cores : 1;
+#else
+    c->max_ranks = 1;
+#endif
   }
   /* Streams may hold at most half the connections, so the rest of the API stays reachable. */
   if (!c->max_streams || c->max_streams > c->max_connections / 2) c->max_streams = c->max_connections / 2;

@@ -119,7 +119,7 @@ const char *header(const request *rq, const char *name)
   return MHD_lookup_connection_value(rq->conn, MHD_HEADER_KIND, name);
 }
 
-static int bad_parameter(const request *rq, const char *name, const char *why, enum MHD_Result *res)
+int bad_parameter(const request *rq, const char *name, const char *why, enum MHD_Result *res)
 {
   char detail[300];
   snprintf(detail, sizeof detail, "query parameter '%s': %s", name, why);

@@ -54,6 +54,8 @@ enum MHD_Result respond_file(const request *rq, const char *path, const char *co
 int query_double(const request *rq, const char *name, double lo, double hi, double *out, enum MHD_Result *res);
 int query_int(const request *rq, const char *name, long lo, long hi, long *out, enum MHD_Result *res);
 const char *query_text(const request *rq, const char *name);
+/* Answers 400 invalid-parameter naming query parameter `name`; returns -1. */
+int bad_parameter(const request *rq, const char *name, const char *why, enum MHD_Result *res);
 const char *header(const request *rq, const char *name);
 
 /* routes_results.c, for the routes that read one job: a store connection

@@ -22,6 +22,9 @@
 #include <string.h>
 #include <sys/prctl.h>
 #include <sys/resource.h>
+#include <sys/socket.h>
+#include <sys/stat.h>
+#include <sys/un.h>
 #include <sys/wait.h>
 #include <time.h>
 #include <unistd.h>
@@ -30,6 +33,7 @@
 #include <omp.h>
 #endif
 
+#include "fdem/comm.h"
 #include "fdem/scene.h"
 
 #define STOP_GRACE_SECONDS 60 /* after a stop request, then SIGKILL (a run stuck in meshing has no hook to stop at) */
@@ -133,12 +137,42 @@ static int send_end(child_ctx *c, fdem_status st, const char *message, const cha
   return send_record(c->out, 'E', head, sizeof head, message, strlen(message), summary, summary ? strlen(summary) : 0);
 }
 
+/* Rank 0 of a job over MPI ranks: its channel to the worker, the socket
+ * at `path`. -1 when it cannot connect. */
+static int connect_worker(const char *path)
+{
+  struct sockaddr_un a = {.sun_family = AF_UNIX};
+  if (strlen(path) >= sizeof a.sun_path) return -1;
+  memcpy(a.sun_path, path, strlen(path) + 1);
+  int fd = socket(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0);
+  if (fd >= 0 && connect(fd, (struct sockaddr *)&a, sizeof a) != 0) {
+    close(fd);
+    fd = -1;
+  }
+  return fd;
+}
+
 int job_process_child_main(int argc, char **argv)
 {
-  /* fdemd --run-job DIR IN_FD OUT_FD THREADS resume|fresh */
+  /* fdemd --run-job DIR IN_FD OUT_FD THREADS resume|fresh; over MPI ranks
+   * IN_FD is unix:SOCKET and OUT_FD "-" (the socket both ways). */
   if (argc != 7) return 2;
-  child_ctx c = {.in = atoi(argv[3]), .out = atoi(argv[4])};
+  child_ctx c = {.in = -1, .out = -1};
   int threads = atoi(argv[5]), resume = !strcmp(argv[6], "resume");
+  int over_ranks = !strncmp(argv[3], "unix:", 5), follower = 0;
+  if (over_ranks) {
+    /* The launcher is the parent: a rank dies with it. */
+    if (prctl(PR_SET_PDEATHSIG, SIGKILL) != 0) return 126;
+    fdem_error e = {0};
+    if (fdem_comm_start(&argc, &argv, &e) != FDEM_OK) return 5;
+    follower = fdem_comm_rank() > 0;
+    if (!follower && (c.in = c.out = connect_worker(argv[3] + 5)) < 0) {
+      fdem_comm_stop(1);
+      return 3;
+    }
+  } else {
+    c.in = atoi(argv[3]), c.out = atoi(argv[4]);
+  }
   /* The worker decides when the run stops (a daemon stop, a cancel); a
    * terminal's Ctrl-C or systemd's SIGTERM to the whole group reaches the
    * daemon, which asks. */
@@ -156,14 +190,22 @@ int job_process_child_main(int argc, char **argv)
   int loaded = 0;
   if (!resume) {
     char type;
-    uint32_t len;
+    uint32_t len = 0;
     char *text = NULL;
-    if (read_all(c.in, &type, 1) || type != 'T' || read_all(c.in, &len, 4) || !(text = malloc((size_t)len + 1)) ||
-        read_all(c.in, text, len)) {
+    if (!follower && (read_all(c.in, &type, 1) || type != 'T' || read_all(c.in, &len, 4) ||
+                      !(text = malloc((size_t)len + 1)) || read_all(c.in, text, len))) {
       free(text);
+      if (over_ranks) fdem_comm_stop(1);
       return 3;
     }
-    text[len] = 0;
+    if (text) text[len] = 0;
+    size_t n = len;
+    if (over_ranks && fdem_comm_share_text(&text, &n, &err) != FDEM_OK) {
+      free(text);
+      fdem_comm_stop(1);
+      return 3;
+    }
+    len = (uint32_t)n;
     fdem_diagnostics diag = {0};
     fdem_limits lim = fdem_limits_default();
     st = fdem_scene_load(&scene, text, len, NULL, &lim, &diag);
@@ -179,7 +221,12 @@ int job_process_child_main(int argc, char **argv)
     fdem_run_observer obs = {.user = &c, .started = child_started, .history = child_history, .progress = child_progress,
                              .checkpoint = child_checkpoint, .progress_seconds = 0.25};
     fdem_run_options opt = {.dir = argv[2], .resume = resume};
-    st = fdem_run(resume ? NULL : &scene, &opt, &obs, &summary, &err);
+    st = fdem_run(resume ? NULL : &scene, &opt, follower ? NULL : &obs, follower ? NULL : &summary, &err);
+  }
+  if (follower) { /* rank 0 reports; a failure here ends every rank */
+    if (loaded) fdem_scene_free(&scene);
+    fdem_comm_stop(st != FDEM_OK);
+    return st == FDEM_OK ? 0 : 4;
   }
   /* A run that failed near its memory limit (Gmsh, for one, reports no
    * cause when an allocation fails) says so. */
@@ -195,6 +242,7 @@ int job_process_child_main(int argc, char **argv)
   int bad = send_end(&c, st, message, summary);
   free(summary);
   if (loaded) fdem_scene_free(&scene);
+  if (over_ranks) fdem_comm_stop(st != FDEM_OK); /* a stop or a failure ends the others at once */
   return bad ? 4 : 0;
 }
 
@@ -330,8 +378,14 @@ static int next_record(supervisor *s, char *type, char **payload, uint32_t *len)
 }
 
 /* What a child that died without its end record died of. */
-static fdem_status crashed(int wstatus, fdem_error *err)
+static fdem_status crashed(int wstatus, int ranks, fdem_error *err)
 {
+  if (ranks > 1) { /* the status is the launcher's: it ends with the ranks when one fails */
+    int code = WIFEXITED(wstatus) ? WEXITSTATUS(wstatus) : WIFSIGNALED(wstatus) ? 128 + WTERMSIG(wstatus) : -1;
+    return fdem_fail(err, FDEM_ERR_IO, "the simulation's %d rank processes ended without a result (the MPI launcher's "
+                     "exit status %d): a rank crashed, was killed or ran out of memory; the daemon's log has what the "
+                     "launcher said; the daemon and the other jobs are not affected", ranks, code);
+  }
   if (WIFSIGNALED(wstatus)) {
     int sig = WTERMSIG(wstatus);
     return fdem_fail(err, FDEM_ERR_IO, "the simulation process crashed: signal %d (%s)%s; the daemon and the other jobs are not "
@@ -342,7 +396,97 @@ static fdem_status crashed(int wstatus, fdem_error *err)
                    code == 127 ? ": it could not be started; is --job-memory too small for fdemd itself?" : "");
 }
 
-fdem_status job_process_run(const job_process_options *opt, const fdem_run_observer *obs, char **summary, fdem_error *err)
+extern char **environ;
+
+/* The socket rank 0 of a job over ranks connects to: DIR/rank0.sock, only
+ * for this user. Returns the listening socket, or -1 with *err set. */
+static int listen_for_rank0(const char *dir, char *path, size_t cap, fdem_error *err)
+{
+  struct sockaddr_un a = {.sun_family = AF_UNIX};
+  int n = snprintf(path, cap, "%s/rank0.sock", dir);
+  if (n < 0 || (size_t)n >= sizeof a.sun_path || (size_t)n >= cap) {
+    fdem_fail(err, FDEM_ERR_IO, "the job folder's path is too long for the ranks' socket (%d bytes, at most %zu): "
+              "give fdemd a shorter --data-dir", n, sizeof a.sun_path - 1);
+    return -1;
+  }
+  memcpy(a.sun_path, path, (size_t)n + 1);
+  unlink(path);
+  int fd = socket(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0);
+  mode_t old = umask(077);
+  int ok = fd >= 0 && bind(fd, (struct sockaddr *)&a, sizeof a) == 0 && listen(fd, 1) == 0;
+  umask(old);
+  if (!ok) {
+    fdem_fail(err, FDEM_ERR_IO, "cannot listen for the job's ranks at %s: %s", path, strerror(errno));
+    if (fd >= 0) close(fd);
+    return -1;
+  }
+  return fd;
+}
+
+/* Waits for rank 0 to connect (the launcher may take seconds to start the
+ * ranks, on other hosts too). The peer must be this user. -1 with *err set
+ * when the launcher ended first or nothing came in time. */
+static int accept_rank0(int lfd, pid_t pid, fdem_error *err)
+{
+  enum { START_SECONDS = 120 };
+  time_t t0 = time(NULL);
+  for (;;) {
+    struct pollfd p = {.fd = lfd, .events = POLLIN};
+    int k = poll(&p, 1, 250);
+    if (k < 0 && errno != EINTR) break;
+    if (k == 1) {
+      int fd = accept4(lfd, NULL, NULL, SOCK_CLOEXEC);
+      struct ucred cred;
+      socklen_t len = sizeof cred;
+      if (fd >= 0 && getsockopt(fd, SOL_SOCKET, SO_PEERCRED, &cred, &len) == 0 && cred.uid == geteuid()) return fd;
+      if (fd >= 0) close(fd); /* another user's process: not ours */
+      continue;
+    }
+    int wstatus;
+    if (waitpid(pid, &wstatus, WNOHANG) == pid) {
+      fdem_fail(err, FDEM_ERR_IO, "the simulation processes ended before rank 0 reported (the MPI launcher's exit "
+                "status %d): a rank did not start or was killed; the daemon's log has what the launcher said "
+                "(fdemd --mpiexec, --mpiexec-args)", WIFEXITED(wstatus) ? WEXITSTATUS(wstatus) : -1);
+      return -2; /* reaped */
+    }
+    if (time(NULL) - t0 > START_SECONDS) break;
+  }
+  fdem_fail(err, FDEM_ERR_IO, "the job's ranks did not start within 2 minutes (fdemd --mpiexec, --mpiexec-args)");
+  return -1;
+}
+
+/* argv for the launcher: MPIEXEC [ARGS...] -n N EXE --run-job DIR unix:SOCK - THREADS MODE. */
+static char **launcher_argv(const job_process_options *opt, const char *exe, const char *sock, char *words,
+                            char *ranks, char *threads)
+{
+  size_t cap = 16;
+  for (const char *w = opt->mpiexec_args ? opt->mpiexec_args : ""; *w; w++) cap += *w == ' ';
+  char **v = calloc(cap, sizeof *v);
+  if (!v) return NULL;
+  size_t n = 0;
+  v[n++] = (char *)opt->mpiexec;
+  for (char *w = strtok(words, " "); w; w = strtok(NULL, " ")) v[n++] = w;
+  v[n++] = "-n", v[n++] = ranks, v[n++] = (char *)exe, v[n++] = "--run-job", v[n++] = (char *)opt->dir;
+  v[n++] = (char *)sock, v[n++] = "-", v[n++] = threads, v[n++] = opt->resume ? "resume" : "fresh";
+  return v;
+}
+
+/* The environment of the launcher: the daemon's, and where the daemon runs
+ * as root (a container) Open MPI's consent to that, which it refuses
+ * otherwise. */
+static char **launcher_env(void)
+{
+  size_t n = 0;
+  while (environ[n]) n++;
+  char **e = calloc(n + 3, sizeof *e);
+  if (!e) return NULL;
+  memcpy(e, environ, n * sizeof *e);
+  if (geteuid() == 0) e[n++] = "OMPI_ALLOW_RUN_AS_ROOT=1", e[n++] = "OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1";
+  return e;
+}
+
+/* The child, fdemd --run-job with the pipes on 3 and 4: s->in and s->out. */
+static fdem_status start_child(const job_process_options *opt, supervisor *s, fdem_error *err)
 {
   int to_child[2], from_child[2];
   if (pipe2(to_child, O_CLOEXEC) != 0) return fdem_fail(err, FDEM_ERR_IO, "cannot create a pipe: %s", strerror(errno));
@@ -380,34 +524,99 @@ fdem_status job_process_run(const job_process_options *opt, const fdem_run_obser
     close(to_child[1]), close(from_child[0]);
     return fdem_fail(err, FDEM_ERR_IO, "cannot start the simulation process: %s", strerror(errno));
   }
-  supervisor s = {.opt = opt, .obs = obs, .pid = pid, .in = from_child[0], .out = to_child[1]};
+  s->pid = pid, s->in = from_child[0], s->out = to_child[1];
+  return FDEM_OK;
+}
+
+/* The launcher with the job over opt->ranks ranks, and rank 0's socket as
+ * s->in and s->out (the same descriptor). */
+static fdem_status start_ranks(const job_process_options *opt, supervisor *s, fdem_error *err)
+{
+  char exe[4096], sock[1300], sock_arg[1310], ranks[16], threads[16], words[1024];
+  ssize_t n = readlink("/proc/self/exe", exe, sizeof exe - 1); /* the launcher needs a path it can start on any host */
+  if (n <= 0) return fdem_fail(err, FDEM_ERR_IO, "cannot find fdemd's own binary: %s", strerror(errno));
+  exe[n] = 0;
+  if (fdem_make_dirs(opt->dir) != 0) /* the run makes it too; the socket goes in it first */
+    return fdem_fail(err, FDEM_ERR_IO, "%s: cannot create the job's folder: %s", opt->dir, strerror(errno));
+  int lfd = listen_for_rank0(opt->dir, sock, sizeof sock, err);
+  if (lfd < 0) return FDEM_ERR_IO;
+  snprintf(sock_arg, sizeof sock_arg, "unix:%s", sock);
+  snprintf(ranks, sizeof ranks, "%d", opt->ranks);
+  snprintf(threads, sizeof threads, "%d", opt->threads);
+  snprintf(words, sizeof words, "%s", opt->mpiexec_args ? opt->mpiexec_args : "");
+  char **argv = launcher_argv(opt, exe, sock_arg, words, ranks, threads), **env = launcher_env();
+  struct rlimit lim = {.rlim_cur = opt->memory_limit, .rlim_max = opt->memory_limit};
+  pid_t parent = getpid(), pid = argv && env ? fork() : -1;
+  if (pid == 0) {
+    if (prctl(PR_SET_PDEATHSIG, SIGKILL) != 0 || getppid() != parent) _exit(126);
+    if (opt->memory_limit) setrlimit(RLIMIT_DATA, &lim); /* each rank's, inherited */
+    sigset_t none;
+    sigemptyset(&none);
+    sigprocmask(SIG_SETMASK, &none, NULL);
+    execvpe(opt->mpiexec, argv, env);
+    _exit(127);
+  }
+  free(argv);
+  free(env);
+  if (pid < 0) {
+    close(lfd);
+    unlink(sock);
+    return fdem_fail(err, FDEM_ERR_IO, "cannot start the MPI launcher %s: %s", opt->mpiexec, strerror(errno));
+  }
+  int fd = accept_rank0(lfd, pid, err);
+  close(lfd);
+  unlink(sock);
+  if (fd < 0) {
+    if (fd == -1) {
+      kill(pid, SIGKILL);
+      while (waitpid(pid, NULL, 0) < 0 && errno == EINTR) {
+      }
+    }
+    return FDEM_ERR_IO;
+  }
+  s->pid = pid, s->in = s->out = fd;
+  return FDEM_OK;
+}
+
+/* Relays the child's records to the observer until its end record, then
+ * reaps it. */
+static fdem_status supervise(const job_process_options *opt, supervisor *s, char **summary, fdem_error *err)
+{
   fdem_status st = FDEM_ERR_IO;
   int ended = 0;
   if (!opt->resume) {
     size_t n = strlen(opt->scene_text);
-    if (send_record(s.out, 'T', opt->scene_text, n, NULL, 0, NULL, 0) != 0) ask_stop(&s);
+    if (send_record(s->out, 'T', opt->scene_text, n, NULL, 0, NULL, 0) != 0) ask_stop(s);
   }
   for (;;) {
     char type, *payload = NULL;
     uint32_t len = 0;
-    if (next_record(&s, &type, &payload, &len) != 0) break;
-    int r = dispatch(&s, type, payload, len, &st, summary, err);
+    if (next_record(s, &type, &payload, &len) != 0) break;
+    int r = dispatch(s, type, payload, len, &st, summary, err);
     free(payload);
     if (r != 0) {
       ended = r == 1;
       break;
     }
   }
-  close(s.out);
-  close(s.in);
+  if (s->out != s->in) close(s->out);
+  close(s->in);
   int wstatus = 0;
-  if (!ended) kill(pid, SIGKILL); /* a protocol error: do not let it run on */
-  while (waitpid(pid, &wstatus, 0) < 0 && errno == EINTR) {
+  if (!ended) kill(s->pid, SIGKILL); /* a protocol error: do not let it run on */
+  while (waitpid(s->pid, &wstatus, 0) < 0 && errno == EINTR) {
   }
-  free(s.events);
+  free(s->events);
   if (!ended) {
     fdem_error_clear(err);
-    st = crashed(wstatus, err);
+    st = crashed(wstatus, opt->ranks, err);
+    if (opt->lost) *opt->lost = 1;
   }
   return st;
+}
+
+fdem_status job_process_run(const job_process_options *opt, const fdem_run_observer *obs, char **summary, fdem_error *err)
+{
+  supervisor s = {.opt = opt, .obs = obs};
+  fdem_status st = opt->ranks > 1 ? start_ranks(opt, &s, err) : start_child(opt, &s, err);
+  return st == FDEM_OK ? supervise(opt, &s, summary, err) : st;
 }

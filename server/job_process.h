@@ -13,6 +13,13 @@
  * byte the other way. The child dies with its worker thread (Linux
  * PR_SET_PDEATHSIG), so a daemon killed with SIGKILL leaves no simulation
  * writing into a job folder that the next daemon resumes.
+ *
+ * A job over MPI ranks starts the launcher instead (mpiexec -n N fdemd
+ * --run-job ...): the ranks' processes are not the worker's children, and
+ * may run on other hosts, so rank 0 connects back over a Unix socket in the
+ * job's folder (the same records both ways) while the other ranks speak
+ * only MPI. Killing the launcher ends the ranks (each dies with its parent,
+ * the launcher, and a failed rank aborts the others).
  */
 #ifndef FDEMD_JOB_PROCESS_H
 #define FDEMD_JOB_PROCESS_H
@@ -28,6 +35,10 @@ typedef struct job_process_options {
   const char *scene_text; /* the submitted scene (unused when resuming) */
   int threads;            /* OpenMP threads of the simulation */
   size_t memory_limit;    /* bytes of heap and anonymous mappings (RLIMIT_DATA), 0: none */
+  int ranks;              /* MPI ranks; above 1 the job starts through the launcher */
+  const char *mpiexec;    /* the launcher (fdemd --mpiexec) */
+  const char *mpiexec_args; /* its extra options, space-separated (fdemd --mpiexec-args) */
+  int *lost;              /* set to 1 when the run's processes ended without their end record */
   /* Polled about every 0.5 s while the child runs (besides the observer's
    * own progress hook): nonzero asks the child to stop. */
   int (*should_stop)(void *user);

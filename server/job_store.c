@@ -5,7 +5,7 @@
 #include "job_store.h"
 #include "store.h"
 
-#define JOB_COLUMNS "id, name, state, created, IFNULL(started,''), IFNULL(finished,''), updated, progress, starts, message, live, summary"
+#define JOB_COLUMNS "id, name, state, created, IFNULL(started,''), IFNULL(finished,''), updated, progress, starts, message, live, summary, ranks"
 
 void job_row_free(job_row *r)
 {
@@ -48,20 +48,22 @@ static void read_row(sqlite3_stmt *st, job_row *r)
   r->message = dup_text(st, 9);
   r->live = dup_text(st, 10);
   r->summary = dup_text(st, 11);
+  r->ranks = sqlite3_column_int(st, 12);
 }
 
-int job_store_insert(sqlite3 *db, const char *id, const char *name, const char *scene)
+int job_store_insert(sqlite3 *db, const char *id, const char *name, const char *scene, int ranks)
 {
   char now[32];
   store_now(now);
   sqlite3_exec(db, "PRAGMA synchronous=FULL", NULL, NULL, NULL);
-  sqlite3_stmt *st = store_prepare(db, "INSERT INTO jobs(id, name, scene, state, message, created, updated) "
-                                       "VALUES (?1, ?2, ?3, 'accepted', 'queued', ?4, ?4)");
+  sqlite3_stmt *st = store_prepare(db, "INSERT INTO jobs(id, name, scene, state, message, created, updated, ranks) "
+                                       "VALUES (?1, ?2, ?3, 'accepted', 'queued', ?4, ?4, ?5)");
   if (st) {
     sqlite3_bind_text(st, 1, id, -1, SQLITE_STATIC);
     sqlite3_bind_text(st, 2, name, -1, SQLITE_STATIC);
     sqlite3_bind_text(st, 3, scene, -1, SQLITE_STATIC);
     sqlite3_bind_text(st, 4, now, -1, SQLITE_STATIC);
+    sqlite3_bind_int(st, 5, ranks);
   }
   int rc = store_run(st);
   sqlite3_exec(db, "PRAGMA synchronous=NORMAL", NULL, NULL, NULL);
@@ -77,7 +79,7 @@ int job_store_get(sqlite3 *db, const char *id, int with_scene, job_row *out)
   int result = rc == SQLITE_ROW ? 0 : rc == SQLITE_DONE ? 1 : -1;
   if (result == 0) {
     read_row(st, out);
-    if (with_scene) out->scene = dup_text(st, 12);
+    if (with_scene) out->scene = dup_text(st, 13);
   }
   sqlite3_finalize(st);
   return result;

@@ -20,12 +20,13 @@ typedef struct job_row {
   char *live;    /* JSON: the "fdem" object of statusInfo */
   char *summary; /* JSON, once finished */
   char *scene;   /* only with job_store_get(..., with_scene = 1) */
+  int ranks;     /* MPI ranks it runs on (POST ?ranks=N; 1: one process) */
 } job_row;
 
 void job_row_free(job_row *r);
 int job_state_is_final(const char *state);
 
-int job_store_insert(sqlite3 *db, const char *id, const char *name, const char *scene);
+int job_store_insert(sqlite3 *db, const char *id, const char *name, const char *scene, int ranks);
 /* 0 found, 1 no such job, -1 error. */
 int job_store_get(sqlite3 *db, const char *id, int with_scene, job_row *out);
 /* Calls `each` for jobs newest first (state NULL: any); stops when it returns nonzero. */

@@ -21,6 +21,7 @@
 #define FLUSH_SECONDS 0.25
 #define BATCH_ROWS 4096       /* history rows held before a flush regardless of time */
 #define FRACTURES_PER_EVENT 200 /* fracture events listed in one stream message */
+#define RANK_RETRIES 2          /* a job over ranks that lost a process resumes this often */
 
 typedef struct pending_history {
   int64_t idx;
@@ -428,9 +429,28 @@ void job_worker_run(worker *w, const char *id)
   if (st == FDEM_OK) {
     fdem_run_observer obs = {.user = &c, .started = on_started, .history = on_history, .progress = on_progress,
                              .checkpoint = on_checkpoint, .progress_seconds = FLUSH_SECONDS};
+    int lost = 0;
     job_process_options po = {.dir = dir, .resume = resume, .scene_text = row.scene, .threads = j->cfg->threads_per_job,
-                              .memory_limit = (size_t)j->cfg->job_memory_mb << 20, .should_stop = should_stop, .user = &c};
+                              .ranks = row.ranks, .mpiexec = j->cfg->mpiexec, .mpiexec_args = j->cfg->mpiexec_args,
+                              .memory_limit = (size_t)j->cfg->job_memory_mb << 20, .should_stop = should_stop, .user = &c,
+                              .lost = &lost};
     st = job_process_run(&po, &obs, &summary, &err);
+    /* A job over ranks that lost a process (a node gone, a rank killed)
+     * goes on from its last checkpoint, twice at most: the rows past it are
+     * written again, as after a daemon restart. */
+    for (int retry = 0; st != FDEM_OK && lost && row.ranks > 1 && retry < RANK_RETRIES && !should_stop(&c) &&
+                        !c.store_failed && access(ckpt, R_OK) == 0;
+         retry++) {
+      log_event(LOG_WARN, "job_rank_lost", "job=%s retry=%d error=\"%s\"", id, retry + 1, err.message);
+      if (job_store_set_message(c.db, id, "running: resumed from its last checkpoint after a rank was lost") != 0) break;
+      c.n_rows = 0, c.n_events = 0, c.have_live = 0, c.at_checkpoint = 0; /* the lost attempt's unflushed rows */
+      free(summary);
+      summary = NULL;
+      fdem_error_clear(&err);
+      lost = 0;
+      po.resume = 1;
+      st = job_process_run(&po, &obs, &summary, &err);
+    }
   }
   if (c.store_failed && st != FDEM_OK) { /* the run stopped because the store refused its rows: say so */
     fdem_error_clear(&err);

@@ -172,7 +172,7 @@ void jobs_destroy(jobs *j)
   free(j);
 }
 
-submit_result jobs_submit(jobs *j, const char *name, const char *scene_text, job_row *out)
+submit_result jobs_submit(jobs *j, const char *name, const char *scene_text, int ranks, job_row *out)
 {
   char id[JOB_ID_LEN + 1];
   memset(out, 0, sizeof *out);
@@ -185,7 +185,7 @@ submit_result jobs_submit(jobs *j, const char *name, const char *scene_text, job
   pthread_mutex_unlock(&j->lock);
   if (full) return SUBMIT_QUEUE_FULL;
   sqlite3 *db = store_acquire(j->store);
-  int rc = db ? job_store_insert(db, id, name, scene_text) : -1;
+  int rc = db ? job_store_insert(db, id, name, scene_text, ranks) : -1;
   if (rc == 0) {
     char data[128];
     snprintf(data, sizeof data, "{\"status\":\"accepted\",\"message\":\"queued\"}");

@@ -35,7 +35,7 @@ void jobs_destroy(jobs *j);
 
 /* Stores and queues a job; *out is its row as accepted (read before a
  * worker can take it up; caller frees). */
-submit_result jobs_submit(jobs *j, const char *name, const char *scene_text, job_row *out);
+submit_result jobs_submit(jobs *j, const char *name, const char *scene_text, int ranks, job_row *out);
 cancel_result jobs_cancel(jobs *j, const char *id);
 void jobs_get_stats(jobs *j, jobs_stats *out);
 

@@ -35,6 +35,14 @@ static cJSON *status_info(const job_row *r)
   cJSON *fd = r->live ? cJSON_Parse(r->live) : NULL;
   if (!fd) fd = cJSON_CreateObject();
   cJSON_AddStringToObject(fd, "scene", r->name);
+  /* Where it ran: its MPI ranks, and once it ends each rank's host. */
+  cJSON_DeleteItemFromObjectCaseSensitive(fd, "ranks");
+  cJSON_AddNumberToObject(fd, "ranks", r->ranks > 0 ? r->ranks : 1);
+  cJSON *sum = r->summary ? cJSON_Parse(r->summary) : NULL;
+  cJSON *hosts = cJSON_DetachItemFromObjectCaseSensitive(sum, "hosts");
+  if (cJSON_IsArray(hosts)) cJSON_AddItemToObject(fd, "hosts", hosts);
+  else cJSON_Delete(hosts);
+  cJSON_Delete(sum);
   cJSON_AddItemToObject(o, "fdem", fd);
   cJSON *links = cJSON_AddArrayToObject(o, "links");
   snprintf(href, sizeof href, "/api/v1/jobs/%s", r->id);
@@ -111,6 +119,16 @@ static int is_json_type(const char *ct)
 
 static enum MHD_Result submit(const request *rq)
 {
+  enum MHD_Result qres;
+  long ranks = 1;
+  if (query_int(rq, "ranks", 1, 4096, &ranks, &qres)) return qres;
+  if (ranks > rq->app->cfg->max_ranks) {
+    char why[200];
+    snprintf(why, sizeof why, "%ld ranks: this fdemd runs a job on at most %d (fdemd --max-ranks%s)", ranks,
+             rq->app->cfg->max_ranks, rq->app->cfg->max_ranks == 1 ? "; a build with MPI is needed for more" : "");
+    bad_parameter(rq, "ranks", why, &qres);
+    return qres;
+  }
   if (!is_json_type(header(rq, "Content-Type")))
     return respond_problem(rq, 415, "unsupported-media-type", "Unsupported media type",
                            "send the scene with 'Content-Type: application/json' (api/scene.schema.json)", NULL);
@@ -140,11 +158,20 @@ static enum MHD_Result submit(const request *rq)
                            st == FDEM_ERR_LIMIT ? "Scene exceeds the service's limits" : "Invalid scene", detail, errs);
   }
   fdem_diagnostics_free(&diag);
+  const char *unsupported = ranks > 1 ? fdem_scene_ranks_unsupported(&scene) : NULL;
+  if (unsupported) {
+    char why[240];
+    snprintf(why, sizeof why, "%ld ranks: a run over MPI ranks steps elastic scenes only so far, and this one has %s "
+             "(docs/scaling.md); submit it without ranks", ranks, unsupported);
+    fdem_scene_free(&scene);
+    bad_parameter(rq, "ranks", why, &qres);
+    return qres;
+  }
   char name[FDEM_NAME_MAX];
   snprintf(name, sizeof name, "%s", scene.name);
   fdem_scene_free(&scene);
   job_row row;
-  submit_result sr = jobs_submit(rq->app->jobs, name, rq->body, &row);
+  submit_result sr = jobs_submit(rq->app->jobs, name, rq->body, (int)ranks, &row);
   if (sr == SUBMIT_QUEUE_FULL)
     return respond_problem(rq, 503, "queue-full", "Queue full", "too many jobs are waiting; retry later", NULL);
   if (sr != SUBMIT_OK) {
@@ -152,7 +179,8 @@ static enum MHD_Result submit(const request *rq)
     return store_unavailable(rq);
   }
   char quoted[2 * FDEM_NAME_MAX];
-  log_event(LOG_INFO, "job_accepted", "job=%s scene=\"%s\" bytes=%zu", row.id, log_quote(name, quoted, sizeof quoted), rq->body_len);
+  log_event(LOG_INFO, "job_accepted", "job=%s scene=\"%s\" bytes=%zu ranks=%ld", row.id, log_quote(name, quoted, sizeof quoted),
+            rq->body_len, ranks);
   enum MHD_Result res = answer_created(rq, &row);
   job_row_free(&row);
   return res;

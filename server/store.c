@@ -23,7 +23,7 @@ static const char *SCHEMA =
     "  state TEXT NOT NULL CHECK (state IN ('accepted','running','successful','failed','dismissed')),"
     "  message TEXT NOT NULL DEFAULT '', created TEXT NOT NULL, started TEXT, finished TEXT, updated TEXT NOT NULL,"
     "  progress INTEGER NOT NULL DEFAULT 0, live TEXT, summary TEXT, starts INTEGER NOT NULL DEFAULT 0,"
-    "  checkpoint_seq INTEGER, crashes INTEGER NOT NULL DEFAULT 0);"
+    "  checkpoint_seq INTEGER, crashes INTEGER NOT NULL DEFAULT 0, ranks INTEGER NOT NULL DEFAULT 1);"
     "CREATE INDEX IF NOT EXISTS jobs_by_state ON jobs(state);"
     "CREATE TABLE IF NOT EXISTS history("
     "  job TEXT NOT NULL, idx INTEGER NOT NULL, step INTEGER, time REAL, dt REAL, pressure REAL, volume REAL,"
@@ -49,9 +49,10 @@ static const char *SCHEMA =
  * (the stream's position at the last checkpoint) and jobs.crashes (daemon
  * starts that found the job running: the daemon died during its run), 4
  * history.crack_elements (the crack elements that exist: adaptive insertion
- * adds them as the rock approaches failure). A database of an older fdemd is
+ * adds them as the rock approaches failure), 5 jobs.ranks (the MPI ranks a
+ * job asked for, 1 for the jobs before it). A database of an older fdemd is
  * upgraded in place; SCHEMA has already created missing tables. */
-#define SCHEMA_VERSION 4
+#define SCHEMA_VERSION 5
 
 static int has_column(sqlite3 *db, const char *table, const char *column)
 {
@@ -75,8 +76,8 @@ static int migrate(sqlite3 *db, char **msg)
   sqlite3_finalize(st);
   if (version >= SCHEMA_VERSION) return 0;
   /* A new database got the current tables from SCHEMA; an old one lacks columns. */
-  char sql[640];
-  snprintf(sql, sizeof sql, "BEGIN IMMEDIATE;%s%s%s%s%s PRAGMA user_version = %d; COMMIT;",
+  char sql[1024];
+  snprintf(sql, sizeof sql, "BEGIN IMMEDIATE;%s%s%s%s%s%s PRAGMA user_version = %d; COMMIT;",
            has_column(db, "history", "contact") ? ""
                                                 : " ALTER TABLE history ADD COLUMN contact REAL;"
                                                   " ALTER TABLE history ADD COLUMN contacts INTEGER;",
@@ -84,6 +85,7 @@ static int migrate(sqlite3 *db, char **msg)
            has_column(db, "jobs", "checkpoint_seq") ? "" : " ALTER TABLE jobs ADD COLUMN checkpoint_seq INTEGER;",
            has_column(db, "jobs", "crashes") ? "" : " ALTER TABLE jobs ADD COLUMN crashes INTEGER NOT NULL DEFAULT 0;",
            has_column(db, "history", "crack_elements") ? "" : " ALTER TABLE history ADD COLUMN crack_elements INTEGER;",
+           has_column(db, "jobs", "ranks") ? "" : " ALTER TABLE jobs ADD COLUMN ranks INTEGER NOT NULL DEFAULT 1;",
            SCHEMA_VERSION);
   if (sqlite3_exec(db, sql, NULL, NULL, msg) == SQLITE_OK) return 0;
   sqlite3_exec(db, "ROLLBACK", NULL, NULL, NULL);

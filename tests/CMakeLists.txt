@@ -144,6 +144,12 @@ if(TARGET fdemd)
              COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/server/test_fdemd.py $<TARGET_FILE:fdemd> $<TARGET_FILE:fdem_cli> ${group})
     set_tests_properties(fdemd_${group} PROPERTIES LABELS "quick;server" TIMEOUT 600)
   endforeach()
+  if(FDEM_MPI)
+    # Jobs over MPI ranks (the launcher oversubscribes this machine's cores).
+    add_test(NAME fdemd_ranks
+             COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/server/test_fdemd.py $<TARGET_FILE:fdemd> $<TARGET_FILE:fdem_cli> ranks)
+    set_tests_properties(fdemd_ranks PROPERTIES LABELS "quick;server;mpi" TIMEOUT 900 ENVIRONMENT "${mpi_env}")
+  endif()
   # docs/tutorial.md's ```sh blocks, run in order against a real fdemd (the doc cannot go stale).
   add_test(NAME tutorial_test
            COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/tutorial_test.sh $<TARGET_FILE:fdemd> $<TARGET_FILE:fdem_cli> ${CMAKE_SOURCE_DIR})

@@ -65,5 +65,18 @@ check "and so are the final positions" h5diff -d 0 "$out/long_one/results.h5" "$
   >/dev/null 2>"$out/cracks.err"
 check "a scene with crack elements fails on 2 ranks" test $? -ne 0
 check "naming the crack elements and docs/scaling.md" grep -q "elastic scenes only so far; this one has crack elements.*docs/scaling.md" "$out/cracks.err"
+
+# fdem bench over ranks: one row per thread count, its ranks column, no gather split (a process's alone).
+"$mpiexec" --oversubscribe -n 2 "$fdem" bench "$short" --steps 4 --rounds 2 --threads 1 --insertion initial \
+  >"$out/bench.txt" 2>"$out/bench.err"
+check "bench on 2 ranks ends (exit 0)" test $? -eq 0
+check "bench on 2 ranks: one row from rank 0, ranks 2" python3 -c "
+import json
+t = open('$out/bench.txt').read()
+lines = t.splitlines()
+assert lines[0].endswith(',insertion,ranks') and lines[1].endswith(',initial,2') and lines[2] == '{', t[:400]
+r = json.loads(t[t.index('{'):])['rows']
+assert len(r) == 1 and r[0]['ranks'] == 2 and r[0]['step_ms'] > 0 and 'node_phase_split' not in r[0], r
+"
 echo "mpi_run_test: $fails failed"
 test $fails -eq 0

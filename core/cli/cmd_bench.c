@@ -12,6 +12,7 @@
 #endif
 
 #include "cli.h"
+#include "fdem/comm.h"
 #include "fdem/mesh.h"
 #include "fdem/sim.h"
 
@@ -27,8 +28,11 @@ void usage_bench(FILE *out)
                "Every node starts moved by a small pseudo-random offset (a loaded\n"
                "state: every crack point opens and slides on its pre-peak branch).\n"
                "Prints one CSV row per mode and thread count:\n"
-               "  threads,tets,nodes,steps,step_ms,tet_updates_per_s_per_core,node_updates_per_s_per_core,speedup,insertion\n"
-               "(speedup against the first row)\n"
+               "  threads,tets,nodes,steps,step_ms,tet_updates_per_s_per_core,node_updates_per_s_per_core,speedup,insertion,ranks\n"
+               "(speedup against the first row; per core: over ranks x threads cores).\n"
+               "Under mpirun (mpirun -np N fdem bench ...) the model is divided over the\n"
+               "N ranks as fdem run divides it (elastic scenes so far, docs/scaling.md)\n"
+               "and rank 0 prints its own phase times.\n"
                "then a JSON object with the rows, the phase split and peak memory per tet;\n"
                "node_phase_split times the node phase's force gather alone: the rest\n"
                "of the phase is the update (velocity, position, energies).\n");
@@ -43,6 +47,7 @@ static double peak_rss_bytes(void)
 
 int cmd_bench(int argc, char **argv)
 {
+  const int ranks = fdem_comm_size(), lead = fdem_comm_rank() == 0; /* under mpirun: rank 0 prints */
   const char *path = "api/examples/cavity_injection.json", *list = "1,2", *modes = "initial,adaptive";
   int64_t steps = 200, rounds = 5;
   for (int i = 0; i < argc; i++) {
@@ -85,7 +90,7 @@ int cmd_bench(int argc, char **argv)
   }
   cJSON *out = cJSON_CreateObject(), *rows = cJSON_AddArrayToObject(out, "rows");
   cJSON_AddStringToObject(out, "scene", path);
-  printf("threads,tets,nodes,steps,step_ms,tet_updates_per_s_per_core,node_updates_per_s_per_core,speedup,insertion\n");
+  if (lead) printf("threads,tets,nodes,steps,step_ms,tet_updates_per_s_per_core,node_updates_per_s_per_core,speedup,insertion,ranks\n");
   double base_ms = 0;
   char buf[256], mode_buf[64];
   snprintf(mode_buf, sizeof mode_buf, "%s", modes);
@@ -97,7 +102,7 @@ int cmd_bench(int argc, char **argv)
   memset(&model, 0, sizeof model);
   st = fdem_model_build(&mesh, &scene, &model, &err);
   if (st != FDEM_OK) {
-    fprintf(stderr, "%s: %s\n", path, err.message);
+    if (lead) fprintf(stderr, "%s: %s\n", path, err.message);
     break;
   }
   snprintf(buf, sizeof buf, "%s", list);
@@ -110,6 +115,7 @@ int cmd_bench(int argc, char **argv)
 #endif
     fdem_sim *sim = NULL;
     st = fdem_sim_create(&scene, &model, &sim, &err);
+    if (st == FDEM_OK) st = fdem_sim_distribute(sim, &err); /* under mpirun: this rank's share */
     if (st == FDEM_OK) fdem_sim_perturb(sim, 0.3);
     if (st == FDEM_OK) st = fdem_sim_advance(sim, 5, NULL, &err); /* warm caches and pages */
     double phase[FDEM_PHASE_COUNT], total = INFINITY;
@@ -131,25 +137,28 @@ int cmd_bench(int argc, char **argv)
     /* The node phase split: its gather alone, timed the same way (fastest
      * round), on the state the steps left. */
     double gather = INFINITY, checksum = 0;
-    for (int64_t k = 0; k < rounds && st == FDEM_OK; k++) {
+    for (int64_t k = 0; k < rounds && st == FDEM_OK && ranks == 1; k++) { /* over ranks every node is not here */
       double t0 = fdem_now();
       for (int64_t i = 0; i < per_round; i++) checksum += fdem_sim_gather_only(sim);
       gather = fmin(gather, (fdem_now() - t0) / (double)per_round);
     }
     if (st != FDEM_OK) {
-      fprintf(stderr, "bench: %s\n", err.message);
+      if (lead) fprintf(stderr, "bench: %s\n", err.message);
       fdem_sim_destroy(sim);
       break;
     }
     double ms = 1e3 * total;
     if (base_ms == 0) base_ms = ms;
-    double tet_rate = (double)model.n_tets / phase[FDEM_PHASE_ELEMENTS] / threads;
-    double node_rate = (double)model.n_nodes / phase[FDEM_PHASE_NODES] / threads;
-    double crack_rate = (double)model.n_cracks / phase[FDEM_PHASE_CRACKS] / threads;
-    printf("%d,%lld,%lld,%lld,%.3f,%.4g,%.4g,%.3f,%s\n", threads, (long long)model.n_tets, (long long)model.n_nodes,
-           (long long)steps, ms, tet_rate, node_rate, base_ms / ms, mode);
+    const double cores = (double)threads * ranks;
+    double tet_rate = (double)model.n_tets / phase[FDEM_PHASE_ELEMENTS] / cores;
+    double node_rate = (double)model.n_nodes / phase[FDEM_PHASE_NODES] / cores;
+    double crack_rate = (double)model.n_cracks / phase[FDEM_PHASE_CRACKS] / cores;
+    if (lead)
+      printf("%d,%lld,%lld,%lld,%.3f,%.4g,%.4g,%.3f,%s,%d\n", threads, (long long)model.n_tets, (long long)model.n_nodes,
+             (long long)steps, ms, tet_rate, node_rate, base_ms / ms, mode, ranks);
     cJSON *row = cJSON_CreateObject();
     cJSON_AddNumberToObject(row, "threads", threads);
+    cJSON_AddNumberToObject(row, "ranks", ranks);
     cJSON_AddStringToObject(row, "insertion", mode);
     cJSON_AddNumberToObject(row, "step_ms", ms);
     cJSON_AddNumberToObject(row, "tet_updates_per_s_per_core", tet_rate);
@@ -158,13 +167,14 @@ int cmd_bench(int argc, char **argv)
     cJSON_AddNumberToObject(row, "speedup", base_ms / ms);
     /* What the update (velocity, position, energies) adds to the pass. */
     double update = phase[FDEM_PHASE_NODES] - gather;
-    cJSON *split = cJSON_AddObjectToObject(row, "node_phase_split");
+    cJSON *split = ranks == 1 ? cJSON_AddObjectToObject(row, "node_phase_split") : cJSON_CreateObject();
     cJSON_AddNumberToObject(split, "gather_ms", 1e3 * gather);
     cJSON_AddNumberToObject(split, "update_ms", 1e3 * update);
     cJSON_AddNumberToObject(split, "gather_nodes_per_s_per_core", (double)model.n_nodes / gather / threads);
     cJSON_AddNumberToObject(split, "update_nodes_per_s_per_core",
                             update > 0 ? (double)model.n_nodes / update / threads : 0);
     cJSON_AddBoolToObject(split, "checksum_finite", isfinite(checksum));
+    if (ranks > 1) cJSON_Delete(split); /* the gather alone is timed on one process only */
     cJSON *ph = cJSON_AddObjectToObject(row, "phase_ms_per_step");
     for (int p = 0; p < FDEM_PHASE_COUNT; p++)
       cJSON_AddNumberToObject(ph, fdem_phase_name((fdem_phase)p), 1e3 * phase[p]);
@@ -178,7 +188,7 @@ int cmd_bench(int argc, char **argv)
   cJSON_AddNumberToObject(out, "peak_rss_bytes", peak_rss_bytes());
   if (model.n_tets > 0) cJSON_AddNumberToObject(out, "peak_rss_bytes_per_tet", peak_rss_bytes() / (double)model.n_tets);
   char *text = cJSON_Print(out);
-  printf("%s\n", text);
+  if (lead) printf("%s\n", text);
   cJSON_free(text);
   cJSON_Delete(out);
   fdem_model_free(&model);

@@ -3,9 +3,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-#ifdef FDEM_HAVE_MPI
-#include <mpi.h>
-#endif
+#include "fdem/comm.h"
 
 #include "cli.h"
 
@@ -32,37 +30,6 @@ static void usage(FILE *out)
                "exit codes: 0 ok, 1 usage, 2 invalid input, 3 numerical failure, 4 I/O error, 6 stopped by a signal.\n");
 }
 
-/* Open MPI's, MPICH's and PMIx's launchers say so in the environment. */
-static int launched_by_mpirun(void)
-{
-  return getenv("OMPI_COMM_WORLD_SIZE") || getenv("PMI_SIZE") || getenv("PMIX_RANK");
-}
-
-static int start_mpi(int *argc, char ***argv)
-{
-#ifdef FDEM_HAVE_MPI
-  MPI_Init(argc, argv);
-  return 0;
-#else
-  (void)argc, (void)argv;
-  fprintf(stderr, "fdem: started by mpirun, but this fdem is built without MPI (FDEM_MPI); run it alone\n");
-  return 1;
-#endif
-}
-
-/* A rank that failed takes the others with it: they would wait for it at the next step. */
-static void stop_mpi(int rc)
-{
-#ifdef FDEM_HAVE_MPI
-  int size = 1;
-  MPI_Comm_size(MPI_COMM_WORLD, &size);
-  if (rc != 0 && size > 1) MPI_Abort(MPI_COMM_WORLD, rc);
-  MPI_Finalize();
-#else
-  (void)rc;
-#endif
-}
-
 int main(int argc, char **argv)
 {
   if (argc < 2) {
@@ -83,11 +50,15 @@ int main(int argc, char **argv)
         commands[i].usage(stdout);
         return 0;
       }
-      /* Started by mpirun: one simulation over the ranks (fdem run; docs/scaling.md). */
-      int mpi = launched_by_mpirun() && !strcmp(commands[i].name, "run");
-      if (mpi && start_mpi(&argc, &argv)) return 1;
+      /* Started by mpirun: one simulation over the ranks (fdem run, fdem bench; docs/scaling.md). */
+      int mpi = fdem_comm_launched() && (!strcmp(commands[i].name, "run") || !strcmp(commands[i].name, "bench"));
+      fdem_error err = {0};
+      if (mpi && fdem_comm_start(&argc, &argv, &err) != FDEM_OK) {
+        fprintf(stderr, "fdem: %s\n", err.message);
+        return 1;
+      }
       int rc = commands[i].run(argc - 2, argv + 2);
-      if (mpi) stop_mpi(rc);
+      if (mpi) fdem_comm_stop(rc != 0);
       return rc;
     }
   fprintf(stderr, "fdem: unknown command '%s'\n\n", argv[1]);

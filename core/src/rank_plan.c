@@ -27,9 +27,20 @@ static int node_state(fdem_sim *s, double **f)
 
 static const char *unsupported(const fdem_sim *s)
 {
+  const char *what = fdem_scene_ranks_unsupported(s->scene);
+  if (what) return what;
   if (s->model->n_cracks > 0) return "crack elements (a breakable region, initial cracks or joints)";
-  if (s->fluid.active || s->scene->fluid.present) return "a fluid";
+  if (s->fluid.active) return "a fluid";
   if (s->contact.enabled) return "contact";
+  return NULL;
+}
+
+const char *fdem_scene_ranks_unsupported(const fdem_scene *sc)
+{
+  if (sc->breakable.type != FDEM_BREAK_NONE || sc->initial_crack_count > 0 || sc->joint_count > 0)
+    return "crack elements (a breakable region, initial cracks or joints)";
+  if (sc->fluid.present) return "a fluid";
+  if (sc->contact.type != FDEM_CONTACT_NONE) return "contact";
   return NULL;
 }
 
@@ -42,6 +53,11 @@ fdem_status fdem_sim_distribute(fdem_sim *s, fdem_error *err)
     return fdem_fail(err, FDEM_ERR_LIMIT,
                      "a run on %d MPI ranks steps elastic scenes only so far; this one has %s (docs/scaling.md)", size,
                      what);
+  const int64_t most = (s->n_tets + SUM_BLOCK - 1) / SUM_BLOCK; /* the block cut gives each rank whole blocks */
+  if (size > most)
+    return fdem_fail(err, FDEM_ERR_LIMIT,
+                     "a run on %d MPI ranks needs at least %d blocks of %d tets; this model has %lld tets: run it on "
+                     "at most %lld rank%s", size, size, SUM_BLOCK, (long long)s->n_tets, (long long)most, most == 1 ? "" : "s");
   rank_plan *p = s->rank = calloc(1, sizeof *p);
   if (!p) return fdem_fail(err, FDEM_ERR_NOMEM, "out of memory for the rank's plan");
   p->rank = me, p->size = size;

@@ -324,6 +324,7 @@ fdem_status fdem_run(const fdem_scene *scene, const fdem_run_options *opt, const
     c.scene = &with_abs_path;
   }
   st = prepare(&c, opt->resume, err);
+  if (st == FDEM_OK) st = fdem_comm_hosts(c.hosts, sizeof c.hosts, err); /* every rank: a collective */
   if (st == FDEM_OK) {
 #ifdef _OPENMP
     /* The team the step really gets (meshing must not have changed it). */

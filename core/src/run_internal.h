@@ -28,6 +28,7 @@ typedef struct run_state {
   int64_t events_written, history_rows;
   int header_done;
   int ranks, follower;   /* MPI ranks of the run; follower: a rank other than 0 (writes nothing) */
+  char hosts[8192];      /* the host of each rank, in rank order, newline-separated */
   int threads;
 } run_state;
 

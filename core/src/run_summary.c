@@ -1,6 +1,8 @@
 /* summary.json: what a run did and what it cost, as one JSON document. */
 #include <cjson/cJSON.h>
 #include <math.h>
+#include <stdio.h>
+#include <string.h>
 
 #include "run_internal.h"
 
@@ -137,6 +139,14 @@ char *run_summary_json(const run_state *rs, fdem_status st, const fdem_error *er
   }
   cJSON_AddNumberToObject(sum, "threads", rs->threads);
   cJSON_AddNumberToObject(sum, "ranks", rs->ranks > 0 ? rs->ranks : 1); /* MPI processes (threads are per rank) */
+  cJSON *hosts = cJSON_AddArrayToObject(sum, "hosts"); /* where each rank ran */
+  for (const char *h = rs->hosts; *h;) {
+    size_t n = strcspn(h, "\n");
+    char name[256];
+    snprintf(name, sizeof name, "%.*s", (int)(n < sizeof name ? n : sizeof name - 1), h);
+    cJSON_AddItemToArray(hosts, cJSON_CreateString(name));
+    h += n + (h[n] == '\n');
+  }
   if (rs->model.n_tets) cJSON_AddItemToObject(sum, "mesh", mesh_json(&rs->model, &rs->stats));
   char *text = cJSON_Print(sum);
   cJSON_Delete(sum);

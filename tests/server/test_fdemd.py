@@ -566,7 +566,7 @@ def test_upgrade():
     finally:
         d.stop()
     v = sqlite3.connect(os.path.join(dd, "fdemd.sqlite3")).execute("PRAGMA user_version").fetchone()[0]
-    check(v == 4, "schema version 4 after the upgrade", v)
+    check(v == 5, "schema version 5 after the upgrade", v)
     upgrade_from_v2()
 
 
@@ -619,14 +619,108 @@ def upgrade_from_v2():
     v = db.execute("PRAGMA user_version").fetchone()[0]
     cols = [r[1] for r in db.execute("PRAGMA table_info(events)")]
     geo_cols = [r[1] for r in db.execute("PRAGMA table_info(geometry)")]
+    ranks = db.execute("SELECT ranks FROM jobs WHERE id = ?", (old,)).fetchone()
     db.close()
-    check(v == 4 and cols[-1] == "face" and geo_cols == ["job", "bounds", "cavity"],
-          "v2 upgraded to 4: events.face and the geometry table", (v, cols, geo_cols))
+    check(v == 5 and cols[-1] == "face" and geo_cols == ["job", "bounds", "cavity"] and ranks == (1,),
+          "v2 upgraded to 5: events.face, the geometry table, jobs.ranks 1", (v, cols, geo_cols, ranks))
     shutil.rmtree(dd)
+def rank_processes(job_dir):
+    """The pids of a job's launcher and rank processes (... --run-job DIR unix:...), with their MPI rank
+    (-1: the launcher)."""
+    found = {}
+    for pid in os.listdir("/proc"):
+        if not pid.isdigit():
+            continue
+        try:
+            cmd = open("/proc/%s/cmdline" % pid, "rb").read().split(b"\0")
+            env = open("/proc/%s/environ" % pid, "rb").read().split(b"\0")
+        except OSError:
+            continue
+        if b"--run-job" in cmd and job_dir.encode() in cmd and any(a.startswith(b"unix:") for a in cmd):
+            rank = [e.split(b"=", 1)[1] for e in env if e.startswith(b"OMPI_COMM_WORLD_RANK=")]
+            found[int(pid)] = int(rank[0]) if rank else -1
+    return found
+
+
+def test_ranks():
+    """Jobs over MPI ranks: the one-process history bit for bit on 1, 2 and 3 ranks, the job says where it
+    ran, bad ranks are refused naming the parameter, a dismissed job and a killed rank leave no process."""
+    d = Daemon(FDEMD, args=["--workers", "1", "--threads-per-job", "1", "--max-ranks", "3",
+                            "--mpiexec-args", "--oversubscribe"]).start()
+    try:
+        s = json.load(open(os.path.join(os.path.dirname(os.path.abspath(__file__)), "elastic_block.json")))
+        ref, ref_rows = cli_reference(s)
+        hist = {}
+        for n in (1, 2, 3):
+            st, _, doc, _ = d.request("POST", "/api/v1/jobs?ranks=%d" % n, s)
+            check(st == 201 and doc["fdem"]["ranks"] == n, "ranks=%d accepted and stated" % n, (st, doc))
+            if st != 201:
+                continue
+            j = d.wait(doc["jobID"], timeout=300)
+            check(j["status"] == "successful" and j["fdem"]["ranks"] == n and j["fdem"].get("hosts") and
+                  len(j["fdem"]["hosts"]) == n, "ranks=%d: successful, with a host per rank" % n, j)
+            res = d.request("GET", "/api/v1/jobs/%s/results" % doc["jobID"])[2]
+            check(res["summary"]["ranks"] == n and res["summary"]["steps"] == ref["steps"], "ranks=%d: the summary" % n,
+                  (res["summary"]["ranks"], res["summary"]["steps"], ref["steps"]))
+            hist[n] = d.request("GET", "/api/v1/jobs/%s/history" % doc["jobID"])[2]
+            raw = d.request("GET", "/api/v1/jobs/%s/history" % doc["jobID"], headers={"Accept": "text/csv"})[3]
+            rows = list(csv.DictReader(io.StringIO(raw.decode())))
+            check(len(rows) == len(ref_rows) and all(float(a["kinetic"]) == float(b["kinetic"]) and
+                                                     float(a["strain"]) == float(b["strain"]) for a, b in zip(rows, ref_rows)),
+                  "ranks=%d: the energies are the CLI's one-process run's" % n)
+        check(len(hist) == 3 and hist[2]["data"] == hist[1]["data"] and hist[3]["data"] == hist[1]["data"],
+              "the history is the same bits on 1, 2 and 3 ranks")
+        for q, text in (("ranks=0", "not an integer in [1, 4096]"), ("ranks=4", "at most 3"), ("ranks=two", "not an integer")):
+            ok, why = problem(d.request("POST", "/api/v1/jobs?" + q, s), 400, field="ranks", text=text)
+            check(ok, "refused: " + q, why)
+        ok, why = problem(d.request("POST", "/api/v1/jobs?ranks=2", scene()), 400, field="ranks", text="elastic scenes only")
+        check(ok, "a scene with crack elements and a fluid is refused over ranks, naming ranks", why)
+
+        # Dismissed while it runs: it ends, and no rank process is left. A rank killed mid-run: the job goes
+        # on from its last checkpoint and ends with the uninterrupted run's history.
+        long = json.loads(json.dumps(s))
+        long["run"].update(end_time=0.0016, output_interval=0.0004)
+        ref_id = d.request("POST", "/api/v1/jobs?ranks=1", long)[2]["jobID"]
+        check(d.wait(ref_id, timeout=300)["status"] == "successful", "the long scene on one process")
+        long_hist = d.request("GET", "/api/v1/jobs/%s/history" % ref_id)[2]
+        for how in ("dismiss", "kill"):
+            jid = d.request("POST", "/api/v1/jobs?ranks=2", long)[2]["jobID"]
+            d.wait(jid, states=("running",), timeout=60)
+            job_dir = os.path.join(d.data_dir, "jobs", jid)
+            procs = {}
+            deadline = time.time() + 60
+            while len([r for r in procs.values() if r >= 0]) < 2 and time.time() < deadline:
+                procs = rank_processes(job_dir)
+                time.sleep(0.1)
+            check(sorted(r for r in procs.values() if r >= 0) == [0, 1], "%s: two rank processes run" % how, procs)
+            if how == "dismiss":
+                d.request("DELETE", "/api/v1/jobs/" + jid)
+                want = "dismissed"
+            else:  # past the first checkpoint (0.4 ms)
+                while d.job(jid)["fdem"].get("time", 0) < 0.0006 and time.time() < deadline:
+                    time.sleep(0.05)
+                follower = [p for p, r in rank_processes(job_dir).items() if r == 1]
+                if follower:
+                    os.kill(follower[0], signal.SIGKILL)
+                want = "successful"
+            j = d.wait(jid, timeout=300)
+            check(j["status"] == want, "%s: the job ends %s" % (how, want), (j["status"], j["message"]))
+            if how == "kill":
+                st, _, h, _ = d.request("GET", "/api/v1/jobs/%s/history" % jid)
+                check(h["count"] == long_hist["count"] and h["data"] == long_hist["data"],
+                      "kill: resumed after the lost rank, the history is the uninterrupted run's, bit for bit",
+                      (h["count"], long_hist["count"]))
+                check(j["fdem"].get("time", 0) >= 0.0016 and "job_rank_lost" in d.log(), "kill: it ran to its end, the log says a rank was lost")
+            deadline = time.time() + 30
+            while rank_processes(job_dir) and time.time() < deadline:
+                time.sleep(0.1)
+            check(not rank_processes(job_dir), "%s: no rank process and no launcher is left" % how, rank_processes(job_dir))
+    finally:
+        d.stop()
 
 
 {"lifecycle": test_lifecycle, "errors": test_errors, "concurrency": test_concurrency, "recovery": test_recovery,
- "auth": test_auth, "upgrade": test_upgrade}[GROUP]()
+ "auth": test_auth, "upgrade": test_upgrade, "ranks": test_ranks}[GROUP]()
 # Each answer that disagreed with api/openapi.yaml (printed as it came) fails the group.
 checks += CONTRACT.checked
 failures += len(CONTRACT.violations)

@@ -15,6 +15,7 @@
 
 #include <stdint.h>
 
+#include "fdem/comm.h"
 #include "fdem/error.h"
 #include "fdem/mesh.h"
 #include "fdem/partition.h"
@@ -45,23 +46,5 @@ void fdem_halo_free(fdem_halo *h);
  * writes the ghosts' entries. Work that reads no ghost may run in between. */
 fdem_status fdem_halo_begin(fdem_halo *h, double *const *fields, int n_fields, fdem_error *err);
 fdem_status fdem_halo_end(fdem_halo *h, double *const *fields, fdem_error *err);
-
-/* Sums per block that ranks computed apart: every block's value is nonzero on
- * at most its one owning rank (others pass 0), so the sum across ranks is
- * that value exactly, and the caller's block-order total is the same bits on
- * any rank count. -0 becomes +0 on every rank count alike. In place; n
- * values. Without MPI: only the zeros' sign. */
-fdem_status fdem_comm_gather_blocks(double *block_sums, int64_t n, fdem_error *err);
-
-/* Every rank's segment of buf (counts[r] values at displs[r]) to every
- * rank, in place. Without MPI: nothing to do. */
-fdem_status fdem_comm_allgather(double *buf, const int *counts, const int *displs, fdem_error *err);
-/* The smallest of every rank's v, in place. */
-fdem_status fdem_comm_min_i64(int64_t *v, fdem_error *err);
-
-/* This process's rank and the number of ranks (0 and 1 without MPI or
- * before MPI_Init). */
-int fdem_comm_rank(void);
-int fdem_comm_size(void);
 
 #endif

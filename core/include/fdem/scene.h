@@ -186,6 +186,11 @@ const fdem_material *fdem_scene_material_for(const fdem_scene *scene, const char
 /* Estimated element count of the generated mesh (0 for msh files). */
 double fdem_scene_estimate_tets(const fdem_scene *scene);
 
+/* What of the scene a run over more than one MPI rank does not divide yet
+ * (a phrase naming it), or NULL when it runs over ranks (rank_plan.c:
+ * elastic scenes so far). */
+const char *fdem_scene_ranks_unsupported(const fdem_scene *scene);
+
 /* The compiled-in schema text. */
 const char *fdem_scene_schema(void);
 

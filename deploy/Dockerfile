@@ -29,7 +29,7 @@ RUN FDEM_NATIVE=OFF FDEM_INSTALL_BUILD_DIR=/tmp/build ./deploy/install.sh --no-d
 FROM debian:12
 RUN apt-get update -qq \
  && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends \
-      libgmsh4.8 libhdf5-103-1 libmicrohttpd12 libcjson1 libsqlite3-0 libnettle8 libmetis5 libopenmpi3 libgomp1 curl ca-certificates \
+      libgmsh4.8 libhdf5-103-1 libmicrohttpd12 libcjson1 libsqlite3-0 libnettle8 libmetis5 libopenmpi3 openmpi-bin libgomp1 curl ca-certificates \
  && rm -rf /var/lib/apt/lists/* \
  && useradd --system --user-group --home-dir /var/lib/fdemd --no-create-home --shell /usr/sbin/nologin fdemd \
  && install -d -o fdemd -g fdemd -m 700 /var/lib/fdemd

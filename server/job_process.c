@@ -426,7 +426,7 @@ static int listen_for_rank0(const char *dir, char *path, size_t cap, fdem_error 
 /* Waits for rank 0 to connect (the launcher may take seconds to start the
  * ranks, on other hosts too). The peer must be this user. -1 with *err set
  * when the launcher ended first or nothing came in time. */
-static int accept_rank0(int lfd, pid_t pid, fdem_error *err)
+static int accept_rank0(int lfd, pid_t pid, const job_process_options *opt, fdem_error *err)
 {
   enum { START_SECONDS = 120 };
   time_t t0 = time(NULL);
@@ -449,6 +449,10 @@ static int accept_rank0(int lfd, pid_t pid, fdem_error *err)
                 "(fdemd --mpiexec, --mpiexec-args)", WIFEXITED(wstatus) ? WEXITSTATUS(wstatus) : -1);
       return -2; /* reaped */
     }
+    if (opt->should_stop && opt->should_stop(opt->user)) {
+      fdem_fail(err, FDEM_ERR_CANCELLED, "stopped while its ranks were starting");
+      return -1;
+    }
     if (time(NULL) - t0 > START_SECONDS) break;
   }
   fdem_fail(err, FDEM_ERR_IO, "the job's ranks did not start within 2 minutes (fdemd --mpiexec, --mpiexec-args)");
@@ -465,7 +469,8 @@ static char **launcher_argv(const job_process_options *opt, const char *exe, con
   if (!v) return NULL;
   size_t n = 0;
   v[n++] = (char *)opt->mpiexec;
-  for (char *w = strtok(words, " "); w; w = strtok(NULL, " ")) v[n++] = w;
+  char *save = NULL; /* workers start jobs concurrently: not strtok */
+  for (char *w = strtok_r(words, " ", &save); w; w = strtok_r(NULL, " ", &save)) v[n++] = w;
   v[n++] = "-n", v[n++] = ranks, v[n++] = (char *)exe, v[n++] = "--run-job", v[n++] = (char *)opt->dir;
   v[n++] = (char *)sock, v[n++] = "-", v[n++] = threads, v[n++] = opt->resume ? "resume" : "fresh";
   return v;
@@ -563,7 +568,7 @@ static fdem_status start_ranks(const job_process_options *opt, supervisor *s, fd
     unlink(sock);
     return fdem_fail(err, FDEM_ERR_IO, "cannot start the MPI launcher %s: %s", opt->mpiexec, strerror(errno));
   }
-  int fd = accept_rank0(lfd, pid, err);
+  int fd = accept_rank0(lfd, pid, opt, err);
   close(lfd);
   unlink(sock);
   if (fd < 0) {
@@ -572,7 +577,7 @@ static fdem_status start_ranks(const job_process_options *opt, supervisor *s, fd
       while (waitpid(pid, NULL, 0) < 0 && errno == EINTR) {
       }
     }
-    return FDEM_ERR_IO;
+    return err->status == FDEM_ERR_CANCELLED ? FDEM_ERR_CANCELLED : FDEM_ERR_IO; /* a stop is a stop */
   }
   s->pid = pid, s->in = s->out = fd;
   return FDEM_OK;

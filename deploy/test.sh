@@ -3,7 +3,8 @@
 # missing, builds the normal tree (warnings as errors), an ASan+UBSan tree, a
 # clang libFuzzer tree and a ThreadSanitizer tree of the daemon; fuzzes the
 # scene loader for 30 s, runs the quick tests under ASan+UBSan, the daemon's
-# tests under TSan, and every test in the normal tree (its summary last).
+# tests under TSan, and every test in the normal tree but the two labelled
+# heavy (its summary last).
 set -uo pipefail
 cd "$(dirname "$0")/.."
 ./deploy/install-deps.sh || exit 1
@@ -47,6 +48,6 @@ export TSAN_OPTIONS="suppressions=$PWD/tests/tsan.supp halt_on_error=0 report_si
 ctest --test-dir build-tsan --output-on-failure -j "$jobs" -R '^fdemd_(lifecycle|errors|concurrency)$' || status=1
 unset TSAN_OPTIONS
 
-echo "== tests"
-ctest --test-dir build --output-on-failure -j "$jobs" || status=1
+echo "== tests (all but the label heavy: ctest --test-dir build -L heavy runs those)"
+ctest --test-dir build --output-on-failure -j "$jobs" -LE heavy || status=1
 exit $status

@@ -75,7 +75,9 @@ fdem_test(test_fluid LABEL quick TIMEOUT 300)
 add_test(NAME test_fluid_rate COMMAND test_fluid --rate)
 set_tests_properties(test_fluid_rate PROPERTIES LABELS slow TIMEOUT 300)
 add_test(NAME test_fluid_fine COMMAND test_fluid --fine)
-set_tests_properties(test_fluid_fine PROPERTIES LABELS slow TIMEOUT 900)
+# heavy: out of deploy/test.sh's run, which must stay well under 30 minutes on 2 cores
+# (test_fluid_rate checks the same at a coarser mesh); ctest -L heavy runs them.
+set_tests_properties(test_fluid_fine PROPERTIES LABELS "slow;heavy" TIMEOUT 900)
 add_test(NAME seed_coarse_test COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/seed_coarse_test.sh $<TARGET_FILE:fdem_cli> ${CMAKE_SOURCE_DIR})
 set_tests_properties(seed_coarse_test PROPERTIES LABELS slow TIMEOUT 600)
 add_test(NAME insertion_compare_test COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/insertion_compare_test.sh $<TARGET_FILE:fdem_cli> ${CMAKE_SOURCE_DIR})
@@ -94,6 +96,8 @@ foreach(shape sphere cylinder)
            COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/breakdown_convergence_test.sh $<TARGET_FILE:fdem_cli> ${CMAKE_SOURCE_DIR} ${shape})
   set_tests_properties(breakdown_convergence_${shape} PROPERTIES LABELS slow TIMEOUT 900)
 endforeach()
+# The sphere's convergence is heavy (above); the cylinder's, the seed's shape, stays in the run.
+set_tests_properties(breakdown_convergence_sphere PROPERTIES LABELS "slow;heavy")
 add_test(NAME test_contact_quick COMMAND test_contact --quick)
 set_tests_properties(test_contact_quick PROPERTIES LABELS quick TIMEOUT 600)
 add_test(NAME frame_invariance_test COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/frame_invariance_test.sh $<TARGET_FILE:fdem_cli> ${CMAKE_SOURCE_DIR})
@@ -145,9 +149,15 @@ if(TARGET fdemd)
     set_tests_properties(fdemd_${group} PROPERTIES LABELS "quick;server" TIMEOUT 600)
   endforeach()
   if(FDEM_MPI)
-    # Jobs over MPI ranks (the launcher oversubscribes this machine's cores).
+    # Jobs over MPI ranks (the launcher oversubscribes this machine's cores); the sanitizer build's
+    # is shorter (it runs several times slower): 1 and 2 ranks, a shorter killed run, no dismissal.
+    if(FDEM_SANITIZE)
+      set(ranks_group ranks-short)
+    else()
+      set(ranks_group ranks)
+    endif()
     add_test(NAME fdemd_ranks
-             COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/server/test_fdemd.py $<TARGET_FILE:fdemd> $<TARGET_FILE:fdem_cli> ranks)
+             COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/server/test_fdemd.py $<TARGET_FILE:fdemd> $<TARGET_FILE:fdem_cli> ${ranks_group})
     set_tests_properties(fdemd_ranks PROPERTIES LABELS "quick;server;mpi" TIMEOUT 900 ENVIRONMENT "${mpi_env}")
   endif()
   # docs/tutorial.md's ```sh blocks, run in order against a real fdemd (the doc cannot go stale).

@@ -642,16 +642,18 @@ def rank_processes(job_dir):
     return found
 
 
-def test_ranks():
+def test_ranks(short=False):
     """Jobs over MPI ranks: the one-process history bit for bit on 1, 2 and 3 ranks, the job says where it
-    ran, bad ranks are refused naming the parameter, a dismissed job and a killed rank leave no process."""
+    ran, bad ranks are refused naming the parameter, a dismissed job and a killed rank leave no process.
+    short (the sanitizer build's, several times slower): 1 and 2 ranks, a shorter long run, no dismissal."""
     d = Daemon(FDEMD, args=["--workers", "1", "--threads-per-job", "1", "--max-ranks", "3",
                             "--mpiexec-args", "--oversubscribe"]).start()
     try:
         s = json.load(open(os.path.join(os.path.dirname(os.path.abspath(__file__)), "elastic_block.json")))
         ref, ref_rows = cli_reference(s)
         hist = {}
-        for n in (1, 2, 3):
+        counts = (1, 2) if short else (1, 2, 3)
+        for n in counts:
             st, _, doc, _ = d.request("POST", "/api/v1/jobs?ranks=%d" % n, s)
             check(st == 201 and doc["fdem"]["ranks"] == n, "ranks=%d accepted and stated" % n, (st, doc))
             if st != 201:
@@ -668,8 +670,8 @@ def test_ranks():
             check(len(rows) == len(ref_rows) and all(float(a["kinetic"]) == float(b["kinetic"]) and
                                                      float(a["strain"]) == float(b["strain"]) for a, b in zip(rows, ref_rows)),
                   "ranks=%d: the energies are the CLI's one-process run's" % n)
-        check(len(hist) == 3 and hist[2]["data"] == hist[1]["data"] and hist[3]["data"] == hist[1]["data"],
-              "the history is the same bits on 1, 2 and 3 ranks")
+        check(len(hist) == len(counts) and all(hist[n]["data"] == hist[1]["data"] for n in counts),
+              "the history is the same bits on %s ranks" % (counts,))
         for q, text in (("ranks=0", "not an integer in [1, 4096]"), ("ranks=4", "at most 3"), ("ranks=two", "not an integer")):
             ok, why = problem(d.request("POST", "/api/v1/jobs?" + q, s), 400, field="ranks", text=text)
             check(ok, "refused: " + q, why)
@@ -679,11 +681,12 @@ def test_ranks():
         # Dismissed while it runs: it ends, and no rank process is left. A rank killed mid-run: the job goes
         # on from its last checkpoint and ends with the uninterrupted run's history.
         long = json.loads(json.dumps(s))
-        long["run"].update(end_time=0.0016, output_interval=0.0004)
+        end = 0.0008 if short else 0.0016
+        long["run"].update(end_time=end, output_interval=end / 4)
         ref_id = d.request("POST", "/api/v1/jobs?ranks=1", long)[2]["jobID"]
         check(d.wait(ref_id, timeout=300)["status"] == "successful", "the long scene on one process")
         long_hist = d.request("GET", "/api/v1/jobs/%s/history" % ref_id)[2]
-        for how in ("dismiss", "kill"):
+        for how in ("kill",) if short else ("dismiss", "kill"):
             jid = d.request("POST", "/api/v1/jobs?ranks=2", long)[2]["jobID"]
             d.wait(jid, states=("running",), timeout=60)
             job_dir = os.path.join(d.data_dir, "jobs", jid)
@@ -696,8 +699,8 @@ def test_ranks():
             if how == "dismiss":
                 d.request("DELETE", "/api/v1/jobs/" + jid)
                 want = "dismissed"
-            else:  # past the first checkpoint (0.4 ms)
-                while d.job(jid)["fdem"].get("time", 0) < 0.0006 and time.time() < deadline:
+            else:  # past the first checkpoint (end / 4)
+                while d.job(jid)["fdem"].get("time", 0) < 0.375 * end and time.time() < deadline:
                     time.sleep(0.05)
                 follower = [p for p, r in rank_processes(job_dir).items() if r == 1]
                 if follower:
@@ -710,7 +713,7 @@ def test_ranks():
                 check(h["count"] == long_hist["count"] and h["data"] == long_hist["data"],
                       "kill: resumed after the lost rank, the history is the uninterrupted run's, bit for bit",
                       (h["count"], long_hist["count"]))
-                check(j["fdem"].get("time", 0) >= 0.0016 and "job_rank_lost" in d.log(), "kill: it ran to its end, the log says a rank was lost")
+                check(j["fdem"].get("time", 0) >= end and "job_rank_lost" in d.log(), "kill: it ran to its end, the log says a rank was lost")
             deadline = time.time() + 30
             while rank_processes(job_dir) and time.time() < deadline:
                 time.sleep(0.1)
@@ -720,7 +723,7 @@ def test_ranks():
 
 
 {"lifecycle": test_lifecycle, "errors": test_errors, "concurrency": test_concurrency, "recovery": test_recovery,
- "auth": test_auth, "upgrade": test_upgrade, "ranks": test_ranks}[GROUP]()
+ "auth": test_auth, "upgrade": test_upgrade, "ranks": test_ranks, "ranks-short": lambda: test_ranks(short=True)}[GROUP]()
 # Each answer that disagreed with api/openapi.yaml (printed as it came) fails the group.
 checks += CONTRACT.checked
 failures += len(CONTRACT.violations)

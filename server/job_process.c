@@ -412,9 +412,9 @@ static int listen_for_rank0(const char *dir, char *path, size_t cap, fdem_error 
   memcpy(a.sun_path, path, (size_t)n + 1);
   unlink(path);
   int fd = socket(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0);
-  mode_t old = umask(077);
-  int ok = fd >= 0 && bind(fd, (struct sockaddr *)&a, sizeof a) == 0 && listen(fd, 1) == 0;
-  umask(old);
+  /* chmod, not umask: the umask is the whole daemon's, and other workers fork meanwhile. A peer that
+   * connects before it is refused by its uid (accept_rank0). */
+  int ok = fd >= 0 && bind(fd, (struct sockaddr *)&a, sizeof a) == 0 && chmod(path, 0600) == 0 && listen(fd, 1) == 0;
   if (!ok) {
     fdem_fail(err, FDEM_ERR_IO, "cannot listen for the job's ranks at %s: %s", path, strerror(errno));
     if (fd >= 0) close(fd);

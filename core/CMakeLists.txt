@@ -49,6 +49,7 @@ add_library(fdem STATIC
   src/comm.c
   src/halo.c
   src/rank_plan.c
+  src/rank_cracks.c
   ${SCHEMA_C})
 target_include_directories(fdem PUBLIC include PRIVATE src)
 target_include_directories(fdem SYSTEM PRIVATE ${GMSH_INCLUDE_DIR} ${METIS_INCLUDE_DIR})

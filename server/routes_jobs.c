@@ -161,8 +161,8 @@ static enum MHD_Result submit(const request *rq)
   const char *unsupported = ranks > 1 ? fdem_scene_ranks_unsupported(&scene) : NULL;
   if (unsupported) {
     char why[240];
-    snprintf(why, sizeof why, "%ld ranks: a run over MPI ranks steps elastic scenes only so far, and this one has %s "
-             "(docs/scaling.md); submit it without ranks", ranks, unsupported);
+    snprintf(why, sizeof why, "%ld ranks: a run over MPI ranks does not divide %s yet (docs/scaling.md); submit it "
+             "without ranks", ranks, unsupported);
     fdem_scene_free(&scene);
     bad_parameter(rq, "ranks", why, &qres);
     return qres;

@@ -3,8 +3,10 @@
 # stress, gravity, a fixed face and a moving one; 60,039 tets, 11,748 nodes: 6 node blocks) run
 # alone and with mpiexec on 2, 3 and 4 ranks (oversubscribed) gives the same history, byte for byte,
 # and the same snapshot positions and velocities, bit for bit; a run on 2 ranks killed mid-run and
-# resumed on 3 ends with the history of the run never stopped; a scene with crack elements is
-# refused with a message that names what the ranks do not divide yet.
+# resumed on 3 ends with the history of the run never stopped. A breakable bar pulled apart
+# (tests/breakable_bar.json: crack elements, 2,600 breaks, contact) gives the same history and
+# fracture events, byte for byte, on 1, 2 and 3 ranks, and again when killed on 2 ranks and resumed
+# on 3. A scene with a fluid is refused with a message that names what the ranks do not divide yet.
 # usage: mpi_run_test.sh FDEM_BINARY SOURCE_DIR MPIEXEC
 set -u
 fdem=$1 src=$2 mpiexec=$3
@@ -12,6 +14,18 @@ out=${KEEP:-$(mktemp -d)}; [ -n "${KEEP:-}" ] || trap 'rm -rf "$out"' EXIT
 export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 OMP_NUM_THREADS=1
 fails=0
 check() { local what=$1; shift; if "$@"; then echo "ok: $what"; else echo "FAILED: $what"; fails=$((fails + 1)); fi; }
+# kill_and_resume SCENE DIR SNAPSHOT LABEL: run SCENE on 2 ranks into DIR, kill every rank once
+# the results list SNAPSHOT, resume on 3 ranks.
+kill_and_resume() {
+  setsid "$mpiexec" --oversubscribe -n 2 "$fdem" run "$1" --out "$2" --quiet --threads 1 >/dev/null 2>&1 &
+  local pid=$!
+  for _ in $(seq 1 600); do grep -q "snapshots/$3" "$2/results.xmf" 2>/dev/null && break; sleep 0.1; done
+  kill -KILL -- -$pid 2>/dev/null
+  wait $pid 2>/dev/null
+  check "$4the 2-rank run was killed before its end" test ! -s "$2/summary.json"
+  "$mpiexec" --oversubscribe -n 3 "$fdem" run --resume "$2" --quiet --threads 1 >/dev/null 2>"$2.resume.err"
+  check "$4resumed on 3 ranks, it ends" test $? -eq 0
+}
 # Meshed once (each rank would mesh it again: the same mesh, but slower on oversubscribed cores).
 cat >"$out/gen.json" <<EOF
 {"name": "elastic_cavity",
@@ -49,22 +63,33 @@ done
 
 # Killed on 2 ranks after a few snapshots, resumed on 3.
 "$fdem" run "$long" --out "$out/long_one" --quiet --threads 1 >/dev/null
-setsid "$mpiexec" --oversubscribe -n 2 "$fdem" run "$long" --out "$out/killed" --quiet --threads 1 >/dev/null 2>&1 &
-pid=$!
-for _ in $(seq 1 600); do grep -q "snapshots/000003" "$out/killed/results.xmf" 2>/dev/null && break; sleep 0.1; done
-kill -KILL -- -$pid 2>/dev/null
-wait $pid 2>/dev/null
-check "the 2-rank run was killed before its end" test ! -s "$out/killed/summary.json"
-"$mpiexec" --oversubscribe -n 3 "$fdem" run --resume "$out/killed" --quiet --threads 1 >/dev/null 2>"$out/resume.err"
-check "resumed on 3 ranks, it ends" test $? -eq 0
+kill_and_resume "$long" "$out/killed" 000003 ""
 check "the resumed history is the uninterrupted one's, byte for byte" cmp -s "$out/long_one/history.csv" "$out/killed/history.csv"
 check "and so are the final positions" h5diff -d 0 "$out/long_one/results.h5" "$out/killed/results.h5" /snapshots/000010/positions
 
+# Crack elements, their breaks and contact.
+bar=$src/tests/breakable_bar.json
+"$fdem" run "$bar" --out "$out/bar_one" --quiet --threads 1 >/dev/null
+check "the bar breaks (over 1,000 fracture events)" test "$(wc -l <"$out/bar_one/events.csv")" -gt 1000
+for np in 2 3; do
+  "$mpiexec" --oversubscribe -n $np "$fdem" run "$bar" --out "$out/bar_np$np" --quiet --threads 1 >/dev/null 2>"$out/bar_np$np.err"
+  check "bar, $np ranks: the run ends (exit 0)" test $? -eq 0
+  for f in history events; do
+    check "bar, $np ranks: $f.csv is the one-process run's, byte for byte" cmp -s "$out/bar_one/$f.csv" "$out/bar_np$np/$f.csv"
+  done
+  check "bar, $np ranks: the last snapshot's crack damage, bit for bit" \
+    h5diff -d 0 "$out/bar_one/results.h5" "$out/bar_np$np/results.h5" /snapshots/000006/crack_damage
+done
+kill_and_resume "$bar" "$out/bar_killed" 000002 "bar: "
+for f in history events; do
+  check "bar: the resumed $f.csv is the uninterrupted one's, byte for byte" cmp -s "$out/bar_one/$f.csv" "$out/bar_killed/$f.csv"
+done
+
 # What the ranks do not divide yet is refused, saying what.
-"$mpiexec" --oversubscribe -n 2 "$fdem" run "$src/api/examples/cavity_injection_coarse.json" --out "$out/cracks" --quiet \
-  >/dev/null 2>"$out/cracks.err"
-check "a scene with crack elements fails on 2 ranks" test $? -ne 0
-check "naming the crack elements and docs/scaling.md" grep -q "elastic scenes only so far; this one has crack elements.*docs/scaling.md" "$out/cracks.err"
+"$mpiexec" --oversubscribe -n 2 "$fdem" run "$src/api/examples/cavity_injection_coarse.json" --out "$out/fluid" --quiet \
+  >/dev/null 2>"$out/fluid.err"
+check "a scene with a fluid fails on 2 ranks" test $? -ne 0
+check "naming the fluid and docs/scaling.md" grep -q "does not divide a fluid yet (docs/scaling.md)" "$out/fluid.err"
 
 # fdem bench over ranks: one row per thread count, its ranks column, no gather split (a process's alone).
 "$mpiexec" --oversubscribe -n 2 "$fdem" bench "$short" --steps 4 --rounds 2 --threads 1 --insertion initial \

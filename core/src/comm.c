@@ -118,6 +118,20 @@ fdem_status fdem_comm_allgather(double *buf, const int *counts, const int *displ
   return FDEM_OK;
 }
 
+fdem_status fdem_comm_allgather_int(int mine, int *all, fdem_error *err)
+{
+#ifdef FDEM_HAVE_MPI
+  if (fdem_comm_size() > 1) {
+    if (MPI_Allgather(&mine, 1, MPI_INT, all, 1, MPI_INT, MPI_COMM_WORLD) != MPI_SUCCESS)
+      return fdem_fail(err, FDEM_ERR_IO, "sharing counts between ranks failed");
+    return FDEM_OK;
+  }
+#endif
+  all[0] = mine;
+  (void)err;
+  return FDEM_OK;
+}
+
 fdem_status fdem_comm_min_i64(int64_t *v, fdem_error *err)
 {
 #ifdef FDEM_HAVE_MPI

@@ -358,12 +358,14 @@ static void element_forces(fdem_sim *s, int64_t c, double *restrict out)
  * step, through element_forces. */
 void crack_forces(fdem_sim *s)
 {
-  /* Every element, or adaptive insertion's live ones (dormant ones keep
-   * zero forces and energy). Each lane is a pure function of its element,
-   * so which elements share a block does not change the bits. */
+  /* Every element, adaptive insertion's live ones (dormant ones keep zero
+   * forces and energy) or over MPI ranks the rank's local ones. Each lane
+   * is a pure function of its element, so which elements share a block
+   * does not change the bits. */
   const int adaptive = s->ins.adaptive;
-  const int64_t *list = adaptive ? s->ins.active : NULL;
-  const int64_t nc = adaptive ? s->ins.n_active : s->n_cracks, nb = (nc + CRACK_LANES - 1) / CRACK_LANES;
+  const int64_t *list = adaptive ? s->ins.active : s->rank ? s->rank->cracks : NULL;
+  const int64_t nc = adaptive ? s->ins.n_active : s->rank ? s->rank->n_cracks : s->n_cracks;
+  const int64_t nb = (nc + CRACK_LANES - 1) / CRACK_LANES;
   double *slots = s->corner_force + 3 * 4 * s->n_tets;
 #pragma omp parallel for schedule(static)
   for (int64_t b = 0; b < nb; b++) {
@@ -399,12 +401,16 @@ void crack_collect_events(fdem_sim *s)
 {
   const fdem_model *m = s->model;
   /* Only an element that was evaluated can have broken: adaptive
-   * insertion's live ones (in index order, as all of them otherwise). */
-  const int64_t *list = s->ins.adaptive ? s->ins.active : NULL, n = list ? s->ins.n_active : s->n_cracks;
+   * insertion's live ones or a rank's local ones (in index order, as all
+   * of them otherwise). Over ranks only the rank of its block records it;
+   * rank_share_events gives every rank the step's events and counts them. */
+  const int64_t *list = s->ins.adaptive ? s->ins.active : s->rank ? s->rank->cracks : NULL;
+  const int64_t n = s->ins.adaptive ? s->ins.n_active : s->rank ? s->rank->n_cracks : s->n_cracks;
   for (int64_t i = 0; i < n; i++) {
     int64_t c = list ? list[i] : i;
     if (s->crack_state[c] != CRACK_BREAKING) continue;
     s->crack_state[c] = CRACK_BROKEN;
+    if (!rank_owns_crack(s, c)) continue;
     /* The element's mode: the failure mode of most of its failed points. */
     int count[3] = {0, 0, 0};
     for (int q = 0; q < 7; q++) {
@@ -429,7 +435,7 @@ void crack_collect_events(fdem_sim *s)
         e->centroid[0] += s->x[nd] / 6, e->centroid[1] += s->y[nd] / 6, e->centroid[2] += s->z[nd] / 6;
       }
     event_face(s, &m->cracks[c], e->face);
-    s->n_broken[mode]++;
+    if (!s->rank) s->n_broken[mode]++;
   }
 }
 

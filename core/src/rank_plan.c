@@ -7,9 +7,10 @@
  * A rank computes its local tets (those of the tet blocks it owns and those
  * at the nodes it owns), steps the nodes of the node blocks it owns, and
  * receives its ghost nodes' positions and velocities after each step. At an
- * output every rank gets every owned node's state, so that rank 0 writes
- * what one process would. What this stage does not do yet (crack elements,
- * the fluid, contact, adaptive insertion) stops with an error that says so. */
+ * output every rank gets every owned node's and crack element's state, so
+ * that rank 0 writes what one process would. Crack elements, their breaks
+ * and contact: rank_cracks.c. What the ranks do not divide yet (the fluid,
+ * adaptive insertion) stops with an error that says so. */
 #include <stdlib.h>
 #include <string.h>
 
@@ -25,22 +26,56 @@ static int node_state(fdem_sim *s, double **f)
   return (int)(sizeof a / sizeof *a);
 }
 
+/* A crack element's state (checkpoint.c's arrays), `width` values each;
+ * bytes travel as doubles (exact). */
+typedef struct crack_field {
+  void *v;
+  int width, is_byte;
+} crack_field;
+
+#define CRACK_DOUBLES 57 /* the widths' sum */
+
+static int crack_state_fields(fdem_sim *s, crack_field *f)
+{
+  crack_field a[] = {{s->crack_damage, 7, 0},   {s->crack_point_mode, 7, 1}, {s->crack_state, 1, 1},
+                     {s->crack_prev_force, 18, 0}, {s->crack_work, 1, 0},   {s->crack_energy, 1, 0},
+                     {s->crack_tracking, 1, 1}, {s->crack_friction, 21, 0}};
+  memcpy(f, a, sizeof a);
+  return (int)(sizeof a / sizeof *a);
+}
+
+/* Element c's fields to (out) or from (!out) d, CRACK_DOUBLES values. */
+static void crack_pack(const crack_field *f, int nf, int64_t c, double *d, int out)
+{
+  for (int k = 0; k < nf; k++)
+    for (int j = 0; j < f[k].width; j++, d++) {
+      int64_t i = c * f[k].width + j;
+      if (f[k].is_byte) {
+        uint8_t *b = f[k].v;
+        if (out) *d = b[i];
+        else b[i] = (uint8_t)*d;
+      } else {
+        double *v = f[k].v;
+        if (out) *d = v[i];
+        else v[i] = *d;
+      }
+    }
+}
+
 static const char *unsupported(const fdem_sim *s)
 {
   const char *what = fdem_scene_ranks_unsupported(s->scene);
   if (what) return what;
-  if (s->model->n_cracks > 0) return "crack elements (a breakable region, initial cracks or joints)";
+  if (s->ins.adaptive) return "adaptive crack insertion";
   if (s->fluid.active) return "a fluid";
-  if (s->contact.enabled) return "contact";
   return NULL;
 }
 
 const char *fdem_scene_ranks_unsupported(const fdem_scene *sc)
 {
-  if (sc->breakable.type != FDEM_BREAK_NONE || sc->initial_crack_count > 0 || sc->joint_count > 0)
-    return "crack elements (a breakable region, initial cracks or joints)";
+  if (sc->breakable.type != FDEM_BREAK_NONE && sc->breakable.adaptive)
+    return "adaptive crack insertion (breakable/insertion \"adaptive\")";
   if (sc->fluid.present) return "a fluid";
-  if (sc->contact.type != FDEM_CONTACT_NONE) return "contact";
   return NULL;
 }
 
@@ -51,7 +86,7 @@ fdem_status fdem_sim_distribute(fdem_sim *s, fdem_error *err)
   const char *what = unsupported(s);
   if (what)
     return fdem_fail(err, FDEM_ERR_LIMIT,
-                     "a run on %d MPI ranks steps elastic scenes only so far; this one has %s (docs/scaling.md)", size,
+                     "a run on %d MPI ranks does not divide %s yet (docs/scaling.md): run it in one process", size,
                      what);
   const int64_t most = (s->n_tets + SUM_BLOCK - 1) / SUM_BLOCK; /* the block cut gives each rank whole blocks */
   if (size > most)
@@ -74,7 +109,7 @@ fdem_status fdem_sim_distribute(fdem_sim *s, fdem_error *err)
   p->tet_block_own = calloc((size_t)ntb + 1, 1);
   p->share_count = calloc((size_t)size, sizeof *p->share_count);
   p->share_displ = calloc((size_t)size, sizeof *p->share_displ);
-  p->share_buf = malloc((size_t)(9 * nn + 1) * sizeof *p->share_buf);
+  p->share_buf = malloc((size_t)(9 * nn + CRACK_DOUBLES * s->n_cracks + 1) * sizeof *p->share_buf);
   p->share_at = malloc((size_t)size * sizeof *p->share_at);
   int64_t terms = 0;
   for (int r = 0; r < s->n_reactions; r++) terms += 3 * s->bcs[s->reaction_bc[r]].nodes.count;
@@ -107,6 +142,12 @@ fdem_status fdem_sim_distribute(fdem_sim *s, fdem_error *err)
     int64_t end = (b + 1) * SUM_BLOCK_NODES < nn ? (b + 1) * SUM_BLOCK_NODES : nn;
     p->share_count[owner[b * SUM_BLOCK_NODES]] += (int)(9 * (end - b * SUM_BLOCK_NODES));
   }
+  st = rank_plan_cracks(s, p, err);
+  if (st != FDEM_OK) return st;
+  for (int64_t b = 0; b * SUM_BLOCK < s->n_cracks; b++) { /* then its crack blocks */
+    int64_t end = (b + 1) * SUM_BLOCK < s->n_cracks ? (b + 1) * SUM_BLOCK : s->n_cracks;
+    p->share_count[p->cut.crack_part[b * SUM_BLOCK]] += (int)(CRACK_DOUBLES * (end - b * SUM_BLOCK));
+  }
   for (int r = 1; r < size; r++) p->share_displ[r] = p->share_displ[r - 1] + p->share_count[r - 1];
   return FDEM_OK;
 }
@@ -118,6 +159,7 @@ void rank_plan_free(rank_plan *p)
   fdem_halo_free(&p->halo);
   free(p->tet_local), free(p->lanes), free(p->node_block_own), free(p->tet_block_own);
   free(p->share_count), free(p->share_displ), free(p->share_buf), free(p->share_at), free(p->react_buf);
+  rank_plan_cracks_free(p);
   free(p);
 }
 
@@ -132,9 +174,13 @@ fdem_status rank_share_state(fdem_sim *s, fdem_error *err)
 {
   rank_plan *p = s->rank;
   const int64_t nn = s->n_nodes, nnb = (nn + SUM_BLOCK_NODES - 1) / SUM_BLOCK_NODES;
+  const int64_t nc = s->n_cracks;
   double *f[9];
   const int nf = node_state(s, f);
-  /* Packed rank by rank, each rank's blocks in block order, a block's fields one after another. */
+  crack_field cf[8];
+  const int ncf = crack_state_fields(s, cf);
+  /* Packed rank by rank: each rank's node blocks in block order, a block's
+   * fields one after another, then its crack elements in element order. */
   double *out = p->share_buf + p->share_displ[p->rank];
   for (int64_t b = 0; b < nnb; b++) {
     if (!p->node_block_own[b]) continue;
@@ -142,6 +188,8 @@ fdem_status rank_share_state(fdem_sim *s, fdem_error *err)
     for (int k = 0; k < nf; k++)
       for (int64_t n = n0; n < n1; n++) *out++ = f[k][n];
   }
+  for (int64_t c = 0; c < nc; c++)
+    if (p->cut.crack_part[c] == p->rank) crack_pack(cf, ncf, c, out, 1), out += CRACK_DOUBLES;
   fdem_status st = fdem_comm_allgather(p->share_buf, p->share_count, p->share_displ, err);
   if (st != FDEM_OK) return st;
   int64_t *at = p->share_at;
@@ -153,6 +201,11 @@ fdem_status rank_share_state(fdem_sim *s, fdem_error *err)
     for (int k = 0; k < nf; k++)
       for (int64_t n = n0; n < n1; n++) f[k][n] = *in++;
     at[r] += nf * (n1 - n0);
+  }
+  for (int64_t c = 0; c < nc; c++) {
+    int r = p->cut.crack_part[c];
+    crack_pack(cf, ncf, c, p->share_buf + at[r], 0);
+    at[r] += CRACK_DOUBLES;
   }
   return FDEM_OK;
 }

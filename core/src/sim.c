@@ -533,7 +533,11 @@ static void finish_step(fdem_sim *s)
                          &tet_power, &err);
   else
     det_sum2(s->tet_energy, s->tet_power, s->n_tets, 0, s->block_sums, &tet_strain, &tet_power);
-  det_sum2(s->crack_energy, s->crack_work, s->n_cracks, 1, s->block_sums, &crack_strain, &fracture_dissipated);
+  if (s->rank)
+    (void)det_sum2_ranks(s->crack_energy, s->crack_work, s->n_cracks, 1, s->block_sums, s->rank->crack_block_own,
+                         &crack_strain, &fracture_dissipated, &err);
+  else
+    det_sum2(s->crack_energy, s->crack_work, s->n_cracks, 1, s->block_sums, &crack_strain, &fracture_dissipated);
   e->damping += loss + s->dt_prev * tet_power; /* the viscous power of v_{n-1/2} */
   e->strain = tet_strain + crack_strain;
   e->fracture = s->n_cracks ? fracture_dissipated : 0;
@@ -574,6 +578,10 @@ static fdem_status step(fdem_sim *s, fdem_error *err)
   insertion_book_energy(s);
   int64_t first_new = s->n_events;
   crack_collect_events(s);
+  if (s->rank) {
+    fdem_status est = rank_share_events(s, first_new, err);
+    if (est != FDEM_OK) return est;
+  }
   if (s->n_events > first_new) fluid_update_connectivity(s, first_new);
   double t06 = fdem_now();
   fdem_status cst = contact_step(s, s->n_events > first_new, err);

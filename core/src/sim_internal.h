@@ -227,6 +227,20 @@ typedef struct rank_plan {
   double *share_buf;
   double *react_buf;         /* one term per (reaction, component, node) in order: zero where not owned */
   int64_t n_react;
+  /* Crack elements: each computed by every rank it is local on (a pure
+   * function of its nodes and its own state), summed, broken and shared by
+   * the rank of its block (cut.crack_part). */
+  int64_t *cracks, n_cracks; /* local here: its block's or at an owned node, increasing */
+  uint8_t *crack_block_own;  /* per block of SUM_BLOCK elements: summed and shared here */
+  int *event_count, *event_displ; /* per rank: a step's new events, EVENT_DOUBLES each */
+  double *event_buf;
+  /* Contact runs whole on every rank (replicated: every rank finds the same
+   * pairs and forces), on the current state of every node it reads: the
+   * corners of the free faces' tets, sent by their owners every step. */
+  uint8_t *contact_mark;     /* per node: in contact_nodes */
+  int64_t *contact_nodes, n_contact_nodes; /* by owner, then node */
+  int64_t contact_faces;     /* the free faces contact_nodes was built for */
+  int *contact_count, *contact_displ; /* per rank: doubles (6 per node) */
 } rank_plan;
 
 struct fdem_sim {
@@ -465,11 +479,23 @@ double viscous_inertia_set(fdem_sim *s, double budget); /* returns the kinetic e
 
 /* rank_plan.c: a run over MPI ranks */
 void rank_plan_free(rank_plan *p);
+/* rank_cracks.c: the crack elements' and contact's share of the plan */
+fdem_status rank_plan_cracks(fdem_sim *s, rank_plan *p, fdem_error *err);
+void rank_plan_cracks_free(rank_plan *p);
 /* The ghosts' positions and velocities from their owners (after the node pass). */
 fdem_status rank_exchange_ghosts(fdem_sim *s, fdem_error *err);
-/* Every owned node's state to every rank (before an output reads it). */
+/* Every owned node's and crack element's state to every rank (before an
+ * output reads it). */
 fdem_status rank_share_state(fdem_sim *s, fdem_error *err);
+/* The step's fracture events (s->events from `first`, this rank's own) made
+ * every rank's, in element order as one process lists them; every rank
+ * marks those elements broken and counts them. */
+fdem_status rank_share_events(fdem_sim *s, int64_t first, fdem_error *err);
+/* The current positions and velocities of every node contact reads, from
+ * their owners (after the free set changed, before the contact step). */
+fdem_status rank_exchange_contact(fdem_sim *s, fdem_error *err);
 int rank_owns_node(const fdem_sim *s, int64_t n);
+int rank_owns_crack(const fdem_sim *s, int64_t c);
 
 /* sorted_list.c: sorts a list of indices in place (no allocation) */
 void sort_indices(int64_t *a, int64_t n);

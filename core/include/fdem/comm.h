@@ -37,6 +37,8 @@ fdem_status fdem_comm_gather_blocks(double *block_sums, int64_t n, fdem_error *e
 /* Every rank's segment of buf (counts[r] values at displs[r]) to every
  * rank, in place. Without MPI: nothing to do. */
 fdem_status fdem_comm_allgather(double *buf, const int *counts, const int *displs, fdem_error *err);
+/* Every rank's `mine`, in rank order, into all (one per rank). */
+fdem_status fdem_comm_allgather_int(int mine, int *all, fdem_error *err);
 /* The smallest of every rank's v, in place. */
 fdem_status fdem_comm_min_i64(int64_t *v, fdem_error *err);
 

@@ -6,7 +6,8 @@
 # resumed on 3 ends with the history of the run never stopped. A breakable bar pulled apart
 # (tests/breakable_bar.json: crack elements, 2,600 breaks, contact) gives the same history and
 # fracture events, byte for byte, on 1, 2 and 3 ranks, and again when killed on 2 ranks and resumed
-# on 3. A scene with a fluid is refused with a message that names what the ranks do not divide yet.
+# on 3. The coarse seed case to 1 ms (the fluid injected, its first 28 breaks) gives the same history
+# and events on 1, 2 and 3 ranks. Adaptive insertion is refused with a message that names it.
 # usage: mpi_run_test.sh FDEM_BINARY SOURCE_DIR MPIEXEC
 set -u
 fdem=$1 src=$2 mpiexec=$3
@@ -85,11 +86,31 @@ for f in history events; do
   check "bar: the resumed $f.csv is the uninterrupted one's, byte for byte" cmp -s "$out/bar_one/$f.csv" "$out/bar_killed/$f.csv"
 done
 
+# The fluid: the coarse seed case to 1 ms.
+python3 -c "
+import json, sys
+d = json.load(open('$src/api/examples/cavity_injection_coarse.json'))
+d['run'].update(end_time=1e-3, output_interval=2.5e-4)
+json.dump(d, open('$out/seed.json', 'w'))
+d['breakable']['insertion'] = 'adaptive'
+json.dump(d, open('$out/seed_adaptive.json', 'w'))"
+"$fdem" run "$out/seed.json" --out "$out/seed_one" --quiet --threads 1 >/dev/null
+check "the seed case breaks by 1 ms" test "$(wc -l <"$out/seed_one/events.csv")" -gt 10
+for np in 2 3; do
+  "$mpiexec" --oversubscribe -n $np "$fdem" run "$out/seed.json" --out "$out/seed_np$np" --quiet --threads 1 >/dev/null \
+    2>"$out/seed_np$np.err"
+  check "seed case, $np ranks: the run ends (exit 0)" test $? -eq 0
+  for f in history events; do
+    check "seed case, $np ranks: $f.csv is the one-process run's, byte for byte" \
+      cmp -s "$out/seed_one/$f.csv" "$out/seed_np$np/$f.csv"
+  done
+done
+
 # What the ranks do not divide yet is refused, saying what.
-"$mpiexec" --oversubscribe -n 2 "$fdem" run "$src/api/examples/cavity_injection_coarse.json" --out "$out/fluid" --quiet \
-  >/dev/null 2>"$out/fluid.err"
-check "a scene with a fluid fails on 2 ranks" test $? -ne 0
-check "naming the fluid and docs/scaling.md" grep -q "does not divide a fluid yet (docs/scaling.md)" "$out/fluid.err"
+"$mpiexec" --oversubscribe -n 2 "$fdem" run "$out/seed_adaptive.json" --out "$out/adaptive" --quiet >/dev/null \
+  2>"$out/adaptive.err"
+check "adaptive insertion fails on 2 ranks" test $? -ne 0
+check "naming it and docs/scaling.md" grep -q "does not divide adaptive crack insertion.*yet (docs/scaling.md)" "$out/adaptive.err"
 
 # fdem bench over ranks: one row per thread count, its ranks column, no gather split (a process's alone).
 "$mpiexec" --oversubscribe -n 2 "$fdem" bench "$short" --steps 4 --rounds 2 --threads 1 --insertion initial \

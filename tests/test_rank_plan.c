@@ -3,12 +3,13 @@
  * process: every rank builds both, steps both, gathers the divided one's
  * state, and finds every position, velocity, energy term, reaction,
  * fracture event and crack element's state bit for bit the undivided
- * one's. Two scenes: an elastic bar (a velocity, a traction, a fixed face,
- * gravity, damping; 25 steps) and a breakable bar pulled apart (crack
- * elements, breaks, contact between the pieces). Under mpiexec on 2 ranks
- * (quick: the sanitizer build runs it, with --short: the bars' first
- * breaks, 5 times fewer steps than its slower build could afford) and 3
- * (slow). A fluid and adaptive insertion are refused by name. */
+ * one's. Four scenes: an elastic bar (a velocity, a traction, a fixed
+ * face, gravity, damping), a breakable bar pulled apart (crack elements,
+ * breaks), a block on a slab meshed apart (contact between bodies) and the
+ * coarse seed case (the fluid), with and without its breakable region. Under mpiexec on 2 ranks (quick: the
+ * sanitizer build runs it, with --short: fewer steps, the bar's first
+ * breaks) and 3 (slow). Adaptive insertion is refused by name. */
+#include <cjson/cJSON.h>
 #include <mpi.h>
 
 #include "fdem/halo.h"
@@ -165,6 +166,21 @@ static void compare(const char *what, const char *scene, int64_t steps, int n_re
   free_world(&ranks);
 }
 
+/* A file's text (malloc'd), or NULL. */
+static char *slurp(const char *path)
+{
+  FILE *f = fopen(path, "rb");
+  if (!f) return NULL;
+  fseek(f, 0, SEEK_END);
+  long n = ftell(f);
+  fseek(f, 0, SEEK_SET);
+  char *t = malloc((size_t)n + 1);
+  if (t && fread(t, 1, (size_t)n, f) != (size_t)n) free(t), t = NULL;
+  if (t) t[n] = 0;
+  fclose(f);
+  return t;
+}
+
 static const char *refused(const char *breakable, const char *extra)
 {
   fdem_scene sc;
@@ -188,12 +204,28 @@ int main(int argc, char **argv)
   snprintf(two, sizeof two, TWO_BODIES_SCENE, msh);
   compare("block on a slab", two, brief ? 100 : 200, 1, 0);
   remove(msh);
+  /* The coarse seed case: the fluid's volume, pressure and loads as it is
+   * injected (its first break comes at step 4,265: mpi_run_test's). */
+  char *seed = slurp(FDEM_SOURCE_DIR "/api/examples/cavity_injection_coarse.json");
+  CHECK(seed != NULL, "reading the coarse seed case");
+  if (seed) compare("coarse seed case", seed, brief ? 100 : 300, 1, 0);
+  /* Without its breakable region: no crack elements, no contact, the fluid alone reads the wall. */
+  cJSON *doc = seed ? cJSON_Parse(seed) : NULL;
+  cJSON_DeleteItemFromObject(doc, "breakable");
+  cJSON *mesh = cJSON_GetObjectItem(doc, "mesh"); /* finer: more node blocks than ranks */
+  cJSON_SetNumberValue(cJSON_GetObjectItem(mesh, "size_near"), 0.005);
+  cJSON_SetNumberValue(cJSON_GetObjectItem(mesh, "size_far"), 0.025);
+  char *intact = doc ? cJSON_PrintUnformatted(doc) : NULL;
+  CHECK(intact != NULL, "the seed case without its breakable region");
+  if (intact) compare("unbreakable seed case", intact, brief ? 100 : 300, 1, 0);
+  cJSON_free(intact);
+  cJSON_Delete(doc);
+  free(seed);
 
   /* What the ranks do not divide yet. */
   CHECK(strstr(refused("{\"type\": \"all\", \"insertion\": \"adaptive\"}", ""), "adaptive"), "adaptive insertion");
-  CHECK(strstr(refused("{\"type\": \"all\"}", ", \"fluid\": {\"bulk_modulus\": 2.2e9, \"reference_density\": 1000, \"injection\": {\"type\": "
-                                             "\"rate\", \"rate\": 1e-5}}"), "a fluid"), "a fluid");
-  CHECK(!*refused("{\"type\": \"all\"}", ""), "crack elements and contact are divided");
+  CHECK(!*refused("{\"type\": \"all\"}", ", \"fluid\": {\"bulk_modulus\": 2.2e9, \"reference_density\": 1000, \"injection\": {\"type\": "
+                                          "\"rate\", \"rate\": 1e-5}}"), "crack elements, contact and a fluid are divided");
 
   int failed = test_failures, any;
   MPI_Allreduce(&failed, &any, 1, MPI_INT, MPI_MAX, MPI_COMM_WORLD);

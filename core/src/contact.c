@@ -766,10 +766,6 @@ fdem_status contact_step(fdem_sim *s, int broke, fdem_error *err)
     add_new_breaks(s); /* the free set grows by the new faces only */
     c->need_search = 1;
   }
-  if (s->rank) { /* over MPI ranks: the current state of every node read below */
-    fdem_status xst = rank_exchange_contact(s, err);
-    if (xst != FDEM_OK) return xst;
-  }
   if (!c->need_search && moved_too_far(s)) c->need_search = 1;
   if (c->need_search) {
     fdem_status st = search_active(s, err);

@@ -14,13 +14,16 @@
  * the broken counts and every element's broken flag are then the same
  * everywhere, and so is what reads them (contact's free set, the outputs).
  *
- * Contact is replicated: every rank runs the whole contact step, which
- * finds the same pairs and forces from the same state, and each node's
- * owner adds them in its gather. What it reads beyond a rank's own nodes
- * and ghosts (the corners of every free face's tet) comes from the owners
- * each step. That costs every rank the whole contact work and a message
- * that grows with the free surface: a dynamic halo would send only the
- * pairs near a rank's part (not built yet). */
+ * Contact and the fluid are replicated: every rank runs the whole contact
+ * step and the whole fluid (wet set, volume, pressure, loads), which give
+ * the same pairs, forces and pressure from the same state, and each node's
+ * owner adds them in its gather. What they read beyond a rank's own nodes
+ * and ghosts comes from the owners each step: the corners of every free
+ * face's tet (contact), the nodes of every broken element (where the wet
+ * set grows) and the fluid's surface. That costs every rank the whole
+ * contact and fluid work and a message that grows with the free surface:
+ * a dynamic halo would send only what lies near a rank's part (not built
+ * yet). */
 #include <stdlib.h>
 #include <string.h>
 
@@ -37,13 +40,17 @@ fdem_status rank_plan_cracks(fdem_sim *s, rank_plan *p, fdem_error *err)
   p->event_count = calloc((size_t)p->size, sizeof *p->event_count);
   p->event_displ = calloc((size_t)p->size, sizeof *p->event_displ);
   p->event_buf = malloc((size_t)(EVENT_DOUBLES * nc + 1) * sizeof *p->event_buf);
-  p->contact_mark = calloc((size_t)s->n_nodes + 1, 1);
-  p->contact_nodes = malloc((size_t)(s->n_nodes + 1) * sizeof *p->contact_nodes);
-  p->contact_count = calloc((size_t)p->size, sizeof *p->contact_count);
-  p->contact_displ = calloc((size_t)p->size, sizeof *p->contact_displ);
-  if (!p->cracks || !p->crack_block_own || !p->event_count || !p->event_displ || !p->event_buf || !p->contact_mark ||
-      !p->contact_nodes || !p->contact_count || !p->contact_displ)
+  p->shared_mark = calloc((size_t)s->n_nodes + 1, 1);
+  p->shared_nodes = malloc((size_t)(s->n_nodes + 1) * sizeof *p->shared_nodes);
+  p->shared_start = calloc((size_t)p->size + 1, sizeof *p->shared_start);
+  p->shared_len = calloc((size_t)p->size, sizeof *p->shared_len);
+  p->shared_count = calloc((size_t)p->size, sizeof *p->shared_count);
+  p->shared_displ = calloc((size_t)p->size, sizeof *p->shared_displ);
+  if (!p->cracks || !p->crack_block_own || !p->event_count || !p->event_displ || !p->event_buf || !p->shared_mark ||
+      !p->shared_nodes || !p->shared_start || !p->shared_len || !p->shared_count || !p->shared_displ)
     return fdem_fail(err, FDEM_ERR_NOMEM, "out of memory for the rank's crack elements");
+  for (int64_t n = 0; n < s->n_nodes; n++) p->shared_start[owner[n] + 1]++;
+  for (int r = 0; r < p->size; r++) p->shared_start[r + 1] += p->shared_start[r];
   for (int64_t c = 0; c < nc; c++) {
     const int64_t *nd = &s->model->cracks[c].node[0][0];
     int local = p->cut.crack_part[c] == p->rank;
@@ -51,14 +58,15 @@ fdem_status rank_plan_cracks(fdem_sim *s, rank_plan *p, fdem_error *err)
     if (local) p->cracks[p->n_cracks++] = c;
   }
   for (int64_t b = 0; b < ncb; b++) p->crack_block_own[b] = p->cut.crack_part[b * SUM_BLOCK] == p->rank;
-  p->contact_faces = -1; /* built at the first contact step */
+  p->shared_events = p->shared_slots = -1; /* built at the first step */
   return FDEM_OK;
 }
 
 void rank_plan_cracks_free(rank_plan *p)
 {
   free(p->cracks), free(p->crack_block_own), free(p->event_count), free(p->event_displ), free(p->event_buf);
-  free(p->contact_mark), free(p->contact_nodes), free(p->contact_count), free(p->contact_displ);
+  free(p->shared_mark), free(p->shared_nodes), free(p->shared_start), free(p->shared_len), free(p->shared_count);
+  free(p->shared_displ);
 }
 
 int rank_owns_crack(const fdem_sim *s, int64_t c) { return !s->rank || s->rank->cut.crack_part[c] == s->rank->rank; }
@@ -110,55 +118,73 @@ fdem_status rank_share_events(fdem_sim *s, int64_t first, fdem_error *err)
   return FDEM_OK;
 }
 
-/* The nodes contact reads: the corners of every free face's tet (its
- * vertices, the contactors, among them), sorted by owner then node so
- * that each owner's values are one segment of the exchange. Rebuilt when
- * the free set has changed (it only grows). */
-static void contact_nodes_build(fdem_sim *s, rank_plan *p)
+static void share_node(rank_plan *p, int64_t n)
 {
-  const contact_state *c = &s->contact;
-  const int32_t *owner = p->cut.node_part;
-  for (int64_t i = 0; i < c->n_active; i++) {
-    const int32_t *tet = &s->tet_node[4 * c->face_tet[c->active[i]]];
-    for (int k = 0; k < 4; k++)
-      if (!p->contact_mark[tet[k]]) p->contact_mark[tet[k]] = 1, p->contact_nodes[p->n_contact_nodes++] = tet[k];
-  }
-  /* Keys owner << 40 | node (halo.c's bound on the nodes), sorted, back to nodes. */
-  for (int64_t i = 0; i < p->n_contact_nodes; i++)
-    p->contact_nodes[i] |= (int64_t)owner[p->contact_nodes[i] & ((INT64_C(1) << 40) - 1)] << 40;
-  sort_indices(p->contact_nodes, p->n_contact_nodes); /* no allocation (qsort may) */
-  memset(p->contact_count, 0, (size_t)p->size * sizeof *p->contact_count);
-  for (int64_t i = 0; i < p->n_contact_nodes; i++) {
-    p->contact_count[p->contact_nodes[i] >> 40] += 6;
-    p->contact_nodes[i] &= (INT64_C(1) << 40) - 1;
-  }
-  for (int r = 1; r < p->size; r++) p->contact_displ[r] = p->contact_displ[r - 1] + p->contact_count[r - 1];
-  p->contact_faces = c->n_active;
+  if (p->shared_mark[n]) return;
+  int r = p->cut.node_part[n];
+  p->shared_mark[n] = 1;
+  p->shared_nodes[p->shared_start[r] + p->shared_len[r]++] = n;
 }
 
-fdem_status rank_exchange_contact(fdem_sim *s, fdem_error *err)
+/* A contact face slot's tet corners (its vertices among them). */
+static void share_face(fdem_sim *s, rank_plan *p, int64_t f)
+{
+  const int32_t *tet = &s->tet_node[4 * s->contact.face_tet[f]];
+  for (int k = 0; k < 4; k++) share_node(p, tet[k]);
+}
+
+/* A broken element: its 6 nodes and both faces' tets. */
+static void share_broken(fdem_sim *s, rank_plan *p, int64_t c)
+{
+  const int64_t *nd = &s->model->cracks[c].node[0][0];
+  for (int k = 0; k < 6; k++) share_node(p, nd[k]);
+  if (s->contact.enabled) share_face(s, p, s->contact.n_boundary + 2 * c), share_face(s, p, s->contact.n_boundary + 2 * c + 1);
+}
+
+/* The set grows by what the events since the last call and the fluid's
+ * new slots add: each a pure function of state every rank holds alike
+ * (the events, the broken flags, the wet set), in the same order. */
+static void shared_nodes_grow(fdem_sim *s, rank_plan *p)
+{
+  if (p->shared_events < 0) { /* the first step: what exists from the start */
+    for (int64_t f = 0; s->contact.enabled && f < s->contact.n_boundary; f++) share_face(s, p, f);
+    for (int64_t c = 0; c < s->n_cracks; c++)
+      if (s->crack_state[c] == CRACK_BROKEN) share_broken(s, p, c); /* initial cracks, open joints */
+    p->shared_events = 0;
+  }
+  for (int64_t e = p->shared_events; e < s->n_events; e++) share_broken(s, p, s->events[e].element);
+  p->shared_events = s->n_events;
+  if (p->shared_slots != s->fluid.n_slots)
+    for (int64_t i = 0; i < s->fluid.n_slots; i++) share_node(p, s->fluid.slot_node[i]);
+  p->shared_slots = s->fluid.n_slots;
+  for (int r = 0; r < p->size; r++) {
+    p->shared_count[r] = (int)(6 * p->shared_len[r]);
+    p->shared_displ[r] = r ? p->shared_displ[r - 1] + p->shared_count[r - 1] : 0;
+  }
+}
+
+fdem_status rank_exchange_shared(fdem_sim *s, fdem_error *err)
 {
   rank_plan *p = s->rank;
-  if (p->contact_faces != s->contact.n_active) contact_nodes_build(s, p);
+  if (!s->contact.enabled && !s->fluid.active) return FDEM_OK;
+  if (p->shared_events != s->n_events || p->shared_slots != s->fluid.n_slots) shared_nodes_grow(s, p);
   double *f[6] = {s->x, s->y, s->z, s->vx, s->vy, s->vz};
   double *buf = p->share_buf; /* free between outputs; 9 doubles a node */
-  int64_t at = 0;
   for (int r = 0; r < p->size; r++) {
-    int64_t n_r = p->contact_count[r] / 6;
+    const int64_t *nd = p->shared_nodes + p->shared_start[r], len = p->shared_len[r];
+    double *d = buf + p->shared_displ[r];
     if (r == p->rank)
       for (int k = 0; k < 6; k++)
-        for (int64_t i = 0; i < n_r; i++) buf[p->contact_displ[r] + k * n_r + i] = f[k][p->contact_nodes[at + i]];
-    at += n_r;
+        for (int64_t i = 0; i < len; i++) d[k * len + i] = f[k][nd[i]];
   }
-  fdem_status st = fdem_comm_allgather(buf, p->contact_count, p->contact_displ, err);
+  fdem_status st = fdem_comm_allgather(buf, p->shared_count, p->shared_displ, err);
   if (st != FDEM_OK) return st;
-  at = 0;
   for (int r = 0; r < p->size; r++) {
-    int64_t n_r = p->contact_count[r] / 6;
+    const int64_t *nd = p->shared_nodes + p->shared_start[r], len = p->shared_len[r];
+    const double *d = buf + p->shared_displ[r];
     if (r != p->rank)
       for (int k = 0; k < 6; k++)
-        for (int64_t i = 0; i < n_r; i++) f[k][p->contact_nodes[at + i]] = buf[p->contact_displ[r] + k * n_r + i];
-    at += n_r;
+        for (int64_t i = 0; i < len; i++) f[k][nd[i]] = d[k * len + i];
   }
   return FDEM_OK;
 }

@@ -8,9 +8,9 @@
  * at the nodes it owns), steps the nodes of the node blocks it owns, and
  * receives its ghost nodes' positions and velocities after each step. At an
  * output every rank gets every owned node's and crack element's state, so
- * that rank 0 writes what one process would. Crack elements, their breaks
- * and contact: rank_cracks.c. What the ranks do not divide yet (the fluid,
- * adaptive insertion) stops with an error that says so. */
+ * that rank 0 writes what one process would. Crack elements, their breaks,
+ * contact and the fluid: rank_cracks.c. What the ranks do not divide yet
+ * (adaptive insertion) stops with an error that says so. */
 #include <stdlib.h>
 #include <string.h>
 
@@ -67,7 +67,6 @@ static const char *unsupported(const fdem_sim *s)
   const char *what = fdem_scene_ranks_unsupported(s->scene);
   if (what) return what;
   if (s->ins.adaptive) return "adaptive crack insertion";
-  if (s->fluid.active) return "a fluid";
   return NULL;
 }
 
@@ -75,7 +74,6 @@ const char *fdem_scene_ranks_unsupported(const fdem_scene *sc)
 {
   if (sc->breakable.type != FDEM_BREAK_NONE && sc->breakable.adaptive)
     return "adaptive crack insertion (breakable/insertion \"adaptive\")";
-  if (sc->fluid.present) return "a fluid";
   return NULL;
 }
 

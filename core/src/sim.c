@@ -563,6 +563,8 @@ static void raise_viscous_inertia(fdem_sim *s)
 {
   double need = 0.25 * s->dt * s->dt * (s->omega2_mech + s->fluid.omega2);
   if (!(s->fluid.omega2 > 0) || need <= s->inertia_budget || s->inertia_budget >= 1) return;
+  fdem_error err = {0};
+  if (s->rank) (void)rank_share_state(s, &err); /* its sum reads every node's velocity; MPI's errors abort */
   s->energy.initial += viscous_inertia_set(s, fmin(1.0, 1.25 * need));
 }
 
@@ -578,8 +580,9 @@ static fdem_status step(fdem_sim *s, fdem_error *err)
   insertion_book_energy(s);
   int64_t first_new = s->n_events;
   crack_collect_events(s);
-  if (s->rank) {
+  if (s->rank) { /* the events, then the state contact and the fluid read, on every rank */
     fdem_status est = rank_share_events(s, first_new, err);
+    if (est == FDEM_OK) est = rank_exchange_shared(s, err);
     if (est != FDEM_OK) return est;
   }
   if (s->n_events > first_new) fluid_update_connectivity(s, first_new);

@@ -234,13 +234,17 @@ typedef struct rank_plan {
   uint8_t *crack_block_own;  /* per block of SUM_BLOCK elements: summed and shared here */
   int *event_count, *event_displ; /* per rank: a step's new events, EVENT_DOUBLES each */
   double *event_buf;
-  /* Contact runs whole on every rank (replicated: every rank finds the same
-   * pairs and forces), on the current state of every node it reads: the
-   * corners of the free faces' tets, sent by their owners every step. */
-  uint8_t *contact_mark;     /* per node: in contact_nodes */
-  int64_t *contact_nodes, n_contact_nodes; /* by owner, then node */
-  int64_t contact_faces;     /* the free faces contact_nodes was built for */
-  int *contact_count, *contact_displ; /* per rank: doubles (6 per node) */
+  /* Contact and the fluid run whole on every rank (replicated: every rank
+   * finds the same pairs, volume and forces), on the current state of every
+   * node they may read: the corners of the free faces' tets, the nodes of
+   * broken elements and the fluid's surface, sent by their owners every
+   * step. The set only grows; each owner's nodes are one region of
+   * shared_nodes, in the order they joined (the same on every rank). */
+  uint8_t *shared_mark;      /* per node: in shared_nodes */
+  int64_t *shared_nodes;     /* owner r's from shared_start[r], shared_len[r] of them */
+  int64_t *shared_start, *shared_len;
+  int64_t shared_events, shared_slots; /* the events and fluid slots the set covers; -1: not built */
+  int *shared_count, *shared_displ;    /* per rank: doubles (6 per node) in the exchange */
 } rank_plan;
 
 struct fdem_sim {
@@ -491,9 +495,10 @@ fdem_status rank_share_state(fdem_sim *s, fdem_error *err);
  * every rank's, in element order as one process lists them; every rank
  * marks those elements broken and counts them. */
 fdem_status rank_share_events(fdem_sim *s, int64_t first, fdem_error *err);
-/* The current positions and velocities of every node contact reads, from
- * their owners (after the free set changed, before the contact step). */
-fdem_status rank_exchange_contact(fdem_sim *s, fdem_error *err);
+/* The current positions and velocities of every node contact and the
+ * fluid read, from their owners (after the step's events are shared,
+ * before the wet set grows and contact steps). */
+fdem_status rank_exchange_shared(fdem_sim *s, fdem_error *err);
 int rank_owns_node(const fdem_sim *s, int64_t n);
 int rank_owns_crack(const fdem_sim *s, int64_t c);
 

@@ -684,9 +684,11 @@ def test_ranks(short=False):
         for q, text in (("ranks=0", "not an integer in [1, 4096]"), ("ranks=4", "at most 3"), ("ranks=two", "not an integer")):
             ok, why = problem(d.request("POST", "/api/v1/jobs?" + q, s), 400, field="ranks", text=text)
             check(ok, "refused: " + q, why)
-        ok, why = problem(d.request("POST", "/api/v1/jobs?ranks=2", scene()), 400, field="ranks",
-                          text="does not divide a fluid yet")
-        check(ok, "a scene with a fluid is refused over ranks, naming ranks and the fluid", why)
+        adaptive = scene()
+        adaptive["breakable"]["insertion"] = "adaptive"
+        ok, why = problem(d.request("POST", "/api/v1/jobs?ranks=2", adaptive), 400, field="ranks",
+                          text="does not divide adaptive crack insertion")
+        check(ok, "adaptive insertion is refused over ranks, naming ranks and what", why)
 
         # Dismissed while it runs: it ends, and no rank process is left. A rank killed mid-run: the job goes
         # on from its last checkpoint and ends with the uninterrupted run's history.

@@ -11,6 +11,7 @@
  * that rank 0 writes what one process would. Crack elements, their breaks,
  * contact and the fluid: rank_cracks.c. What the ranks do not divide yet
  * (adaptive insertion) stops with an error that says so. */
+#include <limits.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -91,6 +92,12 @@ fdem_status fdem_sim_distribute(fdem_sim *s, fdem_error *err)
     return fdem_fail(err, FDEM_ERR_LIMIT,
                      "a run on %d MPI ranks needs at least %d blocks of %d tets; this model has %lld tets: run it on "
                      "at most %lld rank%s", size, size, SUM_BLOCK, (long long)s->n_tets, (long long)most, most == 1 ? "" : "s");
+  /* MPI counts and displacements are int: the state shared at outputs, all ranks' together. */
+  const double shared = 9.0 * (double)s->n_nodes + CRACK_DOUBLES * (double)s->n_cracks;
+  if (shared > INT_MAX)
+    return fdem_fail(err, FDEM_ERR_LIMIT,
+                     "a run on %d MPI ranks shares its whole state at outputs, %.3g values, more than MPI's int counts "
+                     "allow (%d): this model is too large for the ranks so far (docs/scaling.md)", size, shared, INT_MAX);
   rank_plan *p = s->rank = calloc(1, sizeof *p);
   if (!p) return fdem_fail(err, FDEM_ERR_NOMEM, "out of memory for the rank's plan");
   p->rank = me, p->size = size;

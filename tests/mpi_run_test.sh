@@ -7,7 +7,7 @@
 # (tests/breakable_bar.json: crack elements, 2,600 breaks, contact) gives the same history and
 # fracture events, byte for byte, on 1, 2 and 3 ranks, and again when killed on 2 ranks and resumed
 # on 3. The coarse seed case to 1 ms (the fluid injected, its first 28 breaks) gives the same history
-# and events on 1, 2 and 3 ranks. Adaptive insertion is refused with a message that names it.
+# and events on 1, 2 and 3 ranks, and killed on 2 at 0.5 ms and resumed on 3. Adaptive insertion is refused with a message that names it.
 # usage: mpi_run_test.sh FDEM_BINARY SOURCE_DIR MPIEXEC
 set -u
 fdem=$1 src=$2 mpiexec=$3
@@ -104,6 +104,11 @@ for np in 2 3; do
     check "seed case, $np ranks: $f.csv is the one-process run's, byte for byte" \
       cmp -s "$out/seed_one/$f.csv" "$out/seed_np$np/$f.csv"
   done
+done
+kill_and_resume "$out/seed.json" "$out/seed_killed" 000002 "seed case: "
+for f in history events; do
+  check "seed case: the resumed $f.csv is the uninterrupted one's, byte for byte" \
+    cmp -s "$out/seed_one/$f.csv" "$out/seed_killed/$f.csv"
 done
 
 # What the ranks do not divide yet is refused, saying what.

@@ -154,8 +154,8 @@ static void shared_nodes_grow(fdem_sim *s, rank_plan *p)
   }
   for (int64_t e = p->shared_events; e < s->n_events; e++) share_broken(s, p, s->events[e].element);
   p->shared_events = s->n_events;
-  if (p->shared_slots != s->fluid.n_slots)
-    for (int64_t i = 0; i < s->fluid.n_slots; i++) share_node(p, s->fluid.slot_node[i]);
+  for (int64_t i = p->shared_slots > 0 ? p->shared_slots : 0; i < s->fluid.n_slots; i++) /* slots only append */
+    share_node(p, s->fluid.slot_node[i]);
   p->shared_slots = s->fluid.n_slots;
   for (int r = 0; r < p->size; r++) {
     p->shared_count[r] = (int)(6 * p->shared_len[r]);

@@ -552,6 +552,16 @@ static void finish_step(fdem_sim *s)
   e->balance_error = scale > 0 ? fabs(total - e->external_work - e->injected - e->initial) / scale : 0.0;
 }
 
+/* viscous_inertia_set during a run: its kinetic-energy sum reads every
+ * node's velocity, so over MPI ranks every node's state comes from its
+ * owner first (rare: a few times a run; MPI's errors abort the run). */
+static double inertia_set_in_step(fdem_sim *s, double budget)
+{
+  fdem_error err = {0};
+  if (s->rank) (void)rank_share_state(s, &err);
+  return viscous_inertia_set(s, budget);
+}
+
 /* "Minimal" viscous inertia is sized for the stiffness the step had at
  * creation; the fluid stiffens as wet cracks join. When its share passes
  * the budget, the budget is raised (a quarter over the need, at most 1)
@@ -563,9 +573,7 @@ static void raise_viscous_inertia(fdem_sim *s)
 {
   double need = 0.25 * s->dt * s->dt * (s->omega2_mech + s->fluid.omega2);
   if (!(s->fluid.omega2 > 0) || need <= s->inertia_budget || s->inertia_budget >= 1) return;
-  fdem_error err = {0};
-  if (s->rank) (void)rank_share_state(s, &err); /* its sum reads every node's velocity; MPI's errors abort */
-  s->energy.initial += viscous_inertia_set(s, fmin(1.0, 1.25 * need));
+  s->energy.initial += inertia_set_in_step(s, fmin(1.0, 1.25 * need));
 }
 
 static fdem_status step(fdem_sim *s, fdem_error *err)
@@ -575,7 +583,7 @@ static fdem_status step(fdem_sim *s, fdem_error *err)
   double t05 = fdem_now();
   insertion_step(s);
   if (s->ins.n_new && stable_step_follow(s, s->ins.new_list, s->ins.n_new))
-    s->energy.initial += viscous_inertia_set(s, s->inertia_budget); /* m + dt d for this step's update */
+    s->energy.initial += inertia_set_in_step(s, s->inertia_budget); /* m + dt d for this step's update */
   crack_forces(s);
   insertion_book_energy(s);
   int64_t first_new = s->n_events;
@@ -633,7 +641,7 @@ static fdem_status step(fdem_sim *s, fdem_error *err)
   s->time = s->time_base + (double)(s->step - s->step_base) * s->dt;
   if (s->dt_vel != s->dt || s->dt_prev != s->dt) { /* the step fell at this one: from now on, the new one */
     s->dt_prev = s->dt_vel = s->dt;
-    s->energy.initial += viscous_inertia_set(s, s->inertia_budget);
+    s->energy.initial += inertia_set_in_step(s, s->inertia_budget);
   }
   const fdem_energy *e = &s->energy;
   if (!isfinite(e->kinetic) || !isfinite(e->strain) || !isfinite(e->external_work))

@@ -166,21 +166,6 @@ static void compare(const char *what, const char *scene, int64_t steps, int n_re
   free_world(&ranks);
 }
 
-/* A file's text (malloc'd), or NULL. */
-static char *slurp(const char *path)
-{
-  FILE *f = fopen(path, "rb");
-  if (!f) return NULL;
-  fseek(f, 0, SEEK_END);
-  long n = ftell(f);
-  fseek(f, 0, SEEK_SET);
-  char *t = malloc((size_t)n + 1);
-  if (t && fread(t, 1, (size_t)n, f) != (size_t)n) free(t), t = NULL;
-  if (t) t[n] = 0;
-  fclose(f);
-  return t;
-}
-
 static const char *refused(const char *breakable, const char *extra)
 {
   fdem_scene sc;
@@ -206,7 +191,7 @@ int main(int argc, char **argv)
   remove(msh);
   /* The coarse seed case: the fluid's volume, pressure and loads as it is
    * injected (its first break comes at step 4,265: mpi_run_test's). */
-  char *seed = slurp(FDEM_SOURCE_DIR "/api/examples/cavity_injection_coarse.json");
+  char *seed = test_read_text(FDEM_SOURCE_DIR "/api/examples/cavity_injection_coarse.json");
   CHECK(seed != NULL, "reading the coarse seed case");
   if (seed) compare("coarse seed case", seed, brief ? 100 : 300, 1, 0);
   /* Without its breakable region: no crack elements, no contact, the fluid alone reads the wall. */

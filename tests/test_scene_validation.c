@@ -5,20 +5,6 @@
 #include "fdem/scene.h"
 #include "test_util.h"
 
-static char *read_text(const char *path)
-{
-  FILE *f = fopen(path, "rb");
-  if (!f) return NULL;
-  fseek(f, 0, SEEK_END);
-  long n = ftell(f);
-  fseek(f, 0, SEEK_SET);
-  char *s = malloc((size_t)n + 1);
-  if (fread(s, 1, (size_t)n, f) != (size_t)n) n = 0;
-  s[n] = '\0';
-  fclose(f);
-  return s;
-}
-
 /* Sets (value != NULL) or deletes the member at a JSON pointer. */
 static void set_pointer(cJSON *root, const char *ptr, cJSON *value)
 {
@@ -132,7 +118,7 @@ int main(void)
     }
   }
 
-  char *base = read_text(examples[0]);
+  char *base = test_read_text(examples[0]);
   CHECK(base != NULL, "cannot read %s", examples[0]);
   for (size_t i = 0; base && i < sizeof cases / sizeof *cases; i++) {
     const bad_case *c = &cases[i];

@@ -22,6 +22,21 @@ static int test_checks = 0;
     }                                                                     \
   } while (0)
 
+/* A file's whole text, malloc'd and NUL-terminated; NULL when it cannot be read. */
+static inline char *test_read_text(const char *path)
+{
+  FILE *f = fopen(path, "rb");
+  if (!f) return NULL;
+  fseek(f, 0, SEEK_END);
+  long n = ftell(f);
+  fseek(f, 0, SEEK_SET);
+  char *s = n >= 0 ? malloc((size_t)n + 1) : NULL;
+  if (s && fread(s, 1, (size_t)n, f) != (size_t)n) free(s), s = NULL;
+  if (s) s[n] = '\0';
+  fclose(f);
+  return s;
+}
+
 /* |got - want| <= tol_rel * |want| */
 #define CHECK_REL(got, want, tol_rel, what)                                             \
   CHECK(fabs((double)(got) - (double)(want)) <= (tol_rel) * fabs((double)(want)),      \

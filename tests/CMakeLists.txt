@@ -23,6 +23,8 @@ fdem_test(test_partition LABEL quick)
 if(FDEM_MPI)
   # Under LeakSanitizer, Open MPI's leaks are found by full stacks (tests/lsan.supp).
   set(mpi_env "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1;OMP_NUM_THREADS=1")
+  # The tests of several ranks run alone (RUN_SERIAL): beside another test on this machine's 2 cores,
+  # a descheduled rank stalls every collective of the others, and they took 3-4 times longer.
   if(FDEM_SANITIZE)
     list(APPEND mpi_env "LSAN_OPTIONS=suppressions=${CMAKE_SOURCE_DIR}/tests/lsan.supp:print_suppressions=0:fast_unwind_on_malloc=0")
   endif()
@@ -31,7 +33,7 @@ if(FDEM_MPI)
   foreach(np 2 3 4)
     add_test(NAME test_halo_np${np} COMMAND ${MPIEXEC_EXECUTABLE} --oversubscribe ${MPIEXEC_NUMPROC_FLAG} ${np}
              $<TARGET_FILE:test_halo>)
-    set_tests_properties(test_halo_np${np} PROPERTIES LABELS "slow;mpi" TIMEOUT 300 ENVIRONMENT "${mpi_env}")
+    set_tests_properties(test_halo_np${np} PROPERTIES LABELS "slow;mpi" TIMEOUT 300 ENVIRONMENT "${mpi_env}" RUN_SERIAL TRUE)
   endforeach()
   set_tests_properties(test_halo_np2 PROPERTIES LABELS "quick;mpi") # the sanitizer build's (3 and 4: slow)
   # A divided simulation against the undivided one in the same process, alone and on 2 and 3 ranks.
@@ -47,14 +49,14 @@ if(FDEM_MPI)
   foreach(np 2 3)
     add_test(NAME test_rank_plan_np${np} COMMAND ${MPIEXEC_EXECUTABLE} --oversubscribe ${MPIEXEC_NUMPROC_FLAG} ${np}
              $<TARGET_FILE:test_rank_plan> ${rank_plan_args})
-    set_tests_properties(test_rank_plan_np${np} PROPERTIES LABELS "mpi" TIMEOUT 300 ENVIRONMENT "${mpi_env}")
+    set_tests_properties(test_rank_plan_np${np} PROPERTIES LABELS "mpi" TIMEOUT 300 ENVIRONMENT "${mpi_env}" RUN_SERIAL TRUE)
   endforeach()
   set_tests_properties(test_rank_plan_np2 PROPERTIES LABELS "quick;mpi")
   set_tests_properties(test_rank_plan_np3 PROPERTIES LABELS "slow;mpi")
   # fdem run over 1-4 ranks: the same bits; killed on 2, resumed on 3.
   add_test(NAME mpi_run_test COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/mpi_run_test.sh $<TARGET_FILE:fdem_cli> ${CMAKE_SOURCE_DIR}
            ${MPIEXEC_EXECUTABLE})
-  set_tests_properties(mpi_run_test PROPERTIES LABELS "slow;mpi" TIMEOUT 600)
+  set_tests_properties(mpi_run_test PROPERTIES LABELS "slow;mpi" TIMEOUT 600 RUN_SERIAL TRUE)
 endif()
 fdem_test(test_seed_mesh LABEL quick)
 add_test(NAME test_seed_mesh_full COMMAND test_seed_mesh --full)
@@ -162,7 +164,7 @@ if(TARGET fdemd)
     endif()
     add_test(NAME fdemd_ranks
              COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/server/test_fdemd.py $<TARGET_FILE:fdemd> $<TARGET_FILE:fdem_cli> ${ranks_group})
-    set_tests_properties(fdemd_ranks PROPERTIES LABELS "quick;server;mpi" TIMEOUT 900 ENVIRONMENT "${mpi_env}")
+    set_tests_properties(fdemd_ranks PROPERTIES LABELS "quick;server;mpi" TIMEOUT 900 ENVIRONMENT "${mpi_env}" RUN_SERIAL TRUE)
   endif()
   # docs/tutorial.md's ```sh blocks, run in order against a real fdemd (the doc cannot go stale).
   add_test(NAME tutorial_test

@@ -36,8 +36,8 @@ if(FDEM_MPI)
     set_tests_properties(test_halo_np${np} PROPERTIES LABELS "slow;mpi" TIMEOUT 300 ENVIRONMENT "${mpi_env}" RUN_SERIAL TRUE)
   endforeach()
   set_tests_properties(test_halo_np2 PROPERTIES LABELS "quick;mpi") # the sanitizer build's (3 and 4: slow)
-  # A divided simulation against the undivided one in the same process, alone and on 2 and 3 ranks.
-  # (2 ranks quick, so that the sanitizer build runs it, without oversubscribing its 2 cores; 3 slow.)
+  # A divided simulation against the undivided one in the same process, on 2 and 4 ranks (3: mpi_run_test).
+  # (2 ranks quick, so that the sanitizer build runs it, without oversubscribing its 2 cores; 4 slow.)
   add_executable(test_rank_plan test_rank_plan.c)
   target_link_libraries(test_rank_plan PRIVATE fdem)
   set_target_properties(test_rank_plan PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
@@ -46,13 +46,13 @@ if(FDEM_MPI)
   if(FDEM_SANITIZE)
     set(rank_plan_args --short)
   endif()
-  foreach(np 2 3)
+  foreach(np 2 4)
     add_test(NAME test_rank_plan_np${np} COMMAND ${MPIEXEC_EXECUTABLE} --oversubscribe ${MPIEXEC_NUMPROC_FLAG} ${np}
              $<TARGET_FILE:test_rank_plan> ${rank_plan_args})
     set_tests_properties(test_rank_plan_np${np} PROPERTIES LABELS "mpi" TIMEOUT 300 ENVIRONMENT "${mpi_env}" RUN_SERIAL TRUE)
   endforeach()
   set_tests_properties(test_rank_plan_np2 PROPERTIES LABELS "quick;mpi")
-  set_tests_properties(test_rank_plan_np3 PROPERTIES LABELS "slow;mpi")
+  set_tests_properties(test_rank_plan_np4 PROPERTIES LABELS "slow;mpi")
   # fdem run over 1-4 ranks: the same bits; killed on 2, resumed on 3.
   add_test(NAME mpi_run_test COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/mpi_run_test.sh $<TARGET_FILE:fdem_cli> ${CMAKE_SOURCE_DIR}
            ${MPIEXEC_EXECUTABLE})

@@ -71,8 +71,8 @@ check "partition --write with two part counts exits 1" exit_is 1 "$fdem" partiti
 check "partition --parts without a value is named" bash -c "'$fdem' partition '$src/api/examples/cavity_injection_coarse.json' --parts 2>&1 | grep -q -- '--parts needs a value'"
 check "partition with an unknown option names it" bash -c "'$fdem' partition '$src/api/examples/cavity_injection_coarse.json' --part 4 2>&1 | grep -q 'unknown option \"--part\"'"
 check "partition refuses an empty entry in --parts" exit_is 1 "$fdem" partition "$src/api/examples/cavity_injection_coarse.json" --parts 2,4,
-check "partition --method blocks cuts at whole blocks" bash -c "'$fdem' partition '$src/api/examples/cavity_injection_coarse.json' --parts 3 --method blocks | grep -q '^3,4429,'"
-check "partition --method blocks names the block limit" bash -c "'$fdem' partition '$src/api/examples/cavity_injection_coarse.json' --parts 4 --method blocks 2>&1 | grep -q 'one block of 2048 tets per part'"
+check "partition --method blocks cuts at whole blocks" bash -c "'$fdem' partition '$src/api/examples/cavity_injection_coarse.json' --parts 4 --method blocks | grep -q '^4,4429,'"
+check "partition --method blocks names the block limit" bash -c "'$fdem' partition '$src/api/examples/cavity_injection_coarse.json' --parts 10 --method blocks 2>&1 | grep -q 'one block of 512 tets per part'"
 check "partition names a bad --method" bash -c "'$fdem' partition '$src/api/examples/cavity_injection_coarse.json' --method kway 2>&1 | grep -q -- '--method takes metis or blocks, got \"kway\"'"
 check "msh_file that does not exist exits 4" exit_is 4 "$fdem" mesh "$tmp/missing.json"
 python3 -c "

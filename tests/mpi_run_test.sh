@@ -5,9 +5,9 @@
 # and the same snapshot positions and velocities, bit for bit; a run on 2 ranks killed mid-run and
 # resumed on 3 ends with the history of the run never stopped. A breakable bar pulled apart
 # (tests/breakable_bar.json: crack elements, 2,600 breaks, contact) gives the same history and
-# fracture events, byte for byte, on 1, 2 and 3 ranks. The coarse seed case to 1 ms (the fluid
-# injected, its first 28 breaks) gives the same history and events on 1 and 2 ranks, and killed on 2
-# at 0.5 ms and resumed on 3. Adaptive insertion is refused with a message that names it.
+# fracture events, byte for byte, on 1, 2, 3 and 4 ranks. The coarse seed case to 1 ms (the fluid
+# injected, its first 28 breaks) gives the same history and events on 1, 2 and 4 ranks, and killed
+# on 2 at 0.5 ms and resumed on 3. Adaptive insertion is refused with a message that names it.
 # usage: mpi_run_test.sh FDEM_BINARY SOURCE_DIR MPIEXEC
 set -u
 fdem=$1 src=$2 mpiexec=$3
@@ -72,7 +72,7 @@ check "and so are the final positions" h5diff -d 0 "$out/long_one/results.h5" "$
 bar=$src/tests/breakable_bar.json
 "$fdem" run "$bar" --out "$out/bar_one" --quiet --threads 1 >/dev/null
 check "the bar breaks (over 1,000 fracture events)" test "$(wc -l <"$out/bar_one/events.csv")" -gt 1000
-for np in 2 3; do
+for np in 2 3 4; do
   "$mpiexec" --oversubscribe -n $np "$fdem" run "$bar" --out "$out/bar_np$np" --quiet --threads 1 >/dev/null 2>"$out/bar_np$np.err"
   check "bar, $np ranks: the run ends (exit 0)" test $? -eq 0
   for f in history events; do
@@ -92,7 +92,7 @@ d['breakable']['insertion'] = 'adaptive'
 json.dump(d, open('$out/seed_adaptive.json', 'w'))"
 "$fdem" run "$out/seed.json" --out "$out/seed_one" --quiet --threads 1 >/dev/null
 check "the seed case breaks by 1 ms" test "$(wc -l <"$out/seed_one/events.csv")" -gt 10
-for np in 2; do # 3 ranks: the resumed run below
+for np in 2 4; do # 3 ranks: the resumed run below
   "$mpiexec" --oversubscribe -n $np "$fdem" run "$out/seed.json" --out "$out/seed_np$np" --quiet --threads 1 >/dev/null \
     2>"$out/seed_np$np.err"
   check "seed case, $np ranks: the run ends (exit 0)" test $? -eq 0
@@ -100,6 +100,15 @@ for np in 2; do # 3 ranks: the resumed run below
     check "seed case, $np ranks: $f.csv is the one-process run's, byte for byte" \
       cmp -s "$out/seed_one/$f.csv" "$out/seed_np$np/$f.csv"
   done
+  # The cut it ran on, for ParaView: every tet's and node's rank, each of the $np ranks owning tets.
+  h5dump -y -w 0 -d /tet_rank -o "$out/seed_np$np.tet_rank" "$out/seed_np$np/partition.h5" >/dev/null 2>&1
+  check "seed case, $np ranks: partition.h5 gives tets to all $np ranks" \
+    test "$(tr -s ', ' '\n\n' <"$out/seed_np$np.tet_rank" 2>/dev/null | grep -v '^$' | sort -u | tr '\n' ' ')" = "$(seq -s ' ' 0 $((np - 1))) "
+  check "seed case, $np ranks: partition.xmf names it, and the summary points to it" python3 -c "
+import json
+assert 'partition.h5:/node_rank' in open('$out/seed_np$np/partition.xmf').read()
+assert json.load(open('$out/seed_np$np/summary.json'))['partition'] == 'partition.xmf'
+assert 'partition' not in json.load(open('$out/seed_one/summary.json'))"
 done
 kill_and_resume "$out/seed.json" "$out/seed_killed" 000002 "seed case: "
 for f in history events; do

@@ -89,8 +89,8 @@ static void check_exchange(const fdem_model *m, const fdem_partition *p, fdem_ha
   free(f[0]), free(f[1]), free(needed);
 }
 
-/* A sum over the nodes of a value every rank can compute, in blocks of 2048
- * as the step sums (sim.c), block b made on rank b % size only. */
+/* A sum over the nodes of a value every rank can compute, in fixed blocks
+ * as the step sums (sim.c, SUM_BLOCK_NODES), block b made on rank b % size only. */
 static void check_block_sum(int64_t nn, int me, int size)
 {
   const int64_t B = 2048, nb = (nn + B - 1) / B;

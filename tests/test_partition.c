@@ -3,6 +3,7 @@
  * rank's ghost elements and ghost nodes, counted here a second way (a
  * stamp per rank instead of the library's sorted pairs). */
 #include "fdem/partition.h"
+#include "sim_internal.h" /* SUM_BLOCK, SUM_BLOCK_NODES */
 #include "test_scenes.h"
 #include "test_util.h"
 
@@ -64,24 +65,24 @@ static int64_t stamp_ghosts(const int64_t *nodes, int count, const int32_t *node
   return added;
 }
 
-/* The block method's promise: every sum block (2,048 tets, nodes or crack
- * elements) owned whole, the tet blocks in contiguous runs in rank order,
+/* The block method's promise: every sum block (SUM_BLOCK tets or crack
+ * elements, SUM_BLOCK_NODES nodes) owned whole, the tet blocks in contiguous runs in rank order,
  * and each node and crack block with the rank that has most of its elements. */
 static void check_blocks(const fdem_model *m, const fdem_partition *p, const char *label)
 {
-  const int B = 2048;
+  const int B = SUM_BLOCK, BN = SUM_BLOCK_NODES;
   int whole = 1, ordered = 1, majority = 1;
   for (int64_t t = 0; t < m->n_tets; t++) {
     whole &= p->tet_part[t] == p->tet_part[t / B * B];
     ordered &= t == 0 || p->tet_part[t] >= p->tet_part[t - 1];
   }
   int64_t *count = calloc((size_t)p->parts, sizeof *count);
-  for (int64_t b = 0; b * B < m->n_nodes; b++) {
+  for (int64_t b = 0; b * BN < m->n_nodes; b++) {
     memset(count, 0, (size_t)p->parts * sizeof *count);
     for (int64_t i = 0; i < 4 * m->n_tets; i++)
-      if (m->tet[i] / B == b) count[p->tet_part[i / 4]]++;
-    for (int64_t n = b * B; n < m->n_nodes && n < (b + 1) * B; n++) {
-      whole &= p->node_part[n] == p->node_part[b * B];
+      if (m->tet[i] / BN == b) count[p->tet_part[i / 4]]++;
+    for (int64_t n = b * BN; n < m->n_nodes && n < (b + 1) * BN; n++) {
+      whole &= p->node_part[n] == p->node_part[b * BN];
       for (int r = 0; r < p->parts; r++) majority &= count[r] < count[p->node_part[n]] || (count[r] == count[p->node_part[n]] && r >= p->node_part[n]);
     }
   }
@@ -126,9 +127,9 @@ static void check_partition(const fdem_model *m, int parts, int adaptive, fdem_p
    * ends at the block whose middle passes its share, so it holds at most one block over it. */
   double mean = (double)total_weight / parts, slack = 200;
   if (blocks)
-    for (int64_t b = 0; b * 2048 < m->n_tets; b++) {
+    for (int64_t b = 0; b * SUM_BLOCK < m->n_tets; b++) {
       double bw = 0;
-      for (int64_t t = b * 2048; t < m->n_tets && t < (b + 1) * 2048; t++) bw += (double)p.tet_weight[t];
+      for (int64_t t = b * SUM_BLOCK; t < m->n_tets && t < (b + 1) * SUM_BLOCK; t++) bw += (double)p.tet_weight[t];
       slack = fmax(slack, bw);
     }
   CHECK(most_weight <= (blocks ? mean : 1.03 * mean) + slack, "%s, %d parts: the heaviest rank holds %.4f of the mean weight",
@@ -247,7 +248,7 @@ static void check_scene(const char *breakable, const char *label)
   fdem_scene_free(&s);
 }
 
-/* The block method on a model of several blocks (about 14k tets, 7 tet blocks). */
+/* The block method on a model of several blocks (about 14k tets, 28 tet blocks). */
 static void check_block_method(void)
 {
   fdem_scene s;
@@ -258,14 +259,16 @@ static void check_block_method(void)
                           "") == FDEM_OK, "blocks: scene");
   CHECK(fdem_mesh_generate(&s, &mesh, &err) == FDEM_OK, "blocks: mesh: %s", err.message);
   CHECK(fdem_model_build(&mesh, &s, &m, &err) == FDEM_OK, "blocks: topology: %s", err.message);
-  int64_t nb = (m.n_tets + 2047) / 2048;
+  int64_t nb = (m.n_tets + SUM_BLOCK - 1) / SUM_BLOCK;
   printf("blocks: %lld tets (%lld blocks), %lld nodes, %lld crack elements\n", (long long)m.n_tets, (long long)nb,
          (long long)m.n_nodes, (long long)m.n_cracks);
   CHECK(nb >= 4, "blocks: %lld tet blocks, the test needs 4", (long long)nb);
   for (int parts = 1; parts <= 4; parts++) check_partition(&m, parts, 0, FDEM_PARTITION_BLOCKS, "blocks");
   fdem_partition p;
+  char expected[64];
+  snprintf(expected, sizeof expected, "block of %d tets", SUM_BLOCK);
   CHECK(fdem_partition_build_method(&m, (int)nb + 1, 0, FDEM_PARTITION_BLOCKS, &p, &err) == FDEM_ERR_LIMIT &&
-            strstr(err.message, "block of 2048 tets"),
+            strstr(err.message, expected),
         "blocks: more parts than blocks: %s", err.message);
   fdem_model_free(&m);
   fdem_mesh_free(&mesh);

@@ -8,7 +8,7 @@
  * breaks), a block on a slab meshed apart (contact between bodies) and the
  * coarse seed case (the fluid), with and without its breakable region. Under mpiexec on 2 ranks (quick: the
  * sanitizer build runs it, with --short: fewer steps, the bar's first
- * breaks) and 3 (slow). Adaptive insertion is refused by name. */
+ * breaks) and 4 (slow). Adaptive insertion is refused by name. */
 #include <cjson/cJSON.h>
 #include <mpi.h>
 

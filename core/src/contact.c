@@ -398,7 +398,7 @@ static int reserve_pairs(contact_state *c, int64_t n)
          reserve((void **)&c->pair_force, &c->cap_pair_force, 12 * cap, sizeof(double)) ||
          reserve((void **)&c->pair_prev, &c->cap_pair_prev, 12 * cap, sizeof(double)) ||
          reserve((void **)&c->pair_scratch, &c->cap_pair_scratch, cap, sizeof(double)) ||
-         reserve((void **)&c->pair_blocks, &c->cap_pair_blocks, cap / 2048 + 2, sizeof(double));
+         reserve((void **)&c->pair_blocks, &c->cap_pair_blocks, cap / SUM_BLOCK + 2, sizeof(double));
 }
 
 /* Candidate pairs, sorted by (node, face); friction state carried over from

@@ -129,10 +129,18 @@ fdem_status fdem_sim_distribute(fdem_sim *s, fdem_error *err)
     for (int k = 0; k < 4; k++) local |= owner[s->tet_node[4 * t + k]] == me;
     p->tet_local[t] = (uint8_t)local;
   }
-  for (int64_t b = 0; b < n_lane_blocks; b++) {
-    int any = 0;
-    for (int64_t t = b * TET_LANES; t < nt && t < (b + 1) * TET_LANES; t++) any |= p->tet_local[t];
-    if (any) p->lanes[p->n_lanes++] = b;
+  /* The lanes with a local tet: first those whose local tets read no ghost
+   * (computed while the ghosts travel), then the others. */
+  for (int pass = 0; pass < 2; pass++) {
+    for (int64_t b = 0; b < n_lane_blocks; b++) {
+      int any = 0, ghost = 0;
+      for (int64_t t = b * TET_LANES; t < nt && t < (b + 1) * TET_LANES; t++) {
+        any |= p->tet_local[t];
+        for (int k = 0; k < 4 && p->tet_local[t]; k++) ghost |= owner[s->tet_node[4 * t + k]] != me;
+      }
+      if (any && ghost == pass) p->lanes[p->n_lanes++] = b;
+    }
+    if (pass == 0) p->n_interior_lanes = p->n_lanes;
   }
   for (int64_t b = 0; b < nnb; b++) p->node_block_own[b] = owner[b * SUM_BLOCK_NODES] == me;
   for (int64_t b = 0; b < ntb; b++) p->tet_block_own[b] = p->cut.tet_part[b * SUM_BLOCK] == me;
@@ -168,11 +176,20 @@ void rank_plan_free(rank_plan *p)
   free(p);
 }
 
-fdem_status rank_exchange_ghosts(fdem_sim *s, fdem_error *err)
+/* The step's tets with the ghosts' exchange between: the lanes that read
+ * no ghost while the owned nodes' positions and velocities travel, then the
+ * others. Every rank holds every node's state between steps only as of the
+ * last exchange (its ghosts one step late): what reads other ranks' nodes
+ * outside the step shares the state first (rank_share_state). */
+int64_t rank_solid_forces(fdem_sim *s, fdem_error *err)
 {
+  rank_plan *p = s->rank;
   double *f[6] = {s->x, s->y, s->z, s->vx, s->vy, s->vz};
-  fdem_status st = fdem_halo_begin(&s->rank->halo, f, 6, err);
-  return st == FDEM_OK ? fdem_halo_end(&s->rank->halo, f, err) : st;
+  if (fdem_halo_begin(&p->halo, f, 6, err) != FDEM_OK) return -2;
+  int64_t bad = solid_forces_lanes(s, 0, p->n_interior_lanes);
+  if (fdem_halo_end(&p->halo, f, err) != FDEM_OK) return -2;
+  int64_t edge = solid_forces_lanes(s, p->n_interior_lanes, p->n_lanes);
+  return bad >= 0 && (edge < 0 || bad < edge) ? bad : edge;
 }
 
 fdem_status rank_share_state(fdem_sim *s, fdem_error *err)
@@ -216,3 +233,8 @@ fdem_status rank_share_state(fdem_sim *s, fdem_error *err)
 }
 
 int rank_owns_node(const fdem_sim *s, int64_t n) { return !s->rank || s->rank->cut.node_part[n] == s->rank->rank; }
+
+fdem_status fdem_sim_write_partition(const fdem_sim *s, const char *dir, fdem_error *err)
+{
+  return s->rank ? fdem_partition_write(&s->rank->cut, s->model, dir, err) : FDEM_OK;
+}

@@ -268,6 +268,7 @@ static fdem_status prepare(run_state *c, int resume, fdem_error *err)
   if (st == FDEM_OK) st = fdem_sim_distribute(c->sim, err); /* over MPI ranks: this rank's share */
   if (st == FDEM_OK && c->follower) return resume ? follower_resumed(c, err) : FDEM_OK;
   if (st == FDEM_OK) st = resume ? open_resumed(c, err) : open_fresh(c, err);
+  if (st == FDEM_OK) st = fdem_sim_write_partition(c->sim, c->dir, err); /* over ranks: the cut, for ParaView */
   if (st == FDEM_OK && c->obs && c->obs->started) st = announce_start(c, resume, err);
   return st;
 }

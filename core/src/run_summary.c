@@ -139,6 +139,7 @@ char *run_summary_json(const run_state *rs, fdem_status st, const fdem_error *er
   }
   cJSON_AddNumberToObject(sum, "threads", rs->threads);
   cJSON_AddNumberToObject(sum, "ranks", rs->ranks > 0 ? rs->ranks : 1); /* MPI processes (threads are per rank) */
+  if (rs->ranks > 1) cJSON_AddStringToObject(sum, "partition", "partition.xmf"); /* the cut the ranks used */
   cJSON *hosts = cJSON_AddArrayToObject(sum, "hosts"); /* where each rank ran */
   for (const char *h = rs->hosts; *h;) {
     size_t n = strcspn(h, "\n");

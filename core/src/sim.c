@@ -79,7 +79,7 @@ fdem_status fdem_sim_create(const fdem_scene *scene, const fdem_model *model, fd
   int64_t most = nn > s->n_tets ? nn : s->n_tets;
   if (model->n_cracks > most) most = model->n_cracks;
   s->node_scratch = zeros(3 * most);
-  s->block_sums = zeros(2 * (most / SUM_BLOCK_NODES + 2)); /* det_sum2 takes two */
+  s->block_sums = zeros(2 * (most / (SUM_BLOCK < SUM_BLOCK_NODES ? SUM_BLOCK : SUM_BLOCK_NODES) + 2)); /* det_sum2 takes two */
   if (oom || !s->constrained || !s->node_scratch || !s->block_sums) {
     fdem_sim_destroy(s);
     return fdem_fail(err, FDEM_ERR_NOMEM, "out of memory for %lld nodes", (long long)nn);
@@ -579,7 +579,8 @@ static void raise_viscous_inertia(fdem_sim *s)
 static fdem_status step(fdem_sim *s, fdem_error *err)
 {
   double t0 = fdem_now();
-  int64_t bad = solid_forces(s);
+  int64_t bad = s->rank ? rank_solid_forces(s, err) : solid_forces(s);
+  if (bad == -2) return err->status;
   double t05 = fdem_now();
   insertion_step(s);
   if (s->ins.n_new && stable_step_follow(s, s->ins.new_list, s->ins.n_new))
@@ -626,10 +627,6 @@ static fdem_status step(fdem_sim *s, fdem_error *err)
   apply_constraints(s);
   double t3 = fdem_now();
   finish_step(s);
-  if (s->rank) {
-    fdem_status xst = rank_exchange_ghosts(s, err);
-    if (xst != FDEM_OK) return xst;
-  }
   double t4 = fdem_now();
   s->phase_seconds[FDEM_PHASE_ELEMENTS] += t05 - t0;
   s->phase_seconds[FDEM_PHASE_CRACKS] += t06 - t05;

@@ -16,8 +16,8 @@
 /* The deterministic sums' blocks (reduce.c, sim.c's node pass): each block
  * is summed in index order, then the blocks in block order. A decomposition
  * that sums every block whole on one rank keeps these bits (partition.c). */
-#define SUM_BLOCK 2048       /* elements: tets, crack elements */
-#define SUM_BLOCK_NODES 2048 /* nodes */
+#define SUM_BLOCK 512        /* elements: tets, crack elements (small enough that a coarse model splits over 4+ ranks) */
+#define SUM_BLOCK_NODES 512  /* nodes */
 #define TET_LANES 8          /* solid.c: tets computed side by side in SIMD lanes */
 
 /* Constant per-tet data, precomputed once. */
@@ -219,7 +219,8 @@ typedef struct rank_plan {
   fdem_partition cut;        /* the block cut (every rank computes the same) */
   fdem_halo halo;            /* positions and velocities of the ghost nodes */
   uint8_t *tet_local;        /* n_tets: computed here */
-  int64_t *lanes, n_lanes;   /* solid.c's lane blocks with a local tet, increasing */
+  int64_t *lanes, n_lanes;   /* solid.c's lane blocks with a local tet: first the interior ones */
+  int64_t n_interior_lanes;  /* lanes[0..n_interior_lanes): no local tet there reads a ghost node */
   uint8_t *node_block_own;   /* per block of SUM_BLOCK_NODES nodes: stepped and summed here */
   uint8_t *tet_block_own;    /* per block of SUM_BLOCK tets: summed here */
   int *share_count, *share_displ; /* per rank: its owned blocks' state, packed (outputs) */
@@ -369,6 +370,8 @@ fdem_status solid_init(fdem_sim *s, fdem_error *err);
 /* Corner forces of every tet at the current positions and half-step velocities;
  * returns the index of the first inverted tet, or -1. */
 int64_t solid_forces(fdem_sim *s);
+/* Over MPI ranks: the lane blocks rank_plan.lanes[i0..i1) alone (the rest as solid_forces). */
+int64_t solid_forces_lanes(fdem_sim *s, int64_t i0, int64_t i1);
 /* Cauchy stress of tet t (xx yy zz yz xz xy), elastic + prestress, at the current state. */
 void solid_tet_stress(const fdem_sim *s, int64_t t, double sigma[6]);
 
@@ -487,7 +490,9 @@ void rank_plan_free(rank_plan *p);
 fdem_status rank_plan_cracks(fdem_sim *s, rank_plan *p, fdem_error *err);
 void rank_plan_cracks_free(rank_plan *p);
 /* The ghosts' positions and velocities from their owners (after the node pass). */
-fdem_status rank_exchange_ghosts(fdem_sim *s, fdem_error *err);
+/* solid_forces over ranks, the ghosts exchanged meanwhile: the first
+ * inverted local tet, -1 for none, -2 if MPI failed (err says why). */
+int64_t rank_solid_forces(fdem_sim *s, fdem_error *err);
 /* Every owned node's and crack element's state to every rank (before an
  * output reads it). */
 fdem_status rank_share_state(fdem_sim *s, fdem_error *err);

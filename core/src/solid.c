@@ -354,13 +354,21 @@ static int tet_block(const fdem_sim *s, int64_t t0, int nl, double *restrict out
 
 int64_t solid_forces(fdem_sim *s)
 {
+  const int64_t nt = s->n_tets;
+  return solid_forces_lanes(s, 0, s->rank ? s->rank->n_lanes : (nt + TET_LANES - 1) / TET_LANES);
+}
+
+/* Each tet writes only its own corner slots and energies, so the lanes may
+ * be computed in any order and in parts: the same bits. */
+int64_t solid_forces_lanes(fdem_sim *s, int64_t i0, int64_t i1)
+{
   int64_t first_bad = INT64_MAX;
   /* Over MPI ranks, the lane blocks with a local tet; a lane's other tets
    * may read stale positions: only a local tet is inverted. */
   const rank_plan *rp = s->rank;
-  int64_t nt = s->n_tets, nb = rp ? rp->n_lanes : (nt + TET_LANES - 1) / TET_LANES;
+  const int64_t nt = s->n_tets;
 #pragma omp parallel for schedule(static) reduction(min : first_bad)
-  for (int64_t i = 0; i < nb; i++) {
+  for (int64_t i = i0; i < i1; i++) {
     int64_t b = rp ? rp->lanes[i] : i, t0 = b * TET_LANES;
     int nl = (int)(nt - t0 < TET_LANES ? nt - t0 : TET_LANES);
     double out[12 * TET_LANES], e[TET_LANES], pw[TET_LANES];

@@ -42,7 +42,7 @@ typedef struct fdem_partition_part {
 /* How the tets are cut (docs/scaling.md):
  *  METIS:  METIS over the face graph, each mesh node's copies owned together
  *          by the rank with most of its tets (the smallest ghost layer);
- *  BLOCKS: contiguous runs of the sums' whole blocks (2,048 tets along the
+ *  BLOCKS: contiguous runs of the sums' whole blocks (SUM_BLOCK tets along the
  *          Z-order) per rank, each block of nodes and of crack elements
  *          owned whole by the rank with most of its elements; every rank also
  *          computes the elements of the blocks it owns, so that every block is

@@ -150,6 +150,10 @@ void fdem_sim_report(const fdem_sim *sim, fdem_status_report *out);
  * what the ranks do not divide yet stop with FDEM_ERR_LIMIT, saying what. One
  * rank: nothing to do. */
 fdem_status fdem_sim_distribute(fdem_sim *sim, fdem_error *err);
+/* After fdem_sim_distribute over several ranks: writes the cut it uses to
+ * dir/partition.h5 and dir/partition.xmf (fdem_partition_write: each tet's
+ * and node's rank, for ParaView). One rank: writes nothing. */
+fdem_status fdem_sim_write_partition(const fdem_sim *sim, const char *dir, fdem_error *err);
 int fdem_sim_done(const fdem_sim *sim);
 /* Which rule of the scene's run section ends the run now. */
 typedef enum fdem_stop_rule {

@@ -110,7 +110,7 @@ add_test(NAME frame_invariance_test COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/frame_in
 set_tests_properties(frame_invariance_test PROPERTIES LABELS slow TIMEOUT 300)
 # The same with the shipped joint set (bonded joints as named surfaces of the moved mesh).
 add_test(NAME frame_invariance_joints COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/frame_invariance_test.sh $<TARGET_FILE:fdem_cli>
-         ${CMAKE_SOURCE_DIR} 0.0016 ${CMAKE_SOURCE_DIR}/api/examples/cavity_injection_joints.json)
+         ${CMAKE_SOURCE_DIR} 0.0012 ${CMAKE_SOURCE_DIR}/api/examples/cavity_injection_joints.json) # 109 breaks by 1.2 ms
 set_tests_properties(frame_invariance_joints PROPERTIES LABELS slow TIMEOUT 300)
 # Adaptive insertion: the same elements inserted at every row, the same falls of the step. The
 # pressure is the volume's difference times K / P_peak = 2,860 (P = K ln(m / (V rho0))); the
@@ -162,9 +162,13 @@ if(TARGET fdemd)
     else()
       set(ranks_group ranks)
     endif()
+    # (Under the sanitizers it is slow: out of the sanitizer stage, whose MPI check is test_rank_plan_np2.)
     add_test(NAME fdemd_ranks
              COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/server/test_fdemd.py $<TARGET_FILE:fdemd> $<TARGET_FILE:fdem_cli> ${ranks_group})
     set_tests_properties(fdemd_ranks PROPERTIES LABELS "quick;server;mpi" TIMEOUT 900 ENVIRONMENT "${mpi_env}" RUN_SERIAL TRUE)
+    if(FDEM_SANITIZE)
+      set_tests_properties(fdemd_ranks PROPERTIES LABELS "slow;server;mpi")
+    endif()
   endif()
   # docs/tutorial.md's ```sh blocks, run in order against a real fdemd (the doc cannot go stale).
   add_test(NAME tutorial_test

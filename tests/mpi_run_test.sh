@@ -5,7 +5,7 @@
 # and the same snapshot positions and velocities, bit for bit; a run on 2 ranks killed mid-run and
 # resumed on 3 ends with the history of the run never stopped. A breakable bar pulled apart
 # (tests/breakable_bar.json: crack elements, 2,600 breaks, contact) gives the same history and
-# fracture events, byte for byte, on 1, 2, 3 and 4 ranks. The coarse seed case to 1 ms (the fluid
+# fracture events, byte for byte, on 1, 2 and 3 ranks. The coarse seed case to 1 ms (the fluid
 # injected, its first 28 breaks) gives the same history and events on 1, 2 and 4 ranks, and killed
 # on 2 at 0.5 ms and resumed on 3. Adaptive insertion is refused with a message that names it.
 # usage: mpi_run_test.sh FDEM_BINARY SOURCE_DIR MPIEXEC
@@ -72,7 +72,7 @@ check "and so are the final positions" h5diff -d 0 "$out/long_one/results.h5" "$
 bar=$src/tests/breakable_bar.json
 "$fdem" run "$bar" --out "$out/bar_one" --quiet --threads 1 >/dev/null
 check "the bar breaks (over 1,000 fracture events)" test "$(wc -l <"$out/bar_one/events.csv")" -gt 1000
-for np in 2 3 4; do
+for np in 2 3; do # 4 ranks: test_rank_plan_np4's breakable bar
   "$mpiexec" --oversubscribe -n $np "$fdem" run "$bar" --out "$out/bar_np$np" --quiet --threads 1 >/dev/null 2>"$out/bar_np$np.err"
   check "bar, $np ranks: the run ends (exit 0)" test $? -eq 0
   for f in history events; do

@@ -64,6 +64,8 @@ set_tests_properties(test_seed_mesh_full PROPERTIES LABELS slow TIMEOUT 300)
 add_test(NAME cli_test COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli_test.sh $<TARGET_FILE:fdem_cli> ${CMAKE_SOURCE_DIR})
 set_tests_properties(cli_test PROPERTIES LABELS quick TIMEOUT 120)
 fdem_test(test_cavity_static LABEL slow TIMEOUT 900)
+# heavy (below): verify_quick checks lame_sphere and lame_cylinder at their coarse levels.
+set_tests_properties(test_cavity_static PROPERTIES LABELS "slow;heavy")
 fdem_test(test_solid LABEL quick)
 fdem_test(test_wave LABEL quick)
 add_test(NAME test_wave_compliance COMMAND test_wave --compliance)
@@ -94,7 +96,9 @@ fdem_test(test_contact_msh LABEL slow TIMEOUT 600)
 fdem_test(test_brazilian_platens LABEL slow TIMEOUT 900)
 fdem_test(test_joints LABEL slow TIMEOUT 600)
 add_test(NAME brazilian_disc_test COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/brazilian_disc_test.sh $<TARGET_FILE:fdem_cli> ${CMAKE_SOURCE_DIR})
-set_tests_properties(brazilian_disc_test PROPERTIES LABELS slow TIMEOUT 900)
+# heavy: verify_quick checks the disc's peak load at its coarse level, test_brazilian_platens the
+# disc loaded through contact.
+set_tests_properties(brazilian_disc_test PROPERTIES LABELS "slow;heavy" TIMEOUT 900)
 add_test(NAME hubbert_willis_test COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/hubbert_willis_test.sh $<TARGET_FILE:fdem_cli> ${CMAKE_SOURCE_DIR})
 set_tests_properties(hubbert_willis_test PROPERTIES LABELS slow TIMEOUT 900)
 foreach(shape sphere cylinder)
@@ -245,3 +249,16 @@ set_target_properties(bench_contact_search PROPERTIES RUNTIME_OUTPUT_DIRECTORY $
 # test made some tests 10x slower (deploy/test.sh also sets one thread a test).
 get_property(fdem_all_tests DIRECTORY PROPERTY TESTS)
 set_property(TEST ${fdem_all_tests} APPEND PROPERTY ENVIRONMENT OMP_WAIT_POLICY=passive)
+
+# On a fresh clone ctest has no timings of its own: the longest tests first, so that the two
+# cores are not left with one long test at the end (seconds on this machine, 2026-12-24).
+foreach(cost_pair "hubbert_willis_test 200" "breakdown_convergence_cylinder 130" "fdemd_soak 125" "verify_quick 115"
+        "frame_invariance_joints 90" "verify_hard 85" "test_contact_msh 70" "insertion_compare_test 63" "test_contact 61"
+        "tutorial_test 47" "penny_crack_test 41")
+  separate_arguments(cost_pair)
+  list(GET cost_pair 0 cost_test)
+  list(GET cost_pair 1 cost_seconds)
+  if(TEST ${cost_test})
+    set_tests_properties(${cost_test} PROPERTIES COST ${cost_seconds})
+  endif()
+endforeach()

@@ -17,11 +17,14 @@
 # ROTATED (1; default 0, which the suite runs) adds y_max, x_max turned by 90 degrees about the
 # cavity's axis: the two must agree within 5% and its cracks run along y (a mesh-bias check that
 # costs a quarter of the test; docs/verification.md has its figures).
-# usage: hubbert_willis_test.sh FDEM_BINARY SOURCE_DIR [SIZE_NEAR] [TOLERANCE] [ROTATED]
+# INITIAL (1; default 0, which the suite runs, for the CI's time) adds x_max with initial insertion:
+# its cost checked as the others', its cracks along x (ROTATED implies it).
+# usage: hubbert_willis_test.sh FDEM_BINARY SOURCE_DIR [SIZE_NEAR] [TOLERANCE] [ROTATED] [INITIAL]
 set -eu
-fdem=$1 src=$2 size_near=${3:-0.004} tol=${4:-1.25} rotated=${5:-0}
+fdem=$1 src=$2 size_near=${3:-0.004} tol=${4:-1.25} rotated=${5:-0} initial=${6:-0}
+[ "$rotated" = 1 ] && initial=1
 out=$(mktemp -d) && trap 'rm -rf "$out"' EXIT
-python3 - "$src/api/examples/cavity_injection_coarse.json" "$out" "$size_near" "$rotated" <<'PY'
+python3 - "$src/api/examples/cavity_injection_coarse.json" "$out" "$size_near" "$rotated" "$initial" <<'PY'
 import json, sys
 s = json.load(open(sys.argv[1]))
 s["mesh"].update(size_near=float(sys.argv[3]), grading_start=0.005, size_far=0.03)
@@ -34,6 +37,8 @@ states = {"free": (None, 1.4e-3, "initial"), "x_max": ([-2e6, -1e6, -1.5e6], 3.4
           "x_max_adaptive": ([-2e6, -1e6, -1.5e6], 3.4e-3, "adaptive")}
 if sys.argv[4] == "1":
     states["y_max"] = ([-1e6, -2e6, -1.5e6], 3.4e-3, "initial")
+if sys.argv[5] != "1":
+    del states["x_max"]
 for name, (p, end, insertion) in states.items():
     c = json.loads(json.dumps(s))
     # P_b is the curve's peak, and the checks read the first 40 breaks: the run ends once the
@@ -44,7 +49,8 @@ for name, (p, end, insertion) in states.items():
         c["in_situ_stress"] = {"principal_stresses": p}
     json.dump(c, open("%s/%s.json" % (sys.argv[2], name), "w"))
 PY
-pairs=("free x_max" "x_max_adaptive")
+pairs=("free x_max_adaptive")
+[ "$initial" = 1 ] && pairs=("free x_max" "x_max_adaptive")
 [ "$rotated" = 1 ] && pairs=("free x_max" "y_max x_max_adaptive")
 for pair in "${pairs[@]}"; do
   for name in $pair; do "$fdem" run "$out/$name.json" --out "$out/$name" --quiet --threads 1 >/dev/null & done
@@ -84,13 +90,13 @@ for name, (sH, sh) in S.items():
 if abs(h - 0.004) < 1e-12:
     ref = 3.3562e6
     check(abs(Pb["x_max_adaptive"] / ref - 1) < 0.05,
-          "adaptive insertion breaks where the stiff-penalty continuum does: %.3f against %.3f MPa (%+.1f%%, tolerance 5%%;"
-          " initial insertion %+.1f%%)" % (Pb["x_max_adaptive"] / 1e6, ref / 1e6, 100 * (Pb["x_max_adaptive"] / ref - 1),
-                                         100 * (Pb["x_max"] / ref - 1)))
+          "adaptive insertion breaks where the stiff-penalty continuum does: %.3f against %.3f MPa (%+.1f%%, tolerance 5%%"
+          "%s)" % (Pb["x_max_adaptive"] / 1e6, ref / 1e6, 100 * (Pb["x_max_adaptive"] / ref - 1),
+                   "; initial insertion %+.1f%%" % (100 * (Pb["x_max"] / ref - 1)) if "x_max" in Pb else ""))
 if "y_max" in S:
     check(abs(Pb["x_max"] / Pb["y_max"] - 1) < 0.05, "the two anisotropic states (rotated by 90 degrees) agree within 5%")
 # Cracks open against the least compressive horizontal stress: they run along the largest.
-for name, along in (("x_max", "x"), ("y_max", "y")):
+for name, along in (("x_max", "x"), ("y_max", "y"), ("x_max_adaptive", "x")):
     if name not in S:
         continue
     ev = [e for e in csv.DictReader(open("%s/%s/events.csv" % (out, name)))][:40]

@@ -8,7 +8,8 @@
  * breaks), a block on a slab meshed apart (contact between bodies) and the
  * coarse seed case (the fluid), with and without its breakable region. Under mpiexec on 2 ranks (quick: the
  * sanitizer build runs it, with --short: fewer steps, the bar's first
- * breaks) and 4 (slow). Adaptive insertion is refused by name. */
+ * breaks, no unbreakable seed case) and 4 (slow). Adaptive insertion is
+ * refused by name. */
 #include <cjson/cJSON.h>
 #include <mpi.h>
 
@@ -202,7 +203,7 @@ int main(int argc, char **argv)
   cJSON_SetNumberValue(cJSON_GetObjectItem(mesh, "size_far"), 0.025);
   char *intact = doc ? cJSON_PrintUnformatted(doc) : NULL;
   CHECK(intact != NULL, "the seed case without its breakable region");
-  if (intact) compare("unbreakable seed case", intact, brief ? 100 : 300, 1, 0);
+  if (intact && !brief) compare("unbreakable seed case", intact, 300, 1, 0); /* --short: its finer mesh is the slow part */
   cJSON_free(intact);
   cJSON_Delete(doc);
   free(seed);

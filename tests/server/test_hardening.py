@@ -431,9 +431,16 @@ def test_connections():
         check(st == 200, "with the streams open, the API answers")
         for sk, _ in streams:
             sk.close()
-        time.sleep(0.5)
-        sk, hd = open_stream(b)
-        check(b" 200 " in hd.split(b"\r\n")[0], "closed streams give their places back")
+        # The daemon sees a closed stream at its next write (a progress event, at most 4 a second):
+        # under the sanitizers on a loaded machine that may take a while, so ask again until it is back.
+        deadline = time.time() + 15
+        while True:
+            sk, hd = open_stream(b)
+            if b" 200 " in hd.split(b"\r\n")[0] or time.time() > deadline:
+                break
+            sk.close()
+            time.sleep(0.25)
+        check(b" 200 " in hd.split(b"\r\n")[0], "closed streams give their places back", hd[:40])
         sk.close()
         for j in (a, b):
             d.request("DELETE", "/api/v1/jobs/" + j)

@@ -3,7 +3,7 @@
 # missing, builds the normal tree (warnings as errors), an ASan+UBSan tree, a
 # clang libFuzzer tree and a ThreadSanitizer tree of the daemon; fuzzes the
 # scene loader for 30 s, runs the quick tests under ASan+UBSan, the daemon's
-# tests under TSan, and every test in the normal tree but the two labelled
+# tests under TSan, and every test in the normal tree but those labelled
 # heavy (its summary last).
 set -uo pipefail
 cd "$(dirname "$0")/.."

@@ -68,6 +68,9 @@ fdem_test(test_cavity_static LABEL slow TIMEOUT 900)
 set_tests_properties(test_cavity_static PROPERTIES LABELS "slow;heavy")
 fdem_test(test_solid LABEL quick)
 fdem_test(test_wave LABEL quick)
+if(FDEM_SANITIZE) # ten times slower there, and its kernels are test_solid's: the normal tree runs it
+  set_tests_properties(test_wave PROPERTIES LABELS slow)
+endif()
 add_test(NAME test_wave_compliance COMMAND test_wave --compliance)
 set_tests_properties(test_wave_compliance PROPERTIES LABELS slow TIMEOUT 300)
 fdem_test(test_stable_step LABEL quick)
@@ -100,7 +103,8 @@ add_test(NAME brazilian_disc_test COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/brazilian_
 # disc loaded through contact.
 set_tests_properties(brazilian_disc_test PROPERTIES LABELS "slow;heavy" TIMEOUT 900)
 add_test(NAME hubbert_willis_test COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/hubbert_willis_test.sh $<TARGET_FILE:fdem_cli> ${CMAKE_SOURCE_DIR})
-set_tests_properties(hubbert_willis_test PROPERTIES LABELS slow TIMEOUT 900)
+# heavy, for the CI's time: verify_quick checks its hubbert_willis case at the coarse level.
+set_tests_properties(hubbert_willis_test PROPERTIES LABELS "slow;heavy" TIMEOUT 900)
 foreach(shape sphere cylinder)
   add_test(NAME breakdown_convergence_${shape}
            COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/breakdown_convergence_test.sh $<TARGET_FILE:fdem_cli> ${CMAKE_SOURCE_DIR} ${shape})
@@ -115,7 +119,8 @@ set_tests_properties(frame_invariance_test PROPERTIES LABELS slow TIMEOUT 300)
 # The same with the shipped joint set (bonded joints as named surfaces of the moved mesh).
 add_test(NAME frame_invariance_joints COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/frame_invariance_test.sh $<TARGET_FILE:fdem_cli>
          ${CMAKE_SOURCE_DIR} 0.0012 ${CMAKE_SOURCE_DIR}/api/examples/cavity_injection_joints.json) # 109 breaks by 1.2 ms
-set_tests_properties(frame_invariance_joints PROPERTIES LABELS slow TIMEOUT 300)
+# heavy, for the CI's time: frame_invariance_test and frame_invariance_adaptive stay in the run.
+set_tests_properties(frame_invariance_joints PROPERTIES LABELS "slow;heavy" TIMEOUT 300)
 # Adaptive insertion: the same elements inserted at every row, the same falls of the step. The
 # pressure is the volume's difference times K / P_peak = 2,860 (P = K ln(m / (V rho0))); the
 # volume is held to 1e-9, so the pressure to 2,860 x 1e-9 ~ 3e-6 of its peak. Measured: volume
@@ -133,8 +138,13 @@ add_test(NAME verify_quick COMMAND fdem_cli verify --quick)
 set_tests_properties(verify_quick PROPERTIES LABELS slow TIMEOUT 600)
 # A small run of the harness itself, report included (quick, so that the
 # sanitizer build sees its code too).
+if(FDEM_SANITIZE) # the harness's code once under the sanitizers; the normal tree's run adds a second case
+  set(smoke_cases "--case crack_mode_I")
+else()
+  set(smoke_cases "--case crack_mode_I --case tension_bar")
+endif()
 add_test(NAME verify_smoke
-         COMMAND sh -c "$<TARGET_FILE:fdem_cli> verify --quick --case crack_mode_I --case tension_bar --out verify_smoke --report verify_smoke && test -s verify_smoke/accuracy.md && test -s verify_smoke/figures/accuracy_error_cost.svg && $<TARGET_FILE:fdem_cli> verify --hard --case sliver_mesh --case pressure_floor")
+         COMMAND sh -c "$<TARGET_FILE:fdem_cli> verify --quick ${smoke_cases} --out verify_smoke --report verify_smoke && test -s verify_smoke/accuracy.md && test -s verify_smoke/figures/accuracy_error_cost.svg && $<TARGET_FILE:fdem_cli> verify --hard --case sliver_mesh --case pressure_floor")
 set_tests_properties(verify_smoke PROPERTIES LABELS quick TIMEOUT 300)
 # The hard cases: each ends bounded or stops with an error naming its cause.
 add_test(NAME verify_hard COMMAND fdem_cli verify --hard --examples ${CMAKE_SOURCE_DIR}/api/examples)
@@ -252,8 +262,8 @@ set_property(TEST ${fdem_all_tests} APPEND PROPERTY ENVIRONMENT OMP_WAIT_POLICY=
 
 # On a fresh clone ctest has no timings of its own: the longest tests first, so that the two
 # cores are not left with one long test at the end (seconds on this machine, 2026-12-24).
-foreach(cost_pair "hubbert_willis_test 200" "breakdown_convergence_cylinder 130" "fdemd_soak 125" "verify_quick 115"
-        "frame_invariance_joints 90" "verify_hard 85" "test_contact_msh 70" "insertion_compare_test 63" "test_contact 61"
+foreach(cost_pair "breakdown_convergence_cylinder 130" "fdemd_soak 125" "verify_quick 115"
+        "verify_hard 85" "test_contact_msh 70" "insertion_compare_test 63" "test_contact 61"
         "tutorial_test 47" "penny_crack_test 41")
   separate_arguments(cost_pair)
   list(GET cost_pair 0 cost_test)

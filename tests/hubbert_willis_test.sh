@@ -17,11 +17,12 @@
 # ROTATED (1; default 0, which the suite runs) adds y_max, x_max turned by 90 degrees about the
 # cavity's axis: the two must agree within 5% and its cracks run along y (a mesh-bias check that
 # costs a quarter of the test; docs/verification.md has its figures).
-# INITIAL (1; default 0, which the suite runs, for the CI's time) adds x_max with initial insertion:
-# its cost checked as the others', its cracks along x (ROTATED implies it).
+# INITIAL (default 1; 0 leaves it out, a third shorter) runs x_max with initial insertion: its cost
+# checked as the others', its cracks along x (ROTATED implies it). Adaptive insertion's cracks are
+# checked along x in every case.
 # usage: hubbert_willis_test.sh FDEM_BINARY SOURCE_DIR [SIZE_NEAR] [TOLERANCE] [ROTATED] [INITIAL]
 set -eu
-fdem=$1 src=$2 size_near=${3:-0.004} tol=${4:-1.25} rotated=${5:-0} initial=${6:-0}
+fdem=$1 src=$2 size_near=${3:-0.004} tol=${4:-1.25} rotated=${5:-0} initial=${6:-1}
 [ "$rotated" = 1 ] && initial=1
 out=$(mktemp -d) && trap 'rm -rf "$out"' EXIT
 python3 - "$src/api/examples/cavity_injection_coarse.json" "$out" "$size_near" "$rotated" "$initial" <<'PY'

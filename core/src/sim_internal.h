@@ -489,7 +489,6 @@ void rank_plan_free(rank_plan *p);
 /* rank_cracks.c: the crack elements' and contact's share of the plan */
 fdem_status rank_plan_cracks(fdem_sim *s, rank_plan *p, fdem_error *err);
 void rank_plan_cracks_free(rank_plan *p);
-/* The ghosts' positions and velocities from their owners (after the node pass). */
 /* solid_forces over ranks, the ghosts exchanged meanwhile: the first
  * inverted local tet, -1 for none, -2 if MPI failed (err says why). */
 int64_t rank_solid_forces(fdem_sim *s, fdem_error *err);

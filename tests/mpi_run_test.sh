@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # One simulation over MPI ranks (docs/scaling.md): an elastic cavity (pressure on its wall, in-situ
-# stress, gravity, a fixed face and a moving one; 60,039 tets, 11,748 nodes: 6 node blocks) run
+# stress, gravity, a fixed face and a moving one; 60,039 tets, 11,748 nodes: 23 node blocks) run
 # alone and with mpiexec on 2, 3 and 4 ranks (oversubscribed) gives the same history, byte for byte,
 # and the same snapshot positions and velocities, bit for bit; a run on 2 ranks killed mid-run and
 # resumed on 3 ends with the history of the run never stopped. A breakable bar pulled apart

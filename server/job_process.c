@@ -220,7 +220,8 @@ int job_process_child_main(int argc, char **argv)
   if (st == FDEM_OK) {
     fdem_run_observer obs = {.user = &c, .started = child_started, .history = child_history, .progress = child_progress,
                              .checkpoint = child_checkpoint, .progress_seconds = 0.25};
-    fdem_run_options opt = {.dir = argv[2], .resume = resume};
+    /* A solver of the daemon before a kill -9 may still be exiting in this folder. */
+    fdem_run_options opt = {.dir = argv[2], .resume = resume, .lock_wait_seconds = 30};
     st = fdem_run(resume ? NULL : &scene, &opt, follower ? NULL : &obs, follower ? NULL : &summary, &err);
   }
   if (follower) { /* rank 0 reports; a failure here ends every rank */

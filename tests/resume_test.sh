@@ -27,6 +27,12 @@ check() { local what=$1; shift; if "$@"; then echo "ok: $what"; else echo "FAILE
 pid=$!
 # Kill it after a few checkpoints (polling: a busy machine may be slow).
 for i in $(seq 1 240); do grep -q "snapshots/$kill_at" "$tmp/b/results.xmf" 2>/dev/null && break; sleep 0.5; done
+# A second process in the folder meanwhile is refused, before it touches an output (it
+# would cut the CSV files back to its checkpoint under the running one: the comparisons below).
+"$fdem" run --resume "$tmp/b" --wait 0 --quiet >/dev/null 2>"$tmp/second.err"
+second=$?
+check "a resume of a folder in use is refused (exit 4), naming the lock" \
+  bash -c "test $second = 4 && grep -q 'another fdem process is writing this folder (it holds run.lock)' '$tmp/second.err'"
 kill -KILL $pid 2>/dev/null
 wait $pid 2>/dev/null
 check "the killed run left a checkpoint" test -s "$tmp/b/checkpoint.bin"

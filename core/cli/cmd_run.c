@@ -17,8 +17,8 @@
 
 void usage_run(FILE *out)
 {
-  fprintf(out, "usage: fdem run SCENE.json [--out DIR] [--threads N] [--quiet]\n"
-               "       fdem run --resume DIR [--threads N] [--quiet]\n\n"
+  fprintf(out, "usage: fdem run SCENE.json [--out DIR] [--threads N] [--wait S] [--quiet]\n"
+               "       fdem run --resume DIR [--threads N] [--wait S] [--quiet]\n\n"
                "Runs the scene to its end time. Writes DIR/history.csv (one row per history\n"
                "interval: time, dt, energies, broken crack elements by mode, reaction forces\n"
                "per constrained surface), DIR/events.csv (one row per crack element that\n"
@@ -28,9 +28,12 @@ void usage_run(FILE *out)
                "With each snapshot it writes DIR/checkpoint.bin; --resume DIR continues from\n"
                "it (scene from DIR/scene.json) and ends with the same results, bit for bit,\n"
                "as a run never stopped.\n"
+               "One process writes DIR at a time (it holds DIR/run.lock): while another does,\n"
+               "the run waits up to --wait seconds (default 10: a killed run may still be\n"
+               "exiting), then stops with an I/O error before it touches a file.\n"
                "Started by mpirun (mpirun -np N fdem run ...), one run over N ranks, each of\n"
-               "--threads threads; rank 0 writes DIR as one process would (elastic scenes so\n"
-               "far: crack elements, a fluid or contact are refused; docs/scaling.md).\n"
+               "--threads threads; rank 0 writes DIR as one process would (every scene but\n"
+               "adaptive insertion; docs/scaling.md).\n"
                "Progress goes to stderr: a bar on a terminal, plain lines otherwise.\n"
                "SIGINT or SIGTERM stops the run at the next progress check; the summary then says\n"
                "\"dismissed\" and every history row written so far is kept.\n"
@@ -91,11 +94,20 @@ int cmd_run(int argc, char **argv)
 {
   const char *scene_path = NULL, *out_dir = NULL, *resume = NULL;
   int threads = 0, quiet = 0;
+  double wait_seconds = 10;
   char resume_scene[1200];
   for (int i = 0; i < argc; i++) {
     if (!strcmp(argv[i], "--out") && i + 1 < argc) out_dir = argv[++i];
     else if (!strcmp(argv[i], "--resume") && i + 1 < argc) resume = argv[++i];
     else if (!strcmp(argv[i], "--threads") && i + 1 < argc) threads = atoi(argv[++i]);
+    else if (!strcmp(argv[i], "--wait") && i + 1 < argc) {
+      char *end;
+      wait_seconds = strtod(argv[++i], &end);
+      if (end == argv[i] || *end || !(wait_seconds >= 0 && wait_seconds <= 86400)) {
+        fprintf(stderr, "fdem run: --wait: '%s' is not a number of seconds from 0 to 86400\n", argv[i]);
+        return 1;
+      }
+    }
     else if (!strcmp(argv[i], "--quiet")) quiet = 1;
     else if (!scene_path && argv[i][0] != '-') scene_path = argv[i];
     else {
@@ -139,7 +151,7 @@ int cmd_run(int argc, char **argv)
   sigaction(SIGTERM, &sa, NULL);
   fdem_run_observer obs = {.user = &ctx, .started = on_started, .progress = on_progress,
                            .progress_seconds = ctx.tty ? 0.25 : (quiet ? 0.5 : 5.0)};
-  fdem_run_options opt = {.dir = dir, .resume = resume != NULL};
+  fdem_run_options opt = {.dir = dir, .resume = resume != NULL, .lock_wait_seconds = wait_seconds};
   fdem_error err = {0};
   char *summary = NULL;
   fdem_status st = fdem_run(resume ? NULL : &scene, &opt, &obs, &summary, &err);

@@ -4,8 +4,11 @@
 #include <limits.h>
 #include <math.h>
 #include <stdlib.h>
+#include <fcntl.h>
 #include <string.h>
+#include <sys/file.h>
 #include <sys/stat.h>
+#include <time.h>
 #include <unistd.h>
 #ifdef _OPENMP
 #include <omp.h>
@@ -29,6 +32,45 @@ int fdem_make_dirs(const char *path)
       *p = '/';
     }
   return mkdir(buf, 0755) && errno != EEXIST ? -1 : 0;
+}
+
+/* One process writes a results folder at a time. Two would cut each other's
+ * CSV files back and fail on each other's HDF5 lock: a run resumed while
+ * the process it replaces is still dying (a daemon killed -9 takes its
+ * solvers with it, but a solver inside fsync exits only when that returns),
+ * or a second `fdem run --out` of the same folder. The lock is the
+ * kernel's (flock on DIR/run.lock), so it goes with its process however
+ * that ends. The descriptor, or -1 with err set. */
+static int lock_folder(const char *dir, double wait_seconds, fdem_error *err)
+{
+  char path[1200];
+  snprintf(path, sizeof path, "%s/run.lock", dir);
+  int fd = open(path, O_RDWR | O_CREAT | O_CLOEXEC, 0644);
+  if (fd < 0) {
+    fdem_fail(err, FDEM_ERR_IO, "%s: cannot open the folder's lock: %s", path, strerror(errno));
+    return -1;
+  }
+  const struct timespec pause = {.tv_nsec = 50 * 1000 * 1000};
+  for (double waited = 0;; waited += 0.05) {
+    if (flock(fd, LOCK_EX | LOCK_NB) == 0) return fd;
+    if (errno != EWOULDBLOCK && errno != EINTR) break;
+    if (waited >= wait_seconds) {
+      errno = EWOULDBLOCK;
+      break;
+    }
+    nanosleep(&pause, NULL);
+  }
+  int e = errno;
+  close(fd);
+  if (e == EWOULDBLOCK && wait_seconds > 0)
+    fdem_fail(err, FDEM_ERR_IO, "%s: another fdem process is writing this folder (it holds run.lock), and did not "
+              "end within %g s", dir, wait_seconds);
+  else if (e == EWOULDBLOCK)
+    fdem_fail(err, FDEM_ERR_IO, "%s: another fdem process is writing this folder (it holds run.lock); "
+              "wait for it to end, or give another --out", dir);
+  else
+    fdem_fail(err, FDEM_ERR_IO, "%s: cannot lock the folder: %s", path, strerror(e));
+  return -1;
 }
 
 static int write_atomically(const char *dir, const char *name, const char *text)
@@ -304,6 +346,8 @@ fdem_status fdem_run(const fdem_scene *scene, const fdem_run_options *opt, const
   c.ranks = fdem_comm_size(), c.follower = fdem_comm_rank() > 0;
   if (!c.follower && fdem_make_dirs(c.dir) != 0)
     return fdem_fail(err, FDEM_ERR_IO, "%s: cannot create the folder: %s", c.dir, strerror(errno));
+  int lock = c.follower ? -1 : lock_folder(c.dir, opt->lock_wait_seconds, err);
+  if (!c.follower && lock < 0) return err->status;
   if (opt->resume) {
     char path[1200];
     fdem_diagnostics diag = {0};
@@ -314,7 +358,10 @@ fdem_status fdem_run(const fdem_scene *scene, const fdem_run_options *opt, const
       fdem_fail(err, st, "%s: %s%s%s", path, diag.count ? diag.items[0].where : "", diag.count ? ": " : "",
                 diag.count ? diag.items[0].message : fdem_status_text(st));
     fdem_diagnostics_free(&diag);
-    if (st != FDEM_OK) return st;
+    if (st != FDEM_OK) {
+      if (lock >= 0) close(lock);
+      return st;
+    }
     c.scene = &loaded;
   }
   fdem_scene with_abs_path;
@@ -358,5 +405,6 @@ fdem_status fdem_run(const fdem_scene *scene, const fdem_run_options *opt, const
   fdem_model_free(&c.model);
   if (opt->resume) fdem_scene_free(&loaded);
   cJSON_free(resumable);
+  close(lock); /* after every output is closed */
   return st;
 }

@@ -84,7 +84,7 @@ for jid, v in jobs.items():
         if len(h) != len(reference[v]) or any(abs(a - b) > 1e-8 * max(1.0, abs(b)) for a, b in zip(h, reference[v])):
             bad_history.append(jid)
     elif states[jid] == "failed":
-        failed_why.add(d.job(jid)["message"][:80])
+        failed_why.add(d.job(jid)["message"])
 check(not bad_streams, "every stream ends with one done, event numbers increasing, none repeated", bad_streams[:5])
 n_ok = list(states.values()).count("successful")
 check(n_ok > N / 2 and not bad_history, "every successful job's history equals the CLI's (%d jobs)" % n_ok, bad_history[:5])

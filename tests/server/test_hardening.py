@@ -16,6 +16,7 @@ process: each job's solver in its own process: a SIGSEGV fails that job
 connections: clients trickling requests that never end are cut at the
         request deadline; event streams capped per job and in total, and
         exempt from the deadline."""
+import fcntl
 import json
 import os
 import shutil
@@ -327,7 +328,19 @@ def test_process():
     while time.time() < deadline and child_pids(c):
         time.sleep(0.05)
     check(not child_pids(c), "no simulation outlives a daemon killed with SIGKILL")
+    # A solver killed inside a system call (fsync of a checkpoint, under load)
+    # exits only when that returns, still holding the folder and HDF5's lock on
+    # results.h5: held here, the next daemon's solver must wait, not fail.
+    job_dir = os.path.join(d.data_dir, "jobs", c)
+    held = [open(os.path.join(job_dir, n), "r+b") for n in ("run.lock", "results.h5")]
+    for f in held:
+        fcntl.flock(f, fcntl.LOCK_EX | fcntl.LOCK_NB)
     d.start()
+    time.sleep(2)
+    check(d.job(c)["status"] == "running", "while the dying solver holds the folder, the resumed job waits",
+          d.job(c)["message"])
+    for f in held:
+        f.close()
     jc = d.wait(c, timeout=180)
     check(jc["status"] == "successful" and "resumed" in d.log(), "the next daemon resumes the job to its end", jc["message"])
     d.stop()

@@ -63,6 +63,7 @@ typedef struct fdem_run_observer {
 typedef struct fdem_run_options {
   const char *dir;  /* output folder; created if missing */
   int resume;       /* continue from dir/checkpoint.bin (scene from dir/scene.json) */
+  double lock_wait_seconds; /* how long to wait while another process still holds dir/run.lock (0: fail at once) */
 } fdem_run_options;
 
 /* Runs `scene` (NULL when resuming: read from dir/scene.json). On return

@@ -263,7 +263,7 @@ set_property(TEST ${fdem_all_tests} APPEND PROPERTY ENVIRONMENT OMP_WAIT_POLICY=
 # On a fresh clone ctest has no timings of its own: the longest tests first, so that the two
 # cores are not left with one long test at the end (seconds on this machine, 2026-12-24).
 foreach(cost_pair "breakdown_convergence_cylinder 130" "fdemd_soak 125" "verify_quick 115"
-        "verify_hard 85" "test_contact_msh 70" "insertion_compare_test 63" "test_contact 61"
+        "verify_hard 85" "test_contact_msh 70" "insertion_compare_test 75" "test_contact 61"
         "tutorial_test 47" "penny_crack_test 41")
   separate_arguments(cost_pair)
   list(GET cost_pair 0 cost_test)

@@ -9,7 +9,11 @@
 # 5% on the breakdown and late pressure, 25% on the broken count (it follows the crack paths). And
 # adaptive insertion's own stored references, as seed_coarse_test.sh keeps initial insertion's (1%
 # before breakdown, 5% late, 10% on the count), plus what it must do: insert fewer elements than
-# the region has, none of them past its strength, and close the energy balance.
+# the region has, none of them past its strength, and close the energy balance. Last, the same adaptive
+# run at a safety factor of 0.9 (api/examples/cavity_injection_adaptive.json's): 0.556 of the steps,
+# and the same answers (measured 2026-12-24: P_b +0.65%, the late mean +0.3%, 127 broken against 136);
+# tolerances 1.5% on P_b (the step's own error: it grows with the step, docs/seed-case.md), 5% on the
+# late mean and 25% on the count, as against initial insertion.
 # usage: insertion_compare_test.sh FDEM_BINARY SOURCE_DIR
 set -eu
 fdem=$1 src=$2
@@ -19,9 +23,12 @@ import json, sys
 s = json.load(open(sys.argv[1]))
 s["breakable"]["insertion"] = "adaptive"
 json.dump(s, open(sys.argv[2], "w"))
+s["run"]["safety_factor"] = 0.9
+json.dump(s, open(sys.argv[2].replace(".json", "_fast.json"), "w"))
 PY
 "$fdem" run "$src/api/examples/cavity_injection_coarse.json" --out "$out/i" --quiet >/dev/null
 "$fdem" run "$out/adaptive.json" --out "$out/a" --quiet >/dev/null
+"$fdem" run "$out/adaptive_fast.json" --out "$out/f" --quiet >/dev/null
 python3 - "$out" <<'PY'
 import csv, json, sys
 out = sys.argv[1]
@@ -59,6 +66,16 @@ h = list(csv.DictReader(open(out + "/a/history.csv")))
 live = [int(r["crack_elements"]) for r in h]
 check(live[0] == 0 and live == sorted(live) and live[-1] == ins["crack_elements_live"],
       "the history's crack_elements grows from 0 to %d" % live[-1])
+f = json.load(open(out + "/f/summary.json"))
+f["late_mean_pressure"] = late_mean("f")
+for k, tol in (("breakdown_pressure", 0.015), ("late_mean_pressure", 0.05)):
+    err = f[k] / a[k] - 1
+    check(abs(err) <= tol, "safety 0.9: %s %.6g against 0.5's %.6g (%+.2f%%, tolerance %g%%)" %
+          (k, f[k], a[k], 100 * err, 100 * tol))
+bf = sum(f["broken"].values())
+check(abs(bf / ba - 1) <= 0.25, "safety 0.9: broken %d against 0.5's %d" % (bf, ba))
+check(f["steps"] <= 0.6 * a["steps"], "safety 0.9: %d steps against 0.5's %d" % (f["steps"], a["steps"]))
+check(f["energy_balance_error_max"] < 0.01, "safety 0.9: energy balance error %.2g < 1%%" % f["energy_balance_error_max"])
 print("insertion_compare_test: %d failed" % len(fails))
 sys.exit(1 if fails else 0)
 PY

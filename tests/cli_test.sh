@@ -186,6 +186,15 @@ sp = r['node_phase_split']
 assert sp['checksum_finite'] and 0 < sp['gather_ms'] and sp['gather_nodes_per_s_per_core'] > 0, sp
 assert 'update_ms' in sp and 'update_nodes_per_s_per_core' in sp, sp
 "
+# bench --from DIR steps on from a run's checkpoint (its last: the run's end).
+"$fdem" bench --from "$tmp/to_end" --steps 4 --rounds 2 --threads 1 >"$tmp/bench_from.txt" 2>&1
+check "bench --from starts from the run's checkpoint" python3 -c "
+import json
+t = open('$tmp/bench_from.txt').read()
+b = json.loads(t[t.index('{'):]); s = json.load(open('$tmp/to_end/summary.json'))
+assert b['from_time'] == s['sim_time'] and b['from_step'] == s['steps'] and b['rows'][0]['step_ms'] > 0, (b, s['sim_time'])
+"
+check "bench --from with --insertion is refused" exit_is 1 "$fdem" bench --from "$tmp/to_end" --insertion adaptive
 
 echo "cli_test: $fails failed"
 test $fails -eq 0

@@ -12,13 +12,15 @@
 #endif
 
 #include "cli.h"
+#include "fdem/checkpoint.h"
 #include "fdem/comm.h"
 #include "fdem/mesh.h"
 #include "fdem/sim.h"
 
 void usage_bench(FILE *out)
 {
-  fprintf(out, "usage: fdem bench [SCENE.json] [--steps N] [--rounds R] [--threads LIST] [--insertion LIST]\n\n"
+  fprintf(out, "usage: fdem bench [SCENE.json] [--steps N] [--rounds R] [--threads LIST] [--insertion LIST]\n"
+               "       fdem bench --from DIR [--steps N] [--rounds R] [--threads LIST]\n\n"
                "Times N steps (default 200) of the scene's model (default:\n"
                "api/examples/cavity_injection.json) for each thread count in LIST\n"
                "(default 1,2) and insertion mode in LIST (default initial,adaptive:\n"
@@ -36,7 +38,11 @@ void usage_bench(FILE *out)
                "adaptive insertion yet, docs/scaling.md).\n"
                "then a JSON object with the rows, the phase split and peak memory per tet;\n"
                "node_phase_split times the node phase's force gather alone: the rest\n"
-               "of the phase is the update (velocity, position, energies).\n");
+               "of the phase is the update (velocity, position, energies).\n"
+               "--from DIR times the steps from a run's checkpoint instead (DIR/scene.json\n"
+               "and DIR/checkpoint.bin, as fdem run --resume reads them): the state a run\n"
+               "reached, cracks and all, in the scene's own insertion mode (the late phase\n"
+               "of a run, which a fresh model does not show).\n");
 }
 
 static double peak_rss_bytes(void)
@@ -51,12 +57,15 @@ int cmd_bench(int argc, char **argv)
   const int ranks = fdem_comm_size(), lead = fdem_comm_rank() == 0; /* under mpirun: rank 0 prints */
   const char *path = "api/examples/cavity_injection.json", *list = "1,2";
   const char *modes = ranks > 1 ? "initial" : "initial,adaptive";
-  int64_t steps = 200, rounds = 5;
+  const char *from = NULL;
+  char from_scene[1100], from_checkpoint[1100];
+  int64_t steps = 200, rounds = 5, modes_given = 0;
   for (int i = 0; i < argc; i++) {
     if (!strcmp(argv[i], "--steps") && i + 1 < argc) steps = atoll(argv[++i]);
     else if (!strcmp(argv[i], "--threads") && i + 1 < argc) list = argv[++i];
     else if (!strcmp(argv[i], "--rounds") && i + 1 < argc) rounds = atoll(argv[++i]);
-    else if (!strcmp(argv[i], "--insertion") && i + 1 < argc) modes = argv[++i];
+    else if (!strcmp(argv[i], "--insertion") && i + 1 < argc) modes = argv[++i], modes_given = 1;
+    else if (!strcmp(argv[i], "--from") && i + 1 < argc) from = argv[++i];
     else if (argv[i][0] != '-') path = argv[i];
     else {
       usage_bench(stderr);
@@ -73,9 +82,19 @@ int cmd_bench(int argc, char **argv)
     usage_bench(stderr);
     return 1;
   }
+  if (from && (modes_given || strcmp(path, "api/examples/cavity_injection.json"))) {
+    fprintf(stderr, "bench: --from DIR takes the scene and its insertion mode from DIR\n");
+    return 1;
+  }
+  if (from) {
+    snprintf(from_scene, sizeof from_scene, "%s/scene.json", from);
+    snprintf(from_checkpoint, sizeof from_checkpoint, "%s/checkpoint.bin", from);
+    path = from_scene;
+  }
   fdem_scene scene;
   int rc = cli_load_scene(path, &scene);
   if (rc) return rc;
+  if (from) modes = scene.breakable.adaptive ? "adaptive" : "initial";
   scene.run.end_time = 1e30; /* run exactly `steps` steps */
   scene.run.history_interval = 1e30;
   scene.run.max_steps = 0;
@@ -118,7 +137,16 @@ int cmd_bench(int argc, char **argv)
     fdem_sim *sim = NULL;
     st = fdem_sim_create(&scene, &model, &sim, &err);
     if (st == FDEM_OK) st = fdem_sim_distribute(sim, &err); /* under mpirun: this rank's share */
-    if (st == FDEM_OK) fdem_sim_perturb(sim, 0.3);
+    unsigned char host[4096]; /* fdem run's marks, not used here */
+    size_t host_len = 0;
+    if (st == FDEM_OK && from) st = fdem_checkpoint_read(sim, from_checkpoint, host, sizeof host, &host_len, &err);
+    else if (st == FDEM_OK) fdem_sim_perturb(sim, 0.3);
+    if (st == FDEM_OK && from && !cJSON_GetObjectItem(out, "from_time")) { /* the state the steps start from */
+      fdem_status_report r;
+      fdem_sim_report(sim, &r);
+      cJSON_AddNumberToObject(out, "from_time", r.time);
+      cJSON_AddNumberToObject(out, "from_step", (double)r.step);
+    }
     if (st == FDEM_OK) st = fdem_sim_advance(sim, 5, NULL, &err); /* warm caches and pages */
     double phase[FDEM_PHASE_COUNT], total = INFINITY;
     for (int p = 0; p < FDEM_PHASE_COUNT; p++) phase[p] = INFINITY;

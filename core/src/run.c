@@ -40,12 +40,18 @@ int fdem_make_dirs(const char *path)
  * solvers with it, but a solver inside fsync exits only when that returns),
  * or a second `fdem run --out` of the same folder. The lock is the
  * kernel's (flock on DIR/run.lock), so it goes with its process however
- * that ends. The descriptor, or -1 with err set. */
+ * that ends. The descriptor; -2 where the file system has no such locks
+ * (some network and FUSE mounts: the run goes on unguarded, as before);
+ * -1 with err set. */
 static int lock_folder(const char *dir, double wait_seconds, fdem_error *err)
 {
   char path[1200];
   snprintf(path, sizeof path, "%s/run.lock", dir);
   int fd = open(path, O_RDWR | O_CREAT | O_CLOEXEC, 0644);
+  if (fd < 0 && errno == ENOENT) {
+    fdem_fail(err, FDEM_ERR_IO, "%s: no such folder", dir);
+    return -1;
+  }
   if (fd < 0) {
     fdem_fail(err, FDEM_ERR_IO, "%s: cannot open the folder's lock: %s", path, strerror(errno));
     return -1;
@@ -62,12 +68,10 @@ static int lock_folder(const char *dir, double wait_seconds, fdem_error *err)
   }
   int e = errno;
   close(fd);
-  if (e == EWOULDBLOCK && wait_seconds > 0)
-    fdem_fail(err, FDEM_ERR_IO, "%s: another fdem process is writing this folder (it holds run.lock), and did not "
-              "end within %g s", dir, wait_seconds);
-  else if (e == EWOULDBLOCK)
-    fdem_fail(err, FDEM_ERR_IO, "%s: another fdem process is writing this folder (it holds run.lock); "
-              "wait for it to end, or give another --out", dir);
+  if (e == ENOLCK || e == EOPNOTSUPP || e == ENOSYS) return -2;
+  if (e == EWOULDBLOCK)
+    fdem_fail(err, FDEM_ERR_IO, "%s: another fdem process is writing this folder (it holds run.lock)%s", dir,
+              wait_seconds > 0 ? ", and it did not end in time" : "");
   else
     fdem_fail(err, FDEM_ERR_IO, "%s: cannot lock the folder: %s", path, strerror(e));
   return -1;
@@ -200,6 +204,12 @@ static char *scene_for_resume(const fdem_scene *sc)
 static fdem_status open_fresh(run_state *c, fdem_error *err)
 {
   char path[1200];
+  /* A checkpoint of an earlier run in this folder is not this run's: a kill
+   * before this run's first one must not resume from it. */
+  snprintf(path, sizeof path, "%s.tmp", c->checkpoint_path);
+  if ((unlink(c->checkpoint_path) != 0 && errno != ENOENT) || (unlink(path) != 0 && errno != ENOENT))
+    return fdem_fail(err, FDEM_ERR_IO, "%s: cannot remove the earlier run's checkpoint: %s", c->checkpoint_path,
+                     strerror(errno));
   if (write_atomically(c->dir, "scene.json", c->scene->source_json) != 0)
     return fdem_fail(err, FDEM_ERR_IO, "%s/scene.json: cannot write: %s", c->dir, strerror(errno));
   snprintf(path, sizeof path, "%s/history.csv", c->dir);
@@ -344,10 +354,17 @@ fdem_status fdem_run(const fdem_scene *scene, const fdem_run_options *opt, const
   snprintf(c.dir, sizeof c.dir, "%s", opt->dir);
   snprintf(c.checkpoint_path, sizeof c.checkpoint_path, "%s/checkpoint.bin", c.dir);
   c.ranks = fdem_comm_size(), c.follower = fdem_comm_rank() > 0;
-  if (!c.follower && fdem_make_dirs(c.dir) != 0)
+  if (!c.follower && !opt->resume && fdem_make_dirs(c.dir) != 0) /* a folder to resume must exist */
     return fdem_fail(err, FDEM_ERR_IO, "%s: cannot create the folder: %s", c.dir, strerror(errno));
-  int lock = c.follower ? -1 : lock_folder(c.dir, opt->lock_wait_seconds, err);
-  if (!c.follower && lock < 0) return err->status;
+  int lock = c.follower ? -2 : lock_folder(c.dir, opt->lock_wait_seconds, err);
+  if (lock == -1) return err->status;
+  /* The other ranks read DIR (the scene, the checkpoint) only once rank 0 holds it. */
+  int64_t held = 1;
+  st = fdem_comm_min_i64(&held, err);
+  if (st != FDEM_OK) {
+    if (lock >= 0) close(lock);
+    return st;
+  }
   if (opt->resume) {
     char path[1200];
     fdem_diagnostics diag = {0};
@@ -405,6 +422,6 @@ fdem_status fdem_run(const fdem_scene *scene, const fdem_run_options *opt, const
   fdem_model_free(&c.model);
   if (opt->resume) fdem_scene_free(&loaded);
   cJSON_free(resumable);
-  close(lock); /* after every output is closed */
+  if (lock >= 0) close(lock); /* after every output is closed */
   return st;
 }

@@ -335,14 +335,18 @@ def test_process():
     held = [open(os.path.join(job_dir, n), "r+b") for n in ("run.lock", "results.h5")]
     for f in held:
         fcntl.flock(f, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    started_before = d.log().count("job_started job=%s " % c)
     d.start()
     time.sleep(2)
-    check(d.job(c)["status"] == "running", "while the dying solver holds the folder, the resumed job waits",
-          d.job(c)["message"])
+    jw = d.job(c)
+    check(jw["status"] == "running" and jw["message"] == "running: resumed from its last checkpoint after a daemon restart"
+          and d.log().count("job_started job=%s " % c) == started_before,
+          "while the dying solver holds the folder, the next daemon's solver waits (taken, not started)", jw["message"])
     for f in held:
         f.close()
     jc = d.wait(c, timeout=180)
-    check(jc["status"] == "successful" and "resumed" in d.log(), "the next daemon resumes the job to its end", jc["message"])
+    resumed_line = [ln for ln in d.log().splitlines() if "job_started job=%s " % c in ln and "resumed=1" in ln]
+    check(jc["status"] == "successful" and resumed_line, "the next daemon resumes the job to its end", jc["message"])
     d.stop()
 
     # 3. A job past its memory limit fails alone.

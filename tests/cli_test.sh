@@ -73,7 +73,7 @@ check "partition with an unknown option names it" bash -c "'$fdem' partition '$s
 check "partition refuses an empty entry in --parts" exit_is 1 "$fdem" partition "$src/api/examples/cavity_injection_coarse.json" --parts 2,4,
 check "partition --method blocks cuts at whole blocks" bash -c "'$fdem' partition '$src/api/examples/cavity_injection_coarse.json' --parts 4 --method blocks | grep -q '^4,4429,'"
 check "partition --method blocks names the block limit" bash -c "'$fdem' partition '$src/api/examples/cavity_injection_coarse.json' --parts 10 --method blocks 2>&1 | grep -q 'one block of 512 tets per part'"
-check "partition names a bad --method" bash -c "'$fdem' partition '$src/api/examples/cavity_injection_coarse.json' --method kway 2>&1 | grep -q -- '--method takes metis or blocks, got \"kway\"'"
+check "partition names a bad --method" bash -c "'$fdem' partition '$src/api/examples/cavity_injection_coarse.json' --method kway 2>&1 | grep -q -- '--method takes metis, blocks or metis-blocks, got \"kway\"'"
 check "run names a bad --wait" bash -c "'$fdem' run '$src/api/examples/cavity_injection_coarse.json' --wait soon 2>&1 | grep -q -- '--wait: .soon. is not a number of seconds'"
 check "msh_file that does not exist exits 4" exit_is 4 "$fdem" mesh "$tmp/missing.json"
 python3 -c "

@@ -74,7 +74,7 @@ static void check_blocks(const fdem_model *m, const fdem_partition *p, const cha
   int whole = 1, ordered = 1, majority = 1;
   for (int64_t t = 0; t < m->n_tets; t++) {
     whole &= p->tet_part[t] == p->tet_part[t / B * B];
-    ordered &= t == 0 || p->tet_part[t] >= p->tet_part[t - 1];
+    ordered &= t == 0 || p->tet_part[t] >= p->tet_part[t - 1] || p->method == FDEM_PARTITION_METIS_BLOCKS; /* placed by METIS */
   }
   int64_t *count = calloc((size_t)p->parts, sizeof *count);
   for (int64_t b = 0; b * BN < m->n_nodes; b++) {
@@ -103,7 +103,7 @@ static void check_partition(const fdem_model *m, int parts, int adaptive, fdem_p
 {
   fdem_partition p, q;
   fdem_error err = {0};
-  const int blocks = method == FDEM_PARTITION_BLOCKS;
+  const int blocks = method == FDEM_PARTITION_BLOCKS || method == FDEM_PARTITION_METIS_BLOCKS; /* whole blocks */
   CHECK(fdem_partition_build_method(m, parts, adaptive, method, &p, &err) == FDEM_OK, "%s, %d parts: %s", label, parts,
         err.message);
   if (!p.part) return;
@@ -132,7 +132,7 @@ static void check_partition(const fdem_model *m, int parts, int adaptive, fdem_p
       for (int64_t t = b * SUM_BLOCK; t < m->n_tets && t < (b + 1) * SUM_BLOCK; t++) bw += (double)p.tet_weight[t];
       slack = fmax(slack, bw);
     }
-  CHECK(most_weight <= (blocks ? mean : 1.03 * mean) + slack, "%s, %d parts: the heaviest rank holds %.4f of the mean weight",
+  CHECK(most_weight <= (method == FDEM_PARTITION_BLOCKS ? mean : 1.03 * mean) + slack, "%s, %d parts: the heaviest rank holds %.4f of the mean weight",
         label, parts, most_weight / mean);
   CHECK(edge_cut(m, p.tet_part) == p.edge_cut, "%s, %d parts: edge cut %lld, counted %lld", label, parts,
         (long long)p.edge_cut, (long long)edge_cut(m, p.tet_part));
@@ -264,6 +264,7 @@ static void check_block_method(void)
          (long long)m.n_nodes, (long long)m.n_cracks);
   CHECK(nb >= 4, "blocks: %lld tet blocks, the test needs 4", (long long)nb);
   for (int parts = 1; parts <= 4; parts++) check_partition(&m, parts, 0, FDEM_PARTITION_BLOCKS, "blocks");
+  for (int parts = 1; parts <= 4; parts++) check_partition(&m, parts, 0, FDEM_PARTITION_METIS_BLOCKS, "METIS of the blocks");
   fdem_partition p;
   char expected[64];
   snprintf(expected, sizeof expected, "block of %d tets", SUM_BLOCK);

@@ -15,13 +15,14 @@
 
 void usage_partition(FILE *out)
 {
-  fprintf(out, "usage: fdem partition SCENE.json [--parts LIST] [--method metis|blocks]\n"
+  fprintf(out, "usage: fdem partition SCENE.json [--parts LIST] [--method metis|blocks|metis-blocks]\n"
                "                      [--insertion initial|adaptive] [--ranks] [--write DIR]\n\n"
                "Cuts the scene's model for each part count in LIST (default 2,4,8,16), weighted\n"
                "by each tet's work in a step, and prints one CSV row each. --method metis (the\n"
-               "default): METIS over the tets' face graph; blocks: contiguous runs of the sums'\n"
-               "whole blocks of 2,048 tets along the Z-order, so that every block is summed on\n"
-               "one rank (docs/scaling.md). The row:\n"
+               "default): METIS over the tets' face graph; blocks (what runs over MPI ranks\n"
+               "use): contiguous runs of the sums' whole blocks of 512 tets along the Z-order,\n"
+               "so that every block is summed on one rank; metis-blocks: whole blocks too,\n"
+               "placed by METIS over the blocks' graph (docs/scaling.md). The row:\n"
                "  parts,tets,nodes,edge_cut,imbalance,redundancy,max_ghost_nodes,mean_ghost_nodes,\n"
                "  max_bytes_in,mean_bytes_in,max_ghost_mesh_nodes,max_neighbours,seconds\n"
                "imbalance: the largest rank's estimated step cost (its owned and ghost elements\n"
@@ -99,11 +100,13 @@ int cmd_partition(int argc, char **argv)
     fprintf(stderr, "partition: --insertion takes initial or adaptive, got \"%s\"\n", mode);
     return 1;
   }
-  if (strcmp(method, "metis") && strcmp(method, "blocks")) {
-    fprintf(stderr, "partition: --method takes metis or blocks, got \"%s\"\n", method);
+  if (strcmp(method, "metis") && strcmp(method, "blocks") && strcmp(method, "metis-blocks")) {
+    fprintf(stderr, "partition: --method takes metis, blocks or metis-blocks, got \"%s\"\n", method);
     return 1;
   }
-  fdem_partition_method how = !strcmp(method, "blocks") ? FDEM_PARTITION_BLOCKS : FDEM_PARTITION_METIS;
+  fdem_partition_method how = !strcmp(method, "blocks")         ? FDEM_PARTITION_BLOCKS
+                              : !strcmp(method, "metis-blocks") ? FDEM_PARTITION_METIS_BLOCKS
+                                                                : FDEM_PARTITION_METIS;
   int counts[MAX_COUNTS], n_counts = 0;
   for (const char *c = list;;) { /* a comma-separated list of counts, no empty entry */
     char *end = (char *)c;

@@ -83,7 +83,7 @@ fdem_status fdem_halo_build(const fdem_model *m, const fdem_partition *p, int ra
     free(recv), free(send), free(is_peer);
     return fdem_fail(err, FDEM_ERR_NOMEM, "out of memory building the halo");
   }
-  const int blocks = p->method == FDEM_PARTITION_BLOCKS;
+  const int blocks = p->method == FDEM_PARTITION_BLOCKS || p->method == FDEM_PARTITION_METIS_BLOCKS;
   for (int64_t t = 0; t < m->n_tets; t++)
     element_pairs(&m->tet[4 * t], 4, p->node_part, blocks ? p->tet_part[t] : -1, rank, recv, &nr, send, &ns);
   for (int64_t c = 0; c < m->n_cracks; c++)

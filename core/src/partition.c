@@ -329,6 +329,70 @@ static void cut_blocks(const fdem_model *m, int parts, const int64_t *w, int32_t
   }
 }
 
+/* The tet blocks to ranks by METIS over the blocks' graph: whole blocks, as
+ * the block cut, placed by the faces they share rather than along the curve.
+ * A rank METIS leaves empty is refused (the caller falls back). */
+static fdem_status cut_block_graph(const fdem_model *m, int parts, const int64_t *w, int32_t *tet_part, int *empty,
+                                   fdem_error *err)
+{
+  const int64_t nt = m->n_tets, nb = (nt + SUM_BLOCK - 1) / SUM_BLOCK;
+  idx_t *xadj = NULL, *adj = NULL;
+  fdem_status st = face_graph(m, &xadj, &adj, err);
+  if (st != FDEM_OK) return st;
+  /* Block pairs across the tets' faces, each face once from each side. */
+  int64_t n_pairs = 0;
+  uint64_t *pair = malloc((size_t)(xadj[nt] + 1) * sizeof *pair);
+  idx_t *bx = calloc((size_t)nb + 1, sizeof *bx), *badj = NULL, *bew = NULL, *bvw = calloc((size_t)nb + 1, sizeof *bvw);
+  idx_t *part = malloc((size_t)(nb + 1) * sizeof *part);
+  if (!pair || !bx || !bvw || !part) goto oom;
+  for (int64_t t = 0; t < nt; t++)
+    for (idx_t k = xadj[t]; k < xadj[t + 1]; k++) {
+      uint64_t a = (uint64_t)(t / SUM_BLOCK), b = (uint64_t)(adj[k] / SUM_BLOCK);
+      if (a != b) pair[n_pairs++] = a << 32 | b;
+    }
+  qsort(pair, (size_t)n_pairs, sizeof *pair, cmp_u64);
+  int64_t n_edges = 0;
+  for (int64_t i = 0; i < n_pairs; i++) n_edges += i == 0 || pair[i] != pair[i - 1];
+  badj = malloc((size_t)(n_edges + 1) * sizeof *badj), bew = malloc((size_t)(n_edges + 1) * sizeof *bew);
+  if (!badj || !bew) goto oom;
+  int64_t e = -1;
+  for (int64_t i = 0; i < n_pairs; i++) {
+    if (i == 0 || pair[i] != pair[i - 1]) {
+      badj[++e] = (idx_t)(pair[i] & 0xffffffffu), bew[e] = 0;
+      bx[(pair[i] >> 32) + 1]++;
+    }
+    bew[e]++;
+  }
+  for (int64_t b = 0; b < nb; b++) bx[b + 1] += bx[b];
+  int64_t total = 0;
+  for (int64_t t = 0; t < nt; t++) total += w[t];
+  int64_t scale = total / ((int64_t)1 << 30) + 1;
+  for (int64_t t = 0; t < nt; t++) bvw[t / SUM_BLOCK] += (idx_t)((w[t] + scale - 1) / scale);
+  idx_t options[METIS_NOPTIONS], n = (idx_t)nb, ncon = 1, np = parts, cut = 0;
+  METIS_SetDefaultOptions(options);
+  options[METIS_OPTION_SEED] = 1;
+  options[METIS_OPTION_NUMBERING] = 0;
+  int rc = parts == 1 ? METIS_OK : METIS_PartGraphKway(&n, &ncon, bx, badj, bvw, NULL, bew, &np, NULL, NULL, options, &cut, part);
+  if (parts == 1) memset(part, 0, (size_t)nb * sizeof *part);
+  if (rc == METIS_OK) {
+    int64_t *count = calloc((size_t)parts, sizeof *count);
+    if (!count) goto oom;
+    for (int64_t b = 0; b < nb; b++) count[part[b]]++;
+    *empty = 0;
+    for (int r = 0; r < parts; r++) *empty |= count[r] == 0;
+    free(count);
+    for (int64_t t = 0; t < nt; t++) tet_part[t] = (int32_t)part[t / SUM_BLOCK];
+  }
+  free(xadj), free(adj), free(pair), free(bx), free(badj), free(bew), free(bvw), free(part);
+  if (rc != METIS_OK)
+    return fdem_fail(err, rc == METIS_ERROR_MEMORY ? FDEM_ERR_NOMEM : FDEM_ERR_INTERNAL,
+                     "METIS could not cut %lld blocks into %d parts (code %d)", (long long)nb, parts, rc);
+  return FDEM_OK;
+oom:
+  free(xadj), free(adj), free(pair), free(bx), free(badj), free(bew), free(bvw), free(part);
+  return fdem_fail(err, FDEM_ERR_NOMEM, "out of memory for the blocks' graph");
+}
+
 static int64_t count_edge_cut(const fdem_model *m, const int32_t *tet_part, fdem_error *err, fdem_status *st)
 {
   idx_t *xadj = NULL, *adj = NULL;
@@ -346,11 +410,12 @@ fdem_status fdem_partition_build_method(const fdem_model *m, int parts, int adap
 {
   memset(out, 0, sizeof *out);
   const int64_t tet_blocks = (m->n_tets + SUM_BLOCK - 1) / SUM_BLOCK;
-  const int64_t most_parts = method == FDEM_PARTITION_BLOCKS ? tet_blocks : m->n_tets;
+  const int whole = method == FDEM_PARTITION_BLOCKS || method == FDEM_PARTITION_METIS_BLOCKS;
+  const int64_t most_parts = whole ? tet_blocks : m->n_tets;
   if (parts < 1 || parts > FDEM_MAX_PARTS || parts > most_parts)
     return fdem_fail(err, FDEM_ERR_LIMIT, "parts: %d is outside 1..%lld (at most %d, and one %s per part)", parts,
                      (long long)(most_parts < FDEM_MAX_PARTS ? most_parts : FDEM_MAX_PARTS), FDEM_MAX_PARTS,
-                     method == FDEM_PARTITION_BLOCKS ? "block of " FDEM_STR(SUM_BLOCK) " tets" : "tet");
+                     whole ? "block of " FDEM_STR(SUM_BLOCK) " tets" : "tet");
   if (m->n_tets > INT32_MAX / 4) /* the face graph's entries, 4 per tet, are 32-bit */
     return fdem_fail(err, FDEM_ERR_LIMIT, "the model's %lld tets are more than METIS's 32-bit indices hold",
                      (long long)m->n_tets);
@@ -360,15 +425,17 @@ fdem_status fdem_partition_build_method(const fdem_model *m, int parts, int adap
   out->tet_weight = malloc((size_t)(m->n_tets + 1) * sizeof *out->tet_weight);
   out->part = calloc((size_t)parts, sizeof *out->part);
   int32_t *crack_part = NULL;
-  if (method == FDEM_PARTITION_BLOCKS) crack_part = out->crack_part = malloc((size_t)(m->n_cracks + 1) * sizeof *crack_part);
-  if (!out->tet_part || !out->node_part || !out->tet_weight || !out->part ||
-      (method == FDEM_PARTITION_BLOCKS && !crack_part)) {
+  if (whole) crack_part = out->crack_part = malloc((size_t)(m->n_cracks + 1) * sizeof *crack_part);
+  if (!out->tet_part || !out->node_part || !out->tet_weight || !out->part || (whole && !crack_part)) {
     fdem_partition_free(out);
     return fdem_fail(err, FDEM_ERR_NOMEM, "out of memory for the partition");
   }
   fdem_status st = tet_weights(m, adaptive, out->tet_weight, err);
-  if (st == FDEM_OK && method == FDEM_PARTITION_BLOCKS) {
-    cut_blocks(m, parts, out->tet_weight, out->tet_part);
+  int empty = 0;
+  if (st == FDEM_OK && method == FDEM_PARTITION_METIS_BLOCKS)
+    st = cut_block_graph(m, parts, out->tet_weight, out->tet_part, &empty, err);
+  if (st == FDEM_OK && whole) {
+    if (method == FDEM_PARTITION_BLOCKS || empty) cut_blocks(m, parts, out->tet_weight, out->tet_part);
     out->edge_cut = count_edge_cut(m, out->tet_part, err, &st);
     if (st == FDEM_OK) st = own_blocks(m, parts, out->tet_part, out->node_part, crack_part, err);
   } else if (st == FDEM_OK) {

@@ -46,8 +46,11 @@ typedef struct fdem_partition_part {
  *          Z-order) per rank, each block of nodes and of crack elements
  *          owned whole by the rank with most of its elements; every rank also
  *          computes the elements of the blocks it owns, so that every block is
- *          summed whole on one rank: the one-process bits on any rank count. */
-typedef enum fdem_partition_method { FDEM_PARTITION_METIS, FDEM_PARTITION_BLOCKS } fdem_partition_method;
+ *          summed whole on one rank: the one-process bits on any rank count;
+ *  METIS_BLOCKS: as BLOCKS, but the tet blocks go to ranks by METIS over
+ *          the blocks' graph (a block a vertex with its tets' work, an edge
+ *          weighted by the faces two blocks share), not in runs along the curve. */
+typedef enum fdem_partition_method { FDEM_PARTITION_METIS, FDEM_PARTITION_BLOCKS, FDEM_PARTITION_METIS_BLOCKS } fdem_partition_method;
 
 typedef struct fdem_partition {
   int parts;

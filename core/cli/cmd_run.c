@@ -30,7 +30,8 @@ void usage_run(FILE *out)
                "as a run never stopped.\n"
                "One process writes DIR at a time (it holds DIR/run.lock): while another does,\n"
                "the run waits up to --wait seconds (default 10: a killed run may still be\n"
-               "exiting), then stops with an I/O error before it touches a file.\n"
+               "exiting; SIGINT or SIGTERM gives up), then stops with an I/O error before it\n"
+               "touches a file.\n"
                "Started by mpirun (mpirun -np N fdem run ...), one run over N ranks, each of\n"
                "--threads threads; rank 0 writes DIR as one process would (every scene but\n"
                "adaptive insertion; docs/scaling.md).\n"
@@ -151,7 +152,8 @@ int cmd_run(int argc, char **argv)
   sigaction(SIGTERM, &sa, NULL);
   fdem_run_observer obs = {.user = &ctx, .started = on_started, .progress = on_progress,
                            .progress_seconds = ctx.tty ? 0.25 : (quiet ? 0.5 : 5.0)};
-  fdem_run_options opt = {.dir = dir, .resume = resume != NULL, .lock_wait_seconds = wait_seconds};
+  fdem_run_options opt = {.dir = dir, .resume = resume != NULL, .lock_wait_seconds = wait_seconds,
+                          .stop = &stop_requested};
   fdem_error err = {0};
   char *summary = NULL;
   fdem_status st = fdem_run(resume ? NULL : &scene, &opt, &obs, &summary, &err);

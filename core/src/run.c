@@ -43,7 +43,7 @@ int fdem_make_dirs(const char *path)
  * that ends. The descriptor; -2 where the file system has no such locks
  * (some network and FUSE mounts: the run goes on unguarded, as before);
  * -1 with err set. */
-static int lock_folder(const char *dir, double wait_seconds, fdem_error *err)
+static int lock_folder(const char *dir, double wait_seconds, const volatile sig_atomic_t *stop, fdem_error *err)
 {
   char path[1200];
   snprintf(path, sizeof path, "%s/run.lock", dir);
@@ -60,6 +60,11 @@ static int lock_folder(const char *dir, double wait_seconds, fdem_error *err)
   for (double waited = 0;; waited += 0.05) {
     if (flock(fd, LOCK_EX | LOCK_NB) == 0) return fd;
     if (errno != EWOULDBLOCK && errno != EINTR) break;
+    if (stop && *stop) {
+      close(fd);
+      fdem_fail(err, FDEM_ERR_CANCELLED, "%s: stopped while another fdem process was writing this folder", dir);
+      return -1;
+    }
     if (waited >= wait_seconds) {
       errno = EWOULDBLOCK;
       break;
@@ -356,7 +361,7 @@ fdem_status fdem_run(const fdem_scene *scene, const fdem_run_options *opt, const
   c.ranks = fdem_comm_size(), c.follower = fdem_comm_rank() > 0;
   if (!c.follower && !opt->resume && fdem_make_dirs(c.dir) != 0) /* a folder to resume must exist */
     return fdem_fail(err, FDEM_ERR_IO, "%s: cannot create the folder: %s", c.dir, strerror(errno));
-  int lock = c.follower ? -2 : lock_folder(c.dir, opt->lock_wait_seconds, err);
+  int lock = c.follower ? -2 : lock_folder(c.dir, opt->lock_wait_seconds, opt->stop, err);
   if (lock == -1) return err->status;
   /* The other ranks read DIR (the scene, the checkpoint) only once rank 0 holds it. */
   int64_t held = 1;

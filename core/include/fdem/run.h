@@ -19,6 +19,7 @@
 #ifndef FDEM_RUN_H
 #define FDEM_RUN_H
 
+#include <signal.h>
 #include <stdint.h>
 
 #include "fdem/mesh.h"
@@ -64,6 +65,7 @@ typedef struct fdem_run_options {
   const char *dir;  /* output folder; created if missing */
   int resume;       /* continue from dir/checkpoint.bin (scene from dir/scene.json) */
   double lock_wait_seconds; /* how long to wait while another process still holds dir/run.lock (0: fail at once) */
+  const volatile sig_atomic_t *stop; /* optional: set (by a signal handler) to give up that wait */
 } fdem_run_options;
 
 /* Runs `scene` (NULL when resuming: read from dir/scene.json). On return

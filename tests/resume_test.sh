@@ -47,6 +47,11 @@ keys=['steps','sim_time','energy','broken','breakdown_pressure','final_pressure'
 bad=[k for k in keys if a.get(k)!=b.get(k)]
 assert not bad, bad"
 check "results.h5 holds the same data (h5diff)" h5diff -q "$tmp/a/results.h5" "$tmp/b/results.h5"
+# Resumed again at its end, the run does no step and keeps the summary it ended with (its times).
+cp "$tmp/b/summary.json" "$tmp/summary_before.json"
+check "a run resumed at its end succeeds and keeps its summary, byte for byte" bash -c \
+  "'$fdem' run --resume '$tmp/b' --quiet >/dev/null && cmp -s '$tmp/summary_before.json' '$tmp/b/summary.json' &&
+   cmp -s '$tmp/a/history.csv' '$tmp/b/history.csv' && h5diff -q '$tmp/a/results.h5' '$tmp/b/results.h5'"
 other_scene_refused() {
   cp "$tmp/b/checkpoint.bin" "$tmp/a/checkpoint.bin"
   sed 's/"end_time": 0.002/"end_time": 0.003/' "$tmp/a/scene.json" >"$tmp/a/s2" && mv "$tmp/a/s2" "$tmp/a/scene.json"

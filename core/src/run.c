@@ -206,6 +206,31 @@ static char *scene_for_resume(const fdem_scene *sc)
   return text;
 }
 
+/* DIR/summary.json's text when it says the run succeeded (as the summary
+ * run_summary_json makes: free with free()), else NULL. */
+static char *ended_summary(const char *dir)
+{
+  char path[1200];
+  snprintf(path, sizeof path, "%s/summary.json", dir);
+  FILE *f = fopen(path, "rb");
+  if (!f) return NULL;
+  char *text = NULL;
+  long n = fseek(f, 0, SEEK_END) == 0 ? ftell(f) : -1;
+  if (n > 0 && n < (64L << 20) && fseek(f, 0, SEEK_SET) == 0 && (text = malloc((size_t)n + 1)) &&
+      fread(text, 1, (size_t)n, f) == (size_t)n) {
+    while (n > 0 && (text[n - 1] == '\n' || text[n - 1] == '\r')) n--; /* written with a newline after it */
+    text[n] = 0;
+    cJSON *doc = cJSON_Parse(text);
+    const cJSON *status = cJSON_GetObjectItemCaseSensitive(doc, "status");
+    if (!cJSON_IsString(status) || strcmp(status->valuestring, "successful")) free(text), text = NULL;
+    cJSON_Delete(doc);
+  } else {
+    free(text), text = NULL;
+  }
+  fclose(f);
+  return text;
+}
+
 static fdem_status open_fresh(run_state *c, fdem_error *err)
 {
   char path[1200];
@@ -394,6 +419,7 @@ fdem_status fdem_run(const fdem_scene *scene, const fdem_run_options *opt, const
     c.scene = &with_abs_path;
   }
   st = prepare(&c, opt->resume, err);
+  const int ended_before = opt->resume && st == FDEM_OK && fdem_sim_done(c.sim); /* resumed at its end */
   if (st == FDEM_OK) st = fdem_comm_hosts(c.hosts, sizeof c.hosts, err); /* every rank: a collective */
   if (st == FDEM_OK) {
 #ifdef _OPENMP
@@ -418,8 +444,11 @@ fdem_status fdem_run(const fdem_scene *scene, const fdem_run_options *opt, const
     return st;
   }
   st = finish_outputs(&c, st, err);
-  char *text = run_summary_json(&c, st, err);
-  if (text && write_atomically(c.dir, "summary.json", text) != 0 && st == FDEM_OK)
+  /* A run resumed at its end did no step: the summary it ended with stays
+   * (its times and rates), as long as it says the run succeeded. */
+  char *kept = ended_before && st == FDEM_OK ? ended_summary(c.dir) : NULL;
+  char *text = kept ? kept : run_summary_json(&c, st, err);
+  if (text && !kept && write_atomically(c.dir, "summary.json", text) != 0 && st == FDEM_OK)
     st = fdem_fail(err, FDEM_ERR_IO, "%s/summary.json: cannot write: %s", c.dir, strerror(errno));
   if (summary_json) *summary_json = text;
   else free(text);

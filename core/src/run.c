@@ -234,12 +234,16 @@ static char *ended_summary(const char *dir)
 static fdem_status open_fresh(run_state *c, fdem_error *err)
 {
   char path[1200];
-  /* A checkpoint of an earlier run in this folder is not this run's: a kill
-   * before this run's first one must not resume from it. */
-  snprintf(path, sizeof path, "%s.tmp", c->checkpoint_path);
-  if ((unlink(c->checkpoint_path) != 0 && errno != ENOENT) || (unlink(path) != 0 && errno != ENOENT))
-    return fdem_fail(err, FDEM_ERR_IO, "%s: cannot remove the earlier run's checkpoint: %s", c->checkpoint_path,
-                     strerror(errno));
+  /* An earlier run's checkpoint and summary in this folder are not this
+   * run's: a kill before this run's first checkpoint must not resume from
+   * that one, and its summary must not stand for this run (a run resumed
+   * at its end keeps the summary it finds). */
+  const char *stale[] = {"checkpoint.bin", "checkpoint.bin.tmp", "summary.json"};
+  for (int i = 0; i < 3; i++) {
+    snprintf(path, sizeof path, "%s/%s", c->dir, stale[i]);
+    if (unlink(path) != 0 && errno != ENOENT)
+      return fdem_fail(err, FDEM_ERR_IO, "%s: cannot remove the earlier run's file: %s", path, strerror(errno));
+  }
   if (write_atomically(c->dir, "scene.json", c->scene->source_json) != 0)
     return fdem_fail(err, FDEM_ERR_IO, "%s/scene.json: cannot write: %s", c->dir, strerror(errno));
   snprintf(path, sizeof path, "%s/history.csv", c->dir);

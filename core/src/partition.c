@@ -435,7 +435,10 @@ fdem_status fdem_partition_build_method(const fdem_model *m, int parts, int adap
   if (st == FDEM_OK && method == FDEM_PARTITION_METIS_BLOCKS)
     st = cut_block_graph(m, parts, out->tet_weight, out->tet_part, &empty, err);
   if (st == FDEM_OK && whole) {
-    if (method == FDEM_PARTITION_BLOCKS || empty) cut_blocks(m, parts, out->tet_weight, out->tet_part);
+    if (method == FDEM_PARTITION_BLOCKS || empty) { /* METIS left a rank empty: the curve's cut, and said so */
+      cut_blocks(m, parts, out->tet_weight, out->tet_part);
+      out->method = FDEM_PARTITION_BLOCKS;
+    }
     out->edge_cut = count_edge_cut(m, out->tet_part, err, &st);
     if (st == FDEM_OK) st = own_blocks(m, parts, out->tet_part, out->node_part, crack_part, err);
   } else if (st == FDEM_OK) {

@@ -206,10 +206,12 @@ static char *scene_for_resume(const fdem_scene *sc)
   return text;
 }
 
-/* DIR/summary.json's text when it says the run succeeded (as the summary
- * run_summary_json makes: free with free()), else NULL. */
-static char *ended_summary(const char *dir)
+/* DIR/summary.json's text when it says the run succeeded at this step and
+ * time (as the summary run_summary_json makes: free with free()), else NULL. */
+static char *ended_summary(const char *dir, const fdem_sim *sim)
 {
+  fdem_status_report r;
+  fdem_sim_report(sim, &r);
   char path[1200];
   snprintf(path, sizeof path, "%s/summary.json", dir);
   FILE *f = fopen(path, "rb");
@@ -222,7 +224,10 @@ static char *ended_summary(const char *dir)
     text[n] = 0;
     cJSON *doc = cJSON_Parse(text);
     const cJSON *status = cJSON_GetObjectItemCaseSensitive(doc, "status");
-    if (!cJSON_IsString(status) || strcmp(status->valuestring, "successful")) free(text), text = NULL;
+    const cJSON *steps = cJSON_GetObjectItemCaseSensitive(doc, "steps"), *t = cJSON_GetObjectItemCaseSensitive(doc, "sim_time");
+    if (!cJSON_IsString(status) || strcmp(status->valuestring, "successful") || !cJSON_IsNumber(steps) ||
+        steps->valuedouble != (double)r.step || !cJSON_IsNumber(t) || t->valuedouble != r.time) /* another run's */
+      free(text), text = NULL;
     cJSON_Delete(doc);
   } else {
     free(text), text = NULL;
@@ -450,7 +455,7 @@ fdem_status fdem_run(const fdem_scene *scene, const fdem_run_options *opt, const
   st = finish_outputs(&c, st, err);
   /* A run resumed at its end did no step: the summary it ended with stays
    * (its times and rates), as long as it says the run succeeded. */
-  char *kept = ended_before && st == FDEM_OK ? ended_summary(c.dir) : NULL;
+  char *kept = ended_before && st == FDEM_OK ? ended_summary(c.dir, c.sim) : NULL;
   char *text = kept ? kept : run_summary_json(&c, st, err);
   if (text && !kept && write_atomically(c.dir, "summary.json", text) != 0 && st == FDEM_OK)
     st = fdem_fail(err, FDEM_ERR_IO, "%s/summary.json: cannot write: %s", c.dir, strerror(errno));

@@ -98,6 +98,7 @@ int cmd_bench(int argc, char **argv)
   scene.run.end_time = 1e30; /* run exactly `steps` steps */
   scene.run.history_interval = 1e30;
   scene.run.max_steps = 0;
+  scene.run.stop_after_broken = 0, scene.run.stop_after_breakdown = 0; /* a checkpoint may be past them */
   fdem_error err = {0};
   fdem_mesh mesh = {0};
   fdem_model model = {0};

@@ -337,10 +337,13 @@ def test_process():
         fcntl.flock(f, fcntl.LOCK_EX | fcntl.LOCK_NB)
     started_before = d.log().count("job_started job=%s " % c)
     d.start()
-    time.sleep(2)
+    taken = "running: resumed from its last checkpoint after a daemon restart"
+    deadline = time.time() + 15  # the solver waits 30 s for the locks: they go back well before
+    while time.time() < deadline and d.job(c)["message"] != taken:
+        time.sleep(0.1)
+    time.sleep(1)  # its solver has had time to start, were it not waiting
     jw = d.job(c)
-    check(jw["status"] == "running" and jw["message"] == "running: resumed from its last checkpoint after a daemon restart"
-          and d.log().count("job_started job=%s " % c) == started_before,
+    check(jw["status"] == "running" and jw["message"] == taken and d.log().count("job_started job=%s " % c) == started_before,
           "while the dying solver holds the folder, the next daemon's solver waits (taken, not started)", jw["message"])
     for f in held:
         f.close()

@@ -333,8 +333,16 @@ def test_process():
     # results.h5: held here, the next daemon's solver must wait, not fail.
     job_dir = os.path.join(d.data_dir, "jobs", c)
     held = [open(os.path.join(job_dir, n), "r+b") for n in ("run.lock", "results.h5")]
-    for f in held:
-        fcntl.flock(f, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    for f in held:  # the killed solver's own locks go with its last exit work (slow under ASan)
+        deadline = time.time() + 30
+        while True:
+            try:
+                fcntl.flock(f, fcntl.LOCK_EX | fcntl.LOCK_NB)
+                break
+            except BlockingIOError:
+                if time.time() > deadline:
+                    raise
+                time.sleep(0.05)
     started_before = d.log().count("job_started job=%s " % c)
     d.start()
     taken = "running: resumed from its last checkpoint after a daemon restart"

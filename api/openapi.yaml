@@ -39,7 +39,7 @@ paths:
       parameters:
         - name: ranks
           in: query
-          description: "MPI ranks to run the job on (default 1: one process). fdemd starts it through its MPI launcher (fdemd --mpiexec, --mpiexec-args: a host file) and the history is the same bits on any count. At most fdemd --max-ranks; more than 1 takes a scene without adaptive crack insertion so far (docs/scaling.md). A 400 names the parameter."
+          description: "MPI ranks to run the job on (default 1: one process). fdemd starts it through its MPI launcher (fdemd --mpiexec, --mpiexec-args: a host file) and the history is the same bits on any count. At most fdemd --max-ranks (docs/scaling.md). A 400 names the parameter."
           schema: {type: integer, minimum: 1, maximum: 4096, default: 1}
       requestBody:
         required: true

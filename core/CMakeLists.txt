@@ -50,6 +50,7 @@ add_library(fdem STATIC
   src/halo.c
   src/rank_plan.c
   src/rank_cracks.c
+  src/rank_insertion.c
   ${SCHEMA_C})
 target_include_directories(fdem PUBLIC include PRIVATE src)
 target_include_directories(fdem SYSTEM PRIVATE ${GMSH_INCLUDE_DIR} ${METIS_INCLUDE_DIR})

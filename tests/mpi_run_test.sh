@@ -7,7 +7,8 @@
 # (tests/breakable_bar.json: crack elements, 2,600 breaks, contact) gives the same history and
 # fracture events, byte for byte, on 1, 2 and 3 ranks. The coarse seed case to 1 ms (the fluid
 # injected, its first 28 breaks) gives the same history and events on 1, 2 and 4 ranks, and killed
-# on 2 at 0.5 ms and resumed on 3. Adaptive insertion is refused with a message that names it.
+# on 2 at 0.5 ms and resumed on 3; with adaptive insertion the same on 1-4 ranks, and killed on 2
+# and resumed on 3.
 # usage: mpi_run_test.sh FDEM_BINARY SOURCE_DIR MPIEXEC
 set -u
 fdem=$1 src=$2 mpiexec=$3
@@ -116,11 +117,25 @@ for f in history events; do
     cmp -s "$out/seed_one/$f.csv" "$out/seed_killed/$f.csv"
 done
 
-# What the ranks do not divide yet is refused, saying what.
-"$mpiexec" --oversubscribe -n 2 "$fdem" run "$out/seed_adaptive.json" --out "$out/adaptive" --quiet >/dev/null \
-  2>"$out/adaptive.err"
-check "adaptive insertion fails on 2 ranks" test $? -ne 0
-check "naming it and docs/scaling.md" grep -q "does not divide adaptive crack insertion.*yet (docs/scaling.md)" "$out/adaptive.err"
+# Adaptive insertion: the faces checked by the owners of their vertices, inserted alike on every rank.
+"$fdem" run "$out/seed_adaptive.json" --out "$out/adaptive_one" --quiet --threads 1 >/dev/null
+check "adaptive: the seed case breaks by 1 ms" test "$(wc -l <"$out/adaptive_one/events.csv")" -gt 10
+check "adaptive: faces were inserted" python3 -c "
+import json; assert json.load(open('$out/adaptive_one/summary.json'))['insertion']['inserted'] > 100"
+for np in 2 3 4; do
+  "$mpiexec" --oversubscribe -n $np "$fdem" run "$out/seed_adaptive.json" --out "$out/adaptive_np$np" --quiet --threads 1 \
+    >/dev/null 2>"$out/adaptive_np$np.err"
+  check "adaptive, $np ranks: the run ends (exit 0)" test $? -eq 0
+  for f in history events; do
+    check "adaptive, $np ranks: $f.csv is the one-process run's, byte for byte" \
+      cmp -s "$out/adaptive_one/$f.csv" "$out/adaptive_np$np/$f.csv"
+  done
+done
+kill_and_resume "$out/seed_adaptive.json" "$out/adaptive_killed" 000002 "adaptive: "
+for f in history events; do
+  check "adaptive: the resumed $f.csv is the uninterrupted one's, byte for byte" \
+    cmp -s "$out/adaptive_one/$f.csv" "$out/adaptive_killed/$f.csv"
+done
 
 # fdem bench over ranks: one row per thread count, its ranks column, no gather split (a process's alone).
 "$mpiexec" --oversubscribe -n 2 "$fdem" bench "$short" --steps 4 --rounds 2 --threads 1 --insertion initial \

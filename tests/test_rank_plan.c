@@ -8,8 +8,9 @@
  * breaks), a block on a slab meshed apart (contact between bodies) and the
  * coarse seed case (the fluid), with and without its breakable region. Under mpiexec on 2 ranks (quick: the
  * sanitizer build runs it, with --short: fewer steps, the bar's first
- * breaks, no unbreakable seed case) and 4 (slow). Adaptive insertion is
- * refused by name. */
+ * breaks, no unbreakable seed case) and 4 (slow). The breakable bar also
+ * with adaptive insertion: the same faces released and inserted, with the
+ * same offsets, on every rank count. */
 #include <cjson/cJSON.h>
 #include <mpi.h>
 
@@ -33,7 +34,7 @@
 /* test_world.h's pulled bar, meshed finer (about 8,000 tets: whole sum
  * blocks for 3 ranks), pulled at 2 m/s until it has begun to break, then
  * pushed back at 4 m/s so that the broken faces close and touch. */
-#define CRACKED_SCENE                                                                                            \
+#define CRACKED_BODY                                                                                             \
   "{\"geometry\": {\"type\": \"box\", \"size\": [0.06, 0.03, 0.03]}, \"mesh\": {\"size_far\": 0.0032},"        \
   " \"material\": {\"density\": 2300, \"youngs_modulus\": 10e9, \"poissons_ratio\": 0.27, \"damping_ratio\": 0.5," \
   "  \"tensile_strength\": 0.5e6, \"cohesion\": 2e6, \"mode_I_fracture_energy\": 0.1,"                            \
@@ -41,8 +42,10 @@
   "  \"tangential_contact_penalty\": 200e9, \"fracture_penalty\": 100e9},"                                          \
   " \"boundary_conditions\": [{\"type\": \"fixed\", \"surface\": \"box_xmin\"},"                                 \
   "   {\"type\": \"velocity\", \"surface\": \"box_xmax\", \"component\": \"x\","                                \
-  "    \"value\": {\"times\": [0, 1e-5, 1.1e-5], \"values\": [2, 2, -4]}}],"                                     \
-  " \"breakable\": {\"type\": \"all\"}, \"run\": {\"end_time\": 1e-3}}"
+  "    \"value\": {\"times\": [0, 1e-5, 1.1e-5], \"values\": [2, 2, -4]}}],"
+#define CRACKED_SCENE CRACKED_BODY " \"breakable\": {\"type\": \"all\"}, \"run\": {\"end_time\": 1e-3}}"
+#define CRACKED_ADAPTIVE_SCENE                                                                                   \
+  CRACKED_BODY " \"breakable\": {\"type\": \"all\", \"insertion\": \"adaptive\"}, \"run\": {\"end_time\": 1e-3}}"
 
 /* Two bodies meshed apart (no shared nodes): a block turned 25 degrees
  * standing on a slab. Under gravity tilted 20 degrees it presses and
@@ -110,7 +113,7 @@ static void compare(const char *what, const char *scene, int64_t steps, int n_re
            (long long)nc);
   if (size > 1) {
     int64_t owned_blocks = 0;
-    for (int64_t k = 0; k * SUM_BLOCK_NODES < nn; k++) owned_blocks += b->rank->node_block_own[k];
+    for (int64_t k = 0; k < b->model->n_node_blocks; k++) owned_blocks += b->rank->node_block_own[k];
     printf("rank %d: %lld of %lld lane blocks, %lld node blocks, %lld of %lld crack elements, %lld ghosts\n", me,
            (long long)b->rank->n_lanes, (long long)lanes, (long long)owned_blocks, (long long)b->rank->n_cracks,
            (long long)nc, (long long)b->rank->halo.n_recv);
@@ -151,6 +154,25 @@ static void compare(const char *what, const char *scene, int64_t steps, int n_re
             same(a->crack_damage, b->crack_damage, 7 * nc) && same(a->crack_work, b->crack_work, nc) &&
             same(a->crack_friction, b->crack_friction, 21 * nc)),
         "%s, rank %d: the crack elements' state differs", what, me);
+  if (a->ins.adaptive) { /* adaptive insertion: the same faces released and inserted, with the same offsets */
+    const insertion_state *p = &a->ins, *q = &b->ins;
+    CHECK(p->inserted == q->inserted && p->late == q->late && p->released == q->released && p->n_active == q->n_active,
+          "%s, rank %d: %lld / %lld inserted, %lld / %lld released", what, me, (long long)p->inserted,
+          (long long)q->inserted, (long long)p->released, (long long)q->released);
+    CHECK(!memcmp(p->dormant, q->dormant, (size_t)nc) && same(p->offset, q->offset, 3 * nc) &&
+              same(&p->inserted_energy, &q->inserted_energy, 1) && !memcmp(p->leader, q->leader, (size_t)nn * sizeof *p->leader),
+          "%s, rank %d: the insertion state differs", what, me);
+    /* The stress recovered at the vertices this rank checks: their patches' tets are computed here. */
+    int64_t differ = 0, here = 0;
+    for (int64_t v = 0; v < p->n_rec_vertices; v++)
+      if (b->rank && b->rank->rec_vertex_here[v])
+        here++, differ += !same(&p->rec_vertex_stress[9 * v], &q->rec_vertex_stress[9 * v], 9);
+    CHECK(differ == 0 && (here > 0 || !b->rank), "%s, rank %d: %lld of %lld vertices' recovered stress differ", what, me,
+          (long long)differ, (long long)here);
+    CHECK(p->inserted > 0 && p->released < nc, "%s: some faces inserted (%lld), not all released (%lld of %lld)", what,
+          (long long)p->inserted, (long long)p->released, (long long)nc);
+    if (me == 0) printf("%s: %lld faces released, %lld inserted\n", what, (long long)p->released, (long long)p->inserted);
+  }
   CHECK(a->contact.n_pairs == b->contact.n_pairs && a->contact.touching == b->contact.touching &&
             a->contact.searches == b->contact.searches,
         "%s, rank %d: contact: %lld / %lld pairs, %lld / %lld touching", what, me, (long long)a->contact.n_pairs,
@@ -184,6 +206,9 @@ int main(int argc, char **argv)
   const int brief = argc > 1 && !strcmp(argv[1], "--short");
   compare("elastic bar", SCENE, 25, 2, 0);
   compare("breakable bar", CRACKED_SCENE, brief ? 250 : 600, 2, brief ? 100 : 1000);
+  /* The same with adaptive insertion: the faces checked by the owners of
+   * their vertices, inserted alike on every rank. */
+  compare("breakable bar, adaptive insertion", CRACKED_ADAPTIVE_SCENE, brief ? 250 : 600, 2, brief ? 50 : 500);
   char msh[64], two[4096];
   snprintf(msh, sizeof msh, "test_rank_plan_bodies_%d.msh", fdem_comm_rank());
   CHECK(write_two_bodies(msh) == 0, "meshing two bodies with Gmsh");
@@ -208,8 +233,8 @@ int main(int argc, char **argv)
   cJSON_Delete(doc);
   free(seed);
 
-  /* What the ranks do not divide yet. */
-  CHECK(strstr(refused("{\"type\": \"all\", \"insertion\": \"adaptive\"}", ""), "adaptive"), "adaptive insertion");
+  /* Every scene divides now, adaptive insertion included. */
+  CHECK(!*refused("{\"type\": \"all\", \"insertion\": \"adaptive\"}", ""), "adaptive insertion is divided");
   CHECK(!*refused("{\"type\": \"all\"}", ", \"fluid\": {\"bulk_modulus\": 2.2e9, \"reference_density\": 1000, \"injection\": {\"type\": "
                                           "\"rate\", \"rate\": 1e-5}}"), "crack elements, contact and a fluid are divided");
 

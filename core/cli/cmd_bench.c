@@ -33,9 +33,7 @@ void usage_bench(FILE *out)
                "  threads,tets,nodes,steps,step_ms,tet_updates_per_s_per_core,node_updates_per_s_per_core,speedup,insertion,ranks\n"
                "(speedup against the first row; per core: over ranks x threads cores).\n"
                "Under mpirun (mpirun -np N fdem bench ...) the model is divided over the\n"
-               "N ranks as fdem run divides it, and rank 0 prints its own phase times;\n"
-               "the default modes are then initial alone (the ranks do not divide\n"
-               "adaptive insertion yet, docs/scaling.md).\n"
+               "N ranks as fdem run divides it, and rank 0 prints its own phase times.\n"
                "then a JSON object with the rows, the phase split and peak memory per tet;\n"
                "node_phase_split times the node phase's force gather alone: the rest\n"
                "of the phase is the update (velocity, position, energies).\n"
@@ -56,7 +54,7 @@ int cmd_bench(int argc, char **argv)
 {
   const int ranks = fdem_comm_size(), lead = fdem_comm_rank() == 0; /* under mpirun: rank 0 prints */
   const char *path = "api/examples/cavity_injection.json", *list = "1,2";
-  const char *modes = ranks > 1 ? "initial" : "initial,adaptive";
+  const char *modes = "initial,adaptive";
   const char *from = NULL;
   char from_scene[1100], from_checkpoint[1100];
   int64_t steps = 200, rounds = 5, modes_given = 0;

@@ -359,12 +359,13 @@ static void element_forces(fdem_sim *s, int64_t c, double *restrict out)
 void crack_forces(fdem_sim *s)
 {
   /* Every element, adaptive insertion's live ones (dormant ones keep zero
-   * forces and energy) or over MPI ranks the rank's local ones. Each lane
+   * forces and energy) or over MPI ranks the rank's local ones (of those).
+   * Each lane
    * is a pure function of its element, so which elements share a block
    * does not change the bits. */
   const int adaptive = s->ins.adaptive;
-  const int64_t *list = adaptive ? s->ins.active : s->rank ? s->rank->cracks : NULL;
-  const int64_t nc = adaptive ? s->ins.n_active : s->rank ? s->rank->n_cracks : s->n_cracks;
+  int64_t nc = adaptive ? s->ins.n_active : s->rank ? s->rank->n_cracks : s->n_cracks;
+  const int64_t *list = adaptive && s->rank ? rank_active_local(s, &nc) : adaptive ? s->ins.active : s->rank ? s->rank->cracks : NULL;
   const int64_t nb = (nc + CRACK_LANES - 1) / CRACK_LANES;
   double *slots = s->corner_force + 3 * 4 * s->n_tets;
 #pragma omp parallel for schedule(static)

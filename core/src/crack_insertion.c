@@ -73,10 +73,11 @@ fdem_status insertion_init(fdem_sim *s, fdem_error *err)
   in->offset = calloc((size_t)nc * 3, sizeof(double));
   in->active = malloc((size_t)nc * sizeof(int64_t));
   in->new_list = malloc((size_t)nc * sizeof(int64_t));
+  in->new_late = calloc((size_t)nc, 1);
   in->tie_start = calloc((size_t)nn + 1, sizeof(int64_t));
   int32_t **node_arrays[] = {&in->leader, &in->perm, &in->gstart, &in->gcount, &in->label, &in->stack, &in->members, &in->comp_last};
   int oom = !in->dormant || !in->freed || !in->want || !in->cut || !in->split_stamp || !in->offset || !in->active ||
-            !in->new_list || !in->tie_start || !in->has_live || !in->quiet_bound || !in->face_slot ||
+            !in->new_list || !in->new_late || !in->tie_start || !in->has_live || !in->quiet_bound || !in->face_slot ||
             !in->active_flag || !in->checking || !in->check;
   for (size_t i = 0; i < sizeof node_arrays / sizeof *node_arrays; i++)
     oom |= !(*node_arrays[i] = malloc((size_t)(nn > 0 ? nn : 1) * sizeof(int32_t)));
@@ -133,7 +134,7 @@ void insertion_free(fdem_sim *s)
 {
   insertion_state *in = &s->ins;
   void *p[] = {in->dormant, in->freed,  in->want,       in->cut,       in->split_stamp, in->vertex_start,
-               in->vertex_elems, in->vertex_dormant, in->offset, in->active, in->new_list, in->tie_start, in->tie,
+               in->vertex_elems, in->vertex_dormant, in->offset, in->active, in->new_list, in->new_late, in->tie_start, in->tie,
                in->leader, in->perm, in->gstart, in->gcount, in->has_live, in->quiet_bound,
                in->face_slot, in->active_flag, in->checking, in->check, in->label, in->stack, in->members, in->comp_last};
   for (size_t i = 0; i < sizeof p / sizeof *p; i++) free(p[i]);
@@ -188,6 +189,7 @@ void insertion_rebuild(fdem_sim *s)
     in->active[in->n_active++] = c;
     for (int k = 0; k < 6; k++) in->has_live[m->cracks[c].node[k / 3][k % 3]] = 1;
   }
+  in->active_version++;
   groups_layout(s, 0, (int32_t)s->n_nodes, 0);
 }
 
@@ -310,24 +312,27 @@ static int past_threshold(const fdem_sim *s, int64_t c, const double t[3], const
 
 /* The face's mean traction (its two tets'), or the recovered stress at one
  * of its vertices on its reference normal (stress_recovery.c), past the
- * threshold. Each test is skipped where a one-compare bound rules it out. */
-static int reaches_threshold(const fdem_sim *s, int64_t c, int with_vertices)
+ * threshold: the tests of `mask` (bit 0 the mean, bit k + 1 vertex k; over
+ * MPI ranks each rank makes those whose data it computes, rank_insertion.c).
+ * Each test is skipped where a one-compare bound rules it out. */
+static int reaches_threshold(const fdem_sim *s, int64_t c, int with_vertices, unsigned mask)
 {
   const insertion_state *in = &s->ins;
   const double *ha = &s->corner_force[3 * (int64_t)in->face_slot[2 * c]];
   const double *hb = &s->corner_force[3 * (int64_t)in->face_slot[2 * c + 1]];
   double d0 = ha[0] - hb[0], d1 = ha[1] - hb[1], d2 = ha[2] - hb[2];
   const int32_t *fv = &in->face_vertex[3 * c];
-  int mean_quiet = d0 * d0 + d1 * d1 + d2 * d2 <= in->quiet_bound[c];
+  int mean_quiet = !(mask & 1) || d0 * d0 + d1 * d1 + d2 * d2 <= in->quiet_bound[c];
   double vq = in->vertex_quiet[c];
-  int vertex_quiet = !with_vertices || (in->rec_vertex_norm2[fv[0]] <= vq && in->rec_vertex_norm2[fv[1]] <= vq &&
-                                         in->rec_vertex_norm2[fv[2]] <= vq);
-  if (mean_quiet && vertex_quiet) return 0;
+  unsigned loud = 0; /* the vertices whose |P|_F could reach the threshold */
+  for (int k = 0; with_vertices && k < 3; k++) loud |= (unsigned)(mask >> (k + 1) & 1 && in->rec_vertex_norm2[fv[k]] > vq) << k;
+  if (mean_quiet && !loud) return 0;
   double t[3], n[3], e1[3];
   face_traction(s, c, t, n, e1);
   if (!mean_quiet && past_threshold(s, c, t, n)) return 1;
   const double *N = &in->face_normal0[3 * c];
-  for (int k = 0; !vertex_quiet && k < 3; k++) {
+  for (int k = 0; k < 3; k++) {
+    if (!(loud >> k & 1)) continue;
     const double *P = &in->rec_vertex_stress[9 * (int64_t)fv[k]];
     for (int a = 0; a < 3; a++) t[a] = P[3 * a] * N[0] + P[3 * a + 1] * N[1] + P[3 * a + 2] * N[2];
     if (past_threshold(s, c, t, n)) return 1;
@@ -359,13 +364,14 @@ static int offset_for_traction(const crack_params *cp, const double t[3], const 
   return late;
 }
 
-/* Makes element c live, carrying the face's traction at this moment. */
+/* Makes element c live, carrying the face's traction at this moment (over
+ * MPI ranks the traction is the owner's of its vertex 0: rank_share_offsets). */
 static void activate_element(fdem_sim *s, int64_t c)
 {
   insertion_state *in = &s->ins;
   double t[3], n[3], e1[3];
   face_traction(s, c, t, n, e1);
-  int late = offset_for_traction(&s->crack_par[c], t, n, e1, &in->offset[3 * c]);
+  in->new_late[in->n_new] = (uint8_t)offset_for_traction(&s->crack_par[c], t, n, e1, &in->offset[3 * c]);
   in->active_flag[c] = 1;
   for (int k = 0; k < 6; k++) {
     int64_t nd = s->model->cracks[c].node[k / 3][k % 3];
@@ -374,7 +380,6 @@ static void activate_element(fdem_sim *s, int64_t c)
   }
   in->new_list[in->n_new++] = c;
   in->inserted++;
-  in->late += late;
 }
 
 /* Initial insertion under an in-situ stress: the breakable region's
@@ -474,10 +479,11 @@ void insertion_step(fdem_sim *s)
    * threshold in that time on the seed case), the face means every step. */
   const int with_vertices = s->step % RECOVERY_EVERY == 0;
   if (with_vertices) recovery_update(s);
+  const uint8_t *mask = s->rank ? s->rank->check_mask : NULL; /* over MPI ranks: what this rank checks */
 #pragma omp parallel for schedule(static)
   for (int64_t c = 0; c < nc; c++) {
     if (c + CHECK_AHEAD < nc) __builtin_prefetch(&s->corner_force[3 * (int64_t)in->face_slot[2 * (c + CHECK_AHEAD) + 1]]);
-    if (!in->freed[c]) in->want[c] = (uint8_t)reaches_threshold(s, c, with_vertices);
+    if (!in->freed[c] && (!mask || mask[c])) in->want[c] = (uint8_t)reaches_threshold(s, c, with_vertices, mask ? mask[c] : 0xf);
   }
   /* A live element that has started to soften is the crack front: its
    * vertices are freed too, whatever its tets' traction says. Otherwise an
@@ -487,7 +493,11 @@ void insertion_step(fdem_sim *s)
    * 0.39 MPa on average, against initial insertion's 0.27). */
   for (int64_t i = 0; i < in->n_active; i++) {
     int64_t c = in->active[i];
-    if (!in->freed[c] && s->crack_tracking[c]) in->want[c] = 1;
+    if (!in->freed[c] && s->crack_tracking[c] && (!mask || mask[c] & 1)) in->want[c] = 1;
+  }
+  if (s->rank) { /* every rank's, applied alike on every rank; MPI's errors abort the run */
+    fdem_error err = {0};
+    (void)rank_share_wants(s, &err);
   }
   for (int64_t c = 0; c < nc; c++) {
     uint64_t word; /* eight flags at a time: almost all are 0 */
@@ -517,6 +527,12 @@ void insertion_step(fdem_sim *s)
     if (!latent(s, c)) activate_element(s, c);
   }
   if (!in->n_new) return;
+  if (s->rank) {
+    fdem_error err = {0};
+    (void)rank_share_offsets(s, &err);
+  }
+  for (int64_t i = 0; i < in->n_new; i++) in->late += in->new_late[i];
+  in->active_version++;
   /* The new elements merged into the active list, from its end (in place). */
   for (int64_t i = in->n_active - 1, j = in->n_new - 1, k = in->n_active + in->n_new - 1; j >= 0; k--)
     in->active[k] = i >= 0 && in->active[i] > in->new_list[j] ? in->active[i--] : in->new_list[j--];
@@ -526,9 +542,13 @@ void insertion_step(fdem_sim *s)
 void insertion_book_energy(fdem_sim *s)
 {
   insertion_state *in = &s->ins;
+  if (s->rank && in->n_new) { /* each from a rank that computed it */
+    fdem_error err = {0};
+    (void)rank_share_new_energy(s, &err);
+  }
   for (int64_t i = 0; i < in->n_new; i++) {
     int64_t c = in->new_list[i];
-    double e = s->crack_energy[c];
+    double e = s->rank ? s->node_scratch[i] : s->crack_energy[c];
     in->inserted_energy += e;
     s->energy.initial += e;
     /* An element inserted at its peak (late) can pass it on its first

@@ -26,16 +26,17 @@ static int cmp_u64(const void *a, const void *b)
 
 /* The pairs one element adds for rank `me`: its ghosts if it is local here,
  * and for every other rank it is local on, the nodes of it that `me` owns.
- * It is local on the owners of its nodes and on `block` (the rank that sums
- * its block, with the block cut; -1: none). */
-static void element_pairs(const int64_t *nodes, int count, const int32_t *owner, int32_t block, int me, uint64_t *recv,
-                          int64_t *nr, uint64_t *send, int64_t *ns)
+ * It is local on the owners of its nodes, on `block` (the rank that sums
+ * its block, with the block cut; -1: none) and on the `n_extra` ranks of
+ * `extra`. `ranks` has room for every rank. */
+static void element_pairs(const int64_t *nodes, int count, const int32_t *owner, int32_t block, const int32_t *extra,
+                          int64_t n_extra, int me, int32_t *ranks, uint64_t *recv, int64_t *nr, uint64_t *send,
+                          int64_t *ns)
 {
-  int32_t ranks[7];
   int n_ranks = 0, here = 0;
   if (block >= 0) ranks[n_ranks++] = block, here = block == me;
-  for (int k = 0; k < count; k++) {
-    int32_t r = owner[nodes[k]], seen = 0;
+  for (int64_t k = 0; k < count + n_extra; k++) {
+    int32_t r = k < count ? owner[nodes[k]] : extra[k - count], seen = 0;
     for (int j = 0; j < n_ranks; j++) seen |= ranks[j] == r;
     if (!seen) ranks[n_ranks++] = r;
     here |= r == me;
@@ -65,8 +66,45 @@ static void mark_peers(const uint64_t *v, int64_t n, uint8_t *is_peer)
   for (int64_t i = 0; i < n; i++) is_peer[PAIR_PEER(v[i])] = 1;
 }
 
+/* Each (peer, node) pair becomes one per copy of the node's mesh node (all
+ * owned by the same rank, as adaptive insertion's cut keeps them). */
+static uint64_t *pairs_by_mesh_node(const fdem_model *m, uint64_t *v, int64_t *n, fdem_error *err)
+{
+  int64_t nv = 0;
+  for (int64_t i = 0; i < m->n_nodes; i++) nv = m->node_origin[i] + 1 > nv ? m->node_origin[i] + 1 : nv;
+  int64_t *start = calloc((size_t)nv + 2, sizeof *start), *copy = malloc((size_t)(m->n_nodes + 1) * sizeof *copy);
+  int64_t total = 0;
+  uint64_t *out = NULL;
+  if (!start || !copy) goto done;
+  for (int64_t i = 0; i < m->n_nodes; i++) start[m->node_origin[i] + 2]++;
+  for (int64_t k = 0; k < nv; k++) start[k + 2] += start[k + 1];
+  for (int64_t i = 0; i < m->n_nodes; i++) copy[start[m->node_origin[i] + 1]++] = i; /* increasing within each */
+  for (int64_t i = 0; i < *n; i++) {
+    int64_t k = m->node_origin[PAIR_NODE(v[i])];
+    total += start[k + 1] - start[k];
+  }
+  out = malloc((size_t)(total + 1) * sizeof *out);
+  if (!out) goto done;
+  total = 0;
+  for (int64_t i = 0; i < *n; i++) {
+    int64_t k = m->node_origin[PAIR_NODE(v[i])];
+    for (int64_t j = start[k]; j < start[k + 1]; j++) out[total++] = PAIR(PAIR_PEER(v[i]), copy[j]);
+  }
+  *n = sort_unique(out, total);
+done:
+  free(start), free(copy), free(v);
+  if (!out) fdem_fail(err, FDEM_ERR_NOMEM, "out of memory building the halo");
+  return out;
+}
+
 fdem_status fdem_halo_build(const fdem_model *m, const fdem_partition *p, int rank, int max_fields, fdem_halo *h,
                             fdem_error *err)
+{
+  return fdem_halo_build_extra(m, p, rank, max_fields, NULL, h, err);
+}
+
+fdem_status fdem_halo_build_extra(const fdem_model *m, const fdem_partition *p, int rank, int max_fields,
+                                  const fdem_halo_extra *extra, fdem_halo *h, fdem_error *err)
 {
   memset(h, 0, sizeof *h);
   if (rank < 0 || rank >= p->parts)
@@ -76,20 +114,35 @@ fdem_status fdem_halo_build(const fdem_model *m, const fdem_partition *p, int ra
   h->rank = rank;
   h->max_fields = max_fields;
   /* An element adds at most count ghost pairs and count x (ranks - 1) sends. */
-  int64_t cap = 4 * 5 * m->n_tets + 6 * 7 * m->n_cracks + 1, nr = 0, ns = 0;
+  const int64_t n_extra = extra ? extra->tet_start[m->n_tets] : 0;
+  int64_t cap = 4 * 5 * m->n_tets + 4 * 2 * n_extra + 6 * 7 * m->n_cracks + 1, nr = 0, ns = 0;
   uint64_t *recv = malloc((size_t)cap * sizeof *recv), *send = malloc((size_t)cap * sizeof *send);
   uint8_t *is_peer = calloc((size_t)p->parts, 1);
-  if (!recv || !send || !is_peer) {
-    free(recv), free(send), free(is_peer);
+  int32_t *ranks = malloc((size_t)(p->parts + 8) * sizeof *ranks);
+  if (!recv || !send || !is_peer || !ranks) {
+    free(recv), free(send), free(is_peer), free(ranks);
     return fdem_fail(err, FDEM_ERR_NOMEM, "out of memory building the halo");
   }
   const int blocks = p->method == FDEM_PARTITION_BLOCKS || p->method == FDEM_PARTITION_METIS_BLOCKS;
-  for (int64_t t = 0; t < m->n_tets; t++)
-    element_pairs(&m->tet[4 * t], 4, p->node_part, blocks ? p->tet_part[t] : -1, rank, recv, &nr, send, &ns);
+  for (int64_t t = 0; t < m->n_tets; t++) {
+    const int64_t e0 = extra ? extra->tet_start[t] : 0, e1 = extra ? extra->tet_start[t + 1] : 0;
+    element_pairs(&m->tet[4 * t], 4, p->node_part, blocks ? p->tet_part[t] : -1, extra ? extra->tet_rank + e0 : NULL,
+                  e1 - e0, rank, ranks, recv, &nr, send, &ns);
+  }
   for (int64_t c = 0; c < m->n_cracks; c++)
-    element_pairs(&m->cracks[c].node[0][0], 6, p->node_part, blocks ? p->crack_part[c] : -1, rank, recv, &nr, send, &ns);
+    element_pairs(&m->cracks[c].node[0][0], 6, p->node_part, blocks ? p->crack_part[c] : -1, NULL, 0, rank, ranks,
+                  recv, &nr, send, &ns);
+  free(ranks);
   nr = sort_unique(recv, nr);
   ns = sort_unique(send, ns);
+  if (extra && extra->by_mesh_node) {
+    recv = pairs_by_mesh_node(m, recv, &nr, err);
+    send = recv ? pairs_by_mesh_node(m, send, &ns, err) : (free(send), NULL);
+    if (!recv || !send) {
+      free(recv), free(send), free(is_peer);
+      return err->status;
+    }
+  }
   mark_peers(recv, nr, is_peer);
   mark_peers(send, ns, is_peer);
   for (int r = 0; r < p->parts; r++) h->n_peers += is_peer[r];

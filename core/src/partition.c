@@ -285,20 +285,28 @@ static fdem_status count_mesh_nodes(const fdem_model *m, fdem_partition *p, fdem
 
 /* The sum blocks' owners with the block method: each tet is in its block's
  * rank (tet_part), each crack element's block goes to the rank that owns most
- * of its elements' first tets, each node block to the rank that owns most
+ * of its elements' first tets, each node block (the model's: with adaptive
+ * insertion every copy of a mesh node is in one) to the rank that owns most
  * of the tet corners at its nodes (the lowest on a tie), whole. */
 static fdem_status own_blocks(const fdem_model *m, int parts, const int32_t *tet_part, int32_t *node_part,
                               int32_t *crack_part, fdem_error *err)
 {
-  const int64_t nnb = (m->n_nodes + SUM_BLOCK_NODES - 1) / SUM_BLOCK_NODES, ncb = (m->n_cracks + SUM_BLOCK - 1) / SUM_BLOCK;
+  const int64_t nnb = m->n_node_blocks, *bs = m->node_block_start, ncb = (m->n_cracks + SUM_BLOCK - 1) / SUM_BLOCK;
   const int64_t most = nnb > ncb ? nnb : ncb;
   int64_t *count = calloc((size_t)(most * parts + 1), sizeof *count);
-  if (!count) return fdem_fail(err, FDEM_ERR_NOMEM, "out of memory for the block owners");
-  for (int64_t i = 0; i < 4 * m->n_tets; i++) count[m->tet[i] / SUM_BLOCK_NODES * parts + tet_part[i / 4]]++;
+  int64_t *block = malloc((size_t)(m->n_nodes + 1) * sizeof *block);
+  if (!count || !block) {
+    free(count), free(block);
+    return fdem_fail(err, FDEM_ERR_NOMEM, "out of memory for the block owners");
+  }
+  for (int64_t b = 0; b < nnb; b++)
+    for (int64_t n = bs[b]; n < bs[b + 1]; n++) block[n] = b;
+  for (int64_t i = 0; i < 4 * m->n_tets; i++) count[block[m->tet[i]] * parts + tet_part[i / 4]]++;
+  free(block);
   for (int64_t b = 0; b < nnb; b++) {
     int32_t best = 0;
     for (int r = 1; r < parts; r++) best = count[b * parts + r] > count[b * parts + best] ? r : best;
-    for (int64_t n = b * SUM_BLOCK_NODES; n < m->n_nodes && n < (b + 1) * SUM_BLOCK_NODES; n++) node_part[n] = best;
+    for (int64_t n = bs[b]; n < bs[b + 1]; n++) node_part[n] = best;
   }
   memset(count, 0, (size_t)(most * parts) * sizeof *count);
   for (int64_t c = 0; c < m->n_cracks; c++) count[c / SUM_BLOCK * parts + tet_part[m->cracks[c].tet[0]]]++;

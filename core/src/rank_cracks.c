@@ -118,7 +118,7 @@ fdem_status rank_share_events(fdem_sim *s, int64_t first, fdem_error *err)
   return FDEM_OK;
 }
 
-static void share_node(rank_plan *p, int64_t n)
+static void share_copy(rank_plan *p, int64_t n)
 {
   if (p->shared_mark[n]) return;
   int r = p->cut.node_part[n];
@@ -126,18 +126,30 @@ static void share_node(rank_plan *p, int64_t n)
   p->shared_nodes[p->shared_start[r] + p->shared_len[r]++] = n;
 }
 
+/* Node n; with adaptive insertion every copy of its mesh node (which copy
+ * leads a group, and so what a tet reads, changes as groups split). */
+static void share_node(const fdem_sim *s, rank_plan *p, int64_t n)
+{
+  if (!p->mesh_start) {
+    share_copy(p, n);
+    return;
+  }
+  int64_t v = s->model->node_origin[n];
+  for (int64_t j = p->mesh_start[v]; j < p->mesh_start[v + 1]; j++) share_copy(p, p->mesh_copy[j]);
+}
+
 /* A contact face slot's tet corners (its vertices among them). */
 static void share_face(fdem_sim *s, rank_plan *p, int64_t f)
 {
   const int32_t *tet = &s->tet_node[4 * s->contact.face_tet[f]];
-  for (int k = 0; k < 4; k++) share_node(p, tet[k]);
+  for (int k = 0; k < 4; k++) share_node(s, p, tet[k]);
 }
 
 /* A broken element: its 6 nodes and both faces' tets. */
 static void share_broken(fdem_sim *s, rank_plan *p, int64_t c)
 {
   const int64_t *nd = &s->model->cracks[c].node[0][0];
-  for (int k = 0; k < 6; k++) share_node(p, nd[k]);
+  for (int k = 0; k < 6; k++) share_node(s, p, nd[k]);
   if (s->contact.enabled) share_face(s, p, s->contact.n_boundary + 2 * c), share_face(s, p, s->contact.n_boundary + 2 * c + 1);
 }
 
@@ -155,7 +167,7 @@ static void shared_nodes_grow(fdem_sim *s, rank_plan *p)
   for (int64_t e = p->shared_events; e < s->n_events; e++) share_broken(s, p, s->events[e].element);
   p->shared_events = s->n_events;
   for (int64_t i = p->shared_slots > 0 ? p->shared_slots : 0; i < s->fluid.n_slots; i++) /* slots only append */
-    share_node(p, s->fluid.slot_node[i]);
+    share_node(s, p, s->fluid.slot_node[i]);
   p->shared_slots = s->fluid.n_slots;
   for (int r = 0; r < p->size; r++) {
     p->shared_count[r] = (int)(6 * p->shared_len[r]);

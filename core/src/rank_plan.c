@@ -9,8 +9,8 @@
  * receives its ghost nodes' positions and velocities after each step. At an
  * output every rank gets every owned node's and crack element's state, so
  * that rank 0 writes what one process would. Crack elements, their breaks,
- * contact and the fluid: rank_cracks.c. What the ranks do not divide yet
- * (adaptive insertion) stops with an error that says so. */
+ * contact and the fluid: rank_cracks.c; adaptive insertion:
+ * rank_insertion.c. */
 #include <limits.h>
 #include <stdlib.h>
 #include <string.h>
@@ -63,18 +63,9 @@ static void crack_pack(const crack_field *f, int nf, int64_t c, double *d, int o
     }
 }
 
-static const char *unsupported(const fdem_sim *s)
-{
-  const char *what = fdem_scene_ranks_unsupported(s->scene);
-  if (what) return what;
-  if (s->ins.adaptive) return "adaptive crack insertion";
-  return NULL;
-}
-
 const char *fdem_scene_ranks_unsupported(const fdem_scene *sc)
 {
-  if (sc->breakable.type != FDEM_BREAK_NONE && sc->breakable.adaptive)
-    return "adaptive crack insertion (breakable/insertion \"adaptive\")";
+  (void)sc; /* every scene divides (adaptive insertion since 2026-12-24) */
   return NULL;
 }
 
@@ -82,7 +73,7 @@ fdem_status fdem_sim_distribute(fdem_sim *s, fdem_error *err)
 {
   const int size = fdem_comm_size(), me = fdem_comm_rank();
   if (size <= 1) return FDEM_OK;
-  const char *what = unsupported(s);
+  const char *what = fdem_scene_ranks_unsupported(s->scene);
   if (what)
     return fdem_fail(err, FDEM_ERR_LIMIT,
                      "a run on %d MPI ranks does not divide %s yet (docs/scaling.md): run it in one process", size,
@@ -104,9 +95,12 @@ fdem_status fdem_sim_distribute(fdem_sim *s, fdem_error *err)
   const int64_t nt = s->n_tets, nn = s->n_nodes;
   fdem_status st = fdem_partition_build_method(s->model, size, 0, FDEM_PARTITION_BLOCKS, &p->cut, err);
   if (st != FDEM_OK) return st;
-  st = fdem_halo_build(s->model, &p->cut, me, 6, &p->halo, err);
+  fdem_halo_extra extra = {0};
+  if (s->ins.adaptive && (st = rank_plan_insertion(s, p, &extra, err)) != FDEM_OK) return st;
+  st = fdem_halo_build_extra(s->model, &p->cut, me, 6, s->ins.adaptive ? &extra : NULL, &p->halo, err);
   if (st != FDEM_OK) return st;
-  const int64_t n_lane_blocks = (nt + TET_LANES - 1) / TET_LANES, nnb = (nn + SUM_BLOCK_NODES - 1) / SUM_BLOCK_NODES;
+  const int64_t n_lane_blocks = (nt + TET_LANES - 1) / TET_LANES, nnb = s->model->n_node_blocks;
+  const int64_t *bs = s->model->node_block_start;
   const int64_t ntb = (nt + SUM_BLOCK - 1) / SUM_BLOCK;
   p->tet_local = calloc((size_t)nt + 1, 1);
   p->lanes = malloc((size_t)(n_lane_blocks + 1) * sizeof *p->lanes);
@@ -127,6 +121,8 @@ fdem_status fdem_sim_distribute(fdem_sim *s, fdem_error *err)
   for (int64_t t = 0; t < nt; t++) {
     int local = p->cut.tet_part[t] == me;
     for (int k = 0; k < 4; k++) local |= owner[s->tet_node[4 * t + k]] == me;
+    for (int64_t j = p->extra_start ? p->extra_start[t] : 0; p->extra_start && j < p->extra_start[t + 1]; j++)
+      local |= p->extra_rank[j] == me; /* a patch of a vertex owned here (adaptive insertion) */
     p->tet_local[t] = (uint8_t)local;
   }
   /* The lanes with a local tet: first those whose local tets read no ghost
@@ -136,13 +132,13 @@ fdem_status fdem_sim_distribute(fdem_sim *s, fdem_error *err)
       int any = 0, ghost = 0;
       for (int64_t t = b * TET_LANES; t < nt && t < (b + 1) * TET_LANES; t++) {
         any |= p->tet_local[t];
-        for (int k = 0; k < 4 && p->tet_local[t]; k++) ghost |= owner[s->tet_node[4 * t + k]] != me;
+        for (int k = 0; k < 4 && p->tet_local[t]; k++) ghost |= owner[s->model->tet[4 * t + k]] != me;
       }
       if (any && ghost == pass) p->lanes[p->n_lanes++] = b;
     }
     if (pass == 0) p->n_interior_lanes = p->n_lanes;
   }
-  for (int64_t b = 0; b < nnb; b++) p->node_block_own[b] = owner[b * SUM_BLOCK_NODES] == me;
+  for (int64_t b = 0; b < nnb; b++) p->node_block_own[b] = owner[bs[b]] == me;
   for (int64_t b = 0; b < ntb; b++) p->tet_block_own[b] = p->cut.tet_part[b * SUM_BLOCK] == me;
   /* The node pass's split between threads: only the blocks this rank steps weigh. */
   for (int64_t b = 0, before = 0; b < nnb; b++) {
@@ -151,12 +147,10 @@ fdem_status fdem_sim_distribute(fdem_sim *s, fdem_error *err)
     s->node_block_work[b + 1] = s->node_block_work[b] + (p->node_block_own[b] ? w : 0);
   }
   /* Sharing the state: each rank's owned node blocks, packed in block order. */
-  for (int64_t b = 0; b < nnb; b++) {
-    int64_t end = (b + 1) * SUM_BLOCK_NODES < nn ? (b + 1) * SUM_BLOCK_NODES : nn;
-    p->share_count[owner[b * SUM_BLOCK_NODES]] += (int)(9 * (end - b * SUM_BLOCK_NODES));
-  }
+  for (int64_t b = 0; b < nnb; b++) p->share_count[owner[bs[b]]] += (int)(9 * (bs[b + 1] - bs[b]));
   st = rank_plan_cracks(s, p, err);
   if (st != FDEM_OK) return st;
+  for (int64_t i = 0; p->crack_local && i < p->n_cracks; i++) p->crack_local[p->cracks[i]] = 1;
   for (int64_t b = 0; b * SUM_BLOCK < s->n_cracks; b++) { /* then its crack blocks */
     int64_t end = (b + 1) * SUM_BLOCK < s->n_cracks ? (b + 1) * SUM_BLOCK : s->n_cracks;
     p->share_count[p->cut.crack_part[b * SUM_BLOCK]] += (int)(CRACK_DOUBLES * (end - b * SUM_BLOCK));
@@ -173,6 +167,7 @@ void rank_plan_free(rank_plan *p)
   free(p->tet_local), free(p->lanes), free(p->node_block_own), free(p->tet_block_own);
   free(p->share_count), free(p->share_displ), free(p->share_buf), free(p->share_at), free(p->react_buf);
   rank_plan_cracks_free(p);
+  rank_plan_insertion_free(p);
   free(p);
 }
 
@@ -195,7 +190,7 @@ int64_t rank_solid_forces(fdem_sim *s, fdem_error *err)
 fdem_status rank_share_state(fdem_sim *s, fdem_error *err)
 {
   rank_plan *p = s->rank;
-  const int64_t nn = s->n_nodes, nnb = (nn + SUM_BLOCK_NODES - 1) / SUM_BLOCK_NODES;
+  const int64_t nnb = s->model->n_node_blocks, *bs = s->model->node_block_start;
   const int64_t nc = s->n_cracks;
   double *f[9];
   const int nf = node_state(s, f);
@@ -206,7 +201,7 @@ fdem_status rank_share_state(fdem_sim *s, fdem_error *err)
   double *out = p->share_buf + p->share_displ[p->rank];
   for (int64_t b = 0; b < nnb; b++) {
     if (!p->node_block_own[b]) continue;
-    int64_t n0 = b * SUM_BLOCK_NODES, n1 = n0 + SUM_BLOCK_NODES < nn ? n0 + SUM_BLOCK_NODES : nn;
+    int64_t n0 = bs[b], n1 = bs[b + 1];
     for (int k = 0; k < nf; k++)
       for (int64_t n = n0; n < n1; n++) *out++ = f[k][n];
   }
@@ -217,7 +212,7 @@ fdem_status rank_share_state(fdem_sim *s, fdem_error *err)
   int64_t *at = p->share_at;
   for (int r = 0; r < p->size; r++) at[r] = p->share_displ[r];
   for (int64_t b = 0; b < nnb; b++) {
-    int64_t n0 = b * SUM_BLOCK_NODES, n1 = n0 + SUM_BLOCK_NODES < nn ? n0 + SUM_BLOCK_NODES : nn;
+    int64_t n0 = bs[b], n1 = bs[b + 1];
     int r = p->cut.node_part[n0];
     const double *in = p->share_buf + at[r];
     for (int k = 0; k < nf; k++)

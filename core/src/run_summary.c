@@ -135,6 +135,7 @@ char *run_summary_json(const run_state *rs, fdem_status st, const fdem_error *er
     fdem_status_report r;
     fdem_sim_report(rs->sim, &r);
     add_report(sum, &r, &rs->stats);
+    if (rs->ranks > 1) cJSON_AddNumberToObject(sum, "ghost_nodes_rank0", (double)r.ghost_nodes); /* received a step */
     if (rs->scene && rs->scene->joint_count) cJSON_AddItemToObject(sum, "joints", joints_json(rs->scene, rs->sim));
   }
   cJSON_AddNumberToObject(sum, "threads", rs->threads);

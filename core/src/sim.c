@@ -78,7 +78,7 @@ fdem_status fdem_sim_create(const fdem_scene *scene, const fdem_model *model, fd
   s->constrained = calloc((size_t)nn + 1, 1);
   int64_t most = nn > s->n_tets ? nn : s->n_tets;
   if (model->n_cracks > most) most = model->n_cracks;
-  s->node_scratch = zeros(3 * most);
+  s->node_scratch = zeros(3 * most > 5 * (model->n_node_blocks + 1) ? 3 * most : 5 * (model->n_node_blocks + 1));
   s->block_sums = zeros(2 * (most / (SUM_BLOCK < SUM_BLOCK_NODES ? SUM_BLOCK : SUM_BLOCK_NODES) + 2)); /* det_sum2 takes two */
   if (oom || !s->constrained || !s->node_scratch || !s->block_sums) {
     fdem_sim_destroy(s);
@@ -309,13 +309,13 @@ static void advance_group_fast(fdem_sim *s, int32_t L, double decay, double loss
  * same bits for any split. */
 static fdem_status node_split_init(fdem_sim *s, fdem_error *err)
 {
-  const int64_t nn = s->n_nodes, nb = (nn + SUM_BLOCK_NODES - 1) / SUM_BLOCK_NODES, tet_slots = 4 * s->n_tets;
+  const int64_t nb = s->model->n_node_blocks, *bs = s->model->node_block_start, tet_slots = 4 * s->n_tets;
   int64_t *w = s->node_block_work = malloc((size_t)(nb + 1) * sizeof *w);
   if (!w) return fdem_fail(err, FDEM_ERR_NOMEM, "out of memory for the node pass");
   w[0] = 0;
   for (int64_t blk = 0; blk < nb; blk++) {
-    int64_t end = (blk + 1) * SUM_BLOCK_NODES < nn ? (blk + 1) * SUM_BLOCK_NODES : nn, work = 0;
-    for (int64_t n = blk * SUM_BLOCK_NODES; n < end; n++) {
+    int64_t work = 0;
+    for (int64_t n = bs[blk]; n < bs[blk + 1]; n++) {
       work++;
       for (int32_t e = s->corner_start[n]; e < s->corner_start[n + 1]; e++)
         work += !s->ins.adaptive || (s->corner_list[e] >> 1) < tet_slots;
@@ -359,7 +359,7 @@ static void advance_free_nodes(fdem_sim *s)
    * dt_prev v_{n-1/2}, nothing before step 0. */
   const double dt = s->dt_vel, decay = exp(-s->mass_damping_alpha * dt), loss_rate = dt * s->mass_damping_alpha;
   const double dt_prev = s->step > 0 ? s->dt_prev : 0.0;
-  const int64_t nn = s->n_nodes, nb = (nn + SUM_BLOCK_NODES - 1) / SUM_BLOCK_NODES;
+  const int64_t nn = s->n_nodes, nb = s->model->n_node_blocks, *bs = s->model->node_block_start;
   const int32_t *start = s->corner_start, *list = s->corner_list;
   const double *cf = s->corner_force;
   const int contact = s->contact.enabled;
@@ -372,9 +372,9 @@ static void advance_free_nodes(fdem_sim *s)
     node_blocks_of_thread(s, nb, &b0, &b1);
     for (int64_t blk = b0; blk < b1; blk++) {
       double acc[5] = {0, 0, 0, 0, 0}; /* kinetic, work, loss, and where the step falls m dv.vo, m dv.vn */
-      int64_t end = (blk + 1) * SUM_BLOCK_NODES < nn ? (blk + 1) * SUM_BLOCK_NODES : nn;
-      if (s->rank && !s->rank->node_block_own[blk]) end = blk * SUM_BLOCK_NODES; /* another rank's: its sums 0 here */
-      for (int64_t n = blk * SUM_BLOCK_NODES; n < end; n++) {
+      int64_t end = bs[blk + 1];
+      if (s->rank && !s->rank->node_block_own[blk]) end = bs[blk]; /* another rank's: its sums 0 here */
+      for (int64_t n = bs[blk]; n < end; n++) {
         if (leader && (leader[n] != n || gcount[n] > 1)) { /* a group: its leader makes every member's step */
           if (leader[n] != n) continue;
           if (s->ins.gslow[n]) advance_group(s, (int32_t)n, decay, dt_prev, loss_rate, acc);
@@ -402,15 +402,14 @@ static void advance_free_nodes(fdem_sim *s)
  * it. What the node pass costs beyond this is the update itself. */
 double fdem_sim_gather_only(const fdem_sim *s)
 {
-  const int64_t nn = s->n_nodes, nb = (nn + SUM_BLOCK_NODES - 1) / SUM_BLOCK_NODES;
+  const int64_t nn = s->n_nodes, nb = s->model->n_node_blocks, *bs = s->model->node_block_start;
   const int32_t *start = s->corner_start, *list = s->corner_list;
   const int contact = s->contact.enabled;
   const int64_t total = start[nn];
   double sum = 0;
 #pragma omp parallel for schedule(static) reduction(+ : sum)
   for (int64_t blk = 0; blk < nb; blk++) {
-    int64_t end = (blk + 1) * SUM_BLOCK_NODES < nn ? (blk + 1) * SUM_BLOCK_NODES : nn;
-    for (int64_t n = blk * SUM_BLOCK_NODES; n < end; n++) {
+    for (int64_t n = bs[blk]; n < bs[blk + 1]; n++) {
       double f[3] = {0, 0, 0};
       if (s->is_loaded[n]) f[0] = s->ext_x[n], f[1] = s->ext_y[n], f[2] = s->ext_z[n];
       gather_node_force(list, start[n], start[n + 1], total, s->corner_force, f);
@@ -478,12 +477,12 @@ static void apply_constraints(fdem_sim *s)
 static void finish_step(fdem_sim *s)
 {
   const double loss_rate = s->dt_vel * s->mass_damping_alpha;
-  const int64_t nn = s->n_nodes, nb = (nn + SUM_BLOCK_NODES - 1) / SUM_BLOCK_NODES;
+  const int64_t nb = s->model->n_node_blocks;
   double *bke = s->node_scratch, *bwork = bke + nb, *bloss = bwork + nb, *bold = bloss + nb, *bnew = bold + nb;
   double dt_prev = s->step > 0 ? s->dt_prev : 0.0;
   const int32_t *leader = s->ins.leader, *gcount = s->ins.gcount;
   for (int64_t i = 0; i < s->n_constrained_nodes; i++) {
-    int64_t n = s->constrained_nodes[i], L = leader ? leader[n] : n, b = L / SUM_BLOCK_NODES;
+    int64_t n = s->constrained_nodes[i], L = leader ? leader[n] : n, b = node_block_of(s->model, L);
     if (!rank_owns_node(s, n)) continue;
     double vo[3] = {s->vx[L], s->vy[L], s->vz[L]}, vn[3] = {s->wx[L], s->wy[L], s->wz[L]};
     double acc[5] = {bke[b], bwork[b], bloss[b], bold[b], bnew[b]};
@@ -718,6 +717,7 @@ void fdem_sim_report(const fdem_sim *s, fdem_status_report *r)
   r->inserted = s->ins.inserted;
   r->inserted_late = s->ins.late;
   r->inserted_energy = s->ins.inserted_energy;
+  r->ghost_nodes = s->rank ? s->rank->halo.n_recv : 0;
   r->n_events = s->n_events;
   r->fluid_active = s->fluid.active;
   r->pressure = s->fluid.pressure;

@@ -17,7 +17,7 @@
  * is summed in index order, then the blocks in block order. A decomposition
  * that sums every block whole on one rank keeps these bits (partition.c). */
 #define SUM_BLOCK 512        /* elements: tets, crack elements (small enough that a coarse model splits over 4+ ranks) */
-#define SUM_BLOCK_NODES 512  /* nodes */
+#define SUM_BLOCK_NODES FDEM_NODE_SUM_BLOCK /* nodes, with initial insertion (fdem_model.node_block_start) */
 #define TET_LANES 8          /* solid.c: tets computed side by side in SIMD lanes */
 
 /* Constant per-tet data, precomputed once. */
@@ -175,6 +175,8 @@ typedef struct insertion_state {
   uint8_t *gslow;            /* per leader */
   uint8_t *on_surface;       /* per node: a vertex of a boundary face or a named surface (the fluid, contact, loads read it) */
   int64_t n_new, *new_list;  /* activated this step */
+  uint8_t *new_late;         /* per new_list entry: past the envelope at insertion */
+  int64_t active_version;    /* changes with the active list */
   uint8_t *active_flag;      /* per element: evaluated (in `active`) */
   uint8_t *checking;         /* per element: in `check` */
   int64_t n_check, *check;   /* released elements whose copies this step's splits may have parted */
@@ -246,6 +248,17 @@ typedef struct rank_plan {
   int64_t *shared_start, *shared_len;
   int64_t shared_events, shared_slots; /* the events and fluid slots the set covers; -1: not built */
   int *shared_count, *shared_displ;    /* per rank: doubles (6 per node) in the exchange */
+  /* Adaptive insertion (rank_insertion.c): each check by the owner of the
+   * mesh node it reads, the decisions gathered and applied on every rank. */
+  uint8_t *check_mask;       /* per crack element: bit 0 its mean traction, bit k + 1 vertex k's stress: checked here */
+  uint8_t *rec_vertex_here, *rec_tet_here; /* stress recovery's vertices and patch tets computed here */
+  uint8_t *crack_local;      /* per crack element: in `cracks` */
+  int64_t *active_local, n_active_local, active_version; /* the live elements local here (crack_forces) */
+  int64_t *extra_start;      /* per tet: the ranks that compute it for a patch beyond the rule, */
+  int32_t *extra_rank;       /* extra_rank[extra_start[t] .. extra_start[t + 1]) */
+  int64_t *mesh_start, *mesh_copy; /* per mesh node: its copies, increasing (the shared nodes take them all) */
+  int *ins_count, *ins_displ, *ins_at;
+  double *ins_buf;
 } rank_plan;
 
 struct fdem_sim {
@@ -417,6 +430,17 @@ static inline void take_leader_state(fdem_sim *s, int64_t m, int64_t L)
   s->x[m] = s->x[L], s->y[m] = s->y[L], s->z[m] = s->z[L];
   s->vx[m] = s->vx[L], s->vy[m] = s->vy[L], s->vz[m] = s->vz[L];
 }
+/* The node sum block of node n (fdem_model.node_block_start). */
+static inline int64_t node_block_of(const fdem_model *m, int64_t n)
+{
+  int64_t lo = 0, hi = m->n_node_blocks; /* the last block starting at or before n */
+  while (hi - lo > 1) {
+    int64_t mid = (lo + hi) / 2;
+    if (m->node_block_start[mid] <= n) lo = mid;
+    else hi = mid;
+  }
+  return lo;
+}
 /* The node whose velocity node n has (its group's leader). */
 static inline int64_t moving_node(const fdem_sim *s, int64_t n) { return s->ins.lists_ready ? s->ins.leader[n] : n; }
 /* Node n's group must take the slow path (a load reached n, or n joined a
@@ -503,6 +527,17 @@ fdem_status rank_share_events(fdem_sim *s, int64_t first, fdem_error *err);
  * fluid read, from their owners (after the step's events are shared,
  * before the wet set grows and contact steps). */
 fdem_status rank_exchange_shared(fdem_sim *s, fdem_error *err);
+/* rank_insertion.c: adaptive insertion over ranks */
+fdem_status rank_plan_insertion(fdem_sim *s, rank_plan *p, fdem_halo_extra *extra, fdem_error *err);
+void rank_plan_insertion_free(rank_plan *p);
+/* The live elements computed here, in index order. */
+const int64_t *rank_active_local(fdem_sim *s, int64_t *n);
+/* Every rank's faces that reached the threshold this step, into ins.want. */
+fdem_status rank_share_wants(fdem_sim *s, fdem_error *err);
+/* This step's new elements' offsets and late flags, from the owners of their vertex 0. */
+fdem_status rank_share_offsets(fdem_sim *s, fdem_error *err);
+/* The energy each new element stores, from the same ranks, into node_scratch[i]. */
+fdem_status rank_share_new_energy(fdem_sim *s, fdem_error *err);
 int rank_owns_node(const fdem_sim *s, int64_t n);
 int rank_owns_crack(const fdem_sim *s, int64_t c);
 

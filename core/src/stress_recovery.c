@@ -294,8 +294,11 @@ void recovery_update(fdem_sim *s)
 {
   insertion_state *in = &s->ins;
   const int64_t ntet = in->n_rec_tets, nv = in->n_rec_vertices;
+  /* Over MPI ranks, the vertices a rank owns and their patches' tets only (rank_insertion.c). */
+  const uint8_t *tet_here = s->rank ? s->rank->rec_tet_here : NULL, *vertex_here = s->rank ? s->rank->rec_vertex_here : NULL;
 #pragma omp parallel for schedule(static)
   for (int64_t i = 0; i < ntet; i++) {
+    if (tet_here && !tet_here[i]) continue;
     const double *h = &s->corner_force[12 * in->rec_tet[i] + 3], *e = &in->rec_edges[9 * i];
     double *P = &in->rec_tet_stress[9 * i];
     for (int a = 0; a < 3; a++)
@@ -303,6 +306,7 @@ void recovery_update(fdem_sim *s)
   }
 #pragma omp parallel for schedule(static)
   for (int64_t v = 0; v < nv; v++) {
+    if (vertex_here && !vertex_here[v]) continue;
     double P[9] = {0};
     for (int64_t j = in->rec_start[v]; j < in->rec_start[v + 1]; j++) {
       const double *Pt = &in->rec_tet_stress[9 * (int64_t)in->rec_entry_tet[j]], w = in->rec_weight[j];

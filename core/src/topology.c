@@ -476,6 +476,10 @@ static fdem_status number_nodes(const fdem_mesh *m, const fdem_scene *s, build_s
 {
   int64_t nc = 4 * m->n_tets, n = 0;
   for (int64_t i = 0; i < nc; i++) b->node_of_root[i] = -1;
+  /* At most one block per mesh node's chunk or per SUM_BLOCK_NODES copies. */
+  out->node_block_start = malloc((size_t)(m->n_nodes + nc / FDEM_NODE_SUM_BLOCK + 2) * sizeof *out->node_block_start);
+  if (!out->node_block_start) return fdem_fail(err, FDEM_ERR_NOMEM, "out of memory numbering nodes");
+  out->node_block_start[0] = 0, out->n_node_blocks = 0;
   if (s->breakable.adaptive) {
     int64_t nv = m->n_nodes, *rank = malloc((size_t)(nv + 1) * sizeof *rank);
     int64_t *first = malloc((size_t)(nv + 1) * sizeof *first), *other = calloc((size_t)nv + 1, sizeof *other);
@@ -499,6 +503,7 @@ static fdem_status number_nodes(const fdem_mesh *m, const fdem_scene *s, build_s
         first[k] = at + (k - c0), other[k] = next, next += count;
       }
       at = next;
+      out->node_block_start[++out->n_node_blocks] = at; /* the chunk's end: its block's */
     }
     for (int64_t i = 0; i < nc; i++) b->node_of_root[i] = -1;
     for (int64_t i = 0; i < nc; i++) {
@@ -515,6 +520,8 @@ static fdem_status number_nodes(const fdem_mesh *m, const fdem_scene *s, build_s
       int64_t r = find_root(b->parent, i);
       if (b->node_of_root[r] < 0) b->node_of_root[r] = n++;
     }
+    for (int64_t k = 0; k * FDEM_NODE_SUM_BLOCK < n; k++)
+      out->node_block_start[++out->n_node_blocks] = (k + 1) * FDEM_NODE_SUM_BLOCK < n ? (k + 1) * FDEM_NODE_SUM_BLOCK : n;
   }
   out->n_nodes = n;
   out->x0 = malloc((size_t)n * sizeof(double));
@@ -708,6 +715,7 @@ void fdem_model_free(fdem_model *m)
   free(m->y0);
   free(m->z0);
   free(m->node_origin);
+  free(m->node_block_start);
   free(m->tet);
   free(m->tet_origin);
   free(m->tet_volume);

@@ -644,7 +644,7 @@ def rank_processes(job_dir):
 
 def test_ranks(short=False):
     """Jobs over MPI ranks: the one-process history bit for bit on 1, 2 and 3 ranks (and a breakable bar's
-    fracture events on 1 and 2), the job says where it ran, bad ranks are refused naming the parameter, a dismissed job and a killed rank leave no process.
+    fracture events on 1 and 2, with initial and adaptive insertion), the job says where it ran, bad ranks are refused naming the parameter, a dismissed job and a killed rank leave no process.
     short (the sanitizer build's, several times slower): 1 and 2 ranks, a shorter long run, no dismissal."""
     d = Daemon(FDEMD, args=["--workers", "1", "--threads-per-job", "1", "--max-ranks", "3",
                             "--mpiexec-args", "--oversubscribe"]).start()
@@ -674,21 +674,18 @@ def test_ranks(short=False):
               "the history is the same bits on %s ranks" % (counts,))
         if not short:  # crack elements, their breaks and contact over ranks: the same fracture events
             bar = json.load(open(os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "breakable_bar.json")))
-            ev = {}
-            for n in (1, 2):
-                jid = d.request("POST", "/api/v1/jobs?ranks=%d" % n, bar)[2]["jobID"]
-                check(d.wait(jid, timeout=300)["status"] == "successful", "breakable bar, ranks=%d: successful" % n)
-                ev[n] = d.request("GET", "/api/v1/jobs/%s/events" % jid)[2]
-            check(ev[1]["count"] > 1000 and ev[1]["events"] == ev[2]["events"],
-                  "breakable bar: the same %d fracture events on 1 and 2 ranks" % ev[1]["count"])
+            for mode in ("initial", "adaptive"):
+                bar["breakable"]["insertion"] = mode
+                ev = {}
+                for n in (1, 2):
+                    jid = d.request("POST", "/api/v1/jobs?ranks=%d" % n, bar)[2]["jobID"]
+                    check(d.wait(jid, timeout=300)["status"] == "successful", "breakable bar, %s, ranks=%d: successful" % (mode, n))
+                    ev[n] = d.request("GET", "/api/v1/jobs/%s/events" % jid)[2]
+                check(ev[1]["count"] > 1000 and ev[1]["events"] == ev[2]["events"],
+                      "breakable bar, %s insertion: the same %d fracture events on 1 and 2 ranks" % (mode, ev[1]["count"]))
         for q, text in (("ranks=0", "not an integer in [1, 4096]"), ("ranks=4", "at most 3"), ("ranks=two", "not an integer")):
             ok, why = problem(d.request("POST", "/api/v1/jobs?" + q, s), 400, field="ranks", text=text)
             check(ok, "refused: " + q, why)
-        adaptive = scene()
-        adaptive["breakable"]["insertion"] = "adaptive"
-        ok, why = problem(d.request("POST", "/api/v1/jobs?ranks=2", adaptive), 400, field="ranks",
-                          text="does not divide adaptive crack insertion")
-        check(ok, "adaptive insertion is refused over ranks, naming ranks and what", why)
 
         # Dismissed while it runs: it ends, and no rank process is left. A rank killed mid-run: the job goes
         # on from its last checkpoint and ends with the uninterrupted run's history.

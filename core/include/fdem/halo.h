@@ -39,6 +39,17 @@ typedef struct fdem_halo {
 /* The lists of rank `rank` of partition p (built over model m). */
 fdem_status fdem_halo_build(const fdem_model *m, const fdem_partition *p, int rank, int max_fields, fdem_halo *h,
                             fdem_error *err);
+
+/* What ranks compute beyond the partition's rule (every element at a node
+ * they own, and their blocks'), for adaptive insertion over ranks. */
+typedef struct fdem_halo_extra {
+  const int64_t *tet_start; /* n_tets + 1: tet t is also computed on ranks tet_rank[tet_start[t] .. tet_start[t + 1]) */
+  const int32_t *tet_rank;
+  int by_mesh_node;         /* a ghost brings every copy of its mesh node (the copy a tet reads changes as groups split) */
+} fdem_halo_extra;
+/* fdem_halo_build with those (extra NULL: none). */
+fdem_status fdem_halo_build_extra(const fdem_model *m, const fdem_partition *p, int rank, int max_fields,
+                                  const fdem_halo_extra *extra, fdem_halo *h, fdem_error *err);
 void fdem_halo_free(fdem_halo *h);
 
 /* Starts sending the owned values of n_fields node arrays (each n_nodes long)

@@ -74,6 +74,14 @@ typedef struct fdem_model {
   int64_t n_nodes;
   double *x0, *y0, *z0;     /* reference coordinates (SoA) */
   int64_t *node_origin;     /* mesh node each model node was made from */
+  /* The node pass's sum blocks (sim.c): block b is nodes [node_block_start[b],
+   * node_block_start[b + 1]). Fixed blocks of 512 with initial insertion;
+   * with adaptive insertion topology.c's numbering chunks, which hold every
+   * copy of their mesh nodes, so that a group of tied copies is summed in
+   * one block (and over MPI ranks owned by one rank). */
+  int64_t n_node_blocks;
+  int64_t *node_block_start;
+#define FDEM_NODE_SUM_BLOCK 512
   int64_t n_tets;
   int64_t *tet;             /* 4 model nodes per tet, positively oriented */
   int64_t *tet_origin;      /* mesh tet index (tets are renumbered along a Z-order curve) */

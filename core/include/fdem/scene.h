@@ -188,7 +188,8 @@ double fdem_scene_estimate_tets(const fdem_scene *scene);
 
 /* What of the scene a run over more than one MPI rank does not divide yet
  * (a phrase naming it), or NULL when it runs over ranks (rank_plan.c:
- * elastic scenes so far). */
+ * every scene since adaptive insertion divides, 2026-12-24; kept for what
+ * comes next). */
 const char *fdem_scene_ranks_unsupported(const fdem_scene *scene);
 
 /* The compiled-in schema text. */

@@ -94,6 +94,7 @@ typedef struct fdem_status_report {
   int64_t inserted, inserted_late; /* inserted (activated: their copies parted) so far; of those, with a traction
                                       already past the envelope */
   double inserted_energy; /* J the inserted elements stored at insertion (booked as initial energy) */
+  int64_t ghost_nodes;  /* over MPI ranks: the node copies this rank receives each step (0: one process) */
   int fluid_active;
   double pressure, volume, mass; /* Pa, m^3, kg of the injected fluid */
   int64_t wet_cracks;   /* broken crack elements connected to the cavity */

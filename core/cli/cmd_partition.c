@@ -128,6 +128,7 @@ int cmd_partition(int argc, char **argv)
   int rc = cli_load_scene(path, &scene);
   if (rc) return rc;
   int adaptive = mode ? !strcmp(mode, "adaptive") : scene.breakable.adaptive;
+  if (scene.breakable.type != FDEM_BREAK_NONE) scene.breakable.adaptive = adaptive; /* the model a run in that mode numbers */
   fdem_error err = {0};
   fdem_mesh mesh = {0};
   fdem_model model = {0};

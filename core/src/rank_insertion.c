@@ -112,6 +112,16 @@ fdem_status rank_plan_insertion(fdem_sim *s, rank_plan *p, fdem_halo_extra *extr
   for (int64_t n = 0; n < nn; n++) p->mesh_start[s->model->node_origin[n] + 2]++;
   for (int64_t k = 0; k < n_mesh; k++) p->mesh_start[k + 2] += p->mesh_start[k + 1];
   for (int64_t n = 0; n < nn; n++) p->mesh_copy[p->mesh_start[s->model->node_origin[n] + 1]++] = n;
+  /* A group must be stepped where all its copies are owned: a model numbered
+   * for initial insertion (fixed node blocks) run with adaptive insertion
+   * could cut a mesh node's copies apart. */
+  for (int64_t k = 0; k < n_mesh; k++)
+    for (int64_t j = p->mesh_start[k] + 1; j < p->mesh_start[k + 1]; j++)
+      if (p->cut.node_part[p->mesh_copy[j]] != p->cut.node_part[p->mesh_copy[p->mesh_start[k]]])
+        return fdem_fail(err, FDEM_ERR_INTERNAL,
+                         "adaptive insertion over ranks: mesh node %lld's copies are owned by ranks %d and %d (the model "
+                         "was not numbered for adaptive insertion: build it from the scene it runs)",
+                         (long long)k, p->cut.node_part[p->mesh_copy[p->mesh_start[k]]], p->cut.node_part[p->mesh_copy[j]]);
   p->active_version = -1;
   return FDEM_OK;
 }

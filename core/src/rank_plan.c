@@ -93,7 +93,7 @@ fdem_status fdem_sim_distribute(fdem_sim *s, fdem_error *err)
   if (!p) return fdem_fail(err, FDEM_ERR_NOMEM, "out of memory for the rank's plan");
   p->rank = me, p->size = size;
   const int64_t nt = s->n_tets, nn = s->n_nodes;
-  fdem_status st = fdem_partition_build_method(s->model, size, 0, FDEM_PARTITION_BLOCKS, &p->cut, err);
+  fdem_status st = fdem_partition_build_method(s->model, size, s->ins.adaptive, FDEM_PARTITION_BLOCKS, &p->cut, err);
   if (st != FDEM_OK) return st;
   fdem_halo_extra extra = {0};
   if (s->ins.adaptive && (st = rank_plan_insertion(s, p, &extra, err)) != FDEM_OK) return st;

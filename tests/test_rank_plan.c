@@ -233,6 +233,25 @@ int main(int argc, char **argv)
   cJSON_Delete(doc);
   free(seed);
 
+  /* A model numbered for initial insertion stepped with adaptive insertion:
+   * a mesh node's copies fall to two ranks, which the ranks refuse. */
+  if (fdem_comm_size() > 1) {
+    world w;
+    fdem_scene adaptive = {0};
+    fdem_diagnostics d = {0};
+    fdem_sim *sim = NULL;
+    fdem_error err = {0};
+    CHECK(make_world(&w, CRACKED_SCENE), "the bar numbered for initial insertion");
+    CHECK(fdem_scene_load(&adaptive, CRACKED_ADAPTIVE_SCENE, strlen(CRACKED_ADAPTIVE_SCENE), NULL, NULL, &d) == FDEM_OK &&
+              fdem_sim_create(&adaptive, &w.model, &sim, &err) == FDEM_OK,
+          "an adaptive simulation on it: %s", err.message);
+    CHECK(sim && fdem_sim_distribute(sim, &err) != FDEM_OK && strstr(err.message, "not numbered for adaptive insertion"),
+          "refused over ranks, saying why: %s", err.message);
+    fdem_sim_destroy(sim);
+    fdem_diagnostics_free(&d);
+    fdem_scene_free(&adaptive);
+    free_world(&w);
+  }
   /* Every scene divides now, adaptive insertion included. */
   CHECK(!*refused("{\"type\": \"all\", \"insertion\": \"adaptive\"}", ""), "adaptive insertion is divided");
   CHECK(!*refused("{\"type\": \"all\"}", ", \"fluid\": {\"bulk_modulus\": 2.2e9, \"reference_density\": 1000, \"injection\": {\"type\": "

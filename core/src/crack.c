@@ -359,10 +359,9 @@ static void element_forces(fdem_sim *s, int64_t c, double *restrict out)
 void crack_forces(fdem_sim *s)
 {
   /* Every element, adaptive insertion's live ones (dormant ones keep zero
-   * forces and energy) or over MPI ranks the rank's local ones (of those).
-   * Each lane
-   * is a pure function of its element, so which elements share a block
-   * does not change the bits. */
+   * forces and energy), and over MPI ranks only the rank's local ones of
+   * those. Each lane is a pure function of its element, so which elements
+   * share a block does not change the bits. */
   const int adaptive = s->ins.adaptive;
   int64_t nc = adaptive ? s->ins.n_active : s->rank ? s->rank->n_cracks : s->n_cracks;
   const int64_t *list = adaptive && s->rank ? rank_active_local(s, &nc) : adaptive ? s->ins.active : s->rank ? s->rank->cracks : NULL;

@@ -1,5 +1,5 @@
-/* Adaptive crack insertion over MPI ranks (docs/scaling.md, "Adaptive
- * insertion over ranks"); crack_insertion.c is the one-process mechanism.
+/* Adaptive crack insertion over MPI ranks (docs/scaling.md, "Running over
+ * MPI ranks"); crack_insertion.c is the one-process mechanism.
  *
  * The groups (copies tied by dormant faces) are copies of one mesh node,
  * and with adaptive insertion every copy of a mesh node is in one node block

@@ -20,6 +20,7 @@ add_library(fdem STATIC
   src/scene_checks.c
   src/mesh.c
   src/mesh_gmsh.c
+  src/mesh_frame.c
   src/gmsh_extract.c
   src/mesh_msh_reader.c
   src/topology.c

@@ -61,6 +61,13 @@ json.dump(s, open(sys.argv[2], "w"))
 PY
 check "msh_file scene meshes the same" bash -c "'$fdem' mesh '$tmp/from_file.json' | python3 -c 'import json,sys; a=json.load(sys.stdin); b=json.load(open(\"$tmp/stats.json\")); assert a[\"tets\"]==b[\"tets\"] and a[\"crack_elements\"]==b[\"crack_elements\"], (a, b)'"
 sed 's/"c.msh"/"missing.msh"/' "$tmp/from_file.json" >"$tmp/missing.json"
+python3 - "$tmp/from_file.json" "$tmp/long_file.json" <<'PY'
+import json, sys
+s = json.load(open(sys.argv[1]))
+s["run"].update({"end_time": 1e6, "history_interval": 1e3, "output_interval": 1e4})
+json.dump(s, open(sys.argv[2], "w"))
+PY
+check "a msh_file run of 10^13 steps is refused once its step is known (exit 2)" bash -c "'$fdem' run '$tmp/long_file.json' --out '$tmp/long_out' 2>&1 | grep '/run/end_time: needs about .* time steps of .* s on this mesh' >/dev/null; test \${PIPESTATUS[0]} -eq 2"
 check "partition prints a row per part count" bash -c "'$fdem' partition '$src/api/examples/cavity_injection_coarse.json' --parts 1,3 > '$tmp/part.csv' && test \$(wc -l < '$tmp/part.csv') -eq 3 && grep -q '^3,4429,' '$tmp/part.csv'"
 check "partition --parts 0 exits 1" exit_is 1 "$fdem" partition "$src/api/examples/cavity_injection_coarse.json" --parts 0
 check "partition names --parts" bash -c "'$fdem' partition '$src/api/examples/cavity_injection_coarse.json' --parts 2,x 2>&1 | grep -q -- '--parts takes a list of at most 64 counts'"
@@ -76,6 +83,8 @@ check "partition --method blocks names the block limit" bash -c "'$fdem' partiti
 check "partition names a bad --method" bash -c "'$fdem' partition '$src/api/examples/cavity_injection_coarse.json' --method kway 2>&1 | grep -q -- '--method takes metis, blocks or metis-blocks, got \"kway\"'"
 check "run names a bad --wait" bash -c "'$fdem' run '$src/api/examples/cavity_injection_coarse.json' --wait soon 2>&1 | grep -q -- '--wait: .soon. is not a number of seconds'"
 check "msh_file that does not exist exits 4" exit_is 4 "$fdem" mesh "$tmp/missing.json"
+check "validate names the mesh file it cannot read" bash -c "! '$fdem' validate '$tmp/missing.json' 2>&1 | grep -q 'ok' && '$fdem' validate '$tmp/missing.json' 2>&1 | grep -q '^/geometry/path: cannot read .*missing.msh'"
+check "mesh --write of a msh_file scene exits 1, saying why" bash -c "'$fdem' mesh '$tmp/from_file.json' --write '$tmp/again.msh' 2>&1 >/dev/null | grep 'is a file already' >/dev/null; test \${PIPESTATUS[0]} -eq 1"
 python3 -c "
 import json; s=json.load(open('$tmp/from_file.json')); s['boundary_conditions'][0]['surface']='packer'; json.dump(s,open('$tmp/badname.json','w'))"
 check "unknown surface in a msh file exits 2" exit_is 2 "$fdem" mesh "$tmp/badname.json"

@@ -198,6 +198,63 @@ static void surface_threads(void)
 #endif
 }
 
+
+/* The wetted surfaces are a union that must close the cavity: "cavity" and
+ * its part "cavity_wall" listed together hold the volume "cavity" alone
+ * holds (each face once), and the wall without its ends is refused. */
+static void wetted_union(void)
+{
+#define WETTED_FMT \
+      "{\"geometry\": {\"type\": \"box_with_cavity\", \"size\": [0.2, 0.2, 0.2]," \
+      "  \"cavity\": {\"shape\": \"cylinder\", \"radius\": 0.01, \"length\": 0.04, \"axis\": [0, 0, 1]}}," \
+      " \"mesh\": {\"size_near\": 0.008, \"size_far\": 0.04, \"grading_start\": 0.01, \"grading_end\": 0.07}," \
+      " \"material\": {\"density\": 2300, \"youngs_modulus\": 10e9, \"poissons_ratio\": 0.27}," \
+      " \"fluid\": {\"bulk_modulus\": 2.2e9, \"reference_density\": 1000, \"wetted_surfaces\": [%s]," \
+      "   \"injection\": {\"type\": \"rate\", \"rate\": 1e-6}}, \"run\": {\"end_time\": 1e-3} %s}"
+  char json[2048];
+  double volume[2] = {0, 0};
+  const char *lists[2] = {"\"cavity\"", "\"cavity\", \"cavity_wall\""};
+  for (int k = 0; k < 2; k++) {
+    snprintf(json, sizeof json, WETTED_FMT, lists[k], "");
+    world w;
+    CHECK(make_world(&w, json), "wetted %s", lists[k]);
+    if (w.sim) volume[k] = w.sim->fluid.volume;
+    free_world(&w);
+  }
+  CHECK(volume[0] > 0 && volume[1] == volume[0], "a face listed twice is one: %.9g against %.9g m^3", volume[1], volume[0]);
+  /* The cylinder's own volume, within its faceting (8 mm faces on a 10 mm radius: about 7% less). */
+  CHECK_REL(volume[0], M_PI * 0.01 * 0.01 * 0.04, 0.15, "the cavity's volume");
+  /* A pressure where the fluid presses already would load the wall twice. */
+  snprintf(json, sizeof json, WETTED_FMT, "\"cavity\"",
+           ", \"boundary_conditions\": [{\"type\": \"pressure\", \"surface\": \"cavity_wall\", \"value\": 1e6}]");
+  world twice;
+  memset(&twice, 0, sizeof twice);
+  fdem_diagnostics d2 = {0};
+  fdem_error e2 = {0};
+  CHECK(fdem_scene_load(&twice.scene, json, strlen(json), NULL, NULL, &d2) == FDEM_OK &&
+            fdem_mesh_for_scene(&twice.scene, &twice.mesh, &e2) == FDEM_OK &&
+            fdem_model_build(&twice.mesh, &twice.scene, &twice.model, &e2) == FDEM_OK &&
+            fdem_sim_create(&twice.scene, &twice.model, &twice.sim, &e2) == FDEM_ERR_INVALID_SCENE &&
+            strstr(e2.message, "/boundary_conditions/0/surface: the fluid presses on \"cavity_wall\" already"),
+        "a pressure on a wetted surface is refused: %s", e2.message);
+  free_world(&twice);
+  fdem_diagnostics_free(&d2);
+  snprintf(json, sizeof json, WETTED_FMT, "\"cavity_wall\"", "");
+  fdem_diagnostics d = {0};
+  fdem_error err = {0};
+  world w;
+  memset(&w, 0, sizeof w);
+  CHECK(fdem_scene_load(&w.scene, json, strlen(json), NULL, NULL, &d) == FDEM_OK &&
+            fdem_mesh_for_scene(&w.scene, &w.mesh, &err) == FDEM_OK &&
+            fdem_model_build(&w.mesh, &w.scene, &w.model, &err) == FDEM_OK,
+        "open wetted surface: the model");
+  CHECK(fdem_sim_create(&w.scene, &w.model, &w.sim, &err) == FDEM_ERR_INVALID_SCENE &&
+            strstr(err.message, "/fluid/wetted_surfaces: the wetted surfaces do not close the cavity"),
+        "the wall without its ends is refused: %s", err.message);
+  free_world(&w);
+  fdem_diagnostics_free(&d);
+}
+
 int main(int argc, char **argv)
 {
   const char *mode = argc > 1 ? argv[1] : "";
@@ -207,6 +264,7 @@ int main(int argc, char **argv)
     rate_injection(0.0022, 0.03);
   } else {
     surface_threads();
+    wetted_union();
     stiff_fluid(1e11);
     stiff_fluid(1e12);
     char json[4096];

@@ -1,6 +1,7 @@
 /* .msh 4.1 import: files that Gmsh writes (ASCII and binary) read back to the
  * mesh Gmsh made; broken files fail with the line or byte offset at fault. */
 #include "fdem/mesh.h"
+#include "fdem/sim.h"
 #include "test_scenes.h"
 #include "test_util.h"
 
@@ -89,6 +90,145 @@ static char *replace_once(const char *s, const char *from, const char *to)
   return r;
 }
 
+
+/* Two tets sharing a face, as another tool might write them: sparse node tags
+ * (one of 10^12, which no table indexed by tag could hold), the shared face in
+ * a surface "mid" twice (exported twice), a boundary face in "outer". */
+static const char *two_tets =
+    "$MeshFormat\n4.1 0 8\n$EndMeshFormat\n"
+    "$PhysicalNames\n3\n2 2 \"mid\"\n2 3 \"outer\"\n3 1 \"rock\"\n$EndPhysicalNames\n"
+    "$Entities\n0 0 2 1\n1 0 0 0 1 1 1 1 2 0\n2 0 0 0 1 1 1 1 3 0\n1 0 0 0 1 1 1 1 1 0\n$EndEntities\n"
+    "$Nodes\n1 5 10 1000000000000\n3 1 0 5\n10\n20\n30\n40\n1000000000000\n"
+    "0 0 0\n1 0 0\n0 1 0\n0 0 1\n1 1 1\n$EndNodes\n"
+    "$Elements\n3 5 1 8\n2 1 2 2\n1 20 30 40\n2 40 30 20\n2 2 2 1\n3 10 20 30\n"
+    "3 1 4 2\n7 10 20 30 40\n8 20 30 40 1000000000000\n$EndElements\n";
+
+static void mutated(const char *from, const char *to, const char *says)
+{
+  char *v = replace_once(two_tets, from, to);
+  CHECK(v != NULL, "'%s' not in the two-tet file", from);
+  if (v) expect_failure("bad.msh", v, strlen(v), says);
+  free(v);
+}
+
+static void other_tools(const fdem_scene *s)
+{
+  write_text("two_tets.msh", two_tets, strlen(two_tets));
+  fdem_mesh m;
+  fdem_error err = {0};
+  CHECK(fdem_mesh_read_msh("two_tets.msh", &m, &err) == FDEM_OK, "two tets: %s", err.message);
+  if (m.n_tets != 2) return;
+  CHECK(m.n_nodes == 5 && m.tet_tag[0] == 7 && m.tet_tag[1] == 8 && m.node_tag[4] == 1000000000000LL,
+        "two tets: the file's tags kept");
+  CHECK(m.tets[4 * 1 + 3] == 4, "the node of tag 10^12 is mesh node 4");
+  fdem_model model;
+  CHECK(fdem_model_build(&m, s, &model, &err) == FDEM_OK, "two tets' model: %s", err.message);
+  int mid = fdem_model_find_surface(&model, "mid"), outer = fdem_model_find_surface(&model, "outer");
+  CHECK(mid >= 0 && model.surface_offset[mid + 1] - model.surface_offset[mid] == 1,
+        "a face listed twice in one surface is one face");
+  CHECK(mid >= 0 && model.faces[model.surface_offset[mid]].interior == 1, "the shared face is inside the mesh");
+  CHECK(outer >= 0 && model.faces[model.surface_offset[outer]].interior == 0, "a boundary face is not");
+  fdem_model_free(&model);
+  fdem_mesh_free(&m);
+
+  /* A pressure on the face between the two tets: which side would it push? Refused. */
+  const char *json = "{\"geometry\": {\"type\": \"msh_file\", \"path\": \"two_tets.msh\"},"
+                     " \"material\": {\"density\": 2300, \"youngs_modulus\": 10e9, \"poissons_ratio\": 0.27},"
+                     " \"boundary_conditions\": [{\"type\": \"pressure\", \"surface\": \"mid\", \"value\": 1e6}],"
+                     " \"run\": {\"end_time\": 1e-6}}";
+  fdem_scene inner;
+  fdem_diagnostics d = {0};
+  fdem_sim *sim = NULL;
+  CHECK(fdem_scene_load(&inner, json, strlen(json), NULL, NULL, &d) == FDEM_OK, "pressure on mid: the scene");
+  fdem_diagnostics_free(&d);
+  CHECK(fdem_mesh_for_scene(&inner, &m, &err) == FDEM_OK && fdem_model_build(&m, &inner, &model, &err) == FDEM_OK,
+        "pressure on mid: the model: %s", err.message);
+  CHECK(fdem_sim_create(&inner, &model, &sim, &err) == FDEM_ERR_INVALID_SCENE &&
+            strstr(err.message, "/boundary_conditions/0/surface: surface \"mid\" lies inside the mesh"),
+        "a pressure inside the mesh is refused: %s", err.message);
+  fdem_sim_destroy(sim);
+  fdem_model_free(&model);
+  fdem_mesh_free(&m);
+  fdem_scene_free(&inner);
+  memset(&err, 0, sizeof err);
+
+  /* The fifth node moved onto the plane of the other three: element 8 is flat,
+   * named by its tag in the file, not by an internal index. */
+  char *flat = replace_once(two_tets, "0 0 1\n1 1 1\n", "0 0 1\n0.5 0.5 0\n");
+  write_text("flat.msh", flat, strlen(flat));
+  free(flat);
+  CHECK(fdem_mesh_read_msh("flat.msh", &m, &err) == FDEM_OK, "flat: %s", err.message);
+  CHECK(fdem_model_build(&m, s, &model, &err) == FDEM_ERR_TOPOLOGY &&
+            strstr(err.message, "element 8 of the mesh file (node tags 20 30 40 1000000000000) has zero volume"),
+        "a flat element named by its tags: %s", err.message);
+  fdem_model_free(&model);
+  fdem_mesh_free(&m);
+
+  mutated("$Entities\n", "$Entities\n0 0 0 0\n$EndEntities\n$Entities\n", "second $Entities section");
+  mutated("$PhysicalNames\n", "$PhysicalNames\n0\n$EndPhysicalNames\n$PhysicalNames\n", "second $PhysicalNames");
+  mutated("$Entities\n0 0 2 1\n", "$Entities\n18446744073709551615 1 0 0\n", "larger than the file can hold");
+  mutated("3 1 4 2\n", "2 1 4 2\n", "elements of type 4 (dimension 3) in a block of dimension 2");
+  mutated("1 0 0 0 1 1 1 1 1 0\n$End", "1 0 0 0 1 1 1 2 1 2 0\n$End", "belongs to 2 physical volumes");
+  mutated("0 1 0\n0 0 1\n", "0 1 0\n0 nan 1\n", "node 40: coordinate nan is not a finite number");
+  mutated("3 5 1 8\n", "3 4 1 8\n", "element blocks hold more elements than the 4 announced");
+  mutated("2 0 0 0 1 1 1 1 3 0\n", "2 0 0 0 1 1 1 9 3 3 3 3 3 3 3 3 3 0\n", "belongs to 9 physical groups");
+  /* A binary header that the file ends in, without its line break. */
+  expect_failure("bad.msh", "$MeshFormat\n4.1 1 8", 19, "end of file after the binary header");
+}
+
+/* A generated mesh follows the model: the box moved by (1000, -500, 20) m
+ * gives the same mesh shifted, and the cavity (and a plane) turned from z to
+ * x, with the box's sides turned along, the same numbers permuted, its faces
+ * named by the world's axes. Gmsh alone gave other meshes in both. */
+static void generated_frames(void)
+{
+  fdem_scene a, b, c;
+  const char *plane = ", \"initial_cracks\": [{\"center\": [0.06, 0, 0], \"normal\": [1, 0, 0], \"radius\": 0.02}]";
+  CHECK(test_scene_cavity(&a, "cylinder", 0.02, 0.05, "{\"type\": \"none\"}", plane) == FDEM_OK, "frame scene");
+  const double size[3] = {0.2, 0.25, 0.3}, cav[3] = {0.01, 0, 0.02}, T[3] = {1000, -500, 20};
+  for (int i = 0; i < 3; i++) a.geometry.size[i] = size[i], a.geometry.cavity_center[i] = cav[i];
+  b = a, c = a;
+  for (int i = 0; i < 3; i++) {
+    b.geometry.center[i] = T[i], b.geometry.cavity_center[i] = cav[i] + T[i];
+    b.initial_cracks[0].center[i] += T[i];
+    /* world x is the frame's z, world y its x, world z its y */
+    c.geometry.size[i] = size[(i + 2) % 3], c.geometry.cavity_center[i] = cav[(i + 2) % 3];
+    c.initial_cracks[0].center[i] = a.initial_cracks[0].center[(i + 2) % 3];
+    c.initial_cracks[0].normal[i] = a.initial_cracks[0].normal[(i + 2) % 3];
+    c.geometry.cavity_axis[i] = i == 0;
+  }
+  fdem_mesh ma, mb, mc;
+  fdem_error err = {0};
+  CHECK(fdem_mesh_generate(&a, &ma, &err) == FDEM_OK && fdem_mesh_generate(&b, &mb, &err) == FDEM_OK &&
+            fdem_mesh_generate(&c, &mc, &err) == FDEM_OK,
+        "frame meshes: %s", err.message);
+  if (ma.n_nodes == 0 || mb.n_nodes == 0 || mc.n_nodes == 0) return;
+  CHECK(mb.n_nodes == ma.n_nodes && mc.n_nodes == ma.n_nodes && mb.n_tets == ma.n_tets && mc.n_tets == ma.n_tets,
+        "moved and turned: the same mesh (%lld, %lld, %lld nodes)", (long long)ma.n_nodes, (long long)mb.n_nodes,
+        (long long)mc.n_nodes);
+  if (mb.n_nodes != ma.n_nodes || mc.n_nodes != ma.n_nodes) return;
+  double moved = 0;
+  int64_t turned = 0;
+  for (int64_t p = 0; p < ma.n_nodes; p++)
+    for (int i = 0; i < 3; i++) {
+      moved = fmax(moved, fabs(mb.xyz[3 * p + i] - T[i] - ma.xyz[3 * p + i]));
+      turned += mc.xyz[3 * p + i] != ma.xyz[3 * p + (i + 2) % 3];
+    }
+  CHECK(moved < 1e-12, "moved: the nodes shifted, to rounding (%.3g m)", moved);
+  CHECK(turned == 0 && !memcmp(mc.tets, ma.tets, (size_t)(4 * ma.n_tets) * sizeof *ma.tets),
+        "turned: the nodes permuted exactly (%lld coordinates differ), the tets the same", (long long)turned);
+  const char *pairs[][2] = {{"box_xmin", "box_zmin"}, {"box_ymax", "box_xmax"}, {"box_zmin", "box_ymin"},
+                            {"cavity_ends", "cavity_ends"}, {"initial_crack_0", "initial_crack_0"}};
+  for (int k = 0; k < 5; k++)
+    CHECK(group_tris(&mc, pairs[k][0]) == group_tris(&ma, pairs[k][1]) && group_tris(&ma, pairs[k][1]) > 0,
+          "turned: %s holds what %s held (%lld, %lld)", pairs[k][0], pairs[k][1],
+          (long long)group_tris(&mc, pairs[k][0]), (long long)group_tris(&ma, pairs[k][1]));
+  fdem_mesh_free(&ma);
+  fdem_mesh_free(&mb);
+  fdem_mesh_free(&mc);
+  fdem_scene_free(&a);
+}
+
 int main(void)
 {
   fdem_scene s;
@@ -153,6 +293,11 @@ int main(void)
 
   fdem_error e = {0};
   CHECK(fdem_mesh_read_msh("does/not/exist.msh", &got, &e) == FDEM_ERR_IO, "missing file");
+  fdem_error dev = {0};
+  CHECK(fdem_mesh_read_msh("/dev/zero", &got, &dev) == FDEM_ERR_IO && strstr(dev.message, "not a file"),
+        "a device is not read: %s", dev.message);
+  other_tools(&s);
+  generated_frames();
 
   fdem_mesh_free(&ref);
   fdem_scene_free(&s);

@@ -146,6 +146,58 @@ static void check_step_outlier(int flatten)
   fdem_scene_free(&sc);
 }
 
+
+/* A mesh in two pieces that share no node, a model far from the origin and a
+ * modulus in MPa: each is named in the warnings; the plain box names none. */
+static void check_place_and_units(int variant)
+{
+  const char *json = variant == 3 ? "{\"geometry\": {\"type\": \"box\", \"size\": [0.05, 0.05, 0.05]}, \"mesh\": {\"size_far\": 0.01},"
+                                    " \"material\": {\"density\": 2300, \"youngs_modulus\": 60000, \"poissons_ratio\": 0.27},"
+                                    " \"run\": {\"end_time\": 1e-6}}"
+                                  : "{\"geometry\": {\"type\": \"box\", \"size\": [0.05, 0.05, 0.05]}, \"mesh\": {\"size_far\": 0.01},"
+                                    " \"material\": {\"density\": 2300, \"youngs_modulus\": 10e9, \"poissons_ratio\": 0.27},"
+                                    " \"run\": {\"end_time\": 1e-6}}";
+  const char *names[] = {"plain", "two pieces", "far from the origin", "E in MPa"};
+  const char *says[] = {NULL, "the mesh is 2 pieces that share no node", "m from the origin", "youngs_modulus 6e+04 Pa"};
+  fdem_scene sc;
+  fdem_diagnostics d = {0};
+  fdem_error err = {0};
+  CHECK(fdem_scene_load(&sc, json, strlen(json), NULL, NULL, &d) == FDEM_OK, "box scene");
+  fdem_diagnostics_free(&d);
+  fdem_mesh mesh;
+  CHECK(fdem_mesh_for_scene(&sc, &mesh, &err) == FDEM_OK, "mesh: %s", err.message);
+  if (variant == 1) { /* the tets whose centroid has x > 0 get their own copies of their nodes */
+    double *xyz = malloc((size_t)(6 * mesh.n_nodes) * sizeof *xyz);
+    memcpy(xyz, mesh.xyz, (size_t)(3 * mesh.n_nodes) * sizeof *xyz);
+    memcpy(xyz + 3 * mesh.n_nodes, mesh.xyz, (size_t)(3 * mesh.n_nodes) * sizeof *xyz);
+    for (int64_t t = 0; t < mesh.n_tets; t++) {
+      double cx = 0;
+      for (int k = 0; k < 4; k++) cx += mesh.xyz[3 * mesh.tets[4 * t + k]] / 4;
+      for (int k = 0; cx > 0 && k < 4; k++) mesh.tets[4 * t + k] += mesh.n_nodes;
+    }
+    free(mesh.xyz);
+    mesh.xyz = xyz;
+    mesh.n_nodes *= 2;
+    mesh.n_tris = 0; /* the surfaces named the old nodes; the scene uses none */
+    mesh.n_surfaces = 0;
+  }
+  if (variant == 2)
+    for (int64_t n = 0; n < mesh.n_nodes; n++) mesh.xyz[3 * n] += 1e5;
+  world w;
+  CHECK(make_world_with_mesh(&w, json, &mesh), "%s: world", names[variant]);
+  fdem_status_report r;
+  fdem_sim_report(w.sim, &r);
+  char *text = fdem_report_quality_json(&r);
+  int any = strstr(text, "share no node") || strstr(text, "from the origin") || strstr(text, "SI units");
+  printf("%s box: %lld pieces, %.3g m from the origin (size %.3g m): %s\n", names[variant],
+         (long long)r.quality.mesh_pieces, r.quality.origin_offset, r.quality.model_size, any ? "warned" : "no warning");
+  if (says[variant]) CHECK(strstr(text, says[variant]) != NULL, "%s: warned '%s'", names[variant], says[variant]);
+  else CHECK(!any && r.quality.mesh_pieces == 1, "the plain box warns of none of them");
+  free(text);
+  free_world(&w);
+  fdem_scene_free(&sc);
+}
+
 /* --compliance: the bars (a slow test: the sanitizer build leaves it out). */
 int main(int argc, char **argv)
 {
@@ -154,6 +206,7 @@ int main(int argc, char **argv)
   } else {
     check_step_outlier(0);
     check_step_outlier(1);
+    for (int v = 0; v < 4; v++) check_place_and_units(v);
     check_cavity(0.012, 1); /* a/h 2.5 */
     check_cavity(0.005, 0); /* a/h 6 */
   }

@@ -91,6 +91,8 @@ static fdem_mesh mesh_copy(const fdem_mesh *m)
   c.tris = dup(m->tris, 3 * (size_t)m->n_tris * sizeof *m->tris);
   c.tri_surface = dup(m->tri_surface, (size_t)m->n_tris * sizeof *m->tri_surface);
   c.surface_names = dup(m->surface_names, (size_t)m->n_surfaces * sizeof *m->surface_names);
+  c.node_tag = m->node_tag ? dup(m->node_tag, (size_t)m->n_nodes * sizeof *m->node_tag) : NULL;
+  c.tet_tag = m->tet_tag ? dup(m->tet_tag, (size_t)m->n_tets * sizeof *m->tet_tag) : NULL;
   return c;
 }
 

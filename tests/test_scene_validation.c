@@ -49,7 +49,8 @@ static const bad_case cases[] = {
     {"/geometry/cavity/length", "0.5", "/geometry/cavity", "is cut by a box face"},
     {"/geometry/cavity/center", "[0, 0, 0.5]", "/geometry/cavity", "lies outside the box along its axis z"},
     {"/material/tensile_strength", NULL, "/material/tensile_strength", "is required when the scene has a breakable region"},
-    {"/run/end_time", "1000", "/run/end_time", "time steps, over the limit"},
+    {"/run", "{\"end_time\": 1000, \"history_interval\": 1, \"output_interval\": 10}", "/run/end_time",
+     "time steps, over the limit"},
     {"/fluid/injection/rate", "{\"times\": [0, 1], \"values\": [0]}", "/fluid/injection/rate", "same length"},
     {"/fluid/injection/rate", "{\"times\": [0, 0], \"values\": [0, 1]}", "/fluid/injection/rate/times/1", "must increase"},
     {"/fluid/injection/rate", "\"fast\"", "/fluid/injection/rate", "must be a number or a {\"times\""},
@@ -77,6 +78,12 @@ static const bad_case cases[] = {
     {"/initial_cracks", "[{\"center\": [0, 0, 0], \"normal\": [0, 0, 0], \"radius\": 0.01}]", "/initial_cracks/0/normal", "must not be zero"},
     {"/initial_cracks", "[{\"center\": [0, 0, 0], \"normal\": [0, 0, 1], \"radius\": -1}]", "/initial_cracks/0/radius", "must be"},
     {"/initial_cracks", "[{\"center\": [0, 0, 0], \"normal\": [0, 0, 1]}]", "/initial_cracks/0/radius", "is required"},
+    /* Each row and snapshot is written: their counts are bounded (a tiny interval hung a worker). */
+    {"/run/history_interval", "1e-300", "/run/history_interval", "history rows to end_time, over the limit of 1e+06"},
+    {"/run/output_interval", "1e-9", "/run/output_interval", "snapshots to end_time"},
+    {"/fluid/injection/rate", "-1e-2", "/fluid/injection/rate", "is negative: withdrawing fluid is not modelled"},
+    {"/fluid/injection/rate", "{\"times\": [0, 1], \"values\": [1e-6, -1e-6]}", "/fluid/injection/rate/values/1",
+     "is negative"},
 };
 
 static int has_diag(const fdem_diagnostics *d, const char *where, const char *says)

@@ -37,6 +37,12 @@ int cmd_mesh(int argc, char **argv)
   int rc = cli_load_scene(scene_path, &s);
   if (rc) return rc;
   fdem_error err = {0};
+  if (write_path && s.geometry.type == FDEM_GEOM_MSH_FILE) {
+    fprintf(stderr, "fdem mesh: --write writes a generated mesh; this scene's mesh is a file already (%s)\n",
+            s.geometry.msh_path);
+    fdem_scene_free(&s);
+    return 1;
+  }
   if (write_path) {
     fdem_status wst = fdem_mesh_export_msh(&s, write_path, binary, &err);
     if (wst != FDEM_OK) {

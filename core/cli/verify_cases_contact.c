@@ -74,6 +74,8 @@ static int append_body(fdem_mesh *m, void *ctx)
     m->tet_volume[m->n_tets + t] = m->n_volumes;
   }
   m->n_nodes += add.n_nodes, m->n_tets += add.n_tets, m->n_volumes++;
+  free(m->node_tag), free(m->tet_tag); /* a file's tags, which the added body has none of */
+  m->node_tag = m->tet_tag = NULL;
   fdem_mesh_free(&add);
   return 0;
 }

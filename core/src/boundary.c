@@ -115,6 +115,15 @@ fdem_status boundary_init(fdem_sim *s, fdem_error *err)
         return fdem_fail(err, FDEM_ERR_INVALID_SCENE, "/boundary_conditions/%d/surface: no surface named \"%s\"", i,
                          b->bc->surface);
       st = surface_nodes(s->model, b->surface, &b->nodes, err);
+      const fdem_model *m = s->model;
+      for (int64_t f = m->surface_offset[b->surface]; st == FDEM_OK && f < m->surface_offset[b->surface + 1]; f++)
+        if (m->faces[f].interior && (b->bc->type == FDEM_BC_PRESSURE || b->bc->type == FDEM_BC_TRACTION))
+          /* which side would it push? A load acts on the rock's boundary; a fluid in a crack is the fluid's */
+          st = fdem_fail(err, FDEM_ERR_INVALID_SCENE,
+                         "/boundary_conditions/%d/surface: surface \"%s\" lies inside the mesh (a face between "
+                         "two tetrahedra); a %s acts on the boundary (a pressurized crack is the fluid's: "
+                         "fluid/wetted_surfaces)", i, b->bc->surface,
+                         b->bc->type == FDEM_BC_PRESSURE ? "pressure" : "traction");
     }
     if (st != FDEM_OK) return st;
     if (b->bc->type == FDEM_BC_FIXED || b->bc->type == FDEM_BC_VELOCITY) {

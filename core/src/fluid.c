@@ -52,9 +52,7 @@ static fdem_status build_adjacency(fdem_sim *s, fdem_error *err)
 {
   const fdem_model *m = s->model;
   fluid_state *f = &s->fluid;
-  int64_t n_cav = 0;
-  for (int i = 0; i < f->n_surfaces; i++) n_cav += m->surface_offset[f->surface[i] + 1] - m->surface_offset[f->surface[i]];
-  int64_t ne = 3 * (s->n_cracks + n_cav + m->n_boundary_faces);
+  int64_t ne = 3 * (s->n_cracks + f->n_cavity_faces + m->n_boundary_faces);
   edge_key *e = malloc((size_t)(ne + 1) * sizeof *e);
   uint8_t *wetted_face = calloc((size_t)s->n_tets + 1, 1); /* per tet: bit k, its face k bounds the cavity */
   f->touches_cavity = calloc((size_t)s->n_cracks + 1, 1);
@@ -71,15 +69,15 @@ static fdem_status build_adjacency(fdem_sim *s, fdem_error *err)
       const int64_t *nd = m->cracks[c].node[0];
       e[k++] = make_edge(m->node_origin[nd[j]], m->node_origin[nd[(j + 1) % 3]], c);
     }
-  for (int i = 0; i < f->n_surfaces; i++)
-    for (int64_t fc = m->surface_offset[f->surface[i]]; fc < m->surface_offset[f->surface[i] + 1]; fc++)
-      for (int j = 0; j < 3; j++)
-        e[k++] = make_edge(m->node_origin[m->faces[fc].node[j]], m->node_origin[m->faces[fc].node[(j + 1) % 3]], -1);
+  for (int64_t i = 0; i < f->n_cavity_faces; i++)
+    for (int j = 0; j < 3; j++) {
+      const int64_t *nd = m->faces[f->cavity_face[i]].node;
+      e[k++] = make_edge(m->node_origin[nd[j]], m->node_origin[nd[(j + 1) % 3]], -1);
+    }
   /* The outer boundary: faces with one tet that do not bound the cavity
    * (owner -2). A wet crack element with an edge there opens to the outside. */
-  for (int i = 0; i < f->n_surfaces; i++)
-    for (int64_t fc = m->surface_offset[f->surface[i]]; fc < m->surface_offset[f->surface[i] + 1]; fc++)
-      wetted_face[m->faces[fc].tet] |= (uint8_t)(1u << m->faces[fc].local);
+  for (int64_t i = 0; i < f->n_cavity_faces; i++)
+    wetted_face[m->faces[f->cavity_face[i]].tet] |= (uint8_t)(1u << m->faces[f->cavity_face[i]].local);
   for (int64_t fc = 0; fc < m->n_boundary_faces; fc++) {
     const fdem_face *b = &m->boundary[fc];
     if (wetted_face[b->tet] & (1u << b->local)) continue;
@@ -127,6 +125,75 @@ static fdem_status build_adjacency(fdem_sim *s, fdem_error *err)
   return FDEM_OK;
 }
 
+/* The cavity's faces: the wetted surfaces' union (a face in two of them,
+ * "cavity" and its part "cavity_wall", is one face), in the surfaces' order.
+ * They must close the cavity: a mesh edge on one face only leaves the volume
+ * that the divergence theorem sums open, and wrong with no sign of it. */
+static fdem_status cavity_faces(fdem_sim *s, fdem_error *err)
+{
+  const fdem_model *m = s->model;
+  fluid_state *f = &s->fluid;
+  int64_t n = 0;
+  for (int i = 0; i < f->n_surfaces; i++) n += m->surface_offset[f->surface[i] + 1] - m->surface_offset[f->surface[i]];
+  f->cavity_face = malloc((size_t)(n + 1) * sizeof *f->cavity_face);
+  uint8_t *listed = calloc((size_t)s->n_tets + 1, 1); /* per tet: bit k, its face k is listed */
+  edge_key *e = malloc((size_t)(3 * n + 1) * sizeof *e);
+  if (!f->cavity_face || !listed || !e) {
+    free(listed);
+    free(e);
+    return fdem_fail(err, FDEM_ERR_NOMEM, "out of memory (the cavity's faces)");
+  }
+  f->n_cavity_faces = 0;
+  int64_t k = 0;
+  for (int i = 0; i < f->n_surfaces; i++)
+    for (int64_t fc = m->surface_offset[f->surface[i]]; fc < m->surface_offset[f->surface[i] + 1]; fc++) {
+      const fdem_face *face = &m->faces[fc];
+      if (listed[face->tet] & (1u << face->local)) continue;
+      listed[face->tet] |= (uint8_t)(1u << face->local);
+      f->cavity_face[f->n_cavity_faces++] = fc;
+      for (int j = 0; j < 3; j++) e[k++] = make_edge(m->node_origin[face->node[j]], m->node_origin[face->node[(j + 1) % 3]], fc);
+    }
+  /* A pressure or traction on a face the fluid presses on would load it twice. */
+  fdem_status st = FDEM_OK;
+  for (int i = 0; i < s->n_bcs && st == FDEM_OK; i++) {
+    const bc_runtime *b = &s->bcs[i];
+    if (b->surface < 0 || (b->bc->type != FDEM_BC_PRESSURE && b->bc->type != FDEM_BC_TRACTION)) continue;
+    for (int64_t fc = m->surface_offset[b->surface]; fc < m->surface_offset[b->surface + 1]; fc++)
+      if (listed[m->faces[fc].tet] & (1u << m->faces[fc].local)) {
+        st = fdem_fail(err, FDEM_ERR_INVALID_SCENE,
+                       "/boundary_conditions/%d/surface: the fluid presses on \"%s\" already (fluid/wetted_surfaces): "
+                       "a %s there would load it twice", i, b->bc->surface,
+                       b->bc->type == FDEM_BC_PRESSURE ? "pressure" : "traction");
+        break;
+      }
+  }
+  free(listed);
+  if (st != FDEM_OK) {
+    free(e);
+    return st;
+  }
+  qsort(e, (size_t)k, sizeof *e, cmp_edge);
+  int64_t open = 0, first = -1;
+  for (int64_t i = 0; i < k;) {
+    int64_t j = i;
+    while (j < k && e[j].a == e[i].a && e[j].b == e[i].b) j++;
+    if (j - i == 1 && open++ == 0) first = i;
+    i = j;
+  }
+  if (open) {
+    int64_t a = e[first].a, b = e[first].b, na = -1, nb = -1; /* mesh nodes: a model copy of each */
+    for (int64_t nd = 0; nd < s->n_nodes && (na < 0 || nb < 0); nd++)
+      na = na < 0 && m->node_origin[nd] == a ? nd : na, nb = nb < 0 && m->node_origin[nd] == b ? nd : nb;
+    st = fdem_fail(err, FDEM_ERR_INVALID_SCENE,
+                   "/fluid/wetted_surfaces: the wetted surfaces do not close the cavity: %lld edges lie on one of "
+                   "their faces only, the first from (%.4g, %.4g, %.4g) to (%.4g, %.4g, %.4g) m; list every surface "
+                   "that bounds the cavity (its wall and its ends)", (long long)open, m->x0[na], m->y0[na],
+                   m->z0[na], m->x0[nb], m->y0[nb], m->z0[nb]);
+  }
+  free(e);
+  return st;
+}
+
 fdem_status fluid_init(fdem_sim *s, fdem_error *err)
 {
   const fdem_fluid *spec = &s->scene->fluid;
@@ -142,7 +209,8 @@ fdem_status fluid_init(fdem_sim *s, fdem_error *err)
                        spec->wetted[i]);
     f->surface[f->n_surfaces++] = sid;
   }
-  fdem_status st = build_adjacency(s, err);
+  fdem_status st = cavity_faces(s, err);
+  if (st == FDEM_OK) st = build_adjacency(s, err);
   if (st == FDEM_OK) st = fluid_surface_init(s, err);
   if (st != FDEM_OK) return st;
   /* Wet initial cracks are filled from the start, in index order. */

@@ -70,19 +70,12 @@ fdem_status fluid_surface_init(fdem_sim *s, fdem_error *err)
   if (!f->node_slot || !f->slot_node || !f->slot_rep || !f->slot_grad || !f->mesh_rep || !f->rep_count ||
       !f->rep_pos || !f->rep_grad)
     return fdem_fail(err, FDEM_ERR_NOMEM, "out of memory (wetted surface)");
-  f->n_cavity_faces = 0;
-  for (int i = 0; i < f->n_surfaces; i++) f->n_cavity_faces += m->surface_offset[f->surface[i] + 1] - m->surface_offset[f->surface[i]];
-  f->cavity_face = malloc((size_t)(f->n_cavity_faces + 1) * sizeof *f->cavity_face);
   f->pieces = malloc(PIECE_CHUNK * sizeof *f->pieces);
-  if (!f->cavity_face || !f->pieces) return fdem_fail(err, FDEM_ERR_NOMEM, "out of memory (wetted surface)");
-  for (int64_t i = 0, at = 0; i < f->n_surfaces; i++)
-    for (int64_t fc = m->surface_offset[f->surface[i]]; fc < m->surface_offset[f->surface[i] + 1]; fc++) f->cavity_face[at++] = fc;
+  if (!f->pieces) return fdem_fail(err, FDEM_ERR_NOMEM, "out of memory (wetted surface)");
   memset(f->node_slot, 0xff, nn * sizeof *f->node_slot); /* -1 */
   memset(f->mesh_rep, 0xff, nm * sizeof *f->mesh_rep);
   f->n_slots = f->n_reps = 0;
-  for (int i = 0; i < f->n_surfaces; i++)
-    for (int64_t fc = m->surface_offset[f->surface[i]]; fc < m->surface_offset[f->surface[i] + 1]; fc++)
-      fluid_surface_add_nodes(s, m->faces[fc].node);
+  for (int64_t i = 0; i < f->n_cavity_faces; i++) fluid_surface_add_nodes(s, m->faces[f->cavity_face[i]].node);
   return FDEM_OK;
 }
 

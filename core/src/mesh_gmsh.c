@@ -18,6 +18,7 @@
 
 #include "fdem/mesh.h"
 #include "gmsh_extract.h"
+#include "mesh_frame.h"
 #include "scene_internal.h"
 
 static pthread_mutex_t gmsh_lock = PTHREAD_MUTEX_INITIALIZER;
@@ -107,7 +108,8 @@ static int in_list(int tag, const int *list, size_t n)
   return 0;
 }
 
-static fdem_status name_surfaces(const fdem_geometry *g, const int *skip, size_t n_skip, fdem_error *err)
+static fdem_status name_surfaces(const fdem_geometry *g, const mesh_frame *frame, const int *skip, size_t n_skip,
+                                  fdem_error *err)
 {
   int ierr = 0, *bnd = NULL, vol_tags[MAX_PIECES];
   size_t nb = 0, nvt = 0;
@@ -131,7 +133,8 @@ static fdem_status name_surfaces(const fdem_geometry *g, const int *skip, size_t
       if (hi[k] - lo[k] > tol) continue;
       int side = fabs(lo[k] - blo) < 10 * tol ? 0 : fabs(lo[k] - bhi) < 10 * tol ? 1 : -1;
       if (side < 0) continue;
-      if ((size_t)nface[2 * k + side] < cap) face[2 * k + side][nface[2 * k + side]++] = tag;
+      int w = mesh_frame_box_face(frame, k, side); /* the world's face: the names are the scene's */
+      if ((size_t)nface[w] < cap) face[w][nface[w]++] = tag;
       if ((size_t)nouter < cap) outer[nouter++] = tag;
       else overflow = 1;
       placed = 1;
@@ -439,34 +442,61 @@ static fdem_status embed_initial_cracks(const fdem_scene *s, int *disc_tags, siz
   return st;
 }
 
-/* Builds and meshes the scene's geometry in the current Gmsh session. */
-static fdem_status generate_in_session(const fdem_scene *s, fdem_error *err)
+/* Builds and meshes the scene's geometry in the current Gmsh session, in
+ * the canonical frame (mesh_frame.c): the geometry and the planes are moved
+ * there, the nodes are moved back by the caller. */
+static fdem_status generate_in_session(const fdem_scene *scene, mesh_frame *frame, fdem_error *err)
 {
-  if (s->geometry.type == FDEM_GEOM_MSH_FILE)
+  if (scene->geometry.type == FDEM_GEOM_MSH_FILE)
     return fdem_fail(err, FDEM_ERR_INTERNAL, "a msh_file geometry is read, not generated");
+  mesh_frame_for(&scene->geometry, frame);
+  fdem_scene *s = malloc(sizeof *s); /* a shallow copy: only what the meshing reads is moved */
+  if (!s) return fdem_fail(err, FDEM_ERR_NOMEM, "out of memory");
+  *s = *scene;
+  mesh_frame_geometry(frame, &scene->geometry, &s->geometry);
+  for (int i = 0; i < s->initial_crack_count; i++) mesh_frame_plane(frame, &scene->initial_cracks[i], &s->initial_cracks[i]);
   int disc_tags[MAX_PIECES];
   size_t n_disc = 0;
   fdem_status st = build_geometry(&s->geometry, err);
   if (st == FDEM_OK) st = embed_initial_cracks(s, disc_tags, &n_disc, err);
   if (st == FDEM_OK)
     st = s->geometry.type == FDEM_GEOM_DISC ? name_disc_surfaces(&s->geometry, disc_tags, n_disc, err)
-                                            : name_surfaces(&s->geometry, disc_tags, n_disc, err);
+                                            : name_surfaces(&s->geometry, frame, disc_tags, n_disc, err);
   if (st == FDEM_OK) st = set_sizes(s, disc_tags, n_disc, err);
   if (st == FDEM_OK) {
     int ierr = 0;
     gmshModelMeshGenerate(3, &ierr);
     if (ierr) st = gmsh_failure(err, "generating the 3D mesh");
   }
+  free(s);
   return st;
+}
+
+/* The Gmsh model's nodes moved back to the world, for a mesh Gmsh writes. */
+static fdem_status nodes_to_world(const mesh_frame *frame, fdem_error *err)
+{
+  if (mesh_frame_is_identity(frame)) return FDEM_OK;
+  size_t *tags = NULL, nt = 0, nc = 0, np = 0;
+  double *xyz = NULL, *par = NULL;
+  int ierr = 0;
+  gmshModelMeshGetNodes(&tags, &nt, &xyz, &nc, &par, &np, -1, -1, 0, 0, &ierr);
+  if (!ierr) mesh_frame_to_world(frame, xyz, (int64_t)nt);
+  for (size_t i = 0; i < nt && !ierr; i++) gmshModelMeshSetNode(tags[i], &xyz[3 * i], 3, NULL, 0, &ierr);
+  gmshFree(tags);
+  gmshFree(xyz);
+  gmshFree(par);
+  return ierr ? gmsh_failure(err, "moving the nodes back from the meshing frame") : FDEM_OK;
 }
 
 fdem_status fdem_mesh_generate(const fdem_scene *s, fdem_mesh *out, fdem_error *err)
 {
   memset(out, 0, sizeof *out);
   int threads = gmsh_session_begin();
-  fdem_status st = generate_in_session(s, err);
+  mesh_frame frame;
+  fdem_status st = generate_in_session(s, &frame, err);
   if (st == FDEM_OK) st = gmsh_extract_mesh(out, err);
   gmsh_session_end(threads);
+  if (st == FDEM_OK) mesh_frame_to_world(&frame, out->xyz, out->n_nodes);
   if (st != FDEM_OK) fdem_mesh_free(out);
   return st;
 }
@@ -474,7 +504,9 @@ fdem_status fdem_mesh_generate(const fdem_scene *s, fdem_mesh *out, fdem_error *
 fdem_status fdem_mesh_export_msh(const fdem_scene *s, const char *path, int binary, fdem_error *err)
 {
   int threads = gmsh_session_begin();
-  fdem_status st = generate_in_session(s, err);
+  mesh_frame frame;
+  fdem_status st = generate_in_session(s, &frame, err);
+  if (st == FDEM_OK) st = nodes_to_world(&frame, err);
   if (st == FDEM_OK) {
     int ierr = 0;
     gmshOptionSetNumber("Mesh.MshFileVersion", 4.1, &ierr);

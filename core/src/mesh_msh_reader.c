@@ -7,6 +7,7 @@
  * (binary), never with a crash or a huge allocation.
  */
 #include <inttypes.h>
+#include <math.h>
 #include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -131,6 +132,14 @@ static double rd_double(cursor *c)
   return v;
 }
 
+/* A node coordinate: a number, and a finite one. */
+static double rd_coordinate(cursor *c, uint64_t tag)
+{
+  double v = rd_double(c);
+  if (!c->failed && !isfinite(v)) bad(c, "node %" PRIu64 ": coordinate %g is not a finite number", tag, v);
+  return v;
+}
+
 /* Reads a "$Name" line in either mode (section markers are always text). */
 static int section_name(cursor *c, char *name, size_t n)
 {
@@ -203,19 +212,26 @@ typedef struct {
   char name[FDEM_NAME_MAX];
 } phys_name;
 
+#define PHYS_PER_ENTITY 8
+
 typedef struct {
   int dim, tag;
   int nphys;
-  int phys[8];
+  int phys[PHYS_PER_ENTITY];
 } entity;
+
+typedef struct {
+  uint64_t tag;
+  int64_t index;
+} node_tag;
 
 typedef struct {
   phys_name *names;
   int n_names;
   entity *ents;
   int64_t n_ents;
-  int64_t *node_index; /* tag -> index */
-  uint64_t max_node_tag;
+  node_tag *nodes; /* sorted by tag: tags may be sparse, so no table indexed by tag */
+  int64_t n_node_tags;
 } msh_state;
 
 static void read_format(cursor *c)
@@ -236,6 +252,10 @@ static void read_format(cursor *c)
   if (type == 1) {
     /* Binary: after the newline, a raw int 1 tells the byte order. */
     while (c->pos < c->len && c->buf[c->pos] != '\n') c->pos++;
+    if (c->pos >= c->len) {
+      bad(c, "unexpected end of file after the binary header");
+      return;
+    }
     c->pos++;
     c->line++;
     int32_t one = 0;
@@ -255,6 +275,10 @@ static void read_physical_names(cursor *c, msh_state *s)
   /* $PhysicalNames is text even in binary files. */
   int saved = c->binary;
   c->binary = 0;
+  if (s->names) {
+    bad(c, "second $PhysicalNames section");
+    goto out;
+  }
   uint64_t n = rd_size(c);
   if (!plausible(c, n, 6, "physical name")) goto out;
   s->names = calloc(n + 1, sizeof *s->names);
@@ -292,9 +316,16 @@ out:
 
 static void read_entities(cursor *c, msh_state *s)
 {
-  uint64_t count[4];
-  for (int d = 0; d < 4; d++) count[d] = rd_size(c);
-  uint64_t total = count[0] + count[1] + count[2] + count[3];
+  if (s->ents) {
+    bad(c, "second $Entities section");
+    return;
+  }
+  uint64_t count[4], total = 0;
+  for (int d = 0; d < 4; d++) {
+    count[d] = rd_size(c);
+    if (!plausible(c, count[d], 8, "entity")) return;
+    total += count[d]; /* each at most the file's size: no wrap */
+  }
   if (!plausible(c, total, 8, "entity")) return;
   s->ents = calloc(total + 1, sizeof *s->ents);
   if (!s->ents) {
@@ -309,9 +340,15 @@ static void read_entities(cursor *c, msh_state *s)
       for (int k = 0; k < (d == 0 ? 3 : 6); k++) rd_double(c);
       uint64_t np = rd_size(c);
       if (!plausible(c, np, 1, "physical tag")) return;
-      for (uint64_t k = 0; k < np; k++) {
+      if (!c->failed && np > PHYS_PER_ENTITY) {
+        bad(c, "entity (dimension %d, tag %d) belongs to %" PRIu64 " physical groups; at most %d are read", d, e->tag,
+            np, PHYS_PER_ENTITY);
+        return;
+      }
+      for (uint64_t k = 0; k < np && !c->failed; k++) {
         int t = rd_int(c);
-        if (e->nphys < 8) e->phys[e->nphys++] = abs(t);
+        if (!c->failed && (t == 0 || t == INT32_MIN)) bad(c, "physical tag %d is not a valid tag", t);
+        e->phys[e->nphys++] = t < 0 ? -t : t; /* the sign is an orientation */
       }
       if (d > 0) {
         uint64_t nb = rd_size(c);
@@ -322,27 +359,38 @@ static void read_entities(cursor *c, msh_state *s)
   expect_end(c, "Entities");
 }
 
+static int cmp_node_tag(const void *a, const void *b)
+{
+  const node_tag *x = a, *y = b;
+  return (x->tag > y->tag) - (x->tag < y->tag);
+}
+
+/* The mesh node of a file's node tag, -1 if the file has none such. */
+static int64_t node_of_tag(const msh_state *s, uint64_t tag)
+{
+  int64_t lo = 0, hi = s->n_node_tags;
+  while (lo < hi) {
+    int64_t mid = lo + (hi - lo) / 2;
+    if (s->nodes[mid].tag < tag) lo = mid + 1;
+    else hi = mid;
+  }
+  return lo < s->n_node_tags && s->nodes[lo].tag == tag ? s->nodes[lo].index : -1;
+}
+
 static void read_nodes(cursor *c, msh_state *s, fdem_mesh *m)
 {
-  uint64_t blocks = rd_size(c), n = rd_size(c), min_tag = rd_size(c), max_tag = rd_size(c);
-  (void)min_tag;
-  if (!plausible(c, n, c->binary ? 32 : 8, "node")) return;
-  /* Tags may be sparse, but the tag->index table must stay proportionate. */
-  if (!c->failed && max_tag > 16 * n + 1024 && max_tag > 100000000u) {
-    bad(c, "maximum node tag %" PRIu64 " is absurd for %" PRIu64 " nodes", max_tag, n);
-    return;
-  }
-  s->max_node_tag = max_tag;
-  s->node_index = malloc((max_tag + 1) * sizeof *s->node_index);
+  uint64_t blocks = rd_size(c), n = rd_size(c);
+  rd_size(c); /* the tags' range: not needed, tags are looked up by value */
+  rd_size(c);
+  if (!plausible(c, n, c->binary ? 32 : 8, "node") || !plausible(c, blocks, c->binary ? 20 : 8, "node block")) return;
+  s->nodes = malloc((n + 1) * sizeof *s->nodes);
   m->xyz = malloc((3 * n + 1) * sizeof *m->xyz);
-  if (!s->node_index || !m->xyz) {
+  m->node_tag = malloc((n + 1) * sizeof *m->node_tag);
+  if (!s->nodes || !m->xyz || !m->node_tag) {
     bad(c, "out of memory for %" PRIu64 " nodes", n);
     return;
   }
-  for (uint64_t i = 0; i <= max_tag; i++) s->node_index[i] = -1;
   uint64_t done = 0;
-  size_t tag_cap = 0;
-  uint64_t *tags = NULL;
   for (uint64_t b = 0; b < blocks && !c->failed; b++) {
     int dim = rd_int(c);
     rd_int(c); /* entity tag */
@@ -353,31 +401,29 @@ static void read_nodes(cursor *c, msh_state *s, fdem_mesh *m)
       bad(c, "node blocks hold more nodes than the %" PRIu64 " announced", n);
       break;
     }
-    if (nb > tag_cap) {
-      uint64_t *p = realloc(tags, nb * sizeof *tags);
-      if (!p) {
-        bad(c, "out of memory");
-        break;
-      }
-      tags = p;
-      tag_cap = nb;
-    }
-    for (uint64_t i = 0; i < nb; i++) {
-      tags[i] = rd_size(c);
-      if (!c->failed && (tags[i] == 0 || tags[i] > max_tag)) bad(c, "node tag %" PRIu64 " outside 1..%" PRIu64, tags[i], max_tag);
-      else if (!c->failed && s->node_index[tags[i]] >= 0) bad(c, "node tag %" PRIu64 " appears twice", tags[i]);
-      else if (!c->failed) s->node_index[tags[i]] = (int64_t)(done + i);
+    for (uint64_t i = 0; i < nb && !c->failed; i++) {
+      uint64_t t = rd_size(c);
+      if (!c->failed && t == 0) bad(c, "node tag 0: tags start at 1");
+      s->nodes[done + i] = (node_tag){t, (int64_t)(done + i)};
+      m->node_tag[done + i] = (int64_t)t;
     }
     int extra = parametric ? dim : 0;
     for (uint64_t i = 0; i < nb && !c->failed; i++) {
-      for (int k = 0; k < 3; k++) m->xyz[3 * (done + i) + k] = rd_double(c);
+      for (int k = 0; k < 3; k++) m->xyz[3 * (done + i) + k] = rd_coordinate(c, s->nodes[done + i].tag);
       for (int k = 0; k < extra; k++) rd_double(c);
     }
     done += nb;
   }
-  free(tags);
   m->n_nodes = (int64_t)done;
+  s->n_node_tags = (int64_t)done;
   if (!c->failed && done != n) bad(c, "section announced %" PRIu64 " nodes but holds %" PRIu64, n, done);
+  if (c->failed) return;
+  qsort(s->nodes, (size_t)done, sizeof *s->nodes, cmp_node_tag);
+  for (uint64_t i = 1; i < done; i++)
+    if (s->nodes[i].tag == s->nodes[i - 1].tag) {
+      bad(c, "node tag %" PRIu64 " appears twice in $Nodes", s->nodes[i].tag);
+      return;
+    }
   expect_end(c, "Nodes");
 }
 
@@ -396,6 +442,17 @@ static int nodes_per_element(int type)
   case 9: return 6;  /* second-order triangle */
   case 11: return 10; /* second-order tetrahedron */
   default: return 0;
+  }
+}
+
+/* The dimension of a supported element type (that of the block it must be in). */
+static int dimension_of(int type)
+{
+  switch (type) {
+  case 15: return 0;
+  case 1: case 8: return 1;
+  case 2: case 3: case 9: return 2;
+  default: return 3;
   }
 }
 
@@ -443,11 +500,12 @@ static int grow(void **p, int64_t *cap, int64_t need, size_t elem)
 
 static void read_elements(cursor *c, msh_state *s, fdem_mesh *m)
 {
-  uint64_t blocks = rd_size(c), n = rd_size(c);
+  uint64_t blocks = rd_size(c), n = rd_size(c), done = 0;
   rd_size(c);
   rd_size(c);
-  if (!plausible(c, n, c->binary ? 16 : 4, "element")) return;
-  int64_t tet_cap = 0, tri_cap = 0, tri_grp_cap = 0, tet_grp_cap = 0;
+  if (!plausible(c, n, c->binary ? 16 : 4, "element") || !plausible(c, blocks, c->binary ? 20 : 8, "element block"))
+    return;
+  int64_t tet_cap = 0, tri_cap = 0, tri_grp_cap = 0, tet_grp_cap = 0, tag_cap = 0;
   int64_t node[10];
   for (uint64_t b = 0; b < blocks && !c->failed; b++) {
     int dim = rd_int(c), etag = rd_int(c), type = rd_int(c);
@@ -466,15 +524,29 @@ static void read_elements(cursor *c, msh_state *s, fdem_mesh *m)
       bad(c, "volume elements of type %d are not supported; fdem needs tetrahedra (type 4)", type);
       break;
     }
+    if (dim != dimension_of(type)) {
+      bad(c, "elements of type %d (dimension %d) in a block of dimension %d", type, dimension_of(type), dim);
+      break;
+    }
+    if (nb > n - done) {
+      bad(c, "element blocks hold more elements than the %" PRIu64 " announced", n);
+      break;
+    }
+    done += nb;
     if (!plausible(c, nb, c->binary ? 8 * (size_t)(per + 1) : 2 * (size_t)(per + 1), "element")) break;
     const entity *e = find_entity(s, dim, etag);
     if (!e && (type == 4 || type == 2) && s->n_ents > 0) {
       bad(c, "element block refers to unknown entity (dim %d, tag %d)", dim, etag);
       break;
     }
-    int32_t groups[8];
+    if (e && dim == 3 && e->nphys > 1) { /* a tet has one volume: its material, whether it may break */
+      bad(c, "volume entity %d belongs to %d physical volumes; fdem gives each tetrahedron one: put each volume "
+             "entity in one physical volume (several entities may share one)", etag, e->nphys);
+      break;
+    }
+    int32_t groups[PHYS_PER_ENTITY];
     int ngroups = 0;
-    for (int k = 0; e && k < e->nphys; k++) {
+    for (int k = 0; e && dim >= 2 && k < e->nphys; k++) { /* points' and curves' groups name nothing fdem uses */
       groups[ngroups] = group_index(s, m, dim, e->phys[k]);
       if (groups[ngroups] == -2) {
         bad(c, "out of memory");
@@ -483,21 +555,24 @@ static void read_elements(cursor *c, msh_state *s, fdem_mesh *m)
       ngroups++;
     }
     for (uint64_t i = 0; i < nb && !c->failed; i++) {
-      rd_size(c); /* element tag */
+      uint64_t element_tag = rd_size(c);
       for (int k = 0; k < per; k++) {
         uint64_t t = rd_size(c);
-        int64_t id = t <= s->max_node_tag && s->node_index ? s->node_index[t] : -1;
-        if (!c->failed && id < 0) bad(c, "element refers to node tag %" PRIu64 ", which is not in $Nodes", t);
+        int64_t id = node_of_tag(s, t);
+        if (!c->failed && id < 0)
+          bad(c, "element %" PRIu64 " refers to node tag %" PRIu64 ", which is not in $Nodes", element_tag, t);
         node[k] = id;
       }
       if (c->failed) break;
       if (type == 4) {
         if (grow((void **)&m->tets, &tet_cap, 4 * (m->n_tets + 1), sizeof *m->tets) ||
-            grow((void **)&m->tet_volume, &tet_grp_cap, m->n_tets + 1, sizeof *m->tet_volume)) {
+            grow((void **)&m->tet_volume, &tet_grp_cap, m->n_tets + 1, sizeof *m->tet_volume) ||
+            grow((void **)&m->tet_tag, &tag_cap, m->n_tets + 1, sizeof *m->tet_tag)) {
           bad(c, "out of memory");
           return;
         }
         memcpy(m->tets + 4 * m->n_tets, node, 4 * sizeof *node);
+        m->tet_tag[m->n_tets] = (int64_t)element_tag;
         m->tet_volume[m->n_tets++] = ngroups ? groups[0] : -1;
       } else if (type == 2) {
         for (int g = 0; g < ngroups; g++) {
@@ -512,6 +587,7 @@ static void read_elements(cursor *c, msh_state *s, fdem_mesh *m)
       }
     }
   }
+  if (!c->failed && done != n) bad(c, "section announced %" PRIu64 " elements but holds %" PRIu64, n, done);
   expect_end(c, "Elements");
 }
 
@@ -539,6 +615,7 @@ fdem_status fdem_mesh_read_msh(const char *path, fdem_mesh *m, fdem_error *err)
     } else if (!strcmp(name, "$PhysicalNames")) {
       read_physical_names(&c, &s);
     } else if (!strcmp(name, "$Entities")) {
+      if (have_elements) bad(&c, "$Entities after $Elements: the elements' physical groups would be lost");
       read_entities(&c, &s);
     } else if (!strcmp(name, "$Nodes")) {
       if (have_nodes) bad(&c, "second $Nodes section");
@@ -546,6 +623,7 @@ fdem_status fdem_mesh_read_msh(const char *path, fdem_mesh *m, fdem_error *err)
       have_nodes = 1;
     } else if (!strcmp(name, "$Elements")) {
       if (!have_nodes) bad(&c, "$Elements before $Nodes");
+      if (have_elements) bad(&c, "second $Elements section");
       read_elements(&c, &s, m);
       have_elements = 1;
     } else {
@@ -557,7 +635,7 @@ fdem_status fdem_mesh_read_msh(const char *path, fdem_mesh *m, fdem_error *err)
   if (!c.failed && m->n_tets == 0) bad(&c, "the mesh has no tetrahedra (element type 4)");
   free(s.names);
   free(s.ents);
-  free(s.node_index);
+  free(s.nodes);
   free(text);
   if (c.failed) {
     fdem_mesh_free(m);

@@ -23,14 +23,15 @@ static double mean_face_edge(const fdem_model *m, const fdem_face *f)
 static double cavity_element_size(const fdem_sim *s)
 {
   const fdem_model *m = s->model;
-  int one = fdem_model_find_surface(m, "cavity");
-  const int *surf = s->fluid.active ? s->fluid.surface : &one;
-  int n = s->fluid.active ? s->fluid.n_surfaces : one >= 0;
   double sum = 0;
   int64_t count = 0;
-  for (int i = 0; i < n; i++)
-    for (int64_t f = m->surface_offset[surf[i]]; f < m->surface_offset[surf[i] + 1]; f++, count++)
+  if (s->fluid.active) {
+    for (; count < s->fluid.n_cavity_faces; count++) sum += mean_face_edge(m, &m->faces[s->fluid.cavity_face[count]]);
+  } else {
+    int one = fdem_model_find_surface(m, "cavity");
+    for (int64_t f = one < 0 ? 0 : m->surface_offset[one]; one >= 0 && f < m->surface_offset[one + 1]; f++, count++)
       sum += mean_face_edge(m, &m->faces[f]);
+  }
   return count ? sum / (double)count : NAN;
 }
 
@@ -59,6 +60,49 @@ static void element_steps(fdem_sim *s, fdem_quality *q)
   q->element_dt_p01 = s->n_tets ? v[(s->n_tets - 1) / 100] : NAN;
 }
 
+static int64_t root_of(int64_t *parent, int64_t v)
+{
+  while (parent[v] != v) v = parent[v] = parent[parent[v]];
+  return v;
+}
+
+/* Pieces: mesh nodes joined through the tets (union-find), so the copies
+ * split for crack elements count as one node. */
+static void mesh_pieces(const fdem_model *m, fdem_quality *q)
+{
+  int64_t n_mesh = 0;
+  for (int64_t n = 0; n < m->n_nodes; n++) n_mesh = m->node_origin[n] + 1 > n_mesh ? m->node_origin[n] + 1 : n_mesh;
+  int64_t *parent = malloc((size_t)(n_mesh + 1) * sizeof *parent), *size = calloc((size_t)n_mesh + 1, sizeof *size);
+  q->mesh_pieces = q->largest_piece_tets = -1; /* unknown (out of memory) */
+  if (parent && size) {
+    for (int64_t v = 0; v < n_mesh; v++) parent[v] = v;
+    for (int64_t t = 0; t < m->n_tets; t++) {
+      int64_t a = root_of(parent, m->node_origin[m->tet[4 * t]]);
+      for (int k = 1; k < 4; k++) {
+        int64_t b = root_of(parent, m->node_origin[m->tet[4 * t + k]]);
+        if (a != b) parent[b] = a;
+      }
+    }
+    q->mesh_pieces = q->largest_piece_tets = 0;
+    for (int64_t t = 0; t < m->n_tets; t++) size[root_of(parent, m->node_origin[m->tet[4 * t]])]++;
+    for (int64_t v = 0; v < n_mesh; v++)
+      if (size[v]) q->mesh_pieces++, q->largest_piece_tets = size[v] > q->largest_piece_tets ? size[v] : q->largest_piece_tets;
+  }
+  free(parent);
+  free(size);
+}
+
+static void bounding_box(const fdem_model *m, fdem_quality *q)
+{
+  double lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
+  const double *x[3] = {m->x0, m->y0, m->z0};
+  for (int64_t n = 0; n < m->n_nodes; n++)
+    for (int d = 0; d < 3; d++) lo[d] = fmin(lo[d], x[d][n]), hi[d] = fmax(hi[d], x[d][n]);
+  double c2 = 0, l2 = 0;
+  for (int d = 0; d < 3; d++) c2 += 0.25 * (lo[d] + hi[d]) * (lo[d] + hi[d]), l2 += (hi[d] - lo[d]) * (hi[d] - lo[d]);
+  q->origin_offset = sqrt(c2), q->model_size = sqrt(l2);
+}
+
 void quality_init(fdem_sim *s)
 {
   const fdem_model *m = s->model;
@@ -74,6 +118,12 @@ void quality_init(fdem_sim *s)
   q->cavity_elements_per_zone = q->cohesive_zone / q->cavity_element_size;
   q->fracture_penalty_ratio = cracks ? def->fracture_penalty / def->youngs_modulus : NAN;
   element_steps(s, q);
+  mesh_pieces(m, q);
+  bounding_box(m, q);
+  q->contact_enabled = s->contact.enabled;
+  q->youngs_modulus = def->youngs_modulus, q->density = def->density;
+  q->tensile_strength = def->has_fracture_parameters ? def->tensile_strength : NAN;
+  q->fluid_bulk_modulus = sc->fluid.present ? sc->fluid.bulk_modulus : NAN;
   q->adaptive_insertion = s->ins.adaptive;
   q->insertion_threshold = s->ins.adaptive ? s->ins.threshold : NAN;
   q->cracks_beyond_zone = 0;

@@ -3,6 +3,7 @@
  * host may keep a copy after its pointers went stale). Every threshold below is tied to a
  * measured error in docs/accuracy.md or docs/verification.md. */
 #include <cjson/cJSON.h>
+#include <float.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -13,6 +14,8 @@
 /* a/h below which the cavity's static compliance is off by more than 5%
  * (linear tets: -5.1% at a/h 5, -14.5% at 2.5 for a sphere). */
 #define CAVITY_A_OVER_H_MIN 5.0
+/* A model farther from the origin than this many times its size: warn. */
+#define ORIGIN_OFFSET_MAX 1e4
 /* Crack elements soften the rock by more than this: warn. */
 #define COMPLIANCE_FACTOR_MIN 0.95
 /* The smallest element step below this fraction of the 1st percentile: a
@@ -67,6 +70,11 @@ cJSON *quality_json(const fdem_status_report *r)
   cJSON *cc = cJSON_AddObjectToObject(o, "crack_compliance");
   number_or_null(cc, "fracture_penalty_over_E", q->fracture_penalty_ratio);
   cJSON_AddNumberToObject(cc, "compliance_factor", q->compliance_factor);
+  cJSON *mesh = cJSON_AddObjectToObject(o, "mesh");
+  cJSON_AddNumberToObject(mesh, "pieces", (double)q->mesh_pieces);
+  cJSON_AddNumberToObject(mesh, "largest_piece_tets", (double)q->largest_piece_tets);
+  number_or_null(mesh, "origin_offset", q->origin_offset);
+  number_or_null(mesh, "size", q->model_size);
   cJSON *ins = cJSON_AddObjectToObject(o, "insertion");
   cJSON_AddStringToObject(ins, "mode", q->adaptive_insertion ? "adaptive" : "initial");
   number_or_null(ins, "threshold", q->insertion_threshold);
@@ -85,6 +93,34 @@ cJSON *quality_json(const fdem_status_report *r)
 }
 
 static void warn(cJSON *w, const char *text) { cJSON_AddItemToArray(w, cJSON_CreateString(text)); }
+
+/* Values no rock or fluid has, that a value in other units gives (MPa or GPa
+ * read as Pa, g/cm^3 as kg/m^3): the scene is SI. Wide bounds: a warning. */
+static void units_warnings(cJSON *w, const fdem_quality *q)
+{
+  char text[400];
+  if (q->youngs_modulus < 1e7) {
+    snprintf(text, sizeof text, "material.youngs_modulus %.3g Pa is below any rock's (10 MPa): the scene is in SI "
+             "units, Pa (a value in MPa or GPa?)", q->youngs_modulus);
+    warn(w, text);
+  }
+  if (q->density < 500 || q->density > 25000) {
+    snprintf(text, sizeof text, "material.density %.3g kg/m^3 is outside any rock's: the scene is in SI units, "
+             "kg/m^3 (2.6 g/cm^3 is 2600)", q->density);
+    warn(w, text);
+  }
+  double ratio = q->tensile_strength / q->youngs_modulus;
+  if (ratio < 1e-6 || ratio > 0.05) {
+    snprintf(text, sizeof text, "material.tensile_strength %.3g Pa is %.2g of youngs_modulus, where rocks' are "
+             "1e-4 to 1e-2: both are in Pa (a value in MPa?)", q->tensile_strength, ratio);
+    warn(w, text);
+  }
+  if (q->fluid_bulk_modulus < 1e4) {
+    snprintf(text, sizeof text, "fluid.bulk_modulus %.3g Pa is below a gas's (1e5 Pa at one atmosphere; water's "
+             "2.2e9): the scene is in SI units, Pa (a value in GPa?)", q->fluid_bulk_modulus);
+    warn(w, text);
+  }
+}
 
 cJSON *quality_warnings(const fdem_status_report *r)
 {
@@ -195,6 +231,23 @@ cJSON *quality_warnings(const fdem_status_report *r)
              (long long)r->contact_capped, r->contact_capped_fraction);
     warn(w, text);
   }
+  if (q->mesh_pieces > 1 && !q->contact_enabled) {
+    snprintf(text, sizeof text,
+             "the mesh is %lld pieces that share no node (the largest has %lld tetrahedra) and contact is off: no "
+             "force crosses between them and they pass through each other; merge the coincident nodes in the "
+             "mesher (Gmsh: Coherence Mesh), or turn contact on for bodies meshed separately",
+             (long long)q->mesh_pieces, (long long)q->largest_piece_tets);
+    warn(w, text);
+  }
+  if (q->origin_offset > ORIGIN_OFFSET_MAX * q->model_size) {
+    snprintf(text, sizeof text,
+             "the model lies %.3g m from the origin, %.3g times its size: positions are absolute doubles, rounded "
+             "to about %.2g m there, which approaches a step's displacement and shows as energy made or lost; "
+             "move the model near the origin (the answer is the same, shifted)",
+             q->origin_offset, q->origin_offset / q->model_size, q->origin_offset * DBL_EPSILON);
+    warn(w, text);
+  }
+  units_warnings(w, q);
   return w;
 }
 

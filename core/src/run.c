@@ -347,6 +347,20 @@ static fdem_status follower_resumed(run_state *c, fdem_error *err)
   return fdem_checkpoint_read(c->sim, c->checkpoint_path, &mk, sizeof mk, &got, err);
 }
 
+/* A mesh read from a file has no size the scene's check could estimate the
+ * step from (scene.c): check the step count once the step is known. */
+static fdem_status check_step_count(const fdem_scene *sc, const fdem_sim *sim, fdem_error *err)
+{
+  if (sc->geometry.type != FDEM_GEOM_MSH_FILE) return FDEM_OK;
+  fdem_status_report r;
+  fdem_sim_report(sim, &r);
+  double steps = sc->run.end_time / r.dt, limit = fdem_limits_default().max_steps;
+  if (steps <= limit || (sc->run.max_steps > 0 && (double)sc->run.max_steps <= limit)) return FDEM_OK;
+  return fdem_fail(err, FDEM_ERR_LIMIT,
+                   "/run/end_time: needs about %.3g time steps of %.3g s on this mesh, over the limit of %.3g; shorten "
+                   "end_time or set max_steps", steps, r.dt, limit);
+}
+
 /* Mesh, model, simulation, outputs: everything before the first step. */
 static fdem_status prepare(run_state *c, int resume, fdem_error *err)
 {
@@ -356,6 +370,7 @@ static fdem_status prepare(run_state *c, int resume, fdem_error *err)
   if (st == FDEM_OK) fdem_model_stats(&c->model, &mesh, &c->stats);
   fdem_mesh_free(&mesh); /* the model holds all the run needs */
   if (st == FDEM_OK) st = fdem_sim_create(c->scene, &c->model, &c->sim, err);
+  if (st == FDEM_OK) st = check_step_count(c->scene, c->sim, err);
   if (st == FDEM_OK) st = fdem_sim_distribute(c->sim, err); /* over MPI ranks: this rank's share */
   if (st == FDEM_OK && c->follower) return resume ? follower_resumed(c, err) : FDEM_OK;
   if (st == FDEM_OK) st = resume ? open_resumed(c, err) : open_fresh(c, err);

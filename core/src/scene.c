@@ -391,6 +391,16 @@ static int read_fluid(loader *L, const cJSON *f, fdem_scene *s)
   if (time_function_read(L, cJSON_GetObjectItemCaseSensitive(inj, rate ? "rate" : "pressure"),
                          rate ? "/fluid/injection/rate" : "/fluid/injection/pressure", &fl->rate_or_pressure))
     return -1;
+  /* The fluid's mass only grows: a withdrawal would empty the cavity below
+   * zero mass, which P = P0 + K ln(m / (V rho0)) cannot follow. */
+  for (int i = 0; rate && i < fl->rate_or_pressure.count; i++)
+    if (fl->rate_or_pressure.values[i] < 0) {
+      char w[64];
+      snprintf(w, sizeof w, fl->rate_or_pressure.count > 1 ? "/fluid/injection/rate/values/%d" : "/fluid/injection/rate", i);
+      fdem_diagnostics_add(L->diag, w, "%.6g m^3/s is negative: withdrawing fluid is not modelled (0 shuts in)",
+                           fl->rate_or_pressure.values[i]);
+      break;
+    }
   const cJSON *w = cJSON_GetObjectItemCaseSensitive(f, "wetted_surfaces");
   if (w) {
     fl->wetted_count = names_from(w, &fl->wetted);
@@ -659,6 +669,17 @@ static void read_run(loader *L, const cJSON *r, fdem_scene *s)
   p->max_steps = (int64_t)num(L, r, rs, "max_steps", 0);
   p->stop_after_broken = (int64_t)num(L, r, rs, "stop_after_broken", 0);
   p->stop_after_breakdown = num(L, r, rs, "stop_after_breakdown", 0);
+  /* Each row and snapshot is a write (a snapshot: the whole state, and a
+   * checkpoint), and an interval far below the step would make every step
+   * walk the schedule: bound their counts, as the step count is bounded. */
+  if (isfinite(p->end_time) && p->history_interval < p->end_time / FDEM_MAX_HISTORY_ROWS)
+    fdem_diagnostics_add(L->diag, "/run/history_interval",
+                         "gives %.3g history rows to end_time, over the limit of %.3g; a longer interval",
+                         p->end_time / p->history_interval, FDEM_MAX_HISTORY_ROWS);
+  if (isfinite(p->end_time) && p->output_interval < p->end_time / FDEM_MAX_SNAPSHOTS)
+    fdem_diagnostics_add(L->diag, "/run/output_interval",
+                         "gives %.3g snapshots to end_time (each writes the whole state and a checkpoint), over the "
+                         "limit of %.3g; a longer interval", p->end_time / p->output_interval, FDEM_MAX_SNAPSHOTS);
   /* The pressure it watches is the fluid's. */
   if (p->stop_after_breakdown > 0 && !s->fluid.present)
     fdem_diagnostics_add(L->diag, "/run/stop_after_breakdown", "watches the fluid's pressure: the scene has no fluid");

@@ -4,6 +4,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
 
 #include "scene_internal.h"
 
@@ -57,6 +58,32 @@ double scene_mesh_size_at(const fdem_mesh_params *m, double d)
  * examples; the estimate only guards limits, it need not be sharp). */
 #define GMSH_TETS_PER_REGULAR 0.55
 
+/* Regular tets beyond the far size's in the graded band about each plane
+ * (initial cracks and joints refine to size_near as the cavity does), which
+ * the sampling grid's cells are too coarse to see: twice the plane's area
+ * times the integral of 1/h^3 - 1/h_far^3 across the band, h graded linearly
+ * from size_near at grading_start to size_far at grading_end. Bands that
+ * overlap count twice: a guard may be pessimistic. */
+static double planes_tets(const fdem_scene *s)
+{
+  const fdem_mesh_params *m = &s->mesh;
+  const fdem_geometry *g = &s->geometry;
+  double hn = m->size_near, hf = m->size_far, gs = m->grading_start, ge = m->grading_end;
+  if (!(hf > hn) || s->initial_crack_count == 0) return 0;
+  double per_area = gs / (hn * hn * hn) + (ge - gs) * (1 / (hn * hn) - 1 / (hf * hf)) / (2 * (hf - hn)) - ge / (hf * hf * hf);
+  double volume = g->size[0] * g->size[1] * g->size[2], count = 0;
+  for (int i = 0; i < s->initial_crack_count; i++) {
+    const fdem_initial_crack *ic = &s->initial_cracks[i];
+    if (ic->surface[0]) continue; /* a surface of an imported mesh */
+    const double *n = ic->normal;
+    double width = fabs(n[0]) * g->size[0] + fabs(n[1]) * g->size[1] + fabs(n[2]) * g->size[2];
+    double area = width > 0 ? volume / width : 0; /* the box's mean section across n */
+    if (isfinite(ic->radius)) area = fmin(area, M_PI * ic->radius * ic->radius);
+    count += 2 * area * per_area * 6 * sqrt(2.0);
+  }
+  return count;
+}
+
 double fdem_scene_estimate_tets(const fdem_scene *s)
 {
   const fdem_geometry *g = &s->geometry;
@@ -79,7 +106,7 @@ double fdem_scene_estimate_tets(const fdem_scene *s)
         }
         count += cell / (h * h * h / (6 * sqrt(2.0)));
       }
-  return count * GMSH_TETS_PER_REGULAR;
+  return (count + planes_tets(s)) * GMSH_TETS_PER_REGULAR;
 }
 
 static int known_surface(const fdem_scene *s, const char *name)
@@ -161,6 +188,13 @@ int scene_read_file(const char *path, size_t max_bytes, char **text, size_t *len
   FILE *f = fopen(path, "rb");
   if (!f) {
     fdem_diagnostics_add(diag, path, "cannot open: %s", strerror(errno));
+    return -1;
+  }
+  struct stat st;
+  if (fstat(fileno(f), &st) == 0 && (S_ISDIR(st.st_mode) || S_ISCHR(st.st_mode) || S_ISBLK(st.st_mode))) {
+    /* a device never ends (/dev/zero) or is not a document; pipes are read */
+    fdem_diagnostics_add(diag, path, "not a file (a %s)", S_ISDIR(st.st_mode) ? "directory" : "device");
+    fclose(f);
     return -1;
   }
   size_t cap = 1 << 16, n = 0;

@@ -316,6 +316,27 @@ static int corner_at(const int64_t *corner, int64_t t, int64_t v)
   return -1;
 }
 
+/* How messages name a mesh's nodes and tets: by the mesh file's tags when it
+ * was read from one (what the user can find in the file), else by index. */
+static long long node_label(const fdem_mesh *m, int64_t v) { return m->node_tag ? m->node_tag[v] : v; }
+
+static void describe_tet(const fdem_mesh *m, int64_t t, char *out, size_t n)
+{
+  const int64_t *c = &m->tets[4 * t];
+  if (m->tet_tag)
+    snprintf(out, n, "element %lld of the mesh file (node tags %lld %lld %lld %lld)", (long long)m->tet_tag[t],
+             node_label(m, c[0]), node_label(m, c[1]), node_label(m, c[2]), node_label(m, c[3]));
+  else
+    snprintf(out, n, "tetrahedron %lld (nodes %lld %lld %lld %lld)", (long long)t, (long long)c[0], (long long)c[1],
+             (long long)c[2], (long long)c[3]);
+}
+
+static void describe_face(const fdem_mesh *m, const int64_t v[3], char *out, size_t n)
+{
+  snprintf(out, n, "face (%s %lld %lld %lld)", m->node_tag ? "node tags" : "nodes", node_label(m, v[0]),
+           node_label(m, v[1]), node_label(m, v[2]));
+}
+
 static fdem_status renumber_and_orient(const fdem_mesh *m, const uint8_t *flags, build_scratch *b, fdem_model *out,
                                        fdem_error *err)
 {
@@ -323,6 +344,7 @@ static fdem_status renumber_and_orient(const fdem_mesh *m, const uint8_t *flags,
   for (int64_t i = 0; i < nt; i++) {
     int64_t t = b->order[i].index;
     int64_t *c = &b->corner[4 * i];
+    char what[200];
     for (int k = 0; k < 4; k++) {
       c[k] = m->tets[4 * t + k];
       if (c[k] < 0 || c[k] >= m->n_nodes)
@@ -331,15 +353,22 @@ static fdem_status renumber_and_orient(const fdem_mesh *m, const uint8_t *flags,
     }
     for (int a = 0; a < 4; a++)
       for (int d = a + 1; d < 4; d++)
-        if (c[a] == c[d])
-          return fdem_fail(err, FDEM_ERR_TOPOLOGY, "tetrahedron %lld uses node %lld twice", (long long)t,
-                           (long long)c[a]);
+        if (c[a] == c[d]) {
+          describe_tet(m, t, what, sizeof what);
+          return fdem_fail(err, FDEM_ERR_TOPOLOGY, "%s uses a node twice", what);
+        }
     double v6 = signed_volume6(&m->xyz[3 * c[0]], &m->xyz[3 * c[1]], &m->xyz[3 * c[2]], &m->xyz[3 * c[3]]);
-    double e2 = 0; /* scale for the degeneracy test */
-    for (int d = 0; d < 3; d++) e2 += (m->xyz[3 * c[1] + d] - m->xyz[3 * c[0] + d]) * (m->xyz[3 * c[1] + d] - m->xyz[3 * c[0] + d]);
-    if (!(fabs(v6) > 1e-12 * e2 * sqrt(e2)))
-      return fdem_fail(err, FDEM_ERR_TOPOLOGY, "tetrahedron %lld (nodes %lld %lld %lld %lld) has zero volume",
-                       (long long)t, (long long)c[0], (long long)c[1], (long long)c[2], (long long)c[3]);
+    double e2 = 0; /* scale for the degeneracy test: the longest edge */
+    for (int a = 0; a < 4; a++)
+      for (int d = a + 1; d < 4; d++) {
+        double l2 = 0;
+        for (int k = 0; k < 3; k++) l2 += (m->xyz[3 * c[d] + k] - m->xyz[3 * c[a] + k]) * (m->xyz[3 * c[d] + k] - m->xyz[3 * c[a] + k]);
+        e2 = l2 > e2 ? l2 : e2;
+      }
+    if (!(fabs(v6) > 1e-12 * e2 * sqrt(e2))) {
+      describe_tet(m, t, what, sizeof what);
+      return fdem_fail(err, FDEM_ERR_TOPOLOGY, "%s has zero volume", what);
+    }
     if (v6 < 0) {
       int64_t tmp = c[1];
       c[1] = c[2];
@@ -435,9 +464,12 @@ static fdem_status match_faces(const fdem_mesh *m, const fdem_scene *s, build_sc
   *n_cracks = 0;
   for (int64_t i = 0; i + 1 < nf; i++) {
     if (memcmp(b->faces[i].v, b->faces[i + 1].v, sizeof b->faces[i].v)) continue;
-    if (i + 2 < nf && !memcmp(b->faces[i].v, b->faces[i + 2].v, sizeof b->faces[i].v))
-      return fdem_fail(err, FDEM_ERR_TOPOLOGY, "face (nodes %lld %lld %lld) is shared by more than two tetrahedra",
-                       (long long)b->faces[i].v[0], (long long)b->faces[i].v[1], (long long)b->faces[i].v[2]);
+    if (i + 2 < nf && !memcmp(b->faces[i].v, b->faces[i + 2].v, sizeof b->faces[i].v)) {
+      char what[120];
+      describe_face(m, b->faces[i].v, what, sizeof what);
+      return fdem_fail(err, FDEM_ERR_TOPOLOGY, "%s is shared by more than two tetrahedra (overlapping or duplicated "
+                       "elements)", what);
+    }
     int64_t ta = b->faces[i].corner_face / 4, tb = b->faces[i + 1].corner_face / 4;
     /* The first entry of the list that the face lies on: a plane or a named surface. */
     int on_plane = initial_crack_of(m, s, b->faces[i].v), on_surface = b->face_joint[i];
@@ -585,12 +617,6 @@ static int cmp_crack(const void *a, const void *b)
   return (x->local[0] > y->local[0]) - (x->local[0] < y->local[0]);
 }
 
-static int64_t find_face(const build_scratch *b, int64_t nf, const int64_t tri[3])
-{
-  int64_t i = find_sorted_face(b, nf, tri);
-  return i < 0 ? -1 : b->faces[i].corner_face;
-}
-
 static fdem_status make_surfaces(const fdem_mesh *m, build_scratch *b, fdem_model *out, fdem_error *err)
 {
   int64_t nf = 4 * m->n_tets;
@@ -600,23 +626,33 @@ static fdem_status make_surfaces(const fdem_mesh *m, build_scratch *b, fdem_mode
   out->faces = malloc((size_t)(m->n_tris + 1) * sizeof *out->faces);
   if (!out->surface_names || !out->surface_offset || !out->faces) return fdem_fail(err, FDEM_ERR_NOMEM, "out of memory");
   if (m->n_surfaces) memcpy(out->surface_names, m->surface_names, (size_t)m->n_surfaces * FDEM_NAME_MAX);
+  int32_t *listed = malloc((size_t)(nf + 1) * sizeof *listed); /* the last surface that listed each face */
+  if (!listed) return fdem_fail(err, FDEM_ERR_NOMEM, "out of memory");
+  for (int64_t i = 0; i < nf; i++) listed[i] = -1;
   int64_t n = 0;
   for (int s = 0; s < m->n_surfaces; s++) {
     out->surface_offset[s] = n;
     for (int64_t i = 0; i < m->n_tris; i++) {
       if (m->tri_surface[i] != s) continue;
       const int64_t *tri = &m->tris[3 * i];
-      int64_t cf = find_face(b, nf, tri);
-      if (cf < 0)
-        return fdem_fail(err, FDEM_ERR_TOPOLOGY,
-                         "triangle (nodes %lld %lld %lld) of surface \"%s\" is not a face of any tetrahedron",
-                         (long long)tri[0], (long long)tri[1], (long long)tri[2], m->surface_names[s]);
+      int64_t at = find_sorted_face(b, nf, tri), cf = at < 0 ? -1 : b->faces[at].corner_face;
+      if (cf < 0) {
+        free(listed);
+        char what[120];
+        describe_face(m, tri, what, sizeof what);
+        return fdem_fail(err, FDEM_ERR_TOPOLOGY, "the triangle %s of surface \"%s\" is not a face of any tetrahedron",
+                         what, m->surface_names[s]);
+      }
+      if (listed[cf] == s) continue; /* a triangle listed twice in one surface (exported twice): one face */
+      listed[cf] = s;
       fdem_face *f = &out->faces[n++];
       f->tet = cf / 4;
       f->local = (int)(cf % 4);
+      f->interior = at + 1 < nf && !memcmp(b->faces[at + 1].v, b->faces[at].v, sizeof b->faces[at].v);
       for (int k = 0; k < 3; k++) f->node[k] = out->tet[4 * f->tet + fdem_tet_face_corners[f->local][k]];
     }
   }
+  free(listed);
   out->surface_offset[m->n_surfaces] = n;
   int64_t boundary = 0;
   for (int pass = 0; pass < 2; pass++) {

@@ -34,6 +34,8 @@ typedef struct fdem_mesh {
   int32_t *tri_surface;   /* index into surface_names */
   int n_surfaces;
   char (*surface_names)[FDEM_NAME_MAX];
+  int64_t *node_tag;      /* a mesh file's tag of each node, NULL when generated (for messages) */
+  int64_t *tet_tag;       /* and of each tet */
   double mesh_seconds;    /* time spent meshing or reading */
 } fdem_mesh;
 
@@ -59,6 +61,7 @@ fdem_status fdem_mesh_for_scene(const fdem_scene *scene, fdem_mesh *out, fdem_er
 typedef struct fdem_face {
   int64_t tet;
   int local;       /* 0..3: the face opposite local corner `local` */
+  int interior;    /* a named surface's face between two tets (1), not on the mesh's boundary */
   int64_t node[3]; /* model node ids */
 } fdem_face;
 

@@ -38,6 +38,16 @@ typedef struct fdem_quality {
   /* breakable.insertion "adaptive" and its threshold (NaN with initial insertion). */
   int adaptive_insertion;
   double insertion_threshold;
+  /* Pieces of the mesh that share no node (mesh nodes joined through their
+   * tets), the largest one's tets, and whether contact acts between them. */
+  int64_t mesh_pieces, largest_piece_tets;
+  int contact_enabled;
+  /* m: the distance of the model's bounding box centre from the origin, and
+   * the box's diagonal. Positions are absolute doubles: far from the origin
+   * their rounding approaches a step's displacement. */
+  double origin_offset, model_size;
+  /* The default material and fluid, for the check of their units' scale. */
+  double youngs_modulus, density, tensile_strength, fluid_bulk_modulus; /* Pa, kg/m^3, Pa (NaN: none), Pa (NaN) */
 } fdem_quality;
 
 #endif

@@ -168,6 +168,10 @@ typedef struct fdem_limits {
 
 fdem_limits fdem_limits_default(void);
 
+/* What a run may write, to end_time: history rows and snapshots. */
+#define FDEM_MAX_HISTORY_ROWS 1e6
+#define FDEM_MAX_SNAPSHOTS 1e4
+
 /* Validates and loads a scene document. `base_dir` resolves relative paths
  * (NULL: current directory). On FDEM_ERR_INVALID_SCENE or FDEM_ERR_LIMIT the
  * diagnostics list every problem, each with its JSON pointer. */

@@ -1,6 +1,8 @@
+#include <arpa/inet.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <strings.h>
 #include <unistd.h>
 
 #include "config.h"
@@ -43,9 +45,15 @@ void config_usage(FILE *out)
           "  --verbose            debug log lines\n");
 }
 
+/* An IP literal of the loopback (127.0.0.0/8, ::1), or the name localhost:
+ * a DNS name that only starts like one (127.0.0.1.nip.io) may resolve anywhere. */
 int config_host_is_loopback(const char *host)
 {
-  return !strncmp(host, "127.", 4) || !strcmp(host, "::1") || !strcmp(host, "localhost");
+  struct in_addr v4;
+  struct in6_addr v6;
+  if (inet_pton(AF_INET, host, &v4) == 1) return (ntohl(v4.s_addr) >> 24) == 127;
+  if (inet_pton(AF_INET6, host, &v6) == 1) return IN6_IS_ADDR_LOOPBACK(&v6);
+  return !strcasecmp(host, "localhost");
 }
 
 static int parse_int(const char *what, const char *s, long lo, long hi, long *out)

@@ -3,6 +3,7 @@
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
+#include <strings.h>
 #include <sys/stat.h>
 #include <time.h>
 #include <unistd.h>
@@ -260,7 +261,7 @@ int http_start(app *a, char *why, size_t why_len)
                    MHD_USE_ITC; /* MHD_quiesce_daemon needs it */
   long cores = sysconf(_SC_NPROCESSORS_ONLN);
   unsigned pool = (unsigned)(cores > 2 ? 2 * cores : 4); /* handlers may block briefly (SQLite, parsing a scene) */
-  const char *host = strcmp(a->cfg->host, "localhost") ? a->cfg->host : "127.0.0.1";
+  const char *host = strcasecmp(a->cfg->host, "localhost") ? a->cfg->host : "127.0.0.1";
   struct sockaddr_in *v4 = (struct sockaddr_in *)&ss;
   struct sockaddr_in6 *v6 = (struct sockaddr_in6 *)&ss;
   if (inet_pton(AF_INET, host, &v4->sin_addr) == 1) {

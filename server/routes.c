@@ -27,8 +27,18 @@ static int authorized(const request *rq)
   return qt && strstr(rq->path, "/stream") && same_secret(qt, token);
 }
 
+/* A port as in a Host header: 1 to 5 digits, nothing else (no sign, no space). */
+static int parse_port(const char *s, long *port)
+{
+  size_t n = strspn(s, "0123456789");
+  if (n == 0 || n > 5 || s[n]) return 0;
+  *port = strtol(s, NULL, 10);
+  return *port <= 65535;
+}
+
 /* The Host header, split: name (brackets of an IPv6 literal removed) and
- * port (80 when absent). 0 when it cannot be read. */
+ * port (80 when absent). 0 when it cannot be read: a name with a colon
+ * outside brackets is two ports or an unbracketed IPv6 literal. */
 static int split_host(const char *h, char *name, size_t cap, long *port)
 {
   const char *end, *colon;
@@ -39,19 +49,14 @@ static int split_host(const char *h, char *name, size_t cap, long *port)
     colon = end[1] == ':' ? end + 1 : NULL;
     if (end[1] && !colon) return 0;
   } else {
-    colon = strrchr(h, ':');
+    colon = strchr(h, ':');
     end = colon ? colon : h + strlen(h);
   }
   if ((size_t)(end - h) >= cap || end == h) return 0;
   memcpy(name, h, (size_t)(end - h));
   name[end - h] = 0;
   *port = 80;
-  if (colon) {
-    char *stop;
-    *port = strtol(colon + 1, &stop, 10);
-    if (!colon[1] || *stop) return 0;
-  }
-  return 1;
+  return !colon || parse_port(colon + 1, port);
 }
 
 /* A page from another site, open in the user's browser, can send requests

@@ -295,8 +295,11 @@ int http_start(app *a, char *why, size_t why_len)
                             MHD_OPTION_NOTIFY_COMPLETED, on_completed, a,
                             MHD_OPTION_NOTIFY_CONNECTION, http_guard_on_connection, a->guard,
                             MHD_OPTION_THREAD_POOL_SIZE, pool,
-                            /* No SO_REUSEPORT: a second fdemd on the same port must fail, not share it. */
-                            MHD_OPTION_LISTENING_ADDRESS_REUSE, 0u,
+                            /* MHD_OPTION_LISTENING_ADDRESS_REUSE left out: libmicrohttpd's default is
+                             * SO_REUSEADDR alone, so a restart binds at once despite the last run's
+                             * connections in TIME_WAIT, while a second live fdemd on the port still fails
+                             * (that takes SO_REUSEPORT, which it sets only when asked). Passing 0 would
+                             * drop SO_REUSEADDR too. */
                             MHD_OPTION_END);
   if (!a->mhd) {
     http_guard_destroy(a->guard);

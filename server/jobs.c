@@ -111,10 +111,19 @@ static void *worker_main(void *arg)
   return NULL;
 }
 
+/* With the lock held. */
+static int queued(const jobs *j, const char *id)
+{
+  for (int i = 0; i < j->q_len; i++)
+    if (!strcmp(j->queue[(j->q_head + i) % j->q_cap], id)) return 1;
+  return 0;
+}
+
 static void requeue_unfinished(const job_row *r, void *user)
 {
   jobs *j = user;
-  if (queue_push(j, r->id) != 0) return;
+  /* A job submitted since the daemon began listening is queued already. */
+  if (queued(j, r->id) || queue_push(j, r->id) != 0) return;
   log_event(LOG_INFO, "job_requeued", "job=%s state=%s starts=%d", r->id, r->state, r->starts);
 }
 

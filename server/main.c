@@ -87,14 +87,21 @@ int main(int argc, char **argv)
   }
   if (chmod(db_path, 0600) != 0) log_event(LOG_WARN, "store_mode", "path=%s error=\"%s\"", db_path, strerror(errno));
   a.jobs = jobs_create(a.store, &cfg);
-  if (!a.jobs || jobs_start(a.jobs) != 0) {
-    log_event(LOG_ERROR, "startup_failed", "error=\"cannot start the workers\"");
+  if (!a.jobs) {
+    log_event(LOG_ERROR, "startup_failed", "error=\"out of memory (jobs)\"");
     return 4;
   }
-  if (http_start(&a, why, sizeof why) != 0) {
-    log_event(LOG_ERROR, "startup_failed", "error=\"%s\"", why);
-    jobs_stop(a.jobs);
+  /* The port first: jobs_start counts crashes and resumes interrupted jobs,
+   * which a daemon that then cannot listen must not have done. Requests that
+   * come before the workers start only queue (jobs_start skips those). */
+  int bad = http_start(&a, why, sizeof why) != 0;
+  if (bad) log_event(LOG_ERROR, "startup_failed", "error=\"%s\"", why);
+  else if ((bad = jobs_start(a.jobs) != 0)) log_event(LOG_ERROR, "startup_failed", "error=\"cannot start the workers\"");
+  if (bad) {
+    jobs_stop(a.jobs); /* ends the stream hub's thread, which http_stop joins */
     http_stop(&a);
+    jobs_destroy(a.jobs);
+    store_close(a.store);
     return 4;
   }
   write_url_file(cfg.data_dir, cfg.host, (int)a.port);

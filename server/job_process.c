@@ -256,6 +256,7 @@ typedef struct supervisor {
   int in, out; /* from the child, to the child */
   int stop_sent;
   time_t stop_time;
+  int killed; /* SIGKILL after STOP_GRACE_SECONDS: a stop, not a crash */
   fdem_fracture_event *events; /* every event of the run so far, at its own index */
   int64_t cap_events;
 } supervisor;
@@ -366,7 +367,7 @@ static int next_record(supervisor *s, char *type, char **payload, uint32_t *len)
     if (k < 0) return -1;
     if (k == 1) break;
     if (s->opt->should_stop && s->opt->should_stop(s->opt->user)) ask_stop(s);
-    if (s->stop_sent && time(NULL) - s->stop_time > STOP_GRACE_SECONDS) kill(s->pid, SIGKILL);
+    if (s->stop_sent && !s->killed && time(NULL) - s->stop_time > STOP_GRACE_SECONDS) s->killed = kill(s->pid, SIGKILL) == 0;
   }
   if (read_all(s->in, type, 1) || read_all(s->in, len, 4)) return -1;
   *payload = malloc(*len ? *len : 1);
@@ -612,7 +613,11 @@ static fdem_status supervise(const job_process_options *opt, supervisor *s, char
   while (waitpid(s->pid, &wstatus, 0) < 0 && errno == EINTR) {
   }
   free(s->events);
-  if (!ended) {
+  if (!ended && s->killed) { /* it did not answer the stop: stopped all the same (a daemon stop, a DELETE) */
+    fdem_error_clear(err);
+    st = fdem_fail(err, FDEM_ERR_CANCELLED, "the simulation did not stop within %d s of the request; it was killed",
+                   STOP_GRACE_SECONDS);
+  } else if (!ended) {
     fdem_error_clear(err);
     st = crashed(wstatus, opt->ranks, err);
     if (opt->lost) *opt->lost = 1;

@@ -308,6 +308,30 @@ static int hash_artifacts(const char *dir, artifact *a)
   return 0;
 }
 
+/* Publishes the job's state as stored: "done" for a final one, else "status". */
+static int publish_state(job_run *c, const char *state, const char *message)
+{
+  cJSON *o = cJSON_CreateObject();
+  cJSON_AddStringToObject(o, "status", state);
+  cJSON_AddStringToObject(o, "message", message ? message : "");
+  return publish_json(c, job_state_is_final(state) ? "done" : "status", o);
+}
+
+/* Inside the transaction: the job's state moved from `from` to `to`, or
+ * someone else moved it first (a DELETE between the run's end and here):
+ * then the stream says what the row says, not what the run did. */
+static int record_outcome(job_run *c, const char *from, const char *to, const char *message, const char *summary)
+{
+  int moved = job_store_transition(c->db, c->id, from, to, message, summary);
+  if (moved < 0) return -1;
+  if (moved) return publish_state(c, to, message);
+  job_row r;
+  if (job_store_get(c->db, c->id, 0, &r) != 0) return -1;
+  int bad = publish_state(c, r.state, r.message);
+  job_row_free(&r);
+  return bad;
+}
+
 /* The job's last transaction: its state, message, summary, artifacts and
  * the stream's closing event together. 0 when committed. */
 static int commit_final(job_run *c, const char *from, const char *to, const char *message, const char *summary,
@@ -317,13 +341,7 @@ static int commit_final(job_run *c, const char *from, const char *to, const char
   int bad = store_begin(c->db);
   for (int i = 0; final && !bad && i < N_ARTIFACTS; i++)
     if (a[i].present) bad = series_add_artifact(c->db, c->id, ARTIFACT_NAMES[i], a[i].path, a[i].size, a[i].hex) != 0;
-  if (!bad) bad = job_store_transition(c->db, c->id, from, to, message, final ? summary : NULL) < 0;
-  if (!bad) {
-    cJSON *o = cJSON_CreateObject();
-    cJSON_AddStringToObject(o, "status", to);
-    cJSON_AddStringToObject(o, "message", message);
-    bad = publish_json(c, final ? "done" : "status", o);
-  }
+  if (!bad) bad = record_outcome(c, from, to, message, final ? summary : NULL) != 0;
   if (bad) store_rollback(c->db);
   else bad = store_commit(c->db);
   return bad;
@@ -333,7 +351,9 @@ static void finish(job_run *c, const char *dir, fdem_status st, const fdem_error
 {
   const char *to, *from = "running";
   char message[1200];
-  if (st == FDEM_ERR_CANCELLED && atomic_load(&c->w->cancel)) {
+  /* Dismissed: whatever the run did after the request (ended, failed, was
+   * killed), the job stays as the DELETE answered, with what it wrote. */
+  if (atomic_load(&c->w->cancel)) {
     to = "dismissed";
     from = "running,dismissed";
     snprintf(message, sizeof message, "dismissed by request");
@@ -392,6 +412,23 @@ static fdem_status load_scene(const char *text, fdem_scene *scene, fdem_error *e
   return st;
 }
 
+/* A job dismissed after this worker took it off the queue: jobs_cancel saw
+ * it running and left its "done" to the worker, which gives it one unless
+ * the stream has it already. One transaction: no second "done". */
+static void close_dismissed(job_run *c)
+{
+  if (store_begin(c->db)) return;
+  job_row r;
+  int ok = series_stream_closed(c->db, c->id) == 0 && job_store_get(c->db, c->id, 0, &r) == 0;
+  if (ok) {
+    c->seq = series_last_stream_seq(c->db, c->id);
+    ok = c->seq >= 0 && job_state_is_final(r.state) && publish_state(c, r.state, r.message) == 0;
+    job_row_free(&r);
+  }
+  if (ok) store_commit(c->db);
+  else store_rollback(c->db);
+}
+
 void job_worker_run(worker *w, const char *id)
 {
   jobs *j = w->owner;
@@ -413,8 +450,7 @@ void job_worker_run(worker *w, const char *id)
   c.seq = series_last_stream_seq(c.db, id);
   int moved = job_store_transition(c.db, id, "accepted,running", "running", message, NULL);
   if (moved != 1) { /* dismissed while it waited */
-    if (moved == 0 && !strcmp(row.state, "accepted") && c.seq >= 0)
-      publish(&c, "done", "{\"status\":\"dismissed\",\"message\":\"dismissed by request\"}");
+    if (moved == 0) close_dismissed(&c);
     jobs_notify_stream(j);
     job_row_free(&row);
     store_release(j->store, c.db);

@@ -145,6 +145,17 @@ int64_t series_last_stream_seq(sqlite3 *db, const char *job)
   return seq;
 }
 
+int series_stream_closed(sqlite3 *db, const char *job)
+{
+  sqlite3_stmt *st = store_prepare(db, "SELECT event = 'done' FROM stream WHERE job = ?1 ORDER BY seq DESC LIMIT 1");
+  if (!st) return -1;
+  sqlite3_bind_text(st, 1, job, -1, SQLITE_STATIC);
+  int rc = sqlite3_step(st);
+  int closed = rc == SQLITE_ROW ? sqlite3_column_int(st, 0) : rc == SQLITE_DONE ? 0 : -1;
+  sqlite3_finalize(st);
+  return closed;
+}
+
 int series_read_stream(sqlite3 *db, const char *job, int64_t after, stream_item *out, int max)
 {
   sqlite3_stmt *st = store_prepare(db, "SELECT seq, event, data FROM stream WHERE job = ?1 AND seq > ?2 ORDER BY seq LIMIT ?3");

@@ -25,6 +25,8 @@ int series_truncate(sqlite3 *db, const char *job, int64_t history_from, int64_t 
  * daemon killed between the two); returns how many, or -1. */
 int series_close_finished_streams(sqlite3 *db);
 int64_t series_last_stream_seq(sqlite3 *db, const char *job);
+/* 1 when the job's stream ends with its "done" event (nothing follows it), 0 if not, -1 on error. */
+int series_stream_closed(sqlite3 *db, const char *job);
 
 typedef struct stream_item {
   int64_t seq;

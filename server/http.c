@@ -20,6 +20,8 @@ typedef struct conn_ctx {
   char *body;
   size_t len, cap;
   int too_large;
+  int headers_seen; /* the access handler's first call has been */
+  int nul_in_url;   /* a %00 in the path or query: C strings would end there */
   unsigned status;
   struct timespec t0;
 } conn_ctx;
@@ -173,26 +175,68 @@ static enum MHD_Result too_large(const request *rq)
   return respond_problem(rq, 413, "body-too-large", "Request body too large", detail, NULL);
 }
 
+static enum MHD_Result bad_request(const request *rq, const char *detail)
+{
+  return respond_problem(rq, 400, "bad-request", "Bad request", detail, NULL);
+}
+
+/* 1 when the URI decodes to a NUL byte: libmicrohttpd hands the path and
+ * the query values on as C strings, cut at it (ID%00/history would be ID). */
+static int decodes_to_nul(const char *uri)
+{
+  char *copy = strdup(uri);
+  if (!copy) return 1; /* cannot look: refuse rather than risk it */
+  size_t n = MHD_http_unescape(copy);
+  int nul = memchr(copy, 0, n) != NULL;
+  free(copy);
+  return nul;
+}
+
+/* MHD_OPTION_URI_LOG_CALLBACK: called with the raw URI, before it is
+ * decoded in place; what it returns is the request's *con_cls. */
+static void *on_uri(void *cls, const char *uri, struct MHD_Connection *conn)
+{
+  (void)cls, (void)conn;
+  conn_ctx *c = calloc(1, sizeof *c);
+  if (!c) return NULL;
+  clock_gettime(CLOCK_MONOTONIC, &c->t0);
+  c->nul_in_url = decodes_to_nul(uri);
+  return c;
+}
+
+static enum MHD_Result count_content_length(void *cls, enum MHD_ValueKind kind, const char *key, const char *value)
+{
+  (void)kind, (void)value;
+  if (!strcasecmp(key, "Content-Length")) ++*(int *)cls;
+  return MHD_YES;
+}
+
+/* The first call, with the headers: what is refused before any body is read
+ * (libmicrohttpd closes the connection after such an answer). */
+static enum MHD_Result on_headers(app *a, conn_ctx *c, struct MHD_Connection *conn, const char *url, const char *method)
+{
+  c->headers_seen = 1;
+  request rq = {.app = a, .conn = conn, .method = method, .path = url, .status_out = &c->status};
+  if (c->nul_in_url) return bad_request(&rq, "the URL holds an encoded NUL byte (%00)");
+  /* Two lengths: libmicrohttpd reads the first, a proxy in front may have
+   * read the other, and the rest of the body would be taken for a request. */
+  int lengths = 0;
+  MHD_get_connection_values(conn, MHD_HEADER_KIND, count_content_length, &lengths);
+  if (lengths > 1) return bad_request(&rq, "more than one Content-Length header");
+  const char *cl = MHD_lookup_connection_value(conn, MHD_HEADER_KIND, "Content-Length");
+  /* Answered from the headers: no "100 Continue", the body never read. */
+  if (cl && strtoull(cl, NULL, 10) > a->cfg->max_body) return too_large(&rq);
+  return MHD_YES;
+}
+
 static enum MHD_Result on_request(void *cls, struct MHD_Connection *conn, const char *url, const char *method,
                                   const char *version, const char *upload_data, size_t *upload_size, void **con_cls)
 {
   (void)version;
   app *a = cls;
   conn_ctx *c = *con_cls;
-  if (!c) { /* first call: headers only */
-    c = calloc(1, sizeof *c);
-    if (!c) return MHD_NO;
-    clock_gettime(CLOCK_MONOTONIC, &c->t0);
-    *con_cls = c;
-    const char *cl = MHD_lookup_connection_value(conn, MHD_HEADER_KIND, "Content-Length");
-    if (cl && strtoull(cl, NULL, 10) > a->cfg->max_body) {
-      /* Answered now, from the headers: no "100 Continue", the body never
-       * read (libmicrohttpd closes the connection after this answer). */
-      request rq = {.app = a, .conn = conn, .method = method, .path = url, .status_out = &c->status};
-      return too_large(&rq);
-    }
-    return MHD_YES;
-  }
+  if (!c) return MHD_NO; /* on_uri found no memory */
+  if (!c->headers_seen) return on_headers(a, c, conn, url, method);
   if (*upload_size) { /* a piece of the body */
     if (!c->too_large && c->len + *upload_size > a->cfg->max_body) c->too_large = 1;
     if (!c->too_large) {
@@ -292,6 +336,7 @@ int http_start(app *a, char *why, size_t why_len)
                             MHD_OPTION_CONNECTION_TIMEOUT, (unsigned)a->cfg->timeout_s,
                             MHD_OPTION_CONNECTION_LIMIT, (unsigned)a->cfg->max_connections,
                             MHD_OPTION_PER_IP_CONNECTION_LIMIT, per_ip,
+                            MHD_OPTION_URI_LOG_CALLBACK, on_uri, a,
                             MHD_OPTION_NOTIFY_COMPLETED, on_completed, a,
                             MHD_OPTION_NOTIFY_CONNECTION, http_guard_on_connection, a->guard,
                             MHD_OPTION_THREAD_POOL_SIZE, pool,

@@ -162,13 +162,16 @@ static void format_event(stream_ctx *s, const stream_item *it)
   if (!strcmp(it->event, "done")) s->done = 1;
 }
 
-/* Reads what was committed after the cursor; returns how many. */
-static int fetch(stream_ctx *s)
+/* Reads what was committed after the cursor; returns how many, 0 with
+ * *closed set when nothing came and the log has ended (its "done" at or
+ * before the cursor: a Last-Event-ID past the end skips it). */
+static int fetch(stream_ctx *s, int *closed)
 {
   sqlite3 *db = store_acquire(s->app->store);
   if (!db) return -1;
   stream_item items[READ_BATCH];
   int n = series_read_stream(db, s->id, s->cursor, items, READ_BATCH);
+  if (n == 0) *closed = series_stream_closed(db, s->id) == 1;
   store_release(s->app->store, db);
   for (int i = 0; i < n; i++) {
     if (!s->done) format_event(s, &items[i]);
@@ -187,9 +190,10 @@ static ssize_t read_stream(void *cls, uint64_t pos, char *buf, size_t max)
     if (s->done) return MHD_CONTENT_READER_END_OF_STREAM;
     if (jobs_stopping(s->app->jobs)) return MHD_CONTENT_READER_END_OF_STREAM; /* the client reconnects */
     uint64_t gen = jobs_stream_generation(s->app->jobs);
-    int n = fetch(s);
+    int closed = 0, n = fetch(s, &closed);
     if (n < 0) return MHD_CONTENT_READER_END_WITH_ERROR;
     if (n > 0) continue;
+    if (closed) return MHD_CONTENT_READER_END_OF_STREAM; /* reconnecting, the client gets 204 */
     if (gen != s->gen) { /* something was committed since we last looked: look again first */
       s->gen = gen;
       continue;
@@ -216,17 +220,49 @@ static void free_stream(void *cls)
   free(s);
 }
 
+#define STREAM_ID_MAX (1L << 40)
+
+/* The Last-Event-ID header, which EventSource sends on a reconnect: taken
+ * over ?after, in the same range (0 absent; -1 after answering 400). */
+static int last_event_id(const request *rq, long *after, enum MHD_Result *res)
+{
+  const char *last = header(rq, "Last-Event-ID");
+  if (!last) return 0;
+  char *end;
+  long long v = strtoll(last, &end, 10);
+  if (!*last || *end || v < 0 || v > STREAM_ID_MAX) {
+    char why[160];
+    snprintf(why, sizeof why, "'%.40s' is not an event id in [0, %ld]", last, STREAM_ID_MAX);
+    cJSON *errs = cJSON_CreateArray(), *e = cJSON_CreateObject();
+    cJSON_AddStringToObject(e, "parameter", "Last-Event-ID");
+    cJSON_AddStringToObject(e, "message", why);
+    cJSON_AddItemToArray(errs, e);
+    *res = respond_problem(rq, 400, "invalid-parameter", "Invalid header", why, errs);
+    return -1;
+  }
+  *after = (long)v;
+  return 0;
+}
+
+/* HEAD: the headers a GET would get, no body (a chunked body's terminator
+ * alone would be read as the start of the next answer on the connection). */
+static enum MHD_Result stream_head(const request *rq)
+{
+  struct MHD_Response *resp = MHD_create_response_from_buffer(0, (void *)"", MHD_RESPMEM_PERSISTENT);
+  if (!resp) return MHD_NO;
+  MHD_add_response_header(resp, "Content-Type", "text/event-stream");
+  MHD_add_response_header(resp, "Cache-Control", "no-cache");
+  enum MHD_Result out = MHD_queue_response(rq->conn, 200, resp);
+  MHD_destroy_response(resp);
+  if (rq->status_out) *rq->status_out = 200;
+  return out;
+}
+
 enum MHD_Result handle_job_stream(const request *rq, const char *id)
 {
   enum MHD_Result res;
   long after = 0;
-  const char *last = header(rq, "Last-Event-ID");
-  if (query_int(rq, "after", 0, 1L << 40, &after, &res)) return res;
-  if (last) {
-    char *end;
-    long long v = strtoll(last, &end, 10);
-    if (*last && !*end && v >= 0) after = (long)v;
-  }
+  if (query_int(rq, "after", 0, STREAM_ID_MAX, &after, &res) || last_event_id(rq, &after, &res)) return res;
   sqlite3 *db = store_acquire(rq->app->store);
   job_row r;
   int found = db ? job_store_get(db, id, 0, &r) : -1;
@@ -238,6 +274,7 @@ enum MHD_Result handle_job_stream(const request *rq, const char *id)
   job_row_free(&r);
   /* A finished job whose whole log the client has: tell it to stop reconnecting. */
   if (final && after >= last_seq) return respond_text(rq, 204, "text/plain", "", 0);
+  if (!strcmp(rq->method, "HEAD")) return stream_head(rq); /* takes no stream slot */
   if (http_guard_stream_acquire(rq->app->guard, id) != 0)
     return respond_problem(rq, 503, "too-many-streams", "Too many stream clients",
                            "fdemd serves a limited number of event streams (--max-streams, --max-streams-per-job); "

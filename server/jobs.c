@@ -250,7 +250,7 @@ cancel_result jobs_cancel(jobs *j, const char *id)
   } else if (moved == 0) {
     job_row r;
     int found = job_store_get(db, id, 0, &r);
-    out = found == 1 ? CANCEL_NOT_FOUND : found == 0 && !strcmp(r.state, "dismissed") ? CANCEL_DONE
+    out = found == 1 ? CANCEL_NOT_FOUND : found == 0 && !strcmp(r.state, "dismissed") ? CANCEL_ALREADY
         : found == 0 ? CANCEL_FINISHED : CANCEL_ERROR;
     if (found == 0) job_row_free(&r);
   }

@@ -23,7 +23,7 @@ typedef struct jobs_stats {
 } jobs_stats;
 
 typedef enum { SUBMIT_OK, SUBMIT_QUEUE_FULL, SUBMIT_STORE_ERROR } submit_result;
-typedef enum { CANCEL_DONE, CANCEL_NOT_FOUND, CANCEL_FINISHED, CANCEL_ERROR } cancel_result;
+typedef enum { CANCEL_DONE, CANCEL_ALREADY, CANCEL_NOT_FOUND, CANCEL_FINISHED, CANCEL_ERROR } cancel_result;
 
 jobs *jobs_create(store *st, const fdemd_config *cfg);
 /* Re-queues unfinished jobs from the store and starts the workers. */

@@ -16,15 +16,26 @@ static int same_secret(const char *a, const char *b)
   return diff == 0;
 }
 
+static int valid_job_id(const char *s, size_t n);
+
+/* The event stream's own route, API/jobs/{id}/stream, and no other path. */
+static int stream_route(const char *path)
+{
+  const char *prefix = API "/jobs/";
+  size_t n = strlen(prefix);
+  return !strncmp(path, prefix, n) && valid_job_id(path + n, JOB_ID_LEN) && !strcmp(path + n + JOB_ID_LEN, "/stream");
+}
+
 static int authorized(const request *rq)
 {
   const char *token = rq->app->cfg->token;
   if (!token[0]) return 1;
   const char *auth = header(rq, "Authorization");
-  if (auth && !strncmp(auth, "Bearer ", 7) && same_secret(auth + 7, token)) return 1;
+  /* The scheme's name is case-insensitive (RFC 9110 11.1). */
+  if (auth && !strncasecmp(auth, "Bearer ", 7) && same_secret(auth + 7, token)) return 1;
   /* EventSource cannot send headers: the stream (only) takes the token as a parameter. */
   const char *qt = query_text(rq, "access_token");
-  return qt && strstr(rq->path, "/stream") && same_secret(qt, token);
+  return qt && stream_route(rq->path) && same_secret(qt, token);
 }
 
 /* A port as in a Host header: 1 to 5 digits, nothing else (no sign, no space). */

@@ -244,6 +244,8 @@ enum MHD_Result handle_job(const request *rq, const char *id)
   case CANCEL_DONE:
     log_event(LOG_INFO, "job_dismissed", "job=%s", id);
     return answer_job(rq, id, 200);
+  case CANCEL_ALREADY: /* DELETE is idempotent: the same answer, no second log line */
+    return answer_job(rq, id, 200);
   case CANCEL_NOT_FOUND:
     return respond_problem(rq, 404, "no-such-job", "No such job", "there is no job with this id", NULL);
   case CANCEL_FINISHED:

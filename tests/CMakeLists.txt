@@ -201,7 +201,7 @@ if(TARGET fdemd)
     message(WARNING "dashboard_browser test left out: needs node, chromium and web/node_modules (run deploy/install-deps.sh)")
   endif()
   # Hostile clients and faults (tests/server/test_hardening.py).
-  foreach(group inputs faults process connections)
+  foreach(group inputs faults process connections requests endings)
     add_test(NAME fdemd_hardening_${group}
              COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/server/test_hardening.py $<TARGET_FILE:fdemd> $<TARGET_FILE:fdem_cli> ${group})
     set_tests_properties(fdemd_hardening_${group} PROPERTIES LABELS "quick;server" TIMEOUT 600)

@@ -1,7 +1,8 @@
 #!/usr/bin/env python3
 """fdemd under hostile clients and faults (issue 20), against a real daemon.
 
-usage: test_hardening.py FDEMD FDEM GROUP    (GROUP: inputs faults process connections)
+usage: test_hardening.py FDEMD FDEM GROUP
+       (GROUP: inputs faults process connections requests endings)
 
 inputs: media types, Host and Origin, early 413, a second daemon on the
         port, the queue limit under concurrent submits, log forging, names
@@ -15,8 +16,18 @@ process: each job's solver in its own process: a SIGSEGV fails that job
         memory limit fails alone, a crash-looping job is not restarted.
 connections: clients trickling requests that never end are cut at the
         request deadline; event streams capped per job and in total, and
-        exempt from the deadline."""
+        exempt from the deadline.
+requests: what a request may not smuggle past the router: a Host that only
+        starts like a loopback address or has two ports, a %00 in the path,
+        two Content-Length headers, a HEAD of a stream with a body, a
+        Last-Event-ID past the log's end; the Bearer scheme in any case, the
+        access_token parameter on the stream route only.
+endings: how a job and the daemon end: a DELETE just before a job's end
+        (state, stream and results agree), a DELETE as a worker takes the
+        job, a SIGTERM while a solver does not answer, a restart on the same
+        port at once, a daemon that cannot bind touching no job."""
 import fcntl
+import http.client
 import json
 import os
 import shutil
@@ -477,7 +488,223 @@ def test_connections():
         shutil.rmtree(d.data_dir, ignore_errors=True)
 
 
-{"inputs": test_inputs, "faults": test_faults, "process": test_process, "connections": test_connections}[GROUP]()
+
+def head_and_rest(out):
+    """Splits raw bytes after the first answer's header block."""
+    head, _, rest = out.partition(b"\r\n\r\n")
+    return head.split(b"\r\n", 1)[0], rest
+
+
+def stream_ends(d, jid, headers=None, query="", timeout=30):
+    """Opens a job's stream; (status, ended by itself within timeout, events seen)."""
+    conn = http.client.HTTPConnection(d.host, d.port, timeout=timeout)
+    conn.request("GET", "/api/v1/jobs/%s/stream%s" % (jid, query), headers=headers or {})
+    r = conn.getresponse()
+    ended, events = False, []
+    deadline = time.time() + timeout  # heartbeats keep the socket from timing out
+    try:
+        while time.time() < deadline:
+            line = r.readline()
+            if not line:
+                ended = True
+                break
+            if line.startswith(b"event: "):
+                events.append(line[7:].strip().decode())
+    except socket.timeout:
+        pass
+    conn.close()
+    return r.status, ended, events
+
+
+def test_requests():
+    token = "t0ken-for-the-hardening-tests"
+    d = Daemon(FDEMD, args=["--workers", "1"]).start()
+    t = Daemon(FDEMD, args=["--workers", "1", "--token", token]).start()
+    try:
+        port = d.port
+        # Host: a name that only starts like a loopback address, or two ports.
+        for host, what in (("127.0.0.1.nip.io:%d" % port, "a DNS name starting with 127."),
+                           ("127.0.0.1:%d:80" % port, "two ports"),
+                           ("127.0.0.1:+%d" % port, "a signed port"),
+                           ("localhost.evil.example:%d" % port, "a name starting with localhost")):
+            st, _, doc, _ = d.request("GET", "/api/v1/jobs", headers={"Host": host, "Origin": "http://" + host})
+            check(st == 403 and doc and "forbidden-origin" in doc["type"], "Host %s (%s), same Origin: 403" % (host, what), st)
+        for host in ("127.0.0.2:%d" % port, "[::1]:%d" % port, "LOCALHOST:%d" % port, "127.0.0.1"):
+            st = d.request("GET", "/api/v1/jobs", headers={"Host": host})[0]
+            check(st == 200, "Host %s: 200" % host, st)
+
+        # A finished job, and one that waits behind a long one.
+        done = d.submit(scene())
+        d.wait(done)
+        long_job = d.submit(scene(end_time=0.05))
+        queued = d.submit(scene())
+
+        # %00 in the path: refused, never cut short.
+        st, hdr, _, _ = d.request("DELETE", "/api/v1/jobs/%s%%00/history" % queued, undocumented=True)
+        check(st in (400, 404) and "problem+json" in hdr.get("content-type", ""), "DELETE .../ID%00/history: refused", st)
+        check(d.job(queued)["status"] == "accepted", "and the job is not dismissed", d.job(queued)["status"])
+        st, _, _, raw = d.request("GET", "/api/v1/jobs/%s/results/summary.json%%00" % done, undocumented=True)
+        check(st in (400, 404) and b"problem" in raw, "GET .../results/summary.json%00: refused", st)
+        st = d.request("GET", "/api/v1/jobs/%s?x=%%00" % done, undocumented=True)[0]
+        check(st == 400, "a %00 in the query: 400", st)
+        st = d.request("GET", "/api/v1/jobs/%s/results/summary.json%%2500" % done, undocumented=True)[0]
+        check(st == 404, "%2500 (a literal %00) is only a name that is not there: 404", st)
+
+        # Two Content-Length headers: refused (a proxy may read the other one).
+        out = raw_exchange(d, ("GET /api/v1/health HTTP/1.1\r\nHost: 127.0.0.1:%d\r\nContent-Length: 0\r\n"
+                               "Content-Length: 10\r\nConnection: close\r\n\r\n" % port).encode())
+        first, rest = head_and_rest(out)
+        check(b" 400 " in first and b"Content-Length" in rest, "two Content-Length headers: 400 naming the header", first)
+        out = raw_exchange(d, ("POST /api/v1/jobs HTTP/1.1\r\nHost: 127.0.0.1:%d\r\nContent-Type: application/json\r\n"
+                               "Content-Length: 2\r\nContent-Length: 2\r\n\r\n{}" % port).encode())
+        first, rest = head_and_rest(out)
+        check(b" 400 " in first and b"Content-Length" in rest, "two equal Content-Length headers: 400 too", (first, rest[:200]))
+
+        # HEAD of a stream: headers only, so the next answer on the connection starts right after them.
+        out = raw_exchange(d, ("HEAD /api/v1/jobs/%s/stream HTTP/1.1\r\nHost: 127.0.0.1:%d\r\n\r\n"
+                               "GET /api/v1/health HTTP/1.1\r\nHost: 127.0.0.1:%d\r\nConnection: close\r\n\r\n"
+                               % (done, port, port)).encode())
+        first, rest = head_and_rest(out)
+        check(b" 200 " in first and b"text/event-stream" in out.split(b"\r\n\r\n", 1)[0] and rest.startswith(b"HTTP/1.1 200"),
+              "HEAD of a stream: headers only, the next answer follows them", (first, rest[:40]))
+
+        # Last-Event-ID past the log's end: the stream still ends with the job.
+        d.wait(long_job, states=("running",))
+        threading.Timer(2.0, lambda: d.request("DELETE", "/api/v1/jobs/" + long_job)).start()
+        st, ended, _ = stream_ends(d, long_job, {"Last-Event-ID": "1000000"}, timeout=20)
+        check(st == 200 and ended, "Last-Event-ID past the end of a running job's log: the stream ends when the job does",
+              (st, ended))
+        st, _, doc, _ = d.request("GET", "/api/v1/jobs/%s/stream" % done, headers={"Last-Event-ID": str(1 << 41)})
+        check(st == 400 and doc and doc.get("errors", [{}])[0].get("parameter") == "Last-Event-ID",
+              "Last-Event-ID past 2^40: 400 naming it", st)
+        st = d.request("GET", "/api/v1/jobs/%s/stream" % done, headers={"Last-Event-ID": "1000000"})[0]
+        check(st == 204, "Last-Event-ID past the end of a finished job's log: 204", st)
+
+        # Nitpicks: the auth scheme in any case; access_token on the stream route only; one log line a dismissal.
+        st = t.request("GET", "/api/v1/jobs", headers={"Authorization": "bearer " + token})[0]
+        check(st == 200, "'bearer' (lower case) is the Bearer scheme", st)
+        st = t.request("GET", "/api/v1/jobs/%s/results/stream?access_token=%s" % (done, token), undocumented=True)[0]
+        check(st == 401, "access_token on a path that only contains /stream: 401", st)
+        d.request("DELETE", "/api/v1/jobs/" + queued)
+        d.request("DELETE", "/api/v1/jobs/" + queued)
+        n = d.log().count("job_dismissed job=%s" % queued)
+        check(n == 1, "a repeated DELETE logs the dismissal once", n)
+    finally:
+        d.stop()
+        t.stop()
+        shutil.rmtree(d.data_dir, ignore_errors=True)
+        shutil.rmtree(t.data_dir, ignore_errors=True)
+
+
+
+def final_event(d, jid):
+    st, events = read_sse(d, jid, timeout=30)
+    return events[-1] if st == 200 and events else None
+
+
+def job_row(data_dir, jid):
+    db = sqlite3.connect(os.path.join(data_dir, "fdemd.sqlite3"))
+    row = db.execute("SELECT state, message, starts, crashes FROM jobs WHERE id = ?", (jid,)).fetchone()
+    db.close()
+    return row
+
+
+def test_endings():
+    sig = __import__("signal")
+    d = Daemon(FDEMD, args=["--workers", "1"]).start()
+    try:
+        # 1. DELETE just before the end: the status, /results and the stream's done say the same.
+        for threshold in (0.000595, 0.00059, 0.000598, 0.000585):
+            jid = d.submit(scene())
+            while True:
+                j = d.job(jid)
+                if j["status"] not in ("accepted", "running") or j.get("fdem", {}).get("time", 0) >= threshold:
+                    break
+                time.sleep(0.002)
+            st_del = d.request("DELETE", "/api/v1/jobs/" + jid)[0]
+            j = d.wait(jid)
+            res = d.request("GET", "/api/v1/jobs/%s/results" % jid)[2]
+            last = final_event(d, jid)
+            agree = last and last[1] == "done" and last[2]["status"] == j["status"] == res["status"]
+            check(agree and (st_del != 200 or j["status"] == "dismissed"),
+                  "DELETE at t >= %g (answered %d): status, results and done agree" % (threshold, st_del),
+                  (j["status"], res["status"], last))
+
+        # 2. DELETE as the worker takes the job off the queue: its stream still ends with done.
+        hung = 0
+        for _ in range(20):
+            jid = d.submit(scene())
+            d.request("DELETE", "/api/v1/jobs/" + jid)
+            st, ended, events = stream_ends(d, jid, timeout=8)
+            if st == 200 and not (ended and events and events[-1] == "done"):
+                hung += 1
+            d.wait(jid)
+        check(hung == 0, "20 jobs dismissed as they were taken: every stream ends with done", hung)
+
+        # 3. A restart on the same port at once (the closed connections' TIME_WAIT does not hold it).
+        port = d.port
+        raw_exchange(d, ("GET /api/v1/health HTTP/1.1\r\nHost: 127.0.0.1:%d\r\nConnection: close\r\n\r\n" % port).encode())
+        keep = socket.create_connection((d.host, port))
+        keep.sendall(("GET /api/v1/health HTTP/1.1\r\nHost: 127.0.0.1:%d\r\n\r\n" % port).encode())
+        keep.recv(4096)
+        d.stop()  # the daemon closes the kept-alive connection first: TIME_WAIT on its port
+        keep.close()
+        d.args = ["--workers", "1", "--listen", "127.0.0.1:%d" % port]
+        try:
+            d.start()
+            restarted = d.port == port
+        except RuntimeError as e:
+            restarted = str(e)[-300:]
+            d.args = ["--workers", "1"]
+            d.start()  # for the rest of the group
+        check(restarted is True, "the daemon starts again on its port at once", restarted)
+
+        # 4. SIGTERM while a solver does not answer: the job goes back to accepted, not failed.
+        jid = d.submit(scene(end_time=0.05))
+        pid = wait_child(jid)
+        d.wait(jid, states=("running",))
+        while d.job(jid).get("fdem", {}).get("time", 0) <= 0:
+            time.sleep(0.05)
+        os.kill(pid, sig.SIGSTOP)
+        t0 = time.time()
+        try:
+            rc = d.stop(timeout=150)
+        finally:
+            for p in child_pids(jid):
+                os.kill(p, sig.SIGKILL)
+        state, message, _, _ = job_row(d.data_dir, jid)
+        check(rc == 0 and state == "accepted" and "daemon stopped" in message,
+              "SIGTERM with a solver that does not answer (killed after %.0f s): the job is accepted again" % (time.time() - t0),
+              (rc, state, message))
+
+        # 5. A daemon that cannot bind its port touches no job: the job left running is not counted or started.
+        d.start()
+        d.request("DELETE", "/api/v1/jobs/" + jid)
+        jid = d.submit(scene(end_time=0.05))
+        d.wait(jid, states=("running",))
+        d.stop(sig.SIGKILL)
+        before = job_row(d.data_dir, jid)
+        other = socket.socket()
+        other.bind(("127.0.0.1", 0))
+        other.listen(1)
+        taken = other.getsockname()[1]
+        seen = len(d.log())
+        with open(d.log_path, "a") as log:
+            p = subprocess.run([FDEMD, "--listen", "127.0.0.1:%d" % taken, "--data-dir", d.data_dir, "--workers", "1"],
+                               stdout=log, stderr=log, timeout=60)
+        other.close()
+        after = job_row(d.data_dir, jid)
+        tail = d.log()[seen:]
+        check(p.returncode != 0 and "in use" in tail, "a daemon on a taken port fails, saying so", (p.returncode, tail))
+        check(before[0] == "running" and after == before and "job_requeued" not in tail,
+              "and leaves the job it would resume as it was (not counted as a crash, not requeued)", (before, after))
+    finally:
+        d.stop()
+        shutil.rmtree(d.data_dir, ignore_errors=True)
+
+
+{"inputs": test_inputs, "faults": test_faults, "process": test_process, "connections": test_connections,
+ "requests": test_requests, "endings": test_endings}[GROUP]()
 checks += CONTRACT.checked
 failures += len(CONTRACT.violations)
 print("fdemd hardening %s: %d checks, %d failed (%d answers checked against api/openapi.yaml, %d disagreed)"

@@ -10,8 +10,10 @@ info:
     201 + Location on submission, 404 result-not-ready, RFC 7807 problem details.
     fdem's own figures (step, simulated time, pressure, broken counts, ETA) are in
     the `fdem` object of statusInfo. When fdemd runs with --token, every path but
-    /api/v1/health needs `Authorization: Bearer TOKEN` (the event stream also takes
-    `?access_token=TOKEN`, as browsers' EventSource cannot send headers).
+    /api/v1/health needs `Authorization: Bearer TOKEN` (the scheme in any case; the
+    event stream, and only it, also takes `?access_token=TOKEN`, as browsers'
+    EventSource cannot send headers). A request whose URL holds an encoded NUL
+    (%00), or with more than one Content-Length header, is refused (400 bad-request).
     Schemas are JSON Schema 2020-12 (OpenAPI 3.1); a value that may be null says
     so in its type. tests/api/validate_openapi.mjs checks this document with a
     standard OpenAPI validator, and the integration tests (tests/server/) check
@@ -171,15 +173,17 @@ paths:
       description: |
         Each event has an `id:`; a client that reconnects with Last-Event-ID (or ?after=N)
         gets every event after it, then live events. A comment line is sent every 10 s
-        as a heartbeat. The stream ends after `done`; a finished job whose events the
-        client already has answers 204 (EventSource then stops reconnecting).
+        as a heartbeat. The stream ends after `done`, and also once the job's log has
+        ended when the client asked for events past its end; a finished job whose events
+        the client already has answers 204 (EventSource then stops reconnecting). HEAD
+        answers the headers only, without a stream.
         Event data (JSON on one line): status {status, message, ...}; progress
         {progress, fdem}; fracture {first, count, events[] (at most 200 listed; each
         {time, element, centroid, area, mode, energy, face}, face the 9 corner
         coordinates as in /fractures)}; done {status, message}.
       parameters:
-        - {name: Last-Event-ID, in: header, schema: {type: integer}}
-        - {name: after, in: query, schema: {type: integer, minimum: 0}}
+        - {name: Last-Event-ID, in: header, description: "taken over ?after; not an integer in [0, 2^40]: 400 naming it", schema: {type: integer, minimum: 0, maximum: 1099511627776}}
+        - {name: after, in: query, schema: {type: integer, minimum: 0, maximum: 1099511627776}}
       responses:
         "200":
           description: The event stream

@@ -3,8 +3,8 @@
  *
  * Gmsh meshes what it is given where it is given it: the same box moved by
  * (1000, -500, 20) m, or the same cavity along x instead of z, came out as
- * other meshes, and on the coarse seed case the breakdown pressure moved by
- * 10-20% with nothing physical changed. Meshing in one canonical frame and
+ * other meshes, and the coarse seed case's breakdown pressure moved by 10-20%
+ * (a review, 2026-12-24) with nothing physical changed. Meshing in one canonical frame and
  * carrying the nodes back makes the mesh follow the model: moved, its
  * coordinates are the canonical ones plus the shift (to rounding); turned
  * from one coordinate axis to another, they are the same numbers permuted,

@@ -114,20 +114,28 @@ static void check_cavity(double near, int expect_warning)
   fdem_scene_free(&sc);
 }
 
+/* A 5 cm box of Young's modulus E (JSON text), and its mesh. */
+#define BOX_SCENE(E)                                                                                      \
+  "{\"geometry\": {\"type\": \"box\", \"size\": [0.05, 0.05, 0.05]}, \"mesh\": {\"size_far\": 0.01},"              \
+  " \"material\": {\"density\": 2300, \"youngs_modulus\": " E ", \"poissons_ratio\": 0.27}, \"run\": {\"end_time\": 1e-6}}"
+
+static void box_mesh(const char *json, fdem_scene *sc, fdem_mesh *mesh)
+{
+  fdem_diagnostics d = {0};
+  fdem_error err = {0};
+  CHECK(fdem_scene_load(sc, json, strlen(json), NULL, NULL, &d) == FDEM_OK, "box scene");
+  fdem_diagnostics_free(&d);
+  CHECK(fdem_mesh_for_scene(sc, mesh, &err) == FDEM_OK, "mesh: %s", err.message);
+}
+
 /* One flattened tet among good ones: the step is its, and the run says so;
  * the same mesh untouched says nothing. */
 static void check_step_outlier(int flatten)
 {
-  const char *json = "{\"geometry\": {\"type\": \"box\", \"size\": [0.05, 0.05, 0.05]}, \"mesh\": {\"size_far\": 0.01},"
-                     " \"material\": {\"density\": 2300, \"youngs_modulus\": 10e9, \"poissons_ratio\": 0.27},"
-                     " \"run\": {\"end_time\": 1e-6}}";
+  const char *json = BOX_SCENE("10e9");
   fdem_scene sc;
-  fdem_diagnostics d = {0};
-  fdem_error err = {0};
-  CHECK(fdem_scene_load(&sc, json, strlen(json), NULL, NULL, &d) == FDEM_OK, "box scene");
-  fdem_diagnostics_free(&d);
   fdem_mesh mesh;
-  CHECK(fdem_mesh_for_scene(&sc, &mesh, &err) == FDEM_OK, "mesh: %s", err.message);
+  box_mesh(json, &sc, &mesh);
   if (flatten) CHECK(verify_flatten_one_tet(&mesh) == 0, "a tet flattened without inverting another");
   world w;
   CHECK(make_world_with_mesh(&w, json, &mesh), "world");
@@ -151,21 +159,12 @@ static void check_step_outlier(int flatten)
  * modulus in MPa: each is named in the warnings; the plain box names none. */
 static void check_place_and_units(int variant)
 {
-  const char *json = variant == 3 ? "{\"geometry\": {\"type\": \"box\", \"size\": [0.05, 0.05, 0.05]}, \"mesh\": {\"size_far\": 0.01},"
-                                    " \"material\": {\"density\": 2300, \"youngs_modulus\": 60000, \"poissons_ratio\": 0.27},"
-                                    " \"run\": {\"end_time\": 1e-6}}"
-                                  : "{\"geometry\": {\"type\": \"box\", \"size\": [0.05, 0.05, 0.05]}, \"mesh\": {\"size_far\": 0.01},"
-                                    " \"material\": {\"density\": 2300, \"youngs_modulus\": 10e9, \"poissons_ratio\": 0.27},"
-                                    " \"run\": {\"end_time\": 1e-6}}";
+  const char *json = variant == 3 ? BOX_SCENE("60000") : BOX_SCENE("10e9");
   const char *names[] = {"plain", "two pieces", "far from the origin", "E in MPa"};
   const char *says[] = {NULL, "the mesh is 2 pieces that share no node", "m from the origin", "youngs_modulus 6e+04 Pa"};
   fdem_scene sc;
-  fdem_diagnostics d = {0};
-  fdem_error err = {0};
-  CHECK(fdem_scene_load(&sc, json, strlen(json), NULL, NULL, &d) == FDEM_OK, "box scene");
-  fdem_diagnostics_free(&d);
   fdem_mesh mesh;
-  CHECK(fdem_mesh_for_scene(&sc, &mesh, &err) == FDEM_OK, "mesh: %s", err.message);
+  box_mesh(json, &sc, &mesh);
   if (variant == 1) { /* the tets whose centroid has x > 0 get their own copies of their nodes */
     double *xyz = malloc((size_t)(6 * mesh.n_nodes) * sizeof *xyz);
     memcpy(xyz, mesh.xyz, (size_t)(3 * mesh.n_nodes) * sizeof *xyz);

@@ -67,6 +67,13 @@ s = json.load(open(sys.argv[1]))
 s["run"].update({"end_time": 1e6, "history_interval": 1e3, "output_interval": 1e4})
 json.dump(s, open(sys.argv[2], "w"))
 PY
+python3 - "$src/tests/server/elastic_block.json" "$tmp/tiny_interval.json" <<'PY'
+import json, sys
+s = json.load(open(sys.argv[1]))
+s["run"].update({"end_time": 1, "max_steps": 5, "history_interval": 1e-300, "output_interval": 1e-300})
+json.dump(s, open(sys.argv[2], "w"))
+PY
+check "an interval of 1e-300 under max_steps: accepted, a row each step, no hang" bash -c "timeout 120 '$fdem' run '$tmp/tiny_interval.json' --out '$tmp/tiny_out' --quiet >/dev/null 2>&1 && test \$(wc -l < '$tmp/tiny_out/history.csv') -eq 7"
 check "a msh_file run of 10^13 steps is refused once its step is known (exit 2)" bash -c "'$fdem' run '$tmp/long_file.json' --out '$tmp/long_out' 2>&1 | grep '/run/end_time: needs about .* time steps of .* s on this mesh' >/dev/null; test \${PIPESTATUS[0]} -eq 2"
 check "partition prints a row per part count" bash -c "'$fdem' partition '$src/api/examples/cavity_injection_coarse.json' --parts 1,3 > '$tmp/part.csv' && test \$(wc -l < '$tmp/part.csv') -eq 3 && grep -q '^3,4429,' '$tmp/part.csv'"
 check "partition --parts 0 exits 1" exit_is 1 "$fdem" partition "$src/api/examples/cavity_injection_coarse.json" --parts 0

@@ -151,6 +151,24 @@ static void other_tools(const fdem_scene *s)
   fdem_mesh_free(&m);
   fdem_scene_free(&inner);
   memset(&err, 0, sizeof err);
+  /* So is a fluid there: which side would hold it? */
+  const char *wet = "{\"geometry\": {\"type\": \"msh_file\", \"path\": \"two_tets.msh\"},"
+                    " \"material\": {\"density\": 2300, \"youngs_modulus\": 10e9, \"poissons_ratio\": 0.27},"
+                    " \"fluid\": {\"bulk_modulus\": 2.2e9, \"reference_density\": 1000, \"wetted_surfaces\": [\"mid\"],"
+                    "  \"injection\": {\"type\": \"rate\", \"rate\": 1e-6}}, \"run\": {\"end_time\": 1e-6}}";
+  sim = NULL;
+  CHECK(fdem_scene_load(&inner, wet, strlen(wet), NULL, NULL, &d) == FDEM_OK, "fluid on mid: the scene");
+  fdem_diagnostics_free(&d);
+  CHECK(fdem_mesh_for_scene(&inner, &m, &err) == FDEM_OK && fdem_model_build(&m, &inner, &model, &err) == FDEM_OK,
+        "fluid on mid: the model: %s", err.message);
+  CHECK(fdem_sim_create(&inner, &model, &sim, &err) == FDEM_ERR_INVALID_SCENE &&
+            strstr(err.message, "/fluid/wetted_surfaces/0: surface \"mid\" lies inside the mesh"),
+        "a fluid inside the mesh is refused: %s", err.message);
+  fdem_sim_destroy(sim);
+  fdem_model_free(&model);
+  fdem_mesh_free(&m);
+  fdem_scene_free(&inner);
+  memset(&err, 0, sizeof err);
 
   /* The fifth node moved onto the plane of the other three: element 8 is flat,
    * named by its tag in the file, not by an internal index. */
@@ -172,6 +190,16 @@ static void other_tools(const fdem_scene *s)
   mutated("0 1 0\n0 0 1\n", "0 1 0\n0 nan 1\n", "node 40: coordinate nan is not a finite number");
   mutated("3 5 1 8\n", "3 4 1 8\n", "element blocks hold more elements than the 4 announced");
   mutated("2 0 0 0 1 1 1 1 3 0\n", "2 0 0 0 1 1 1 9 3 3 3 3 3 3 3 3 3 0\n", "belongs to 9 physical groups");
+  mutated("1 0 0 0 1 1 1 1 1 0\n$End", "1 0 0 0 1 1 1 1 -2147483648 0\n$End", "physical tag -2147483648 is not a valid tag");
+  { /* the names after the elements they name */
+    const char *names = "$PhysicalNames\n3\n2 2 \"mid\"\n2 3 \"outer\"\n3 1 \"rock\"\n$EndPhysicalNames\n";
+    char *late = replace_once(two_tets, names, "");
+    size_t k = strlen(late);
+    late = realloc(late, k + strlen(names) + 1);
+    strcpy(late + k, names);
+    expect_failure("bad.msh", late, strlen(late), "$PhysicalNames after $Elements");
+    free(late);
+  }
   /* A binary header that the file ends in, without its line break. */
   expect_failure("bad.msh", "$MeshFormat\n4.1 1 8", 19, "end of file after the binary header");
 }
@@ -182,12 +210,12 @@ static void other_tools(const fdem_scene *s)
  * named by the world's axes. Gmsh alone gave other meshes in both. */
 static void generated_frames(void)
 {
-  fdem_scene a, b, c;
+  fdem_scene a, b, c, n;
   const char *plane = ", \"initial_cracks\": [{\"center\": [0.06, 0, 0], \"normal\": [1, 0, 0], \"radius\": 0.02}]";
   CHECK(test_scene_cavity(&a, "cylinder", 0.02, 0.05, "{\"type\": \"none\"}", plane) == FDEM_OK, "frame scene");
   const double size[3] = {0.2, 0.25, 0.3}, cav[3] = {0.01, 0, 0.02}, T[3] = {1000, -500, 20};
   for (int i = 0; i < 3; i++) a.geometry.size[i] = size[i], a.geometry.cavity_center[i] = cav[i];
-  b = a, c = a;
+  b = a, c = a, n = a;
   for (int i = 0; i < 3; i++) {
     b.geometry.center[i] = T[i], b.geometry.cavity_center[i] = cav[i] + T[i];
     b.initial_cracks[0].center[i] += T[i];
@@ -197,12 +225,30 @@ static void generated_frames(void)
     c.initial_cracks[0].normal[i] = a.initial_cracks[0].normal[(i + 2) % 3];
     c.geometry.cavity_axis[i] = i == 0;
   }
-  fdem_mesh ma, mb, mc;
+  /* along -x: world (x, y, z) = (-z, x, -y) of the frame's */
+  const int from[3] = {2, 0, 1};
+  const double sign[3] = {-1, 1, -1};
+  for (int i = 0; i < 3; i++) {
+    n.geometry.size[i] = size[from[i]];
+    n.geometry.cavity_center[i] = sign[i] * cav[from[i]];
+    n.initial_cracks[0].center[i] = sign[i] * a.initial_cracks[0].center[from[i]];
+    n.initial_cracks[0].normal[i] = sign[i] * a.initial_cracks[0].normal[from[i]];
+    n.geometry.cavity_axis[i] = -(i == 0);
+  }
+  fdem_mesh ma, mb, mc, mn;
   fdem_error err = {0};
   CHECK(fdem_mesh_generate(&a, &ma, &err) == FDEM_OK && fdem_mesh_generate(&b, &mb, &err) == FDEM_OK &&
-            fdem_mesh_generate(&c, &mc, &err) == FDEM_OK,
+            fdem_mesh_generate(&c, &mc, &err) == FDEM_OK && fdem_mesh_generate(&n, &mn, &err) == FDEM_OK,
         "frame meshes: %s", err.message);
-  if (ma.n_nodes == 0 || mb.n_nodes == 0 || mc.n_nodes == 0) return;
+  if (ma.n_nodes == 0 || mb.n_nodes == 0 || mc.n_nodes == 0 || mn.n_nodes != ma.n_nodes) return;
+  int64_t reversed = 0;
+  for (int64_t p = 0; p < ma.n_nodes; p++)
+    for (int i = 0; i < 3; i++) reversed += mn.xyz[3 * p + i] != sign[i] * ma.xyz[3 * p + from[i]];
+  CHECK(reversed == 0, "along -x: the nodes permuted and mirrored in pairs exactly (%lld differ)", (long long)reversed);
+  CHECK(group_tris(&mn, "box_xmax") == group_tris(&ma, "box_zmin") && group_tris(&mn, "box_zmax") == group_tris(&ma, "box_ymin") &&
+            group_tris(&mn, "box_ymin") == group_tris(&ma, "box_xmin"),
+        "along -x: the box faces named by the world's axes");
+  fdem_mesh_free(&mn);
   CHECK(mb.n_nodes == ma.n_nodes && mc.n_nodes == ma.n_nodes && mb.n_tets == ma.n_tets && mc.n_tets == ma.n_tets,
         "moved and turned: the same mesh (%lld, %lld, %lld nodes)", (long long)ma.n_nodes, (long long)mb.n_nodes,
         (long long)mc.n_nodes);

@@ -148,6 +148,14 @@ static fdem_status cavity_faces(fdem_sim *s, fdem_error *err)
   for (int i = 0; i < f->n_surfaces; i++)
     for (int64_t fc = m->surface_offset[f->surface[i]]; fc < m->surface_offset[f->surface[i] + 1]; fc++) {
       const fdem_face *face = &m->faces[fc];
+      if (face->interior) { /* which side holds the fluid? A cavity is bounded by the rock's boundary */
+        free(listed);
+        free(e);
+        return fdem_fail(err, FDEM_ERR_INVALID_SCENE,
+                         "/fluid/wetted_surfaces/%d: surface \"%s\" lies inside the mesh (a face between two "
+                         "tetrahedra); the wetted surfaces bound the cavity, where the mesh has no tets", i,
+                         s->scene->fluid.wetted[i]);
+      }
       if (listed[face->tet] & (1u << face->local)) continue;
       listed[face->tet] |= (uint8_t)(1u << face->local);
       f->cavity_face[f->n_cavity_faces++] = fc;

@@ -340,7 +340,7 @@ static void read_entities(cursor *c, msh_state *s)
       for (int k = 0; k < (d == 0 ? 3 : 6); k++) rd_double(c);
       uint64_t np = rd_size(c);
       if (!plausible(c, np, 1, "physical tag")) return;
-      if (!c->failed && np > PHYS_PER_ENTITY) {
+      if (!c->failed && d >= 2 && np > PHYS_PER_ENTITY) { /* points' and curves' groups are not read */
         bad(c, "entity (dimension %d, tag %d) belongs to %" PRIu64 " physical groups; at most %d are read", d, e->tag,
             np, PHYS_PER_ENTITY);
         return;
@@ -348,7 +348,8 @@ static void read_entities(cursor *c, msh_state *s)
       for (uint64_t k = 0; k < np && !c->failed; k++) {
         int t = rd_int(c);
         if (!c->failed && (t == 0 || t == INT32_MIN)) bad(c, "physical tag %d is not a valid tag", t);
-        e->phys[e->nphys++] = t < 0 ? -t : t; /* the sign is an orientation */
+        if (c->failed) break;
+        if (e->nphys < PHYS_PER_ENTITY) e->phys[e->nphys++] = t < 0 ? -t : t; /* the sign is an orientation */
       }
       if (d > 0) {
         uint64_t nb = rd_size(c);
@@ -613,6 +614,7 @@ fdem_status fdem_mesh_read_msh(const char *path, fdem_mesh *m, fdem_error *err)
     } else if (!have_format) {
       bad(&c, "file must start with $MeshFormat (is this a Gmsh .msh file?)");
     } else if (!strcmp(name, "$PhysicalNames")) {
+      if (have_elements) bad(&c, "$PhysicalNames after $Elements: the elements' groups would lose their names");
       read_physical_names(&c, &s);
     } else if (!strcmp(name, "$Entities")) {
       if (have_elements) bad(&c, "$Entities after $Elements: the elements' physical groups would be lost");

@@ -672,11 +672,14 @@ static void read_run(loader *L, const cJSON *r, fdem_scene *s)
   /* Each row and snapshot is a write (a snapshot: the whole state, and a
    * checkpoint), and an interval far below the step would make every step
    * walk the schedule: bound their counts, as the step count is bounded. */
-  if (isfinite(p->end_time) && p->history_interval < p->end_time / FDEM_MAX_HISTORY_ROWS)
+  /* max_steps bounds both: at most one row and one snapshot a step. */
+  int capped_rows = p->max_steps > 0 && (double)p->max_steps <= FDEM_MAX_HISTORY_ROWS;
+  int capped_snapshots = p->max_steps > 0 && (double)p->max_steps <= FDEM_MAX_SNAPSHOTS;
+  if (!capped_rows && isfinite(p->end_time) && p->history_interval < p->end_time / FDEM_MAX_HISTORY_ROWS)
     fdem_diagnostics_add(L->diag, "/run/history_interval",
                          "gives %.3g history rows to end_time, over the limit of %.3g; a longer interval",
                          p->end_time / p->history_interval, FDEM_MAX_HISTORY_ROWS);
-  if (isfinite(p->end_time) && p->output_interval < p->end_time / FDEM_MAX_SNAPSHOTS)
+  if (!capped_snapshots && isfinite(p->end_time) && p->output_interval < p->end_time / FDEM_MAX_SNAPSHOTS)
     fdem_diagnostics_add(L->diag, "/run/output_interval",
                          "gives %.3g snapshots to end_time (each writes the whole state and a checkpoint), over the "
                          "limit of %.3g; a longer interval", p->end_time / p->output_interval, FDEM_MAX_SNAPSHOTS);

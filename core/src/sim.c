@@ -763,7 +763,15 @@ static fdem_status emit(fdem_sim *s, const fdem_hooks *h, int snapshot, fdem_err
   int (*hook)(const fdem_sim *, const fdem_status_report *, void *) = h ? (snapshot ? h->snapshot : h->history) : NULL;
   int due = s->step == 0 ? *next == 0 : s->time >= *next * (1 - 1e-12) || fdem_sim_done(s);
   if (!due) return FDEM_OK;
-  while (*next <= s->time * (1 + 1e-12)) *next += interval;
+  /* An interval far below the step would take this loop forever (1e-300
+   * added to a time changes nothing): past a bound, the next is the next step. */
+  for (int k = 0; *next <= s->time * (1 + 1e-12); k++) {
+    if (k == 1024) {
+      *next = s->time * (1 + 2e-12);
+      break;
+    }
+    *next += interval;
+  }
   /* not fmax: a NaN error must reach the maximum, not vanish in it */
   if (!snapshot && s->step > 0 && !(s->energy.balance_error <= s->balance_error_max))
     s->balance_error_max = s->energy.balance_error;

@@ -415,16 +415,16 @@ static fdem_status mark_surface_joints(const fdem_mesh *m, const fdem_scene *s, 
       if (m->tri_surface[t] != surf) continue;
       const int64_t *tri = &m->tris[3 * t];
       int64_t f = find_sorted_face(b, nf, tri);
+      char what[120];
+      describe_face(m, tri, what, sizeof what);
       if (f < 0)
-        return fdem_fail(err, FDEM_ERR_TOPOLOGY,
-                         "%s/surface: triangle (nodes %lld %lld %lld) of surface \"%s\" is not a face of any "
-                         "tetrahedron", ic->where, (long long)tri[0], (long long)tri[1], (long long)tri[2], ic->surface);
+        return fdem_fail(err, FDEM_ERR_TOPOLOGY, "%s/surface: the triangle %s of surface \"%s\" is not a face of any "
+                         "tetrahedron", ic->where, what, ic->surface);
       if (f + 1 >= nf || memcmp(b->faces[f].v, b->faces[f + 1].v, sizeof b->faces[f].v))
         return fdem_fail(err, FDEM_ERR_INVALID_SCENE,
-                         "%s/surface: surface \"%s\" has a triangle (nodes %lld %lld %lld) on the model's boundary; a "
-                         "joint is a surface inside the rock, between two tetrahedra that share its nodes (between "
-                         "separately meshed bodies, name their volumes in /contact instead)", ic->where, ic->surface,
-                         (long long)tri[0], (long long)tri[1], (long long)tri[2]);
+                         "%s/surface: surface \"%s\" has the triangle %s on the model's boundary; a joint is a "
+                         "surface inside the rock, between two tetrahedra that share its nodes (between separately "
+                         "meshed bodies, name their volumes in /contact instead)", ic->where, ic->surface, what);
       if (b->face_joint[f] < 0) b->face_joint[f] = (int8_t)c;
     }
   }
@@ -665,6 +665,7 @@ static fdem_status make_surfaces(const fdem_mesh *m, build_scratch *b, fdem_mode
         fdem_face *f = &out->boundary[boundary];
         f->tet = b->faces[i].corner_face / 4;
         f->local = (int)(b->faces[i].corner_face % 4);
+        f->interior = 0;
         for (int k = 0; k < 3; k++) f->node[k] = out->tet[4 * f->tet + fdem_tet_face_corners[f->local][k]];
       }
       boundary++;
